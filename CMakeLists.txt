@@ -51,7 +51,8 @@ add_library(haze_core STATIC
   src/sampler.c
 )
 # Modules that are being written land here as their files appear.
-foreach(module camera image exr hdda light material integrator render scene)
+foreach(module camera image exr hdda light material integrator estimator_exact estimator_ratio
+               light_cache render scene blackbody transfer)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}.c)
     target_sources(haze_core PRIVATE src/${module}.c)
   endif()
@@ -75,6 +76,7 @@ add_executable(haze
   src/cli/main.c
   src/cli/cmd_info.c
   src/cli/cmd_render.c
+  src/cli/cmd_compare.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)

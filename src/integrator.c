@@ -1,10 +1,15 @@
-/* The march estimator over sparse (hierarchical DDA) or dense traversal. See integrator.h. */
+/* Ray set-up, optical properties, compositing, spans, lights and the march estimator. See
+ * integrator.h; the exact and ratio estimators are in estimator_exact.c and estimator_ratio.c. */
 #include "haze/integrator.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
+#include "haze/blackbody.h"
 #include "haze/hdda.h"
+#include "haze/transfer.h"
+#include "integrator_impl.h"
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c)
 {
@@ -14,108 +19,263 @@ void haze_counters_add(haze_counters *sum, const haze_counters *c)
     sum->nodes_visited += c->nodes_visited;
     sum->tile_intervals += c->tile_intervals;
     sum->bad_samples += c->bad_samples;
+    sum->temperature_lookups += c->temperature_lookups;
+    sum->light_cache_lookups += c->light_cache_lookups;
+    sum->tentative += c->tentative;
 }
 
-typedef struct march {
-    const haze_volume *vol;
-    const haze_integrate_options *opts;
-    haze_accessor acc;
-    haze_iray ray; /* index space, t in world units */
-    double t_in, t_out, dt, u;
-    double k_sigma[3]; /* sigma * absorption[c]: extinction per unit density */
-    bool emits;
-    bool scatters;              /* single_scatter with lights: in-scattering per interval */
-    haze_ray ray_ws;            /* the world ray, for shadow rays */
-    double emit_over_absorb[3]; /* E / A where A > 0 */
-    double emit_sigma[3];       /* sigma * E where A == 0 */
-    double tau[3];              /* optical depth so far, per channel */
-    double T[3];                /* exp(-tau) */
-    double rgb[3];
-    double tau_stop; /* -ln(t_min) */
-    bool in_range;   /* every sample point lies within +-2^30: skip the sampler's range check */
-    bool done;
-    bool z_found;
-    double t_z;
-    haze_counters *c;
-} march;
+static const char *const estimator_names[] = {"march", "exact", "ratio", "reference"};
 
-static double lattice(const march *m, int64_t k)
+int haze_estimator_parse(const char *name)
 {
-    const double t = m->t_in + (double)k * m->dt;
-    return t < m->t_out ? t : m->t_out;
+    for (int e = 0; e < 4; ++e)
+        if (name != NULL && strcmp(name, estimator_names[e]) == 0)
+            return e;
+    return -1;
 }
 
-/* The policy of material.h: NaN, infinite and negative densities count as 0. */
-static double clean(float v)
+const char *haze_estimator_name(haze_estimator e)
 {
-    return v > 0.0f && v <= 3.4e38f ? (double)v : 0.0;
+    return (int)e >= 0 && (int)e < 4 ? estimator_names[e] : "unknown";
 }
 
-/* Density at t, cleaned; samples that needed cleaning are counted. */
-static double density_at(march *m, double t)
+/* ---- Back-to-front records ----------------------------------------------------------------- */
+
+/* One composited stretch: what it emits toward the eye and what it lets through. */
+typedef struct stretch {
+    double src[3];
+    double att[3];
+} stretch;
+
+typedef struct recorder {
+    stretch *items;
+    size_t count, cap;
+    stretch local[64];
+    bool failed; /* out of memory: fall back to front-to-back for the rest */
+} recorder;
+
+static bool record(recorder *r, const double src[3], const double att[3])
 {
-    const float x = (float)(m->ray.origin[0] + t * m->ray.dir[0]);
-    const float y = (float)(m->ray.origin[1] + t * m->ray.dir[1]);
-    const float z = (float)(m->ray.origin[2] + t * m->ray.dir[2]);
-    const float d = m->opts->filter == HAZE_FILTER_NEAREST
-                        ? haze_sample_nearest(&m->acc, x, y, z)
-                        : (m->in_range ? haze_sample_trilinear_in_range(&m->acc, x, y, z)
-                                       : haze_sample_trilinear(&m->acc, x, y, z));
-    m->c->samples++;
-    const double v = clean(d);
+    if (r->count == r->cap) {
+        const size_t cap = r->cap * 2;
+        stretch *grown = r->items == r->local ? malloc(cap * sizeof *grown)
+                                              : realloc(r->items, cap * sizeof *grown);
+        if (grown == NULL)
+            return false;
+        if (r->items == r->local)
+            memcpy(grown, r->local, sizeof r->local);
+        r->items = grown;
+        r->cap = cap;
+    }
+    stretch *s = &r->items[r->count++];
+    memcpy(s->src, src, sizeof s->src);
+    memcpy(s->att, att, sizeof s->att);
+    return true;
+}
+
+/* ---- Samples and properties ---------------------------------------------------------------- */
+
+/* Trilinear reconstruction of the cleaned voxels; *bad when a corner needed cleaning. */
+static double trilinear_clean(haze_accessor *acc, const double p[3], bool in_range, bool *bad)
+{
+    const double lim = (double)HAZE_SAMPLE_COORD_LIMIT;
+    if (!in_range && !(fabs(p[0]) < lim && fabs(p[1]) < lim && fabs(p[2]) < lim))
+        return haze_clean(acc->tree->background);
+    /* floor without libm: truncate, then step down where truncation rounded up. */
+    int32_t ijk[3];
+    double f[3];
+    for (int a = 0; a < 3; ++a) {
+        const int32_t t = (int32_t)p[a];
+        ijk[a] = t - (p[a] < (double)t);
+        f[a] = p[a] - (double)ijk[a];
+    }
+    float c[8];
+    haze_sample_cell(acc, ijk[0], ijk[1], ijk[2], c);
+    /* Clean: NaN, infinite and negative corners count as 0 (one test for the common case). */
+    bool ok = true;
+    for (int n = 0; n < 8; ++n)
+        ok &= c[n] >= 0.0f && c[n] <= 3.4e38f;
+    if (!ok) {
+        for (int n = 0; n < 8; ++n)
+            if (!(c[n] >= 0.0f && c[n] <= 3.4e38f))
+                c[n] = 0.0f;
+        *bad = true;
+    }
+    return haze_trilerp_d(c, f[0], f[1], f[2]);
+}
+
+static double sample_tree(haze_accessor *acc, haze_filter filter, const double p[3],
+                          bool in_range, bool *bad)
+{
+    if (filter == HAZE_FILTER_TRILINEAR)
+        return trilinear_clean(acc, p, in_range, bad);
+    const float d = filter == HAZE_FILTER_NEAREST
+                        ? haze_sample_nearest(acc, (float)p[0], (float)p[1], (float)p[2])
+                        : haze_sample_tricubic(acc, (float)p[0], (float)p[1], (float)p[2]);
+    const double v = haze_clean(d);
     if (v == 0.0 && d != 0.0f)
+        *bad = true;
+    return v;
+}
+
+double haze_rs_density(haze_rs *m, double t)
+{
+    const double p[3] = {m->ray.origin[0] + t * m->ray.dir[0], m->ray.origin[1] + t * m->ray.dir[1],
+                         m->ray.origin[2] + t * m->ray.dir[2]};
+    bool bad = false;
+    const double v = sample_tree(&m->acc, m->opts->filter, p, m->in_range, &bad);
+    m->c->samples++;
+    if (bad)
         m->c->bad_samples++;
     return v;
 }
 
-static double mean_alpha(const double tau[3], double s, const double k[3], double d)
+static void in_scatter(haze_rs *m, double t, double L[3]);
+
+/* Blinn-Phong factor (per channel) for the classification color at t. */
+static void shade(haze_rs *m, double t, double f[3])
+{
+    const haze_shading *sh = &m->vol->material.shading;
+    const float x = (float)(m->ray.origin[0] + t * m->ray.dir[0]);
+    const float y = (float)(m->ray.origin[1] + t * m->ray.dir[1]);
+    const float z = (float)(m->ray.origin[2] + t * m->ray.dir[2]);
+    float gi[3];
+    haze_sample_gradient(&m->acc, m->opts->filter, x, y, z, gi);
+    m->c->samples += 6;
+    /* World gradient: the transpose of world_to_index applied to the index gradient. */
+    const double(*w)[4] = m->vol->density->world_to_index;
+    double n[3], len2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+        n[a] = -(w[0][a] * (double)gi[0] + w[1][a] * (double)gi[1] + w[2][a] * (double)gi[2]);
+        len2 += n[a] * n[a];
+    }
+    const double *v = m->ray_ws.dir; /* toward the eye is -v */
+    for (int c = 0; c < 3; ++c)
+        f[c] = (double)sh->ambient;
+    if (!(len2 > 1e-24) || !isfinite(len2)) {
+        /* No gradient (a flat region): lit as if facing the light. */
+        for (int c = 0; c < 3; ++c)
+            f[c] += (double)sh->diffuse;
+        return;
+    }
+    const double inv = 1.0 / sqrt(len2);
+    for (int a = 0; a < 3; ++a)
+        n[a] *= inv;
+    int lit = 0;
+    for (int i = 0; i <= m->vol->light_count; ++i) {
+        double l[3], col[3] = {1.0, 1.0, 1.0};
+        if (i < m->vol->light_count) {
+            const haze_light *li = &m->vol->lights[i];
+            if (li->type != HAZE_LIGHT_DIRECTIONAL)
+                continue;
+            for (int a = 0; a < 3; ++a) {
+                l[a] = -li->direction[a];
+                col[a] = li->color[a];
+            }
+        } else {
+            if (lit > 0)
+                break;
+            for (int a = 0; a < 3; ++a)
+                l[a] = -v[a]; /* headlight */
+        }
+        ++lit;
+        double h[3], hl = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            h[a] = l[a] - v[a];
+            hl += h[a] * h[a];
+        }
+        const double nl = fabs(n[0] * l[0] + n[1] * l[1] + n[2] * l[2]);
+        double nh = hl > 0.0 ? fabs(n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / sqrt(hl) : 0.0;
+        const double spec = pow(nh, (double)sh->shininess);
+        for (int c = 0; c < 3; ++c)
+            f[c] += col[c] * ((double)sh->diffuse * nl + (double)sh->specular * spec);
+    }
+}
+
+void haze_rs_props(haze_rs *m, double t, double d, haze_props *p)
+{
+    memset(p, 0, sizeof *p);
+    const haze_material *mat = &m->vol->material;
+    if (m->classify) {
+        float col[3], opacity;
+        haze_transfer_eval(m->vol->transfer, d, col, &opacity);
+        if (!(opacity > 0.0f))
+            return;
+        const double ref = mat->opacity_step_voxels / m->voxels_per_t;
+        const double k = haze_opacity_to_extinction(opacity, ref);
+        double f[3] = {1.0, 1.0, 1.0};
+        if (m->shade)
+            shade(m, t, f);
+        for (int c = 0; c < 3; ++c) {
+            p->k[c] = k;
+            p->q[c] = (double)col[c] * f[c];
+        }
+        return;
+    }
+    for (int c = 0; c < 3; ++c)
+        p->k[c] = m->k_sigma[c] * d;
+    if (m->emits && d > 0.0)
+        for (int c = 0; c < 3; ++c) {
+            if (m->k_sigma[c] > 0.0)
+                p->q[c] = m->emit_over_absorb[c];
+            else
+                p->j0[c] = m->emit_sigma[c] * d;
+        }
+    if (m->scatters && d > 0.0) {
+        double L[3];
+        in_scatter(m, t, L);
+        for (int c = 0; c < 3; ++c)
+            p->q[c] += (double)mat->albedo[c] * L[c];
+    }
+    if (m->fire) {
+        const double q[3] = {m->temp_ray.origin[0] + t * m->temp_ray.dir[0],
+                             m->temp_ray.origin[1] + t * m->temp_ray.dir[1],
+                             m->temp_ray.origin[2] + t * m->temp_ray.dir[2]};
+        bool bad = false;
+        const double raw = sample_tree(&m->temp_acc, m->opts->filter, q, false, &bad);
+        m->c->temperature_lookups++;
+        const double kelvin = raw * mat->fire.temperature_scale + mat->fire.temperature_offset;
+        if (raw > 0.0 && kelvin > 0.0) {
+            float bb[3];
+            haze_blackbody_lookup(m->vol->blackbody, kelvin, bb);
+            const double r = kelvin / mat->fire.reference_kelvin, power = r * r * r * r;
+            for (int c = 0; c < 3; ++c)
+                p->j0[c] += mat->fire.intensity * power * (double)bb[c];
+        }
+    }
+}
+
+/* 1 - exp(-x) over x, stable at 0. */
+static double expm1_ratio(double x)
+{
+    return x > 1e-8 ? -expm1(-x) / x : 1.0 - 0.5 * x;
+}
+
+static double mean_alpha(const double tau[3], double s, const double k[3])
 {
     double t = 0.0;
     for (int c = 0; c < 3; ++c)
-        t += exp(-(tau[c] + k[c] * d * s));
+        t += exp(-(tau[c] + k[c] * s));
     return 1.0 - t / 3.0;
 }
 
-static void in_scatter(march *m, double t, double L[3]);
-
-/* Composites constant density d over [ta, tb]; ts is the interval's sample time (where lights
- * are evaluated for in-scattering). */
-static void composite(march *m, double d, double ta, double tb, double ts)
+/* Updates tau, T, Z and termination for extinction k over [ta, tb] (constant inside). */
+static void advance(haze_rs *m, const double k[3], double ta, double tb)
 {
     const double len = tb - ta;
-    if (!(d > 0.0) || !(len > 0.0))
-        return;
-    double dtau[3];
-    for (int c = 0; c < 3; ++c)
-        dtau[c] = m->k_sigma[c] * d * len;
-    if (m->scatters) {
-        /* Scattered radiance albedo * L_in per unit extinction, constant over the interval. */
-        double L[3];
-        in_scatter(m, ts, L);
-        for (int c = 0; c < 3; ++c)
-            m->rgb[c] += (double)m->vol->material.albedo[c] * L[c] * m->T[c] * -expm1(-dtau[c]);
-    }
-    if (m->emits) {
-        for (int c = 0; c < 3; ++c) {
-            if (m->k_sigma[c] > 0.0)
-                m->rgb[c] += m->emit_over_absorb[c] * m->T[c] * -expm1(-dtau[c]);
-            else
-                m->rgb[c] += m->emit_sigma[c] * d * len * m->T[c];
-        }
-    }
     double tau_new[3], T_new[3];
     for (int c = 0; c < 3; ++c) {
-        tau_new[c] = m->tau[c] + dtau[c];
+        tau_new[c] = m->tau[c] + k[c] * len;
         T_new[c] = exp(-tau_new[c]);
     }
     if (!m->z_found) {
         const double alpha_new = 1.0 - (T_new[0] + T_new[1] + T_new[2]) / 3.0;
         if (alpha_new >= m->opts->z_alpha) {
-            /* Alpha is monotone in s: bisect for where it crosses inside the interval. */
+            /* Alpha is monotone in s: bisect for where it crosses inside the stretch. */
             double lo = 0.0, hi = len;
             for (int it = 0; it < 48; ++it) {
                 const double mid = 0.5 * (lo + hi);
-                if (mean_alpha(m->tau, mid, m->k_sigma, d) >= m->opts->z_alpha)
+                if (mean_alpha(m->tau, mid, k) >= m->opts->z_alpha)
                     hi = mid;
                 else
                     lo = mid;
@@ -135,13 +295,130 @@ static void composite(march *m, double d, double ta, double tb, double ts)
         m->done = true;
 }
 
+static recorder *rs_recorder(haze_rs *m);
+
+void haze_rs_composite(haze_rs *m, const haze_props *p, double ta, double tb)
+{
+    const double len = tb - ta;
+    if (!(len > 0.0))
+        return;
+    double src[3];
+    bool any = false;
+    for (int c = 0; c < 3; ++c) {
+        const double dtau = p->k[c] * len;
+        src[c] = p->q[c] * -expm1(-dtau);
+        if (p->j0[c] != 0.0)
+            src[c] += p->j0[c] * len * expm1_ratio(dtau);
+        any = any || p->k[c] > 0.0 || src[c] != 0.0;
+    }
+    if (!any)
+        return;
+    recorder *r = rs_recorder(m);
+    double att[3] = {1.0, 1.0, 1.0};
+    if (r != NULL)
+        for (int c = 0; c < 3; ++c)
+            att[c] = exp(-p->k[c] * len);
+    if (r == NULL || r->failed || !record(r, src, att)) {
+        if (r != NULL)
+            r->failed = true;
+        for (int c = 0; c < 3; ++c)
+            m->rgb[c] += m->T[c] * src[c];
+    }
+    advance(m, p->k, ta, tb);
+}
+
+void haze_rs_attenuate(haze_rs *m, const double dtau[3], double ta, double tb)
+{
+    const double len = tb - ta;
+    if (!(len > 0.0))
+        return;
+    double k[3];
+    for (int c = 0; c < 3; ++c)
+        k[c] = dtau[c] / len;
+    advance(m, k, ta, tb);
+}
+
+/* ---- Spans ----------------------------------------------------------------------------------- */
+
+static bool stream_fill(haze_span_stream *s, int i)
+{
+    if (!s->live[i])
+        s->live[i] = haze_hdda_step(&s->it[i], &s->cur[i]);
+    return s->live[i];
+}
+
+bool haze_span_next(haze_span_stream *s, haze_span *out)
+{
+    if (s->n == 1)
+        return haze_hdda_step(&s->it[0], out);
+    if (!(s->t < s->t_end))
+        return false;
+    /* What each tree does from s->t on: its current span, or EMPTY up to where its next begins. */
+    haze_span_kind kind[2];
+    float value = 0.0f, max = 0.0f;
+    double end = s->t_end;
+    for (int i = 0; i < 2; ++i) {
+        kind[i] = HAZE_SPAN_EMPTY;
+        while (stream_fill(s, i) && s->cur[i].t1 <= s->t)
+            s->live[i] = false;
+        if (!s->live[i])
+            continue;
+        if (s->cur[i].t0 > s->t) {
+            end = fmin(end, s->cur[i].t0);
+            continue;
+        }
+        kind[i] = s->cur[i].kind;
+        end = fmin(end, s->cur[i].t1);
+        if (i == 0) {
+            value = s->cur[0].value;
+            max = s->cur[0].max;
+        }
+    }
+    out->t0 = s->t;
+    out->t1 = end > s->t ? end : s->t_end;
+    /* Density decides TILE (constant extinction, no emission where temperature is EMPTY). */
+    if (kind[0] == HAZE_SPAN_EMPTY && kind[1] == HAZE_SPAN_EMPTY)
+        out->kind = HAZE_SPAN_EMPTY;
+    else if (kind[0] == HAZE_SPAN_TILE && kind[1] == HAZE_SPAN_EMPTY)
+        out->kind = HAZE_SPAN_TILE;
+    else
+        out->kind = HAZE_SPAN_DATA;
+    out->value = out->kind == HAZE_SPAN_TILE ? value : 0.0f;
+    out->max = kind[0] == HAZE_SPAN_EMPTY ? 0.0f : max;
+    s->t = out->t1;
+    return true;
+}
+
+static uint64_t stream_visited(const haze_span_stream *s)
+{
+    uint64_t v = 0;
+    for (int i = 0; i < s->n; ++i)
+        v += s->it[i].visited;
+    return v;
+}
+
+/* ---- The march estimator ------------------------------------------------------------------- */
+
+static double lattice(const haze_rs *m, int64_t k)
+{
+    const double t = m->t_in + (double)k * m->dt;
+    return t < m->t_out ? t : m->t_out;
+}
+
 /* The sample time of interval k, which ends at `end`: the jittered lattice point, or the same
  * fraction of a clipped last interval. */
-static double sample_time(const march *m, int64_t k, double end)
+static double sample_time(const haze_rs *m, int64_t k, double end)
 {
     const double start = lattice(m, k);
     const double t = m->t_in + ((double)k + m->u) * m->dt;
     return t < end ? t : start + m->u * (end - start);
+}
+
+static void interval(haze_rs *m, double d, double ta, double tb, double ts)
+{
+    haze_props p;
+    haze_rs_props(m, ts, d, &p);
+    haze_rs_composite(m, &p, ta, tb);
 }
 
 typedef enum { CLS_NONE, CLS_EMPTY, CLS_TILE, CLS_DATA } interval_class;
@@ -158,27 +435,26 @@ static void merge_class(interval_class *cls, float *value, const haze_span *s)
     }
 }
 
-static void finish_interval(march *m, int64_t k, interval_class cls, float value)
+static void finish_interval(haze_rs *m, int64_t k, interval_class cls, float value)
 {
     const double ta = lattice(m, k), tb = lattice(m, k + 1);
+    const double ts = sample_time(m, k, tb);
     switch (cls) {
     case CLS_NONE:
     case CLS_EMPTY:
         return;
     case CLS_TILE:
         m->c->tile_intervals++;
-        composite(m, clean(value), ta, tb, sample_time(m, k, tb));
+        interval(m, haze_clean(value), ta, tb, ts);
         return;
-    case CLS_DATA: {
-        const double ts = sample_time(m, k, tb);
-        composite(m, density_at(m, ts), ta, tb, ts);
+    case CLS_DATA:
+        interval(m, haze_rs_density(m, ts), ta, tb, ts);
         return;
-    }
     }
 }
 
 /* Index of the last lattice point at or before t. */
-static int64_t lattice_index(const march *m, double t)
+static int64_t lattice_index(const haze_rs *m, double t)
 {
     int64_t k = (int64_t)floor((t - m->t_in) / m->dt);
     if (k < 0)
@@ -190,15 +466,26 @@ static int64_t lattice_index(const march *m, double t)
     return k;
 }
 
-/* Composites intervals [k, last) of constant density d as one segment, but only as many as dense
+/* Composites intervals [k, last) of constant density d as one stretch, but only as many as dense
  * traversal would before early termination, so both stop at the same interval. Returns how many. */
-static int64_t tile_run(march *m, double d, int64_t k, int64_t last)
+static int64_t tile_run(haze_rs *m, double d, int64_t k, int64_t last)
 {
+    if (m->varying) {
+        /* The properties vary along the run (shadows): one interval at a time, no samples. */
+        int64_t i = k;
+        for (; i < last && !m->done; ++i) {
+            const double tb = lattice(m, i + 1);
+            interval(m, d, lattice(m, i), tb, sample_time(m, i, tb));
+        }
+        return i - k;
+    }
+    haze_props p;
+    haze_rs_props(m, sample_time(m, k, lattice(m, k + 1)), d, &p);
     int64_t n = last - k;
-    if (d > 0.0 && isfinite(m->tau_stop)) {
+    if (isfinite(m->tau_stop)) {
         int64_t need = 0;
         for (int c = 0; c < 3; ++c) {
-            const double per = m->k_sigma[c] * d * m->dt;
+            const double per = p.k[c] * m->dt;
             if (!(per > 0.0)) {
                 need = n; /* this channel never terminates */
                 break;
@@ -211,28 +498,21 @@ static int64_t tile_run(march *m, double d, int64_t k, int64_t last)
         if (need < n)
             n = need < 1 ? 1 : need;
     }
-    if (m->scatters) {
-        /* In-scattering varies along the run (shadows): one interval at a time, no samples. */
-        int64_t i = k;
-        for (; i < last && !m->done; ++i) {
-            const double tb = lattice(m, i + 1);
-            composite(m, d, lattice(m, i), tb, sample_time(m, i, tb));
-        }
-        return i - k;
-    }
-    composite(m, d, lattice(m, k), lattice(m, k + n), 0.0);
+    haze_rs_composite(m, &p, lattice(m, k), lattice(m, k + n));
     if (n < last - k)
         m->done = true;
     return n;
 }
 
-static void march_sparse(march *m, haze_hdda *it)
+static void march_sparse(haze_rs *m, haze_span_stream *st)
 {
     int64_t k = 0;
     interval_class cls = CLS_NONE;
     float value = 0.0f;
     haze_span s;
-    while (!m->done && haze_hdda_step(it, &s)) {
+    while (!m->done && haze_span_next(st, &s)) {
+        if (m->opts->filter == HAZE_FILTER_TRICUBIC && s.kind == HAZE_SPAN_EMPTY)
+            s.kind = HAZE_SPAN_DATA; /* the B-spline reaches past the trilinear footprint */
         for (;;) {
             const double end = lattice(m, k + 1);
             if (s.t1 < end) {
@@ -247,46 +527,67 @@ static void march_sparse(march *m, haze_hdda *it)
                 break;
             /* Whole intervals inside an EMPTY or TILE span need no samples; inside a DATA span
              * they are sampled in a tight loop, exactly as dense traversal does. */
+            const int64_t last = lattice_index(m, s.t1);
             if (s.kind == HAZE_SPAN_DATA) {
-                const int64_t last = lattice_index(m, s.t1);
                 double ta = lattice(m, k);
                 for (; k < last && !m->done; ++k) {
                     const double tb = lattice(m, k + 1), ts = sample_time(m, k, tb);
-                    composite(m, density_at(m, ts), ta, tb, ts);
+                    interval(m, haze_rs_density(m, ts), ta, tb, ts);
                     ta = tb;
                 }
                 if (m->done)
                     break;
-            } else {
-                const int64_t last = lattice_index(m, s.t1);
-                if (last > k) {
-                    if (s.kind == HAZE_SPAN_TILE) {
-                        const int64_t n = tile_run(m, clean(s.value), k, last);
-                        m->c->tile_intervals += (uint64_t)n;
-                        k += n;
-                        if (m->done)
-                            break;
-                    } else {
-                        k = last;
-                    }
+            } else if (last > k) {
+                if (s.kind == HAZE_SPAN_TILE) {
+                    const int64_t n = tile_run(m, haze_clean(s.value), k, last);
+                    m->c->tile_intervals += (uint64_t)n;
+                    k += n;
+                    if (m->done)
+                        break;
+                } else {
+                    k = last;
                 }
             }
         }
         if (lattice(m, k) >= m->t_out)
             break;
     }
-    m->c->nodes_visited += it->visited;
 }
 
-static void march_dense(march *m)
+static void march_dense(haze_rs *m)
 {
     for (int64_t k = 0; !m->done; ++k) {
         const double ta = lattice(m, k), tb = lattice(m, k + 1);
         if (!(tb > ta))
             break;
         const double ts = sample_time(m, k, tb);
-        composite(m, density_at(m, ts), ta, tb, ts);
+        interval(m, haze_rs_density(m, ts), ta, tb, ts);
     }
+}
+
+/* ---- Set-up -------------------------------------------------------------------------------- */
+
+static void to_index(const haze_tree *tree, const haze_ray *ray, haze_iray *out)
+{
+    for (int r = 0; r < 3; ++r) {
+        const double *w = tree->world_to_index[r];
+        out->origin[r] =
+            w[0] * ray->origin[0] + w[1] * ray->origin[1] + w[2] * ray->origin[2] + w[3];
+        out->dir[r] = w[0] * ray->dir[0] + w[1] * ray->dir[1] + w[2] * ray->dir[2];
+    }
+}
+
+/* The recorder of the ray being integrated (back-to-front compositing), found through the rs. */
+typedef struct rs_with_recorder {
+    haze_rs rs;
+    recorder rec;
+    bool recording;
+} rs_with_recorder;
+
+static recorder *rs_recorder(haze_rs *m)
+{
+    rs_with_recorder *w = (rs_with_recorder *)(void *)m;
+    return w->recording ? &w->rec : NULL;
 }
 
 void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,
@@ -298,74 +599,202 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
     memset(out, 0, sizeof *out);
     out->t_z = -1.0;
     out->transmittance[0] = out->transmittance[1] = out->transmittance[2] = 1.0f;
-    march m;
-    memset(&m, 0, sizeof m);
-    m.vol = vol;
-    m.opts = opts;
-    m.c = counters ? counters : &scratch;
-    m.c->rays++;
+    rs_with_recorder w;
+    memset(&w, 0, sizeof w);
+    haze_rs *m = &w.rs;
+    m->vol = vol;
+    m->opts = opts;
+    m->c = counters ? counters : &scratch;
+    m->c->rays++;
     const haze_tree *tree = vol->density;
-    haze_accessor_init(&m.acc, tree);
-    /* World to index: the direction keeps t a world distance. */
-    for (int r = 0; r < 3; ++r) {
-        const double *w = tree->world_to_index[r];
-        m.ray.origin[r] =
-            w[0] * ray->origin[0] + w[1] * ray->origin[1] + w[2] * ray->origin[2] + w[3];
-        m.ray.dir[r] = w[0] * ray->dir[0] + w[1] * ray->dir[1] + w[2] * ray->dir[2];
-    }
-    const double voxels_per_t = sqrt(m.ray.dir[0] * m.ray.dir[0] + m.ray.dir[1] * m.ray.dir[1] +
-                                     m.ray.dir[2] * m.ray.dir[2]);
-    if (!(voxels_per_t > 0.0) || !isfinite(voxels_per_t) || !(opts->step_voxels > 0.0))
+    if (tree == NULL)
         return;
-    m.dt = opts->step_voxels / voxels_per_t;
-    m.u = u >= 0.0 && u < 1.0 ? u : 0.5;
     const haze_material *mat = &vol->material;
-    m.emits = mat->model != HAZE_MODEL_ABSORPTION;
-    m.scatters = mat->model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
-    m.ray_ws = *ray;
+    haze_accessor_init(&m->acc, tree);
+    to_index(tree, ray, &m->ray);
+    m->voxels_per_t = sqrt(m->ray.dir[0] * m->ray.dir[0] + m->ray.dir[1] * m->ray.dir[1] +
+                           m->ray.dir[2] * m->ray.dir[2]);
+    if (!(m->voxels_per_t > 0.0) || !isfinite(m->voxels_per_t) || !(opts->step_voxels > 0.0))
+        return;
+    m->dt = opts->step_voxels / m->voxels_per_t;
+    m->u = u >= 0.0 && u < 1.0 ? u : 0.5;
+    {
+        uint64_t bits;
+        memcpy(&bits, &m->u, sizeof bits);
+        m->rng = bits ^ 0x5851f42d4c957f2dull;
+    }
+    m->classify = mat->model == HAZE_MODEL_TRANSFER_FUNCTION && vol->transfer != NULL;
+    m->shade = m->classify && mat->shading.enabled;
+    m->emits = mat->model == HAZE_MODEL_EMISSION_ABSORPTION ||
+               mat->model == HAZE_MODEL_SINGLE_SCATTER;
+    m->scatters = mat->model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
+    m->fire = vol->temperature != NULL && vol->blackbody != NULL && m->emits &&
+              mat->fire.intensity > 0.0 && mat->fire.reference_kelvin > 0.0;
+    m->varying = m->scatters;
+    m->ray_ws = *ray;
+    m->k_max = 0.0;
     for (int c = 0; c < 3; ++c) {
         const double a = mat->absorption[c] > 0.0f ? (double)mat->absorption[c] : 0.0;
-        m.k_sigma[c] = mat->sigma * a;
-        m.emit_over_absorb[c] = a > 0.0 ? (double)mat->emission[c] / a : 0.0;
-        m.emit_sigma[c] = mat->sigma * (double)mat->emission[c];
-        m.T[c] = 1.0;
+        m->k_sigma[c] = mat->sigma * a;
+        if (m->k_sigma[c] > m->k_max)
+            m->k_max = m->k_sigma[c];
+        m->emit_over_absorb[c] = a > 0.0 ? (double)mat->emission[c] / a : 0.0;
+        m->emit_sigma[c] = mat->sigma * (double)mat->emission[c];
+        m->T[c] = 1.0;
     }
-    m.tau_stop = opts->t_min > 0.0 ? -log(opts->t_min) : HUGE_VAL;
+    m->tau_stop = opts->t_min > 0.0 ? -log(opts->t_min) : HUGE_VAL;
     /* Samples stay inside the clipped data box, which is [min - 1, max + 1]. */
     const int32_t limit = (1 << 30) - 8;
-    m.in_range = true;
+    m->in_range = true;
     for (int a = 0; a < 3; ++a)
-        m.in_range =
-            m.in_range && tree->data_bbox.min[a] > -limit && tree->data_bbox.max[a] < limit;
+        m->in_range =
+            m->in_range && tree->data_bbox.min[a] > -limit && tree->data_bbox.max[a] < limit;
+    if (opts->filter == HAZE_FILTER_TRICUBIC)
+        m->in_range = false;
 
-    haze_hdda it;
-    bool hit;
-    if (opts->traversal == HAZE_TRAVERSAL_DENSE)
-        hit = haze_hdda_clip(tree, &m.ray, t0, t1, &m.t_in, &m.t_out);
-    else
-        hit = haze_hdda_init(&it, tree, &m.ray, t0, t1, &m.t_in, &m.t_out);
+    /* The traversal: the density tree, and the temperature tree when fire reads it. */
+    haze_span_stream st;
+    memset(&st, 0, sizeof st);
+    const haze_tree *trees[2] = {tree, m->fire ? vol->temperature : NULL};
+    const haze_iray *rays[2] = {&m->ray, &m->temp_ray};
+    if (m->fire) {
+        haze_accessor_init(&m->temp_acc, vol->temperature);
+        to_index(vol->temperature, ray, &m->temp_ray);
+    }
+    bool hit = false;
+    m->t_in = HUGE_VAL;
+    m->t_out = -HUGE_VAL;
+    for (int i = 0; i < 2 && trees[i]; ++i) {
+        double a, b;
+        const bool h = opts->traversal == HAZE_TRAVERSAL_DENSE
+                           ? haze_hdda_clip(trees[i], rays[i], t0, t1, &a, &b)
+                           : haze_hdda_init(&st.it[st.n], trees[i], rays[i], t0, t1, &a, &b);
+        if (!h)
+            continue;
+        hit = true;
+        st.n++;
+        if (a < m->t_in)
+            m->t_in = a;
+        if (b > m->t_out)
+            m->t_out = b;
+    }
     if (!hit)
         return;
-    if (opts->traversal == HAZE_TRAVERSAL_DENSE)
-        march_dense(&m);
-    else
-        march_sparse(&m, &it);
+    st.t = m->t_in;
+    st.t_end = m->t_out;
 
-    for (int c = 0; c < 3; ++c)
-        out->rgb[c] = isfinite(m.rgb[c]) ? (float)m.rgb[c] : 0.0f;
-    for (int c = 0; c < 3; ++c)
-        out->transmittance[c] = (float)m.T[c];
-    const double alpha = 1.0 - (m.T[0] + m.T[1] + m.T[2]) / 3.0;
+    const bool back_to_front = opts->compositing == HAZE_COMPOSITE_BACK_TO_FRONT &&
+                               opts->estimator == HAZE_ESTIMATOR_MARCH;
+    if (back_to_front) {
+        w.recording = true;
+        w.rec.items = w.rec.local;
+        w.rec.cap = sizeof w.rec.local / sizeof w.rec.local[0];
+    }
+    if (opts->traversal == HAZE_TRAVERSAL_DENSE && opts->estimator == HAZE_ESTIMATOR_MARCH) {
+        march_dense(m);
+    } else if (opts->traversal == HAZE_TRAVERSAL_DENSE) {
+        /* Dense traversal: exact walks every cell, ratio one span with the global majorant. */
+        if (opts->estimator == HAZE_ESTIMATOR_RATIO && !m->classify)
+            haze_estimate_ratio(m, NULL);
+        else
+            haze_estimate_exact(m, NULL,
+                                opts->estimator == HAZE_ESTIMATOR_REFERENCE
+                                    ? (opts->reference_subdivisions > 0
+                                           ? opts->reference_subdivisions
+                                           : 8)
+                                    : 1);
+    } else if (opts->estimator == HAZE_ESTIMATOR_MARCH) {
+        march_sparse(m, &st);
+    } else if (opts->estimator == HAZE_ESTIMATOR_RATIO && !m->classify) {
+        haze_estimate_ratio(m, &st); /* (classification has no majorant: exact instead) */
+    } else {
+        haze_estimate_exact(m, &st,
+                            opts->estimator == HAZE_ESTIMATOR_REFERENCE
+                                ? (opts->reference_subdivisions > 0 ? opts->reference_subdivisions
+                                                                    : 8)
+                                : 1);
+    }
+    if (opts->traversal != HAZE_TRAVERSAL_DENSE)
+        m->c->nodes_visited += stream_visited(&st);
+    if (back_to_front) {
+        /* Blend from the far end: C = src_i + att_i C. */
+        double C[3] = {0.0, 0.0, 0.0};
+        for (size_t i = w.rec.count; i-- > 0;)
+            for (int c = 0; c < 3; ++c)
+                C[c] = w.rec.items[i].src[c] + w.rec.items[i].att[c] * C[c];
+        for (int c = 0; c < 3; ++c)
+            m->rgb[c] += C[c]; /* anything composited front-to-back after an allocation failure */
+        if (w.rec.items != w.rec.local)
+            free(w.rec.items);
+    }
+
+    for (int c = 0; c < 3; ++c) {
+        out->rgb[c] = isfinite(m->rgb[c]) && m->rgb[c] < 3.4e38 ? (float)m->rgb[c] : 0.0f;
+        out->transmittance[c] = (float)m->T[c];
+        out->optical_depth[c] = m->tau[c];
+    }
+    const double alpha = 1.0 - (m->T[0] + m->T[1] + m->T[2]) / 3.0;
     out->alpha = isfinite(alpha) ? (float)alpha : 0.0f;
-    out->t_z = m.z_found ? m.t_z : -1.0;
+    out->t_z = m->z_found ? m->t_z : -1.0;
 }
 
-/* Light arriving at world point p from light l, through the volume: shadow rays use the same
- * traversal and march as primary rays (absorption only), with their own step. */
-static void light_at(march *m, const haze_light *l, const double p[3], const double to_eye[3],
-                     double L[3])
+/* ---- Lights ---------------------------------------------------------------------------------- */
+
+void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3], double dist,
+                    double T[3])
 {
+    const haze_volume *vol = m->vol;
+    if (vol->light_cache != NULL && vol->light_cache[light] != NULL) {
+        /* The cached optical depth per unit absorption at p. */
+        const haze_tree *cache = vol->light_cache[light];
+        double q[3];
+        for (int r = 0; r < 3; ++r) {
+            const double *w = cache->world_to_index[r];
+            q[r] = w[0] * p[0] + w[1] * p[1] + w[2] * p[2] + w[3];
+        }
+        haze_accessor acc;
+        haze_accessor_init(&acc, cache);
+        bool bad = false;
+        const double tau = trilinear_clean(&acc, q, false, &bad);
+        m->c->light_cache_lookups++;
+        for (int c = 0; c < 3; ++c)
+            T[c] = exp(-tau * (double)(vol->material.absorption[c] > 0.0f
+                                           ? vol->material.absorption[c]
+                                           : 0.0f));
+        return;
+    }
+    haze_volume shadow = *vol;
+    shadow.material.model = HAZE_MODEL_ABSORPTION;
+    shadow.temperature = NULL;
+    shadow.lights = NULL;
+    shadow.light_count = 0;
+    shadow.light_cache = NULL;
+    haze_integrate_options so = *m->opts;
+    so.step_voxels = vol->shadow_step_voxels > 0.0 ? vol->shadow_step_voxels : 3.0;
+    so.t_min = 1e-9; /* the shadow is multiplied in: stop only once it is negligible */
+    so.compositing = HAZE_COMPOSITE_FRONT_TO_BACK;
+    if (so.estimator == HAZE_ESTIMATOR_REFERENCE)
+        so.estimator = HAZE_ESTIMATOR_EXACT; /* transmittance is exact already */
+    const double su = so.estimator == HAZE_ESTIMATOR_RATIO ? haze_rs_uniform(m) : m->u;
+    const haze_ray ray = {{p[0], p[1], p[2]}, {dir[0], dir[1], dir[2]}};
+    haze_counters sc;
+    memset(&sc, 0, sizeof sc);
+    haze_ray_result r;
+    haze_integrate_ray(&shadow, &so, &ray, 0.0, dist, su, &r, &sc);
+    m->c->shadow_samples += sc.samples;
+    m->c->nodes_visited += sc.nodes_visited;
+    m->c->tentative += sc.tentative;
+    for (int c = 0; c < 3; ++c)
+        T[c] = so.estimator == HAZE_ESTIMATOR_RATIO ? (double)r.transmittance[c]
+                                                    : exp(-r.optical_depth[c]);
+}
+
+/* Light arriving at world point p from light i, through the volume, times the phase function. */
+static void light_at(haze_rs *m, int i, const double p[3], const double to_eye[3], double L[3])
+{
+    const haze_light *l = &m->vol->lights[i];
     double dir[3], dist = HUGE_VAL, scale = 1.0;
+    L[0] = L[1] = L[2] = 0.0;
     if (l->type == HAZE_LIGHT_DIRECTIONAL) {
         for (int a = 0; a < 3; ++a)
             dir[a] = -l->direction[a];
@@ -375,10 +804,8 @@ static void light_at(march *m, const haze_light *l, const double p[3], const dou
             dir[a] = l->position[a] - p[a];
             d2 += dir[a] * dir[a];
         }
-        if (!(d2 > 0.0)) {
-            L[0] = L[1] = L[2] = 0.0;
+        if (!(d2 > 0.0))
             return;
-        }
         dist = sqrt(d2);
         for (int a = 0; a < 3; ++a)
             dir[a] /= dist;
@@ -391,32 +818,18 @@ static void light_at(march *m, const haze_light *l, const double p[3], const dou
             scale *= f * f * (3.0 - 2.0 * f);
         }
     }
-    if (scale == 0.0) {
-        L[0] = L[1] = L[2] = 0.0;
+    if (scale == 0.0)
         return;
-    }
     /* The phase angle: light travels along -dir, the scattered light toward the eye. */
     const double cos_theta = -(dir[0] * to_eye[0] + dir[1] * to_eye[1] + dir[2] * to_eye[2]);
     const double phase = haze_phase_hg(cos_theta, (double)m->vol->material.phase_g);
-    haze_volume shadow = *m->vol;
-    shadow.material.model = HAZE_MODEL_ABSORPTION;
-    shadow.lights = NULL;
-    shadow.light_count = 0;
-    haze_integrate_options so = *m->opts;
-    so.step_voxels = m->vol->shadow_step_voxels > 0.0 ? m->vol->shadow_step_voxels : 3.0;
-    so.t_min = 1e-9; /* the shadow is multiplied in: stop only once it is negligible */
-    const haze_ray ray = {{p[0], p[1], p[2]}, {dir[0], dir[1], dir[2]}};
-    haze_counters sc;
-    memset(&sc, 0, sizeof sc);
-    haze_ray_result r;
-    haze_integrate_ray(&shadow, &so, &ray, 0.0, dist, m->u, &r, &sc);
-    m->c->shadow_samples += sc.samples;
-    m->c->nodes_visited += sc.nodes_visited;
+    double T[3];
+    haze_rs_shadow(m, i, p, dir, dist, T);
     for (int c = 0; c < 3; ++c)
-        L[c] = l->color[c] * scale * phase * (double)r.transmittance[c];
+        L[c] = l->color[c] * scale * phase * T[c];
 }
 
-static void in_scatter(march *m, double t, double L[3])
+static void in_scatter(haze_rs *m, double t, double L[3])
 {
     double p[3], to_eye[3];
     for (int a = 0; a < 3; ++a) {
@@ -432,7 +845,7 @@ static void in_scatter(march *m, double t, double L[3])
             continue;
         }
         double Li[3];
-        light_at(m, l, p, to_eye, Li);
+        light_at(m, i, p, to_eye, Li);
         for (int c = 0; c < 3; ++c)
             L[c] += Li[c];
     }

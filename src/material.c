@@ -4,7 +4,7 @@
 
 int haze_model_parse(const char *name)
 {
-    for (int m = HAZE_MODEL_ABSORPTION; m <= HAZE_MODEL_SINGLE_SCATTER; ++m)
+    for (int m = HAZE_MODEL_ABSORPTION; m <= HAZE_MODEL_TRANSFER_FUNCTION; ++m)
         if (name != NULL && strcmp(name, haze_model_name((haze_model)m)) == 0)
             return m;
     return -1;
@@ -19,6 +19,8 @@ const char *haze_model_name(haze_model m)
         return "emission_absorption";
     case HAZE_MODEL_SINGLE_SCATTER:
         return "single_scatter";
+    case HAZE_MODEL_TRANSFER_FUNCTION:
+        return "transfer_function";
     }
     return "unknown";
 }

@@ -1,6 +1,8 @@
 /* Image rendering: tiles in parallel through the caller's executor. */
 #include "haze/render.h"
 
+#include "haze/light_cache.h"
+
 #include <math.h>
 #include <stdatomic.h>
 #include <stdlib.h>
@@ -46,7 +48,7 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     double rgb[3] = {0, 0, 0}, alpha = 0.0, z = HUGE_VAL;
     for (int s = 0; s < o->spp; ++s) {
         double px = x + 0.5, py = y + 0.5;
-        if (o->spp > 1) {
+        if (o->spp > 1 && !o->pixel_center) {
             px = x + haze_hash_uniform(o->seed, pixel, (uint64_t)s, 1);
             py = y + haze_hash_uniform(o->seed, pixel, (uint64_t)s, 2);
         }
@@ -138,11 +140,45 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     job.pixels_total = (int64_t)cam->width * cam->height;
     job.progress = progress;
     job.progress_ctx = progress_ctx;
+    /* Cached shadows: one optical depth volume per shadow-casting light, built up front. */
+    haze_counters cache_counters;
+    memset(&cache_counters, 0, sizeof cache_counters);
+    haze_volume cached = *vol;
+    haze_tree **caches = NULL;
+    if (opts->shadows == HAZE_SHADOWS_CACHED && vol->light_cache == NULL &&
+        vol->material.model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0) {
+        caches = calloc((size_t)vol->light_count, sizeof *caches);
+        if (caches == NULL) {
+            free(job.tile_counters);
+            return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
+        }
+        for (int i = 0; i < vol->light_count; ++i) {
+            if (vol->lights[i].type == HAZE_LIGHT_AMBIENT)
+                continue;
+            const haze_status s =
+                haze_light_cache_build(vol, i, &opts->integrate, opts->light_cache_factor, 0, ex,
+                                       &caches[i], &cache_counters, NULL, err);
+            if (s != HAZE_OK) {
+                for (int j = 0; j < vol->light_count; ++j)
+                    haze_tree_destroy(caches[j]);
+                free(caches);
+                free(job.tile_counters);
+                return s;
+            }
+        }
+        cached.light_cache = (const haze_tree *const *)caches;
+        job.vol = &cached;
+    }
     haze_executor_run(ex, tiles, 1, render_tiles, &job);
     if (counters) {
-        memset(counters, 0, sizeof *counters);
+        *counters = cache_counters;
         for (int64_t t = 0; t < tiles; ++t)
             haze_counters_add(counters, &job.tile_counters[t]);
+    }
+    if (caches) {
+        for (int j = 0; j < vol->light_count; ++j)
+            haze_tree_destroy(caches[j]);
+        free(caches);
     }
     free(job.tile_counters);
     return HAZE_OK;

@@ -19,3 +19,138 @@ void haze_sample_cell_slow(haze_accessor *acc, int32_t i, int32_t j, int32_t k, 
         c[n] = haze_accessor_value(acc, i + (n >> 2), j + ((n >> 1) & 1), k + (n & 1));
     }
 }
+
+/* Uniform cubic B-spline weights at fraction t in [0, 1] for voxels floor-1 .. floor+2. */
+static void bspline_weights(float t, double w[4])
+{
+    const double u = (double)t, u2 = u * u, u3 = u2 * u, s = 1.0 - u;
+    w[0] = s * s * s * (1.0 / 6.0);
+    w[1] = (3.0 * u3 - 6.0 * u2 + 4.0) * (1.0 / 6.0);
+    w[2] = (-3.0 * u3 + 3.0 * u2 + 3.0 * u + 1.0) * (1.0 / 6.0);
+    w[3] = u3 * (1.0 / 6.0);
+}
+
+/* The weighted sum over a 4^3 block of values v[a*sx + b*sy + c] (x, y, z strides). The x and y
+ * weights go first, into four independent z lanes (four short dependency chains), then z. */
+static float bspline_sum(const float *v, uint32_t sx, uint32_t sy, const double wx[4],
+                         const double wy[4], const double wz[4])
+{
+    double lane[4] = {0.0, 0.0, 0.0, 0.0};
+    for (uint32_t a = 0; a < 4; ++a)
+        for (uint32_t b = 0; b < 4; ++b) {
+            const double w = wx[a] * wy[b];
+            const float *row = v + a * sx + b * sy;
+            for (uint32_t c = 0; c < 4; ++c)
+                lane[c] += w * (double)row[c];
+        }
+    return (float)(wz[0] * lane[0] + wz[1] * lane[1] + wz[2] * lane[2] + wz[3] * lane[3]);
+}
+
+float haze_sample_tricubic(haze_accessor *acc, float x, float y, float z)
+{
+    if (!((fabsf(x) < HAZE_SAMPLE_COORD_LIMIT) & (fabsf(y) < HAZE_SAMPLE_COORD_LIMIT) &
+          (fabsf(z) < HAZE_SAMPLE_COORD_LIMIT)))
+        return acc->tree->background;
+    const int32_t fi = haze_floor_i32(x), fj = haze_floor_i32(y), fk = haze_floor_i32(z);
+    double wx[4], wy[4], wz[4];
+    bspline_weights(x - (float)fi, wx);
+    bspline_weights(y - (float)fj, wy);
+    bspline_weights(z - (float)fk, wz);
+    /* The footprint's lower corner; |corner| <= 2^30 + 1, so corner + 11 cannot overflow. */
+    const int32_t i0 = fi - 1, j0 = fj - 1, k0 = fk - 1;
+    const uint32_t lx = (uint32_t)i0 & 7u, ly = (uint32_t)j0 & 7u, lz = (uint32_t)k0 & 7u;
+    const haze_leaf *leaf = haze_accessor_leaf(acc, i0, j0, k0);
+
+    /* ---- Fast path: the footprint lies in the corner's leaf ---- */
+    if (leaf != NULL && (lx <= 4u) & (ly <= 4u) & (lz <= 4u))
+        return bspline_sum(&leaf->values[(lx << 6) | (ly << 3) | lz], 64u, 8u, wx, wy, wz);
+
+    /* ---- The footprint crosses into up to 7 more 8^3 blocks ---- */
+    /* Per axis, which block (0 or 1 from the corner's) and which offset in it each of the four
+     * voxels falls on; block codes are dx | dy << 1 | dz << 2. */
+    uint32_t xb[4], yb[4], zb[4], xo[4], yo[4], zo[4];
+    for (uint32_t a = 0; a < 4; ++a) {
+        xb[a] = (lx + a) >> 3;
+        yb[a] = ((ly + a) >> 3) << 1;
+        zb[a] = ((lz + a) >> 3) << 2;
+        xo[a] = ((lx + a) & 7u) << 6;
+        yo[a] = ((ly + a) & 7u) << 3;
+        zo[a] = (lz + a) & 7u;
+    }
+    float v[64];
+    if (leaf != NULL) {
+        /* The corner's leaf and the 7 blocks of its neighbour table (leaves or constant blocks,
+         * all full 8^3 arrays) hold the whole footprint. */
+        const haze_leaf *blocks = acc->tree->leaves;
+        const float *block[8];
+        block[0] = leaf->values;
+        for (uint32_t c = 1; c < 8; ++c)
+            block[c] = blocks[leaf->neighbors[c - 1]].values;
+        for (uint32_t a = 0; a < 4; ++a)
+            for (uint32_t b = 0; b < 4; ++b) {
+                const uint32_t code = xb[a] | yb[b], base = xo[a] | yo[b];
+                for (uint32_t c = 0; c < 4; ++c)
+                    v[(a << 4) | (b << 2) | c] = block[code | zb[c]][base | zo[c]];
+            }
+        return bspline_sum(v, 16u, 4u, wx, wy, wz);
+    }
+    /* No leaf at the corner (a tile or background there): probe each block the footprint
+     * reaches. A block without a leaf is one constant (a tile or background), read through a
+     * zero offset mask. */
+    const uint32_t cross = (lx > 4u) | ((uint32_t)(ly > 4u) << 1) | ((uint32_t)(lz > 4u) << 2);
+    const float *block[8];
+    uint32_t mask[8];
+    float constant[8];
+    for (uint32_t c = 0; c < 8; ++c) {
+        block[c] = NULL;
+        mask[c] = 0u;
+        if ((c & ~cross) != 0u) /* not reached by the footprint */
+            continue;
+        const int32_t bi = (i0 & ~7) + 8 * (int32_t)(c & 1u);
+        const int32_t bj = (j0 & ~7) + 8 * (int32_t)((c >> 1) & 1u);
+        const int32_t bk = (k0 & ~7) + 8 * (int32_t)(c >> 2);
+        const haze_leaf *b = haze_accessor_leaf(acc, bi, bj, bk);
+        if (b != NULL) {
+            block[c] = b->values;
+            mask[c] = 511u;
+        } else {
+            constant[c] = haze_accessor_value(acc, bi, bj, bk);
+            block[c] = &constant[c];
+        }
+    }
+    for (uint32_t a = 0; a < 4; ++a)
+        for (uint32_t b = 0; b < 4; ++b)
+            for (uint32_t c = 0; c < 4; ++c) {
+                const uint32_t code = xb[a] | yb[b] | zb[c];
+                v[(a << 4) | (b << 2) | c] = block[code][(xo[a] | yo[b] | zo[c]) & mask[code]];
+            }
+    return bspline_sum(v, 16u, 4u, wx, wy, wz);
+}
+
+static float sample_filtered(haze_accessor *acc, haze_filter filter, float x, float y, float z)
+{
+    switch (filter) {
+    case HAZE_FILTER_NEAREST:
+        return haze_sample_nearest(acc, x, y, z);
+    case HAZE_FILTER_TRICUBIC:
+        return haze_sample_tricubic(acc, x, y, z);
+    case HAZE_FILTER_TRILINEAR:
+    default:
+        return haze_sample_trilinear(acc, x, y, z);
+    }
+}
+
+void haze_sample_gradient(haze_accessor *acc, haze_filter filter, float x, float y, float z,
+                          float g[3])
+{
+    if (isnan(x) || isnan(y) || isnan(z)) {
+        g[0] = g[1] = g[2] = 0.0f;
+        return;
+    }
+    g[0] = 0.5f * (sample_filtered(acc, filter, x + 1.0f, y, z) -
+                   sample_filtered(acc, filter, x - 1.0f, y, z));
+    g[1] = 0.5f * (sample_filtered(acc, filter, x, y + 1.0f, z) -
+                   sample_filtered(acc, filter, x, y - 1.0f, z));
+    g[2] = 0.5f * (sample_filtered(acc, filter, x, y, z + 1.0f) -
+                   sample_filtered(acc, filter, x, y, z - 1.0f));
+}

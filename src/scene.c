@@ -223,7 +223,7 @@ static haze_status parse_placement(const ctx *c, const cJSON *obj, double m[4][4
 
 static haze_status parse_volume(const ctx *c, const cJSON *v, haze_scene *scene)
 {
-    static const char *const keys[] = {"file", "grid", "placement", NULL};
+    static const char *const keys[] = {"file", "grid", "temperature_grid", "placement", NULL};
     haze_status s = known_keys(c, "volume", v, keys);
     if (s != HAZE_OK)
         return s;
@@ -239,6 +239,13 @@ static haze_status parse_volume(const ctx *c, const cJSON *v, haze_scene *scene)
             strlen(grid->valuestring) >= sizeof scene->volume.density_grid)
             return bad(c, "volume.grid", "a grid name", grid);
         strcpy(scene->volume.density_grid, grid->valuestring);
+    }
+    const cJSON *tgrid = cJSON_GetObjectItemCaseSensitive(v, "temperature_grid");
+    if (tgrid != NULL) {
+        if (!cJSON_IsString(tgrid) || tgrid->valuestring[0] == '\0' ||
+            strlen(tgrid->valuestring) >= sizeof scene->volume.temperature_grid)
+            return bad(c, "volume.temperature_grid", "a grid name", tgrid);
+        strcpy(scene->volume.temperature_grid, tgrid->valuestring);
     }
     const cJSON *pl = cJSON_GetObjectItemCaseSensitive(v, "placement");
     if (pl != NULL) {
@@ -281,12 +288,116 @@ static haze_status parse_camera(const ctx *c, const cJSON *cam, haze_scene *scen
     return s;
 }
 
+static haze_status parse_fire(const ctx *c, const cJSON *o, haze_fire *f)
+{
+    static const char *const keys[] = {"intensity", "temperature_scale", "temperature_offset",
+                                       "reference_kelvin", NULL};
+    const char *path = "material.fire";
+    if (!cJSON_IsObject(o))
+        return bad(c, path, "an object", o);
+    haze_status s = known_keys(c, path, o, keys);
+    if (s == HAZE_OK)
+        s = get_number(c, o, path, "intensity", 0.0, false, HUGE_VAL, true,
+                       "a non-negative emission scale", &f->intensity);
+    if (s == HAZE_OK)
+        s = get_number(c, o, path, "temperature_scale", 0.0, true, HUGE_VAL, true,
+                       "a positive number of kelvin per grid unit", &f->temperature_scale);
+    if (s == HAZE_OK)
+        s = get_number(c, o, path, "temperature_offset", -HUGE_VAL, true, HUGE_VAL, true,
+                       "a number of kelvin", &f->temperature_offset);
+    if (s == HAZE_OK)
+        s = get_number(c, o, path, "reference_kelvin", 0.0, true, HUGE_VAL, true,
+                       "a positive temperature in kelvin", &f->reference_kelvin);
+    return s;
+}
+
+static haze_status parse_shading(const ctx *c, const cJSON *o, haze_shading *sh)
+{
+    static const char *const keys[] = {"ambient", "diffuse", "specular", "shininess", NULL};
+    const char *path = "material.shading";
+    if (cJSON_IsBool(o)) {
+        sh->enabled = cJSON_IsTrue(o);
+        return HAZE_OK;
+    }
+    if (!cJSON_IsObject(o))
+        return bad(c, path, "true, false or an object", o);
+    haze_status s = known_keys(c, path, o, keys);
+    double v[4] = {sh->ambient, sh->diffuse, sh->specular, sh->shininess};
+    for (int i = 0; i < 3 && s == HAZE_OK; ++i)
+        s = get_number(c, o, path, keys[i], 0.0, false, HUGE_VAL, true, "a non-negative number",
+                       &v[i]);
+    if (s == HAZE_OK)
+        s = get_number(c, o, path, "shininess", 0.0, true, 10000.0, false,
+                       "a positive exponent up to 10000", &v[3]);
+    sh->enabled = 1;
+    sh->ambient = (float)v[0];
+    sh->diffuse = (float)v[1];
+    sh->specular = (float)v[2];
+    sh->shininess = (float)v[3];
+    return s;
+}
+
+/* [{"value": v, "color": [r, g, b], "opacity": a}, ...] */
+static haze_status parse_transfer(const ctx *c, const cJSON *arr, haze_transfer *tf)
+{
+    static const char *const keys[] = {"value", "color", "opacity", NULL};
+    const char *path = "material.transfer_function";
+    if (!cJSON_IsArray(arr) || cJSON_GetArraySize(arr) < 1 ||
+        cJSON_GetArraySize(arr) > HAZE_TRANSFER_MAX_POINTS)
+        return bad(c, path, "an array of 1 to 64 control points", arr);
+    haze_transfer_point pts[HAZE_TRANSFER_MAX_POINTS];
+    const int n = cJSON_GetArraySize(arr);
+    for (int i = 0; i < n; ++i) {
+        char p[64];
+        snprintf(p, sizeof p, "%s[%d]", path, i);
+        const cJSON *o = cJSON_GetArrayItem(arr, i);
+        if (!cJSON_IsObject(o))
+            return bad(c, p, "an object with value, color and opacity", o);
+        haze_status s = known_keys(c, p, o, keys);
+        for (int k = 0; k < 3 && s == HAZE_OK; ++k) {
+            if (!cJSON_HasObjectItem(o, keys[k])) {
+                char pk[80];
+                snprintf(pk, sizeof pk, "%s.%s", p, keys[k]);
+                return bad(c, pk, "a value (required)", NULL);
+            }
+        }
+        double value = 0.0, col[3] = {0, 0, 0}, op = 0.0;
+        if (s == HAZE_OK)
+            s = get_number(c, o, p, "value", -HUGE_VAL, true, HUGE_VAL, true, "a finite number",
+                           &value);
+        if (s == HAZE_OK)
+            s = get_vec3(c, o, p, "color", 0.0, "an array of 3 non-negative numbers", col);
+        if (s == HAZE_OK)
+            s = get_number(c, o, p, "opacity", 0.0, false, 1.0, false, "an opacity in [0, 1]",
+                           &op);
+        if (s != HAZE_OK)
+            return s;
+        if (i > 0 && !(value > pts[i - 1].value)) {
+            char pk[80];
+            snprintf(pk, sizeof pk, "%s.value", p);
+            return bad(c, pk, "a value above the previous point's",
+                       cJSON_GetObjectItemCaseSensitive(o, "value"));
+        }
+        pts[i].value = value;
+        pts[i].r = (float)col[0];
+        pts[i].g = (float)col[1];
+        pts[i].b = (float)col[2];
+        pts[i].opacity = (float)op;
+    }
+    haze_error e;
+    if (haze_transfer_init(tf, pts, n, &e) != HAZE_OK)
+        return haze_fail(c->err, HAZE_ERR_PARSE, "%s: %s: %s", c->file, path, e.message);
+    return HAZE_OK;
+}
+
 static haze_status parse_material(const ctx *c, const cJSON *m, haze_scene *scene)
 {
-    static const char *const keys[] = {"model",    "sigma",  "sigma_per_voxel", "absorption",
-                                       "emission", "albedo", "phase_g",         NULL};
+    static const char *const keys[] = {
+        "model",   "sigma",   "sigma_per_voxel", "absorption",          "emission",
+        "albedo",  "phase_g", "fire",            "transfer_function",   "shading",
+        "opacity_step_voxels", NULL};
     static const char *const models[] = {"absorption", "emission_absorption", "single_scatter",
-                                         NULL};
+                                         "transfer_function", NULL};
     haze_material *mat = &scene->material;
     haze_status s = known_keys(c, "material", m, keys);
     int model = (int)mat->model;
@@ -334,17 +445,38 @@ static haze_status parse_material(const ctx *c, const cJSON *m, haze_scene *scen
         mat->emission[k] = (float)e[k];
         mat->albedo[k] = (float)al[k];
     }
+    if (s == HAZE_OK)
+        s = get_number(c, m, "material", "opacity_step_voxels", 0.0, true, HUGE_VAL, true,
+                       "a positive number of voxels", &mat->opacity_step_voxels);
+    const cJSON *obj = cJSON_GetObjectItemCaseSensitive(m, "fire");
+    if (s == HAZE_OK && obj != NULL)
+        s = parse_fire(c, obj, &mat->fire);
+    obj = cJSON_GetObjectItemCaseSensitive(m, "shading");
+    if (s == HAZE_OK && obj != NULL)
+        s = parse_shading(c, obj, &mat->shading);
+    obj = cJSON_GetObjectItemCaseSensitive(m, "transfer_function");
+    if (s == HAZE_OK && obj != NULL) {
+        s = parse_transfer(c, obj, &scene->transfer);
+        scene->has_transfer = s == HAZE_OK;
+    }
+    if (s == HAZE_OK && mat->model == HAZE_MODEL_TRANSFER_FUNCTION && !scene->has_transfer)
+        return bad(c, "material.transfer_function",
+                   "a list of control points (the transfer_function model needs one)", NULL);
     return s;
 }
 
 static haze_status parse_render(const ctx *c, const cJSON *r, haze_scene *scene)
 {
     static const char *const keys[] = {
-        "resolution", "spp",   "step_voxels", "estimator", "traversal",          "filter",
-        "seed",       "t_min", "z_alpha",     "half",      "shadow_step_voxels", NULL};
-    static const char *const estimators[] = {"march", NULL};
+        "resolution", "spp",     "step_voxels",        "estimator",          "traversal",
+        "filter",     "seed",    "t_min",              "z_alpha",            "half",
+        "shadow_step_voxels",    "shadows",            "light_cache_factor", "compositing",
+        "reference_subdivisions", NULL};
+    static const char *const estimators[] = {"march", "exact", "ratio", "reference", NULL};
     static const char *const traversals[] = {"sparse", "dense", NULL};
-    static const char *const filters[] = {"nearest", "trilinear", NULL};
+    static const char *const filters[] = {"nearest", "trilinear", "tricubic", NULL};
+    static const char *const shadows[] = {"marched", "cached", NULL};
+    static const char *const compositing[] = {"front_to_back", "back_to_front", NULL};
     haze_render_options *o = &scene->render;
     haze_status s = known_keys(c, "render", r, keys);
     const cJSON *res = cJSON_GetObjectItemCaseSensitive(r, "resolution");
@@ -381,9 +513,27 @@ static haze_status parse_render(const ctx *c, const cJSON *r, haze_scene *scene)
     if (s == HAZE_OK)
         s = get_number(c, r, "render", "z_alpha", 0.0, true, 1.0, false, "an alpha in (0, 1]",
                        &o->integrate.z_alpha);
-    int est = 0, trav = (int)o->integrate.traversal, filt = (int)o->integrate.filter;
+    int est = (int)o->integrate.estimator, trav = (int)o->integrate.traversal,
+        filt = (int)o->integrate.filter, shad = (int)o->shadows,
+        comp = (int)o->integrate.compositing;
+    double factor = o->light_cache_factor, subdiv = o->integrate.reference_subdivisions;
     if (s == HAZE_OK)
         s = get_choice(c, r, "render", "estimator", estimators, &est);
+    if (s == HAZE_OK)
+        s = get_choice(c, r, "render", "shadows", shadows, &shad);
+    if (s == HAZE_OK)
+        s = get_choice(c, r, "render", "compositing", compositing, &comp);
+    if (s == HAZE_OK)
+        s = get_int(c, r, "render", "light_cache_factor", 1, 64, "a whole number from 1 to 64",
+                    &factor);
+    if (s == HAZE_OK)
+        s = get_int(c, r, "render", "reference_subdivisions", 1, 256,
+                    "a whole number from 1 to 256", &subdiv);
+    o->integrate.estimator = (haze_estimator)est;
+    o->shadows = (haze_shadows)shad;
+    o->integrate.compositing = (haze_compositing)comp;
+    o->light_cache_factor = (int)factor;
+    o->integrate.reference_subdivisions = (int)subdiv;
     if (s == HAZE_OK)
         s = get_choice(c, r, "render", "traversal", traversals, &trav);
     if (s == HAZE_OK)
@@ -589,6 +739,19 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
     if (scene->material.model == HAZE_MODEL_SINGLE_SCATTER && scene->light_count == 0)
         s = haze_fail(err, HAZE_ERR_PARSE,
                       "%s: material.model: single_scatter needs at least one entry in lights",
+                      path);
+    else if (scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION && !scene->has_transfer)
+        s = haze_fail(err, HAZE_ERR_PARSE,
+                      "%s: material.transfer_function: missing (the transfer_function model "
+                      "needs control points)",
+                      path);
+    else if (scene->volume.temperature_grid[0] != '\0' &&
+             (!(scene->material.fire.intensity > 0.0) ||
+              scene->material.model == HAZE_MODEL_ABSORPTION ||
+              scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION))
+        s = haze_fail(err, HAZE_ERR_PARSE,
+                      "%s: volume.temperature_grid: unused (it needs material.fire.intensity > 0 "
+                      "and an emitting model: emission_absorption or single_scatter)",
                       path);
 done:
     cJSON_Delete(root);

@@ -11,6 +11,8 @@ endfunction()
 
 haze_c_test(tree)
 haze_c_test(sampler)
+haze_c_test(blackbody)
+haze_c_test(shading)
 foreach(concept camera image hdda integrator render scene)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${concept}.c)
     haze_c_test(${concept})
@@ -32,3 +34,13 @@ target_link_libraries(test_cli PRIVATE haze_bridge cjson)
 set_target_properties(test_cli PROPERTIES LINKER_LANGUAGE CXX)
 add_dependencies(test_cli haze volumes)
 set_tests_properties(cli PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+
+# `haze compare` on renders and on hand-written EXRs with known values (a bash script; perl packs
+# the EXR bytes).
+add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $<TARGET_FILE:haze>
+                              ${HAZE_VOLUME_DIR})
+
+# Corpus replays of the fuzz targets; the libFuzzer binaries themselves with -DHAZE_FUZZ=ON.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(fuzz)
+endif()

@@ -1,6 +1,6 @@
-/* Reconstruction: trilinear and nearest against a brute-force evaluation through plain lookups.
- * The fast paths (inside a leaf, across its faces through the neighbour table, tiles) must give
- * the same float as the slow definition. */
+/* Reconstruction: trilinear, nearest and tricubic against a brute-force evaluation through plain
+ * lookups. The fast paths (inside a leaf, across its faces through the neighbour table, tiles)
+ * must give the same float as the slow definition (tricubic: to the rounding of a double sum). */
 #include "support/unit.h"
 
 #include <math.h>
@@ -138,12 +138,186 @@ static void leaf_beside_tiles_and_background(void **state)
     haze_tree_destroy(t);
 }
 
+/* The tricubic definition: the double sum of B-spline weights times the 64 values. */
+static void brute_weights(double t, double w[4])
+{
+    w[0] = (1.0 - t) * (1.0 - t) * (1.0 - t) / 6.0;
+    w[1] = (3.0 * t * t * t - 6.0 * t * t + 4.0) / 6.0;
+    w[2] = (-3.0 * t * t * t + 3.0 * t * t + 3.0 * t + 1.0) / 6.0;
+    w[3] = t * t * t / 6.0;
+}
+
+static double brute_tricubic(const haze_tree *t, float x, float y, float z)
+{
+    const double fx = floor((double)x), fy = floor((double)y), fz = floor((double)z);
+    double wx[4], wy[4], wz[4];
+    brute_weights((double)x - fx, wx);
+    brute_weights((double)y - fy, wy);
+    brute_weights((double)z - fz, wz);
+    double sum = 0.0;
+    for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b)
+            for (int c = 0; c < 4; ++c)
+                sum += wx[a] * wy[b] * wz[c] *
+                       (double)haze_tree_value(t, (int32_t)fx - 1 + a, (int32_t)fy - 1 + b,
+                                               (int32_t)fz - 1 + c);
+    return sum;
+}
+
+static void tricubic_matches_the_definition_everywhere(void **state)
+{
+    (void)state;
+    trees_seed(9);
+    ref_model m;
+    haze_tree *t = random_tree(&m, NULL, 400, 150);
+    haze_accessor acc;
+    haze_accessor_init(&acc, t);
+    long checked = 0;
+    double worst = 0.0;
+    /* Around every item: inside, within two voxels of its faces on both sides (where the 4^3
+     * footprint crosses into neighbours, tiles and background), and anywhere in it. */
+    for (int n = 0; n < m.count; ++n) {
+        const ref_item *it = &m.items[n];
+        const int32_t d = ref_dim_of(it->level) > 128 ? 128 : ref_dim_of(it->level);
+        for (int s = 0; s < 200; ++s) {
+            float p[3];
+            for (int a = 0; a < 3; ++a) {
+                const float f = 2.0f * frand();
+                const float off = s % 3 == 0 ? (float)d - 2.0f + f
+                                             : (s % 3 == 1 ? -2.0f + f : 0.5f * f * (float)d);
+                p[a] = (float)it->origin[a] + off;
+            }
+            const double want = brute_tricubic(t, p[0], p[1], p[2]);
+            const float got = haze_sample_tricubic(&acc, p[0], p[1], p[2]);
+            const double e = fabs((double)got - want);
+            worst = fmax(worst, e / fmax(1.0, fabs(want)));
+            /* Both sums are double; the result is rounded once to float (half an ulp, 2^-24
+             * relative), plus the different summation order. */
+            if (e > 1.2e-7 * fmax(1.0, fabs(want)))
+                fail_msg("tricubic at (%.9g, %.9g, %.9g): %.9g, want %.12g", (double)p[0],
+                         (double)p[1], (double)p[2], (double)got, want);
+            ++checked;
+        }
+    }
+    /* Coherent rays: the marcher's access pattern. */
+    for (int r = 0; r < 100; ++r) {
+        float p[3] = {(float)rnd_range(-350, 350) + frand(), (float)rnd_range(-350, 350) + frand(),
+                      -400.0f};
+        const float dir[3] = {0.017f * (float)(r % 7), -0.023f * (float)(r % 5), 0.5f};
+        for (int s = 0; s < 1600; ++s) {
+            const double want = brute_tricubic(t, p[0], p[1], p[2]);
+            const float got = haze_sample_tricubic(&acc, p[0], p[1], p[2]);
+            if (fabs((double)got - want) > 1.2e-7 * fmax(1.0, fabs(want)))
+                fail_msg("ray sample %d: %.9g, want %.12g", s, (double)got, want);
+            for (int a = 0; a < 3; ++a)
+                p[a] += dir[a];
+            ++checked;
+        }
+    }
+    print_message("tricubic: %ld points, worst relative difference %.3g\n", checked, worst);
+    assert_true(checked > 200000);
+    /* Out of range and NaN give the background (0 here). */
+    assert_true(haze_sample_tricubic(&acc, 3e9f, 0.0f, 0.0f) == t->background);
+    assert_true(haze_sample_tricubic(&acc, 0.0f, -1.5e9f, 0.0f) == t->background);
+    assert_true(haze_sample_tricubic(&acc, 0.0f, 0.0f, NAN) == t->background);
+    assert_true(haze_sample_tricubic(&acc, INFINITY, 0.0f, 0.0f) == t->background);
+    haze_tree_destroy(t);
+    free(m.items);
+}
+
+/* Leaves, tiles and background all holding 0.3: the B-spline's weights sum to 1, so the field
+ * comes back exactly, across every kind of block border. */
+static void tricubic_reproduces_a_constant_exactly(void **state)
+{
+    (void)state;
+    const float c = 0.3f;
+    haze_tree_builder *b = NULL;
+    assert_int_equal(haze_tree_builder_create(c, &b, NULL), HAZE_OK);
+    for (int32_t x = 0; x < 24; x += 8)
+        for (int32_t y = 0; y < 24; y += 8) {
+            uint32_t li;
+            assert_int_equal(haze_tree_builder_add_leaf(b, (int32_t[3]){x, y, 0}, &li, NULL),
+                             HAZE_OK);
+            haze_leaf *leaf = haze_tree_builder_leaf(b, li);
+            for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
+                leaf->values[v] = c;
+        }
+    assert_int_equal(
+        haze_tree_builder_add_tile(b, HAZE_LEVEL_LOWER, (int32_t[3]){0, 0, 8}, c, true, NULL),
+        HAZE_OK);
+    assert_int_equal(
+        haze_tree_builder_add_tile(b, HAZE_LEVEL_UPPER, (int32_t[3]){128, 0, 0}, c, true, NULL),
+        HAZE_OK);
+    haze_tree *t = NULL;
+    assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
+    haze_accessor acc;
+    haze_accessor_init(&acc, t);
+    trees_seed(10);
+    for (int s = 0; s < 200000; ++s) {
+        const float p[3] = {(float)rnd_range(-20, 150) + frand(),
+                            (float)rnd_range(-20, 40) + frand(),
+                            (float)rnd_range(-20, 40) + frand()};
+        const float got = haze_sample_tricubic(&acc, p[0], p[1], p[2]);
+        if (got != c)
+            fail_msg("at (%g, %g, %g): %.9g", (double)p[0], (double)p[1], (double)p[2],
+                     (double)got);
+    }
+    haze_tree_destroy(t);
+}
+
+/* v = 0.5x - 0.25y + 0.125z + 2 (exact in float at every voxel) over 4x4x4 leaves: a cubic
+ * B-spline reproduces linear functions, so the sample is the ramp at p, to float rounding. */
+static void tricubic_reproduces_a_linear_field(void **state)
+{
+    (void)state;
+    haze_tree_builder *b = NULL;
+    assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
+    for (int32_t x = -16; x < 16; x += 8)
+        for (int32_t y = -16; y < 16; y += 8)
+            for (int32_t z = -16; z < 16; z += 8) {
+                uint32_t li;
+                assert_int_equal(haze_tree_builder_add_leaf(b, (int32_t[3]){x, y, z}, &li, NULL),
+                                 HAZE_OK);
+                haze_leaf *leaf = haze_tree_builder_leaf(b, li);
+                for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
+                    leaf->values[v] = 0.5f * (float)(x + (v >> 6)) -
+                                      0.25f * (float)(y + ((v >> 3) & 7)) +
+                                      0.125f * (float)(z + (v & 7)) + 2.0f;
+            }
+    haze_tree *t = NULL;
+    assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
+    haze_accessor acc;
+    haze_accessor_init(&acc, t);
+    trees_seed(12);
+    for (int s = 0; s < 100000; ++s) {
+        /* Footprints stay inside [-16, 16): p in [-15, 13). Every eighth point sits on a leaf
+         * border plane, half of them exactly on a voxel. */
+        float p[3];
+        for (int a = 0; a < 3; ++a)
+            p[a] = -15.0f + 28.0f * frand();
+        if (s % 8 == 0)
+            p[s % 3] = (s % 16 == 0) ? 0.0f : -0.5f;
+        const double want = 0.5 * (double)p[0] - 0.25 * (double)p[1] + 0.125 * (double)p[2] + 2.0;
+        const float got = haze_sample_tricubic(&acc, p[0], p[1], p[2]);
+        if (fabs((double)got - want) > 1.2e-7 * fmax(1.0, fabs(want)))
+            fail_msg("at (%.9g, %.9g, %.9g): %.9g, want %.12g", (double)p[0], (double)p[1],
+                     (double)p[2], (double)got, want);
+    }
+    /* On a voxel the ramp is the stored value itself. */
+    assert_true(haze_sample_tricubic(&acc, 3.0f, -2.0f, 5.0f) ==
+                0.5f * 3.0f + 0.5f + 0.625f + 2.0f);
+    haze_tree_destroy(t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(trilinear_matches_the_definition_everywhere),
         cmocka_unit_test(nearest_reads_the_rounded_voxel),
         cmocka_unit_test(leaf_beside_tiles_and_background),
+        cmocka_unit_test(tricubic_matches_the_definition_everywhere),
+        cmocka_unit_test(tricubic_reproduces_a_constant_exactly),
+        cmocka_unit_test(tricubic_reproduces_a_linear_field),
     };
     return cmocka_run_group_tests_name("sampler", tests, NULL, NULL);
 }

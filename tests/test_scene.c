@@ -192,7 +192,71 @@ static void every_error_names_file_path_and_expectation(void **state)
     expect("step.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"step_voxels\": 0}}",
            "render.step_voxels: expected a positive number of voxels, got 0");
     expect("est.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"estimator\": \"magic\"}}",
-           "render.estimator: expected one of \"march\", got \"magic\"");
+           "render.estimator: expected one of \"march\", \"exact\", \"ratio\", \"reference\", "
+           "got \"magic\"");
+    expect("shadows.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"shadows\": 1}}",
+           "render.shadows: expected one of \"marched\", \"cached\", got 1");
+    expect("comp.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"compositing\": \"x\"}}",
+           "render.compositing: expected one of \"front_to_back\", \"back_to_front\"");
+    expect("lcf.json",
+           "{\"volume\": {\"file\": \"a\"}, \"render\": {\"light_cache_factor\": 0}}",
+           "render.light_cache_factor: expected a whole number from 1 to 64, got 0");
+    expect("subdiv.json",
+           "{\"volume\": {\"file\": \"a\"}, \"render\": {\"reference_subdivisions\": 1.5}}",
+           "render.reference_subdivisions: expected a whole number from 1 to 256, got 1.5");
+    expect("filter.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"filter\": \"sinc\"}}",
+           "render.filter: expected one of \"nearest\", \"trilinear\", \"tricubic\"");
+    expect("tgrid.json", "{\"volume\": {\"file\": \"a\", \"temperature_grid\": 3}}",
+           "volume.temperature_grid: expected a grid name, got 3");
+    expect("tgrid_unused.json",
+           "{\"volume\": {\"file\": \"a\", \"temperature_grid\": \"temperature\"}}",
+           "volume.temperature_grid: unused");
+    expect("fire.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"fire\": {\"intensity\": -1}}}",
+           "material.fire.intensity: expected a non-negative emission scale, got -1");
+    expect("fire_key.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"fire\": {\"kelvin\": 1}}}",
+           "material.fire.kelvin: unknown key");
+    expect("fire_ref.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"fire\": {\"reference_kelvin\": 0}}}",
+           "material.fire.reference_kelvin: expected a positive temperature in kelvin, got 0");
+    expect("shading.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"shading\": \"yes\"}}",
+           "material.shading: expected true, false or an object, got \"yes\"");
+    expect("shin.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"shading\": {\"shininess\": 0}}}",
+           "material.shading.shininess: expected a positive exponent up to 10000, got 0");
+    expect("tf_missing.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"model\": \"transfer_function\"}}",
+           "material.transfer_function: ");
+    expect("tf_empty.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"transfer_function\": []}}",
+           "material.transfer_function: expected an array of 1 to 64 control points");
+    expect("tf_order.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"transfer_function\": ["
+           "{\"value\": 1, \"color\": [1, 1, 1], \"opacity\": 0.5},"
+           "{\"value\": 0.5, \"color\": [1, 1, 1], \"opacity\": 0.5}]}}",
+           "material.transfer_function[1].value: expected a value above the previous point's, got "
+           "0.5");
+    expect("tf_opacity.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"transfer_function\": ["
+           "{\"value\": 1, \"color\": [1, 1, 1], \"opacity\": 1.5}]}}",
+           "material.transfer_function[0].opacity: expected an opacity in [0, 1], got 1.5");
+    expect("tf_color.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"transfer_function\": ["
+           "{\"value\": 1, \"color\": [1, -1, 1], \"opacity\": 1}]}}",
+           "material.transfer_function[0].color[1]: expected an array of 3 non-negative numbers");
+    expect("tf_req.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"transfer_function\": ["
+           "{\"value\": 1, \"color\": [1, 1, 1]}]}}",
+           "material.transfer_function[0].opacity: expected a value (required)");
+    expect("tf_key.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"transfer_function\": ["
+           "{\"value\": 1, \"color\": [1, 1, 1], \"opacity\": 1, \"alpha\": 1}]}}",
+           "material.transfer_function[0].alpha: unknown key");
+    expect("ostep.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"opacity_step_voxels\": 0}}",
+           "material.opacity_step_voxels: expected a positive number of voxels, got 0");
     expect("tmin.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"t_min\": 1}}",
            "render.t_min: expected a transmittance in [0, 1), got 1");
     expect("half.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"half\": 1}}",

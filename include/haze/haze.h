@@ -2,6 +2,7 @@
 #ifndef HAZE_HAZE_H
 #define HAZE_HAZE_H
 
+#include "haze/blackbody.h"
 #include "haze/camera.h"
 #include "haze/hdda.h"
 #include "haze/image.h"
@@ -12,6 +13,7 @@
 #include "haze/sampler.h"
 #include "haze/scene.h"
 #include "haze/status.h"
+#include "haze/transfer.h"
 #include "haze/tree.h"
 
 #endif

@@ -22,16 +22,25 @@ extern "C" {
 /* Z where alpha never reaches the threshold: the largest float (never infinity). */
 #define HAZE_Z_FAR 3.40282347e38f
 
+typedef enum haze_shadows {
+    HAZE_SHADOWS_MARCHED = 0, /* a shadow ray per light per shading point */
+    HAZE_SHADOWS_CACHED,      /* a light_cache.h volume per light, built before the image */
+} haze_shadows;
+
 typedef struct haze_render_options {
     int spp;       /* rays per pixel, >= 1 */
     uint64_t seed; /* jitter seed */
     haze_integrate_options integrate;
     int tile_size; /* pixels per tile side */
+    haze_shadows shadows;
+    int light_cache_factor; /* cached: density voxels per cache voxel (a power of two, >= 1) */
+    int pixel_center;       /* spp > 1: every ray through the pixel center (no antialiasing), so
+                             * only the estimator's own randomness differs between rays */
 } haze_render_options;
 
 #define HAZE_RENDER_OPTIONS_DEFAULT                                                                \
     {                                                                                              \
-        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16                                                   \
+        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 2, 0                       \
     }
 
 /* Called from worker threads after each tile with the number of pixels done so far (atomic).
@@ -39,7 +48,9 @@ typedef struct haze_render_options {
 typedef void (*haze_progress_fn)(void *ctx, int64_t pixels_done, int64_t pixels_total);
 
 /* Renders vol through cam into img (which must be cam's size and have channels R, G, B, A, Z).
- * ex NULL renders serially. counters (may be NULL) receive the totals. */
+ * ex NULL renders serially. counters (may be NULL) receive the totals. With cached shadows and a
+ * single_scatter volume with lights, each shadow-casting light's cache is built first (through
+ * ex) and freed after; vol->light_cache, when the caller set it, is used as given. */
 haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                         const haze_render_options *opts, const haze_executor *ex, haze_image *img,
                         haze_counters *counters, haze_progress_fn progress, void *progress_ctx,

@@ -2,8 +2,10 @@
  *
  * Voxel values sit at integer index coordinates (OpenVDB's convention). Trilinear interpolation at
  * p reads the 8 voxels of the cell floor(p)..floor(p)+1, like OpenVDB's tools::BoxSampler; nearest
- * reads the voxel at round(p), like tools::PointSampler. Positions are in index space. Points
- * outside +-2^30 (and NaN) return the background. Thread-safe with one accessor per thread.
+ * reads the voxel at round(p), like tools::PointSampler; tricubic is the uniform cubic B-spline
+ * over the 4^3 voxels floor(p)-1..floor(p)+2 (smooth, C2, but it blurs: it reproduces linear
+ * fields, not the voxel values themselves). Positions are in index space. Points outside +-2^30
+ * (and NaN) return the background. Thread-safe with one accessor per thread.
  *
  * The common cases are inline: a cell inside the cached leaf, or one that crosses its upper faces
  * (read through the leaf's neighbour table, with no descent). */
@@ -21,6 +23,7 @@ extern "C" {
 typedef enum haze_filter {
     HAZE_FILTER_NEAREST = 0,
     HAZE_FILTER_TRILINEAR,
+    HAZE_FILTER_TRICUBIC,
 } haze_filter;
 
 /* Beyond this, float coordinates no longer resolve voxels and int32 conversion could overflow. */
@@ -134,6 +137,26 @@ static inline float haze_sample_nearest(haze_accessor *acc, float x, float y, fl
     return haze_accessor_value(acc, haze_floor_i32(x + 0.5f), haze_floor_i32(y + 0.5f),
                                haze_floor_i32(z + 0.5f));
 }
+
+/* Tricubic B-spline reconstruction at index-space point (x, y, z): the sum over the 4x4x4 voxels
+ * floor(p)-1 .. floor(p)+2 of the separable uniform cubic B-spline weights times their values,
+ * weights and sum in double, rounded once to float (so a constant field comes back exactly).
+ * Reads the values straight from the leaf when the footprint is inside one, else gathers them from
+ * at most 8 blocks (through the leaf's neighbour table when floor(p)-1 lies in a leaf). Costs
+ * about 7x a trilinear sample on coherent rays (80 ns against 12 on the project machine).
+ * The footprint reaches one voxel below floor(p) and two above, wider than trilinear's: the
+ * HDDA's constant-block test (and the leaves' neighbour bounds) assume trilinear's, so a marcher
+ * sampling tricubic must not skip or integrate spans in closed form on that test. */
+float haze_sample_tricubic(haze_accessor *acc, float x, float y, float z);
+
+/* Index-space gradient of the filter's reconstruction at (x, y, z) by central differences with
+ * h = 1 voxel: g[a] = (f(p + e_a) - f(p - e_a)) / 2, six samples. One voxel is the data's own
+ * scale: a smaller step only resolves trilinear's kinks at cell faces (its derivative jumps
+ * there), a larger one blurs. Map to world with the inverse transpose of the linear part of
+ * index_to_world. Samples out of range read the background; NaN positions give 0. An unknown
+ * filter counts as trilinear. Thread-safe with one accessor per thread. */
+void haze_sample_gradient(haze_accessor *acc, haze_filter filter, float x, float y, float z,
+                          float g[3]);
 
 #ifdef __cplusplus
 }

@@ -14,6 +14,7 @@
 #include "haze/material.h"
 #include "haze/render.h"
 #include "haze/status.h"
+#include "haze/transfer.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -25,6 +26,7 @@ extern "C" {
 typedef struct haze_scene_volume {
     char file[HAZE_SCENE_PATH_SIZE]; /* as written; relative paths are the caller's to resolve */
     char density_grid[128];          /* "" = the loader's default ("density", else first scalar) */
+    char temperature_grid[128];      /* "" = none: fire emission reads this grid (kelvin * scale) */
     double placement[4][4];          /* world transform applied on top of the grid's own */
 } haze_scene_volume;
 
@@ -40,6 +42,8 @@ typedef struct haze_scene {
     haze_light lights[HAZE_SCENE_MAX_LIGHTS];
     int light_count;
     double shadow_step_voxels; /* render.shadow_step_voxels (default 3, vdb_render's) */
+    bool has_transfer;         /* material.transfer_function was given */
+    haze_transfer transfer;
 } haze_scene;
 
 /* Defaults for every field (what a scene that only names its volume gets). */

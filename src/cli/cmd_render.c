@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "haze/blackbody.h"
 #include "haze/camera.h"
 #include "haze/image.h"
 #include "haze/render.h"
@@ -24,15 +25,22 @@ static void usage(FILE *out)
           "  --spp N                rays per pixel (default 1)\n"
           "  --step VOXELS          march step in voxels (default 0.5)\n"
           "  --traversal sparse|dense\n"
-          "  --estimator march      integration method\n"
-          "  --filter trilinear|nearest\n"
+          "  --estimator NAME       march (default), exact, ratio or reference\n"
+          "  --reference-subdivisions N   reference: quadrature pieces per voxel cell (8)\n"
+          "  --filter trilinear|nearest|tricubic\n"
+          "  --shadows marched|cached   shadow rays per sample, or a per-light cache volume\n"
+          "  --light-cache-factor N     cached: density voxels per cache voxel (default 2)\n"
+          "  --shadow-step VOXELS   shadow ray march step (default 3)\n"
+          "  --compositing front_to_back|back_to_front\n"
+          "  --pixel-center         with --spp N: all rays through the pixel center (benchmarks)\n"
           "  --threads N            worker threads (default: all cores)\n"
           "  --seed N               jitter seed (default 0)\n"
           "  --eye X,Y,Z --lookat X,Y,Z --up X,Y,Z   camera placement (default: frame the grid)\n"
           "  --fov DEG              vertical field of view (default 40)\n"
           "  --focal MM --aperture MM   lens instead of --fov (vdb_render's -focal/-aperture)\n"
           "  --ortho WIDTH          orthographic camera, frame width in world units\n"
-          "  --model absorption|emission_absorption|single_scatter (lights come from a scene)\n"
+          "  --model absorption|emission_absorption|single_scatter|transfer_function\n"
+          "                         (lights and transfer functions come from a scene)\n"
           "  --sigma S              extinction per unit density per world unit\n"
           "                         (default 0.05 per voxel length)\n"
           "  --t-min T              early termination transmittance (default 1e-4)\n"
@@ -193,7 +201,10 @@ int haze_cmd_render(int argc, char **argv)
     /* Flags override the scene: each one that is given is applied on top of it below. */
     haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
     bool have_step = false, have_traversal = false, have_filter = false, have_tmin = false;
-    bool have_zalpha = false;
+    bool have_zalpha = false, have_estimator = false, have_subdiv = false, have_shadows = false;
+    bool have_cache_factor = false, have_compositing = false;
+    double shadow_step = 0.0;
+    bool pixel_center = false;
     haze_material mat = HAZE_MATERIAL_DEFAULT;
 
     for (int i = 1; i < argc; ++i) {
@@ -254,16 +265,59 @@ int haze_cmd_render(int argc, char **argv)
             have_traversal = true;
         } else if (strcmp(f, "--estimator") == 0) {
             NEED_VALUE();
-            if (strcmp(v, "march") != 0)
-                BAD_VALUE("march (the only estimator so far)");
+            const int e = haze_estimator_parse(v);
+            if (e < 0)
+                BAD_VALUE("march, exact, ratio or reference");
+            ro.integrate.estimator = (haze_estimator)e;
+            have_estimator = true;
+        } else if (strcmp(f, "--reference-subdivisions") == 0) {
+            NEED_VALUE();
+            long n = 0;
+            if (!parse_int(v, 1, 256, &n))
+                BAD_VALUE("a whole number from 1 to 256");
+            ro.integrate.reference_subdivisions = (int)n;
+            have_subdiv = true;
+        } else if (strcmp(f, "--shadows") == 0) {
+            NEED_VALUE();
+            if (strcmp(v, "marched") == 0)
+                ro.shadows = HAZE_SHADOWS_MARCHED;
+            else if (strcmp(v, "cached") == 0)
+                ro.shadows = HAZE_SHADOWS_CACHED;
+            else
+                BAD_VALUE("marched or cached");
+            have_shadows = true;
+        } else if (strcmp(f, "--light-cache-factor") == 0) {
+            NEED_VALUE();
+            long n = 0;
+            if (!parse_int(v, 1, 64, &n))
+                BAD_VALUE("a whole number from 1 to 64");
+            ro.light_cache_factor = (int)n;
+            have_cache_factor = true;
+        } else if (strcmp(f, "--shadow-step") == 0) {
+            NEED_VALUE();
+            if (!parse_double(v, &shadow_step) || !(shadow_step > 0.0))
+                BAD_VALUE("a positive number of voxels");
+        } else if (strcmp(f, "--pixel-center") == 0) {
+            pixel_center = true;
+        } else if (strcmp(f, "--compositing") == 0) {
+            NEED_VALUE();
+            if (strcmp(v, "front_to_back") == 0)
+                ro.integrate.compositing = HAZE_COMPOSITE_FRONT_TO_BACK;
+            else if (strcmp(v, "back_to_front") == 0)
+                ro.integrate.compositing = HAZE_COMPOSITE_BACK_TO_FRONT;
+            else
+                BAD_VALUE("front_to_back or back_to_front");
+            have_compositing = true;
         } else if (strcmp(f, "--filter") == 0) {
             NEED_VALUE();
             if (strcmp(v, "trilinear") == 0)
                 ro.integrate.filter = HAZE_FILTER_TRILINEAR;
             else if (strcmp(v, "nearest") == 0)
                 ro.integrate.filter = HAZE_FILTER_NEAREST;
+            else if (strcmp(v, "tricubic") == 0)
+                ro.integrate.filter = HAZE_FILTER_TRICUBIC;
             else
-                BAD_VALUE("trilinear or nearest");
+                BAD_VALUE("trilinear, nearest or tricubic");
             have_filter = true;
         } else if (strcmp(f, "--threads") == 0) {
             NEED_VALUE();
@@ -360,7 +414,8 @@ int haze_cmd_render(int argc, char **argv)
         return 2;
     }
     haze_error err = {0};
-    haze_tree *tree = NULL;
+    haze_tree *tree = NULL, *temperature = NULL;
+    haze_blackbody_table *bb = NULL;
     haze_image *img = NULL;
     int code = 1;
     const haze_executor ex = haze_tbb_executor((int)threads);
@@ -418,6 +473,20 @@ int haze_cmd_render(int argc, char **argv)
         rs.integrate.t_min = ro.integrate.t_min;
     if (have_zalpha)
         rs.integrate.z_alpha = ro.integrate.z_alpha;
+    if (have_estimator)
+        rs.integrate.estimator = ro.integrate.estimator;
+    if (have_subdiv)
+        rs.integrate.reference_subdivisions = ro.integrate.reference_subdivisions;
+    if (have_shadows)
+        rs.shadows = ro.shadows;
+    if (have_cache_factor)
+        rs.light_cache_factor = ro.light_cache_factor;
+    if (have_compositing)
+        rs.integrate.compositing = ro.integrate.compositing;
+    if (shadow_step > 0.0)
+        scene.shadow_step_voxels = shadow_step;
+    if (pixel_center)
+        rs.pixel_center = 1;
     ro = rs;
     spp = ro.spp;
     seed = ro.seed;
@@ -437,7 +506,7 @@ int haze_cmd_render(int argc, char **argv)
         haze_fail(&err, HAZE_ERR_INVALID_ARG, "%s: volume.placement: %s", input, msg);
         goto fail;
     }
-    const double load_s = now_s() - t_load;
+    double load_s = now_s() - t_load, extra_load_s = 0.0;
 
     /* Camera: given, or framed around the active box. */
     double lo[3], hi[3];
@@ -464,7 +533,40 @@ int haze_cmd_render(int argc, char **argv)
                   "%s: --model single_scatter needs lights: give them in a scene file", input);
         goto fail;
     }
+    if (mat.model == HAZE_MODEL_TRANSFER_FUNCTION && !scene.has_transfer) {
+        haze_fail(&err, HAZE_ERR_INVALID_ARG,
+                  "%s: --model transfer_function needs a transfer function: give it in a scene "
+                  "file",
+                  input);
+        goto fail;
+    }
+    /* Fire: the temperature grid, only when the scene names it and the model emits. */
+    const bool fire = scene.volume.temperature_grid[0] != '\0' && mat.fire.intensity > 0.0 &&
+                      (mat.model == HAZE_MODEL_EMISSION_ABSORPTION ||
+                       mat.model == HAZE_MODEL_SINGLE_SCATTER);
+    if (fire) {
+        const double t_temp = now_s();
+        haze_vdb_load_stats ts = {0};
+        if (haze_vdb_load(volume_path, scene.volume.temperature_grid, &ex, &temperature, &ts,
+                          &err) != HAZE_OK)
+            goto fail;
+        if (haze_tree_place(temperature, (const double(*)[4])scene.volume.placement, &err) !=
+            HAZE_OK)
+            goto fail;
+        bb = malloc(sizeof *bb);
+        if (bb == NULL) {
+            haze_fail(&err, HAZE_ERR_OUT_OF_MEMORY, "out of memory");
+            goto fail;
+        }
+        haze_blackbody_table_init(bb);
+        ls.read_s += ts.read_s;
+        ls.convert_s += ts.convert_s;
+        extra_load_s += now_s() - t_temp;
+    }
     haze_volume vol = {.density = tree,
+                       .temperature = fire ? temperature : NULL,
+                       .blackbody = bb,
+                       .transfer = scene.has_transfer ? &scene.transfer : NULL,
                        .material = mat,
                        .lights = scene.lights,
                        .light_count = scene.light_count,
@@ -484,6 +586,7 @@ int haze_cmd_render(int argc, char **argv)
                     &err) != HAZE_OK)
         goto fail;
     const double render_s = now_s() - t_render;
+    load_s += extra_load_s;
 
     /* Write. */
     const double t_write = now_s();
@@ -507,11 +610,19 @@ int haze_cmd_render(int argc, char **argv)
     attr_string(&attrs[na++], "haze:projection",
                 cam.projection == HAZE_PROJECTION_ORTHOGRAPHIC ? "orthographic" : "perspective");
     char buf[256];
-    snprintf(buf, sizeof buf, "march step_voxels=%g filter=%s traversal=%s t_min=%g",
-             ro.integrate.step_voxels,
-             ro.integrate.filter == HAZE_FILTER_NEAREST ? "nearest" : "trilinear",
+    static const char *const filters[] = {"nearest", "trilinear", "tricubic"};
+    snprintf(buf, sizeof buf,
+             "%s step_voxels=%g filter=%s traversal=%s t_min=%g reference_subdivisions=%d "
+             "compositing=%s shadows=%s light_cache_factor=%d shadow_step_voxels=%g",
+             haze_estimator_name(ro.integrate.estimator), ro.integrate.step_voxels,
+             filters[ro.integrate.filter],
              ro.integrate.traversal == HAZE_TRAVERSAL_DENSE ? "dense" : "sparse",
-             ro.integrate.t_min);
+             ro.integrate.t_min,
+             ro.integrate.reference_subdivisions > 0 ? ro.integrate.reference_subdivisions : 8,
+             ro.integrate.compositing == HAZE_COMPOSITE_BACK_TO_FRONT ? "back_to_front"
+                                                                      : "front_to_back",
+             ro.shadows == HAZE_SHADOWS_CACHED ? "cached" : "marched", ro.light_cache_factor,
+             vol.shadow_step_voxels);
     attr_string(&attrs[na++], "haze:estimator", buf);
     snprintf(buf, sizeof buf, "spp=%ld seed=%llu", spp, seed);
     attr_string(&attrs[na++], "haze:sampling", buf);
@@ -542,11 +653,16 @@ int haze_cmd_render(int argc, char **argv)
         fprintf(
             stderr,
             "{\"rays\":%llu,\"samples\":%llu,\"shadow_samples\":%llu,\"nodes_visited\":%llu,"
-            "\"tile_intervals\":%llu,\"bad_samples\":%llu,\"load_s\":%.6f,\"read_s\":%.6f,"
+            "\"tile_intervals\":%llu,\"bad_samples\":%llu,\"temperature_lookups\":%llu,"
+            "\"light_cache_lookups\":%llu,\"tentative_collisions\":%llu,\"estimator\":\"%s\","
+            "\"load_s\":%.6f,\"read_s\":%.6f,"
             "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld}\n",
             (unsigned long long)counters.rays, (unsigned long long)counters.samples,
             (unsigned long long)counters.shadow_samples, (unsigned long long)counters.nodes_visited,
             (unsigned long long)counters.tile_intervals, (unsigned long long)counters.bad_samples,
+            (unsigned long long)counters.temperature_lookups,
+            (unsigned long long)counters.light_cache_lookups,
+            (unsigned long long)counters.tentative, haze_estimator_name(ro.integrate.estimator),
             load_s, ls.read_s, ls.convert_s, render_s, write_s, (long long)ru.ru_maxrss * 1024);
     }
     code = 0;
@@ -555,5 +671,7 @@ fail:
         fprintf(stderr, "haze: %s\n", err.message);
     haze_image_destroy(img);
     haze_tree_destroy(tree);
+    haze_tree_destroy(temperature);
+    free(bb);
     return code;
 }

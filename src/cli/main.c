@@ -3,11 +3,14 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cmd_compare.h"
 
 static void usage(FILE *out)
 {
     fputs("usage: haze render FILE.vdb -o OUT.exr [options]   (haze render --help)\n"
           "       haze info FILE.vdb [--grid NAME] [--json]\n"
+          "       haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
+          "[--scale S]\n"
           "       haze --help\n",
           out);
 }
@@ -27,6 +30,8 @@ int main(int argc, char **argv)
         return haze_cmd_info(argc - 1, argv + 1);
     if (strcmp(cmd, "render") == 0)
         return haze_cmd_render(argc - 1, argv + 1);
+    if (strcmp(cmd, "compare") == 0)
+        return haze_cmd_compare(argc - 1, argv + 1);
     fprintf(stderr, "haze: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;

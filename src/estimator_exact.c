@@ -1,0 +1,239 @@
+/* The exact and reference estimators: per voxel cell, the optical depth of the trilinear field
+ * by Simpson's rule (exact for the cubic it is along a ray), closed-form emission, and 3-point
+ * Gauss-Legendre for in-scattering and fire with the exact in-cell transmittance. See
+ * integrator.h. */
+#include <math.h>
+#include <string.h>
+
+#include "integrator_impl.h"
+
+/* Gauss-Legendre, 3 points on [-1, 1]. */
+static const double gl_x[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
+static const double gl_w[3] = {0.5555555555555556, 0.8888888888888888, 0.5555555555555556};
+
+/* Largest optical depth a quadrature piece may hold: e^-tau is smooth enough across it for
+ * Gauss-Legendre. */
+#define PIECE_TAU 0.5
+#define MAX_PIECES 4096
+
+/* The in-scattered (per unit extinction) and fire (per unit length) sources at t. */
+static void varying_sources(haze_rs *m, double t, double d, double qs[3], double jf[3])
+{
+    haze_props p;
+    haze_rs_props(m, t, d, &p);
+    for (int c = 0; c < 3; ++c) {
+        /* haze_rs_props adds the constant emission into q and j0; take it back out, it is
+         * integrated in closed form. */
+        qs[c] = p.q[c] - (m->emits && d > 0.0 && m->k_sigma[c] > 0.0 ? m->emit_over_absorb[c]
+                                                                     : 0.0);
+        jf[c] = p.j0[c] - (m->emits && d > 0.0 && !(m->k_sigma[c] > 0.0) ? m->emit_sigma[c] * d
+                                                                         : 0.0);
+    }
+}
+
+/* ---- Constant density (tiles) -------------------------------------------------------------- */
+
+static void exact_constant(haze_rs *m, double d, double ta, double tb, int sub)
+{
+    m->c->tile_intervals++;
+    if (!m->varying && !m->fire) {
+        haze_props p;
+        haze_rs_props(m, 0.5 * (ta + tb), d, &p);
+        haze_rs_composite(m, &p, ta, tb);
+        return;
+    }
+    /* In-scattering varies along the tile: pieces of at most a voxel (and PIECE_TAU). */
+    const double len = tb - ta;
+    double n = ceil(len * m->voxels_per_t);
+    const double nt = ceil(m->k_max * d * len / PIECE_TAU);
+    if (nt > n)
+        n = nt;
+    n *= (double)sub;
+    if (n < 1.0)
+        n = 1.0;
+    if (n > MAX_PIECES)
+        n = MAX_PIECES;
+    const int pieces = (int)n;
+    for (int i = 0; i < pieces && !m->done; ++i) {
+        const double pa = ta + len * i / pieces, pb = i + 1 == pieces ? tb : ta + len * (i + 1) / pieces;
+        const double half = 0.5 * (pb - pa), mid = 0.5 * (pa + pb);
+        double add[3] = {0.0, 0.0, 0.0};
+        for (int g = 0; g < 3; ++g) {
+            const double s = mid + half * gl_x[g];
+            double qs[3], jf[3];
+            varying_sources(m, s, d, qs, jf);
+            for (int c = 0; c < 3; ++c) {
+                const double k = m->k_sigma[c] * d;
+                const double Tn = m->T[c] * exp(-k * (s - pa));
+                add[c] += gl_w[g] * half * Tn * (k * qs[c] + jf[c]);
+            }
+        }
+        haze_rs_add(m, add);
+        /* The constant part (emission) and the attenuation, exactly. */
+        haze_props p;
+        memset(&p, 0, sizeof p);
+        for (int c = 0; c < 3; ++c) {
+            p.k[c] = m->k_sigma[c] * d;
+            if (m->emits && d > 0.0) {
+                if (m->k_sigma[c] > 0.0)
+                    p.q[c] = m->emit_over_absorb[c];
+                else
+                    p.j0[c] = m->emit_sigma[c] * d;
+            }
+        }
+        haze_rs_composite(m, &p, pa, pb);
+    }
+}
+
+/* ---- Voxel cells -------------------------------------------------------------------------- */
+
+typedef struct cell {
+    float c[8];
+    double base[3]; /* the ray origin relative to the cell corner */
+    const double *dir;
+} cell;
+
+static double cell_value(const cell *k, double t)
+{
+    return haze_trilerp_d(k->c, k->base[0] + t * k->dir[0], k->base[1] + t * k->dir[1],
+                          k->base[2] + t * k->dir[2]);
+}
+
+/* The integral of the cell's field over [a, b]: Simpson, exact for the cubic. */
+static double cell_integral(const cell *k, double a, double b, double fa, double fb)
+{
+    return (b - a) / 6.0 * (fa + 4.0 * cell_value(k, 0.5 * (a + b)) + fb);
+}
+
+/* A classification (transfer function) cell: the properties are not polynomial in the density,
+ * so the segment is cut into 4 * sub pieces composited at their midpoints. */
+static void classify_cell(haze_rs *m, const cell *k, double ta, double tb, int sub)
+{
+    const int pieces = 4 * sub;
+    for (int i = 0; i < pieces && !m->done; ++i) {
+        const double pa = ta + (tb - ta) * i / pieces,
+                     pb = i + 1 == pieces ? tb : ta + (tb - ta) * (i + 1) / pieces;
+        const double mid = 0.5 * (pa + pb), d = cell_value(k, mid);
+        haze_props p;
+        haze_rs_props(m, mid, d > 0.0 ? d : 0.0, &p);
+        haze_rs_composite(m, &p, pa, pb);
+    }
+}
+
+static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, int sub)
+{
+    cell k;
+    haze_sample_cell(&m->acc, ijk[0], ijk[1], ijk[2], k.c);
+    m->c->samples++;
+    bool bad = false, any = false;
+    for (int n = 0; n < 8; ++n) {
+        if (!(k.c[n] >= 0.0f && k.c[n] <= 3.4e38f)) {
+            k.c[n] = 0.0f;
+            bad = true;
+        }
+        any = any || k.c[n] > 0.0f;
+    }
+    if (bad)
+        m->c->bad_samples++;
+    if (!any && !m->fire)
+        return;
+    for (int a = 0; a < 3; ++a)
+        k.base[a] = m->ray.origin[a] - (double)ijk[a];
+    k.dir = m->ray.dir;
+    if (m->classify) {
+        classify_cell(m, &k, ta, tb, sub);
+        return;
+    }
+    const double fa = cell_value(&k, ta), fb = cell_value(&k, tb);
+    const double D = any ? cell_integral(&k, ta, tb, fa, fb) : 0.0;
+    double dtau[3], add[3] = {0.0, 0.0, 0.0};
+    for (int c = 0; c < 3; ++c)
+        dtau[c] = m->k_sigma[c] * D;
+    if (m->emits && D > 0.0)
+        for (int c = 0; c < 3; ++c)
+            add[c] += m->k_sigma[c] > 0.0 ? m->T[c] * m->emit_over_absorb[c] * -expm1(-dtau[c])
+                                          : m->T[c] * m->emit_sigma[c] * D;
+    if ((m->scatters && D > 0.0) || m->fire) {
+        double n = ceil(m->k_max * D / PIECE_TAU);
+        n = n < 1.0 ? 1.0 : (n > 64.0 ? 64.0 : n);
+        const int pieces = (int)n * sub;
+        for (int i = 0; i < pieces; ++i) {
+            const double pa = ta + (tb - ta) * i / pieces,
+                         pb = i + 1 == pieces ? tb : ta + (tb - ta) * (i + 1) / pieces;
+            const double half = 0.5 * (pb - pa), mid = 0.5 * (pa + pb);
+            for (int g = 0; g < 3; ++g) {
+                const double s = mid + half * gl_x[g], fs = cell_value(&k, s);
+                const double Ds = any ? cell_integral(&k, ta, s, fa, fs) : 0.0;
+                double qs[3], jf[3];
+                varying_sources(m, s, fs > 0.0 ? fs : 0.0, qs, jf);
+                for (int c = 0; c < 3; ++c) {
+                    const double Tn = m->T[c] * exp(-m->k_sigma[c] * Ds);
+                    add[c] += gl_w[g] * half * Tn * (m->k_sigma[c] * fs * qs[c] + jf[c]);
+                }
+            }
+        }
+    }
+    haze_rs_add(m, add);
+    haze_rs_attenuate(m, dtau, ta, tb);
+}
+
+/* Walks the voxel cells the ray crosses over [ta, tb] (3D DDA on the integer lattice, the cell
+ * kept as integer state; crossing times recomputed from it, never accumulated). */
+static void exact_cells(haze_rs *m, double ta, double tb, int sub)
+{
+    const double *o = m->ray.origin, *d = m->ray.dir;
+    int32_t ijk[3];
+    int step[3];
+    double t_next[3];
+    for (int a = 0; a < 3; ++a) {
+        const double p = o[a] + ta * d[a];
+        double f = floor(p);
+        if (d[a] < 0.0 && f == p)
+            f -= 1.0; /* on a plane, moving down: the cell below */
+        if (!(fabs(f) < 1073741000.0))
+            return; /* beyond what float voxel coordinates resolve: the field is 0 there */
+        ijk[a] = (int32_t)f;
+        step[a] = d[a] > 0.0 ? 1 : (d[a] < 0.0 ? -1 : 0);
+        t_next[a] = step[a] == 0 ? HUGE_VAL : ((double)ijk[a] + (step[a] > 0) - o[a]) / d[a];
+    }
+    const double bound = 3.0 * ((tb - ta) * m->voxels_per_t + 4.0);
+    double t = ta;
+    for (double n = 0.0; t < tb && !m->done && n < bound; n += 1.0) {
+        int axis = 0;
+        if (t_next[1] < t_next[axis])
+            axis = 1;
+        if (t_next[2] < t_next[axis])
+            axis = 2;
+        const double te = t_next[axis] < tb ? t_next[axis] : tb;
+        if (te > t) {
+            exact_cell(m, ijk, t, te, sub);
+            t = te;
+        }
+        if (t_next[axis] >= tb)
+            break;
+        ijk[axis] += step[axis];
+        t_next[axis] = ((double)ijk[axis] + (step[axis] > 0) - o[axis]) / d[axis];
+    }
+}
+
+void haze_exact_span(haze_rs *m, double ta, double tb)
+{
+    exact_cells(m, ta, tb, 1);
+}
+
+void haze_estimate_exact(haze_rs *m, haze_span_stream *s, int sub)
+{
+    if (s == NULL) {
+        exact_cells(m, m->t_in, m->t_out, sub); /* dense traversal: every cell */
+        return;
+    }
+    haze_span sp;
+    while (!m->done && haze_span_next(s, &sp)) {
+        if (sp.kind == HAZE_SPAN_EMPTY)
+            continue;
+        if (sp.kind == HAZE_SPAN_TILE)
+            exact_constant(m, haze_clean(sp.value), sp.t0, sp.t1, sub);
+        else
+            exact_cells(m, sp.t0, sp.t1, sub);
+    }
+}

@@ -1,0 +1,132 @@
+/* The integrator's private state, shared by the estimators (integrator.c: set-up, optical
+ * properties, compositing, spans, lights and `march`; estimator_exact.c: `exact` and `reference`;
+ * estimator_ratio.c: `ratio`). Not installed: nothing outside src/ sees it. */
+#ifndef HAZE_INTEGRATOR_IMPL_H
+#define HAZE_INTEGRATOR_IMPL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "haze/hdda.h"
+#include "haze/integrator.h"
+
+/* What the medium does over a short stretch where it is taken as constant: extinction k per world
+ * unit, a source q per unit extinction (emission over absorption, albedo times in-scattered light,
+ * a transfer function's shaded color) and a source j0 per world unit that needs no extinction
+ * (fire's emission from temperature, emission in a channel that does not absorb). Over a length
+ * len from transmittance T the stretch adds T (q (1 - e^{-k len}) + j0 (1 - e^{-k len}) / k). */
+typedef struct haze_props {
+    double k[3];
+    double q[3];
+    double j0[3];
+} haze_props;
+
+/* Spans of the volume along the ray: the density tree's, merged with the temperature tree's when
+ * the scene has one (emission is where either has data). */
+typedef struct haze_span_stream {
+    haze_hdda it[2];
+    int n;
+    haze_span cur[2];
+    bool live[2]; /* cur[i] is a span not yet used up */
+    double t, t_end;
+} haze_span_stream;
+
+typedef struct haze_rs {
+    const haze_volume *vol;
+    const haze_integrate_options *opts;
+    haze_accessor acc;        /* density */
+    haze_accessor temp_acc;   /* temperature */
+    haze_iray ray;            /* density index space, t in world units */
+    haze_iray temp_ray;       /* temperature index space */
+    haze_ray ray_ws;          /* the world ray */
+    double t_in, t_out;       /* clipped range (union of the volume's trees) */
+    double dt, u;             /* march step (world units) and lattice jitter */
+    double voxels_per_t;      /* voxels crossed per world unit along the ray */
+    double k_sigma[3];        /* sigma * absorption[c]: extinction per unit density */
+    double k_max;             /* max over channels of k_sigma */
+    double emit_over_absorb[3];
+    double emit_sigma[3];     /* sigma * E where A == 0 */
+    bool emits;               /* emission proportional to density */
+    bool scatters;            /* single_scatter with lights */
+    bool fire;                /* emission from the temperature grid */
+    bool classify;            /* transfer function model */
+    bool shade;               /* classify with Blinn-Phong shading */
+    bool varying;             /* properties vary inside a constant-density tile (scatter) */
+    double tau[3];            /* optical depth so far */
+    double T[3];              /* exp(-tau) */
+    double rgb[3];
+    double tau_stop;          /* -ln(t_min) */
+    bool in_range;            /* sample points within +-2^30: skip the sampler's range check */
+    bool done;
+    bool z_found;
+    double t_z;
+    uint64_t rng;             /* ratio: the ray's random stream */
+    haze_counters *c;
+} haze_rs;
+
+/* ---- integrator.c, for the estimators ---------------------------------------------------- */
+
+/* NaN, infinite and negative voxel values count as 0 (material.h). */
+static inline double haze_clean(float v)
+{
+    return v > 0.0f && v <= 3.4e38f ? (double)v : 0.0;
+}
+
+/* Trilinear interpolation in double of 8 corners ordered c[dx*4 + dy*2 + dz] (sampler.h). */
+static inline double haze_trilerp_d(const float c[8], double u, double v, double w)
+{
+    const double d0 = c[0], d1 = c[1], d2 = c[2], d3 = c[3], d4 = c[4], d5 = c[5], d6 = c[6],
+                 d7 = c[7];
+    const double c00 = d0 + (d1 - d0) * w, c01 = d2 + (d3 - d2) * w;
+    const double c10 = d4 + (d5 - d4) * w, c11 = d6 + (d7 - d6) * w;
+    const double c0 = c00 + (c01 - c00) * v, c1 = c10 + (c11 - c10) * v;
+    return c0 + (c1 - c0) * u;
+}
+
+/* Cleaned density at t with the configured filter; counted. */
+double haze_rs_density(haze_rs *m, double t);
+
+/* Optical properties at t for density d (cleaned). Evaluates lights (shadow rays) when the model
+ * scatters, temperature when it has fire, the transfer function and shading when it classifies. */
+void haze_rs_props(haze_rs *m, double t, double d, haze_props *p);
+
+/* Composites constant properties over [ta, tb] and updates Z and early termination. */
+void haze_rs_composite(haze_rs *m, const haze_props *p, double ta, double tb);
+
+/* Adds radiance that the caller integrated itself (already weighted by transmittance). */
+static inline void haze_rs_add(haze_rs *m, const double rgb[3])
+{
+    for (int c = 0; c < 3; ++c)
+        m->rgb[c] += rgb[c];
+}
+
+/* Attenuates by optical depth dtau[c] over [ta, tb] (Z assumes tau grows linearly inside). */
+void haze_rs_attenuate(haze_rs *m, const double dtau[3], double ta, double tb);
+
+bool haze_span_next(haze_span_stream *s, haze_span *out);
+
+/* Shadow transmittance from world point p toward the light along unit dir over [0, dist]. */
+void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3], double dist,
+                    double T[3]);
+
+/* splitmix64 step: a uniform double in [0, 1). */
+static inline double haze_rs_uniform(haze_rs *m)
+{
+    uint64_t x = (m->rng += 0x9e3779b97f4a7c15ull);
+    x ^= x >> 30;
+    x *= 0xbf58476d1ce4e5b9ull;
+    x ^= x >> 27;
+    x *= 0x94d049bb133111ebull;
+    x ^= x >> 31;
+    return (double)(x >> 11) * (1.0 / 9007199254740992.0);
+}
+
+/* ---- the estimators ------------------------------------------------------------------------ */
+
+void haze_estimate_exact(haze_rs *m, haze_span_stream *s, int subdivisions);
+void haze_estimate_ratio(haze_rs *m, haze_span_stream *s);
+
+/* The exact estimator over one DATA span (the ratio estimator's fallback). */
+void haze_exact_span(haze_rs *m, double ta, double tb);
+
+#endif

@@ -1,0 +1,251 @@
+/* Per-light optical depth volumes. See light_cache.h. */
+#include "haze/light_cache.h"
+
+#include <math.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* A fine (density) index box whose points may see density: [lo, hi] per axis, inclusive. */
+typedef struct region {
+    int64_t lo[3], hi[3];
+} region;
+
+typedef struct regions {
+    region *items;
+    size_t count, cap;
+} regions;
+
+static bool push(regions *r, const int32_t origin[3], int64_t size)
+{
+    if (r->count == r->cap) {
+        const size_t cap = r->cap ? r->cap * 2 : 1024;
+        region *grown = realloc(r->items, cap * sizeof *grown);
+        if (grown == NULL)
+            return false;
+        r->items = grown;
+        r->cap = cap;
+    }
+    region *g = &r->items[r->count++];
+    for (int a = 0; a < 3; ++a) {
+        g->lo[a] = (int64_t)origin[a] - 1; /* a cell reaching the block from below */
+        g->hi[a] = (int64_t)origin[a] + size;
+    }
+    return true;
+}
+
+static bool nonzero(float v)
+{
+    return v > 0.0f; /* NaN and negative count as 0 */
+}
+
+static bool collect(const haze_tree *t, regions *r)
+{
+    for (uint32_t i = 0; i < t->leaf_count; ++i)
+        if (nonzero(t->leaves[i].max) && !push(r, t->leaves[i].origin, HAZE_LEAF_DIM))
+            return false;
+    for (uint32_t i = 0; i < t->lower_count; ++i) {
+        const haze_lower *n = &t->lowers[i];
+        for (uint32_t s = 0; s < HAZE_LOWER_SIZE; ++s) {
+            if (haze_mask_on(n->child_mask, s) || !nonzero(n->slots[s].value))
+                continue;
+            const int32_t o[3] = {n->origin[0] + (int32_t)((s >> 8) & 15u) * 8,
+                                  n->origin[1] + (int32_t)((s >> 4) & 15u) * 8,
+                                  n->origin[2] + (int32_t)(s & 15u) * 8};
+            if (!push(r, o, 8))
+                return false;
+        }
+    }
+    for (uint32_t i = 0; i < t->upper_count; ++i) {
+        const haze_upper *n = &t->uppers[i];
+        for (uint32_t s = 0; s < HAZE_UPPER_SIZE; ++s) {
+            if (haze_mask_on(n->child_mask, s) || !nonzero(n->slots[s].value))
+                continue;
+            const int32_t o[3] = {n->origin[0] + (int32_t)((s >> 10) & 31u) * 128,
+                                  n->origin[1] + (int32_t)((s >> 5) & 31u) * 128,
+                                  n->origin[2] + (int32_t)(s & 31u) * 128};
+            if (!push(r, o, 128))
+                return false;
+        }
+    }
+    for (uint32_t i = 0; i < t->root_count; ++i)
+        if (t->roots[i].child == HAZE_NO_CHILD && nonzero(t->roots[i].value) &&
+            !push(r, t->roots[i].origin, 4096))
+            return false;
+    return true;
+}
+
+static int64_t floor_div(int64_t x, int64_t f)
+{
+    return x >= 0 ? x / f : -((-x + f - 1) / f);
+}
+
+/* Cache voxels a region needs at factor f: floor(lo/f) .. floor(hi/f) + 1 (the trilinear
+ * footprint of the coarse lookup). */
+static void coarse_range(const region *g, int64_t f, int64_t lo[3], int64_t hi[3])
+{
+    for (int a = 0; a < 3; ++a) {
+        lo[a] = floor_div(g->lo[a], f);
+        hi[a] = floor_div(g->hi[a], f) + 1;
+    }
+}
+
+static double estimate_voxels(const regions *r, int64_t f)
+{
+    double n = 0.0;
+    for (size_t i = 0; i < r->count; ++i) {
+        int64_t lo[3], hi[3];
+        coarse_range(&r->items[i], f, lo, hi);
+        double v = 1.0;
+        for (int a = 0; a < 3; ++a)
+            v *= (double)(floor_div(hi[a], 8) - floor_div(lo[a], 8) + 1) * 8.0;
+        n += v;
+    }
+    return n;
+}
+
+typedef struct fill_job {
+    const haze_volume *vol;
+    haze_volume shadow;
+    haze_integrate_options so;
+    const haze_light *light;
+    haze_tree_builder *b;
+    double f;
+    atomic_uint_fast64_t samples, nodes, rays;
+} fill_job;
+
+static void fill_leaves(void *ctx, int64_t begin, int64_t end)
+{
+    fill_job *job = ctx;
+    const double(*m)[4] = job->vol->density->index_to_world;
+    haze_counters c;
+    memset(&c, 0, sizeof c);
+    for (int64_t i = begin; i < end; ++i) {
+        haze_leaf *leaf = haze_tree_builder_leaf(job->b, (uint32_t)i);
+        for (uint32_t n = 0; n < HAZE_LEAF_SIZE; ++n) {
+            const double idx[3] = {(leaf->origin[0] + (int32_t)(n >> 6)) * job->f,
+                                   (leaf->origin[1] + (int32_t)((n >> 3) & 7u)) * job->f,
+                                   (leaf->origin[2] + (int32_t)(n & 7u)) * job->f};
+            double p[3];
+            for (int r = 0; r < 3; ++r)
+                p[r] = m[r][0] * idx[0] + m[r][1] * idx[1] + m[r][2] * idx[2] + m[r][3];
+            haze_ray ray;
+            double dist = HUGE_VAL;
+            memcpy(ray.origin, p, sizeof p);
+            if (job->light->type == HAZE_LIGHT_DIRECTIONAL) {
+                for (int a = 0; a < 3; ++a)
+                    ray.dir[a] = -job->light->direction[a];
+            } else {
+                double d2 = 0.0;
+                for (int a = 0; a < 3; ++a) {
+                    ray.dir[a] = job->light->position[a] - p[a];
+                    d2 += ray.dir[a] * ray.dir[a];
+                }
+                dist = sqrt(d2);
+                for (int a = 0; a < 3; ++a)
+                    ray.dir[a] = dist > 0.0 ? ray.dir[a] / dist : (a == 0);
+            }
+            haze_ray_result res;
+            haze_integrate_ray(&job->shadow, &job->so, &ray, 0.0, dist, 0.5, &res, &c);
+            const double tau = res.optical_depth[0];
+            leaf->values[n] = isfinite(tau) && tau < 3.0e38 ? (float)tau : 3.0e38f;
+        }
+        for (int w = 0; w < HAZE_LEAF_SIZE / 64; ++w)
+            leaf->value_mask[w] = ~UINT64_C(0);
+    }
+    atomic_fetch_add(&job->samples, c.samples);
+    atomic_fetch_add(&job->nodes, c.nodes_visited);
+    atomic_fetch_add(&job->rays, c.rays);
+}
+
+haze_status haze_light_cache_build(const haze_volume *vol, int light,
+                                   const haze_integrate_options *opts, int factor,
+                                   uint64_t max_voxels, const haze_executor *ex, haze_tree **out,
+                                   haze_counters *counters, haze_light_cache_info *info,
+                                   haze_error *err)
+{
+    *out = NULL;
+    if (light < 0 || light >= vol->light_count || vol->lights[light].type == HAZE_LIGHT_AMBIENT)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "light cache: light %d casts no shadow",
+                         light);
+    if (factor < 1)
+        factor = 1;
+    regions r = {NULL, 0, 0};
+    if (!collect(vol->density, &r)) {
+        free(r.items);
+        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "light cache: out of memory");
+    }
+    int64_t f = 1;
+    while (f < factor)
+        f *= 2;
+    while (f < 4096 && estimate_voxels(&r, f) > (double)(max_voxels ? max_voxels : 1u << 26))
+        f *= 2;
+
+    haze_tree_builder *b = NULL;
+    haze_status s = haze_tree_builder_create(0.0f, &b, err);
+    uint32_t leaves = 0;
+    for (size_t i = 0; s == HAZE_OK && i < r.count; ++i) {
+        int64_t lo[3], hi[3];
+        coarse_range(&r.items[i], f, lo, hi);
+        for (int64_t x = floor_div(lo[0], 8) * 8; s == HAZE_OK && x <= hi[0]; x += 8)
+            for (int64_t y = floor_div(lo[1], 8) * 8; s == HAZE_OK && y <= hi[1]; y += 8)
+                for (int64_t z = floor_div(lo[2], 8) * 8; s == HAZE_OK && z <= hi[2]; z += 8) {
+                    const int32_t o[3] = {(int32_t)x, (int32_t)y, (int32_t)z};
+                    uint32_t index = 0;
+                    s = haze_tree_builder_add_leaf(b, o, &index, err);
+                    if (s == HAZE_OK && index + 1 > leaves)
+                        leaves = index + 1;
+                }
+    }
+    free(r.items);
+    if (s == HAZE_OK) {
+        double m[4][4];
+        const double(*src)[4] = vol->density->index_to_world;
+        for (int i = 0; i < 4; ++i)
+            for (int j = 0; j < 4; ++j)
+                m[i][j] = j < 3 ? src[i][j] * (double)f : src[i][j];
+        s = haze_tree_builder_set_transform(b, (const double(*)[4])m, err);
+    }
+    if (s != HAZE_OK) {
+        haze_tree_builder_destroy(b);
+        return s;
+    }
+    fill_job job;
+    memset(&job, 0, sizeof job);
+    job.vol = vol;
+    job.light = &vol->lights[light];
+    job.b = b;
+    job.f = (double)f;
+    job.shadow = *vol;
+    job.shadow.material.model = HAZE_MODEL_ABSORPTION;
+    job.shadow.material.absorption[0] = job.shadow.material.absorption[1] =
+        job.shadow.material.absorption[2] = 1.0f; /* tau per unit absorption */
+    job.shadow.temperature = NULL;
+    job.shadow.lights = NULL;
+    job.shadow.light_count = 0;
+    job.shadow.light_cache = NULL;
+    job.so = *opts;
+    job.so.step_voxels = vol->shadow_step_voxels > 0.0 ? vol->shadow_step_voxels : 3.0;
+    job.so.t_min = 1e-9;
+    job.so.compositing = HAZE_COMPOSITE_FRONT_TO_BACK;
+    if (job.so.estimator == HAZE_ESTIMATOR_RATIO || job.so.estimator == HAZE_ESTIMATOR_REFERENCE)
+        job.so.estimator = HAZE_ESTIMATOR_EXACT; /* a cache wants no noise */
+    atomic_init(&job.samples, 0);
+    atomic_init(&job.nodes, 0);
+    atomic_init(&job.rays, 0);
+    haze_executor_run(ex, leaves, 16, fill_leaves, &job);
+    haze_tree_builder_set_meta(b, "light_cache", "float", HAZE_GRID_FOG_VOLUME);
+    s = haze_tree_builder_finish(b, ex, out, err);
+    if (s != HAZE_OK)
+        return s;
+    if (counters) {
+        counters->shadow_samples += atomic_load(&job.samples);
+        counters->nodes_visited += atomic_load(&job.nodes);
+    }
+    if (info) {
+        info->factor = (int)f;
+        info->voxels = (uint64_t)leaves * HAZE_LEAF_SIZE;
+        info->leaves = leaves;
+    }
+    return HAZE_OK;
+}
