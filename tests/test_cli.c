@@ -428,6 +428,104 @@ static void render_scene_files(void **state)
     unlink(bad);
 }
 
+/* Renders args (NULL-terminated, after "render" ... "-o" out) and returns the --stats object. */
+static cJSON *render_stats(const char *input, const char *const *extra)
+{
+    static run_result r;
+    const char *a[32] = {"render", input, "-o", path_of("cli_work.exr"), "--quiet", "--stats",
+                         "--threads", "1"};
+    int n = 8;
+    for (int i = 0; extra[i] && n < 30; ++i)
+        a[n++] = extra[i];
+    a[n] = NULL;
+    run_argv(&r, a);
+    if (r.code != 0)
+        fail_msg("render %s failed: %s", input, r.err);
+    cJSON *st = cJSON_Parse(r.err);
+    assert_non_null(st);
+    return st;
+}
+
+/* What a scene does not use costs nothing: no shadow rays without lights, no temperature lookups
+ * without a temperature grid, and a file's other grids are never read (peak memory). */
+static void unused_work_is_zero(void **state)
+{
+    (void)state;
+    char scene[1100];
+    const char *none[] = {"--res", "48x48", NULL};
+    cJSON *st = render_stats(path_of("cloud.vdb"), none);
+    assert_true(num(st, "shadow_samples") == 0.0);
+    assert_true(num(st, "temperature_lookups") == 0.0);
+    assert_true(num(st, "light_cache_lookups") == 0.0);
+    cJSON_Delete(st);
+    /* fire.vdb with and without its temperature grid. */
+    snprintf(scene, sizeof scene, "%s", path_of("cli_fire.json"));
+    FILE *f = fopen(scene, "w");
+    fputs("{\"volume\": {\"file\": \"fire.vdb\", \"temperature_grid\": \"temperature\"},\n"
+          " \"material\": {\"model\": \"emission_absorption\", \"fire\": {\"intensity\": 1}}}\n",
+          f);
+    fclose(f);
+    st = render_stats(scene, none);
+    assert_true(num(st, "temperature_lookups") > 0.0);
+    assert_true(num(st, "shadow_samples") == 0.0);
+    cJSON_Delete(st);
+    st = render_stats(path_of("fire.vdb"), none);
+    assert_true(num(st, "temperature_lookups") == 0.0);
+    cJSON_Delete(st);
+    /* Lights: shadow rays, or none at all with the cache. */
+    f = fopen(scene, "w");
+    fputs("{\"volume\": {\"file\": \"cloud.vdb\"},\n"
+          " \"material\": {\"model\": \"single_scatter\", \"emission\": [0, 0, 0]},\n"
+          " \"lights\": [{\"type\": \"directional\", \"direction\": [1, -1, 0]}]}\n",
+          f);
+    fclose(f);
+    st = render_stats(scene, none);
+    assert_true(num(st, "shadow_samples") > 0.0);
+    assert_true(num(st, "light_cache_lookups") == 0.0);
+    cJSON_Delete(st);
+    const char *cached[] = {"--res", "48x48", "--shadows", "cached", NULL};
+    st = render_stats(scene, cached);
+    assert_true(num(st, "light_cache_lookups") > 0.0);
+    cJSON_Delete(st);
+    unlink(scene);
+    /* Peak memory: the density grid of a four-grid file against the same grid alone. */
+    const char *dens[] = {"--res", "64x64", "--grid", "density", NULL};
+    st = render_stats(path_of("multi_big.vdb"), dens);
+    const double multi = num(st, "peak_rss_bytes");
+    cJSON_Delete(st);
+    st = render_stats(path_of("density_only.vdb"), dens);
+    const double alone = num(st, "peak_rss_bytes");
+    cJSON_Delete(st);
+    print_message("peak RSS: multi_big %.1f MB, density_only %.1f MB (%+.1f%%)\n", multi / 1e6,
+                  alone / 1e6, (multi / alone - 1.0) * 100.0);
+    assert_true(multi <= 1.10 * alone);
+}
+
+/* Every estimator renders through the CLI and names itself in the EXR header. */
+static void estimators_and_header(void **state)
+{
+    (void)state;
+    const char *names[] = {"march", "exact", "ratio", "reference"};
+    for (int e = 0; e < 4; ++e) {
+        const char *extra[] = {"--res", "32x32", "--estimator", names[e], NULL};
+        cJSON *st = render_stats(path_of("cloud.vdb"), extra);
+        assert_string_equal(cJSON_GetObjectItem(st, "estimator")->valuestring, names[e]);
+        cJSON_Delete(st);
+        haze_attr at;
+        haze_error err = {0};
+        assert_int_equal(haze_exr_read_attr(path_of("cli_work.exr"), "haze:estimator", &at, &err),
+                         HAZE_OK);
+        assert_true(strncmp(at.v.s, names[e], strlen(names[e])) == 0);
+    }
+    static run_result r;
+    const char *bad[] = {"render", path_of("cloud.vdb"), "-o", path_of("cli_work.exr"),
+                         "--estimator", "magic", NULL};
+    run_argv(&r, bad);
+    assert_int_equal(r.code, 2);
+    assert_non_null(strstr(r.err, "march, exact, ratio or reference"));
+    unlink(path_of("cli_work.exr"));
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 3) {
@@ -445,6 +543,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(render_errors),
         cmocka_unit_test(render_scene_files),
         cmocka_unit_test(render_rotated_far_grid),
+        cmocka_unit_test(unused_work_is_zero),
+        cmocka_unit_test(estimators_and_header),
     };
     return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
 }
