@@ -90,18 +90,68 @@ static void coarse_range(const region *g, int64_t f, int64_t lo[3], int64_t hi[3
     }
 }
 
-static double estimate_voxels(const regions *r, int64_t f)
+typedef struct key3 {
+    int64_t v[3];
+} key3;
+
+static int key_cmp(const void *a, const void *b)
 {
-    double n = 0.0;
+    const key3 *x = a, *y = b;
+    for (int i = 0; i < 3; ++i)
+        if (x->v[i] != y->v[i])
+            return x->v[i] < y->v[i] ? -1 : 1;
+    return 0;
+}
+
+/* Distinct cache leaves the regions need at factor f; stops counting past `limit` (returns
+ * limit + 1 then). -1 when out of memory. */
+static int64_t count_leaves(const regions *r, int64_t f, int64_t limit)
+{
+    size_t cap = 4096, n = 0;
+    key3 *keys = malloc(cap * sizeof *keys);
+    if (keys == NULL)
+        return -1;
     for (size_t i = 0; i < r->count; ++i) {
         int64_t lo[3], hi[3];
         coarse_range(&r->items[i], f, lo, hi);
-        double v = 1.0;
-        for (int a = 0; a < 3; ++a)
-            v *= (double)(floor_div(hi[a], 8) - floor_div(lo[a], 8) + 1) * 8.0;
-        n += v;
+        for (int64_t x = floor_div(lo[0], 8); x <= floor_div(hi[0], 8); ++x)
+            for (int64_t y = floor_div(lo[1], 8); y <= floor_div(hi[1], 8); ++y)
+                for (int64_t z = floor_div(lo[2], 8); z <= floor_div(hi[2], 8); ++z) {
+                    if (n == cap) {
+                        /* Compact before growing: most keys repeat across neighbouring leaves. */
+                        qsort(keys, n, sizeof *keys, key_cmp);
+                        size_t u = 0;
+                        for (size_t k = 0; k < n; ++k)
+                            if (u == 0 || key_cmp(&keys[u - 1], &keys[k]) != 0)
+                                keys[u++] = keys[k];
+                        n = u;
+                        if ((int64_t)n > limit) {
+                            free(keys);
+                            return limit + 1;
+                        }
+                        if (n * 2 > cap) {
+                            key3 *grown = realloc(keys, cap * 2 * sizeof *keys);
+                            if (grown == NULL) {
+                                free(keys);
+                                return -1;
+                            }
+                            keys = grown;
+                            cap *= 2;
+                        }
+                    }
+                    keys[n].v[0] = x;
+                    keys[n].v[1] = y;
+                    keys[n].v[2] = z;
+                    ++n;
+                }
     }
-    return n;
+    qsort(keys, n, sizeof *keys, key_cmp);
+    int64_t u = 0;
+    for (size_t k = 0; k < n; ++k)
+        if (k == 0 || key_cmp(&keys[k - 1], &keys[k]) != 0)
+            ++u;
+    free(keys);
+    return u;
 }
 
 typedef struct fill_job {
@@ -166,8 +216,7 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
 {
     *out = NULL;
     if (light < 0 || light >= vol->light_count || vol->lights[light].type == HAZE_LIGHT_AMBIENT)
-        return haze_fail(err, HAZE_ERR_INVALID_ARG, "light cache: light %d casts no shadow",
-                         light);
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "light cache: light %d casts no shadow", light);
     if (factor < 1)
         factor = 1;
     regions r = {NULL, 0, 0};
@@ -178,8 +227,17 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
     int64_t f = 1;
     while (f < factor)
         f *= 2;
-    while (f < 4096 && estimate_voxels(&r, f) > (double)(max_voxels ? max_voxels : 1u << 26))
+    const int64_t limit = (int64_t)((max_voxels ? max_voxels : (uint64_t)1 << 26) / HAZE_LEAF_SIZE);
+    for (;;) {
+        const int64_t n = count_leaves(&r, f, limit);
+        if (n < 0) {
+            free(r.items);
+            return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "light cache: out of memory");
+        }
+        if (n <= limit || f >= 4096)
+            break;
         f *= 2;
+    }
 
     haze_tree_builder *b = NULL;
     haze_status s = haze_tree_builder_create(0.0f, &b, err);

@@ -155,9 +155,14 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         for (int i = 0; i < vol->light_count; ++i) {
             if (vol->lights[i].type == HAZE_LIGHT_AMBIENT)
                 continue;
+            /* The cache costs one shadow ray per voxel: keep it at most about one per primary
+             * ray (the factor grows until it fits), so building it never dominates the image. */
+            uint64_t budget = (uint64_t)cam->width * (uint64_t)cam->height * (uint64_t)opts->spp;
+            if (budget < (1u << 18))
+                budget = 1u << 18;
             const haze_status s =
-                haze_light_cache_build(vol, i, &opts->integrate, opts->light_cache_factor, 0, ex,
-                                       &caches[i], &cache_counters, NULL, err);
+                haze_light_cache_build(vol, i, &opts->integrate, opts->light_cache_factor, budget,
+                                       ex, &caches[i], &cache_counters, NULL, err);
             if (s != HAZE_OK) {
                 for (int j = 0; j < vol->light_count; ++j)
                     haze_tree_destroy(caches[j]);

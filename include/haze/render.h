@@ -50,7 +50,8 @@ typedef void (*haze_progress_fn)(void *ctx, int64_t pixels_done, int64_t pixels_
 /* Renders vol through cam into img (which must be cam's size and have channels R, G, B, A, Z).
  * ex NULL renders serially. counters (may be NULL) receive the totals. With cached shadows and a
  * single_scatter volume with lights, each shadow-casting light's cache is built first (through
- * ex) and freed after; vol->light_cache, when the caller set it, is used as given. */
+ * ex) and freed after, with at most max(2^18, width * height * spp) voxels (its factor doubles
+ * until it fits); vol->light_cache, when the caller set it, is used as given. */
 haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                         const haze_render_options *opts, const haze_executor *ex, haze_image *img,
                         haze_counters *counters, haze_progress_fn progress, void *progress_ctx,
