@@ -84,12 +84,13 @@ static double next_boundary(const haze_hdda *it, int level, int a, int32_t cell,
 
 static void push_frame(haze_hdda *it, int level, const int32_t lo[3], const int32_t hi[3],
                        double t_enter, double t_exit, bool constant, float value,
-                       const haze_lower *lower)
+                       const haze_lower *lower, const haze_upper *upper)
 {
     HAZE_ASSERT(it->depth < HAZE_HDDA_LEVELS);
     haze_hdda_frame *f = &it->frames[it->depth++];
     f->level = level;
     f->lower = lower;
+    f->upper = upper;
     f->t = t_enter;
     f->t_exit = t_exit;
     f->constant = constant;
@@ -134,7 +135,7 @@ bool haze_hdda_clip(const haze_tree *tree, const haze_iray *ray, double t0, doub
 
 /* Walks the child blocks of block `cell` at `level` over [t_start, t_leave]. */
 static void descend(haze_hdda *it, int level, const int32_t cell[3], double t_start, double t_leave,
-                    bool constant, float value, const haze_lower *lower)
+                    bool constant, float value, const haze_lower *lower, const haze_upper *upper)
 {
     const int32_t ratio = 1 << (block_log2[level] - block_log2[level - 1]);
     int32_t lo[3], hi[3];
@@ -142,7 +143,7 @@ static void descend(haze_hdda *it, int level, const int32_t cell[3], double t_st
         lo[a] = cell[a] * ratio;
         hi[a] = lo[a] + ratio - 1;
     }
-    push_frame(it, level - 1, lo, hi, t_start, t_leave, constant, value, lower);
+    push_frame(it, level - 1, lo, hi, t_start, t_leave, constant, value, lower, upper);
 }
 
 bool haze_hdda_init(haze_hdda *it, const haze_tree *tree, const haze_iray *ray, double t0,
@@ -179,7 +180,7 @@ bool haze_hdda_init(haze_hdda *it, const haze_tree *tree, const haze_iray *ray, 
      * children per axis. The bound only exists to guarantee termination. */
     it->max_steps = (cells + 1) * (3 * 32 + 1) * (3 * 16 + 1) + 1024;
     it->t_end = tout;
-    push_frame(it, 2, blo, bhi, tin, tout, false, 0.0f, NULL);
+    push_frame(it, 2, blo, bhi, tin, tout, false, 0.0f, NULL, NULL);
     *t_in = tin;
     *t_out = tout;
     return true;
@@ -208,14 +209,46 @@ static float max_ignoring_nan(float a, float b)
  * cell region, i.e. the seven blocks across its upper faces are constant v at level >= L too.
  * *bound gets the largest value those blocks hold; above level 0 the first differing neighbour
  * ends the check, since such a block is subdivided and its bound is not needed. */
-static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v, float *bound)
+static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
+                          const haze_lower *lower, const haze_upper *upper,
+                          const haze_hdda_frame *constant_frame, const int32_t cell[3],
+                          float *bound)
 {
     const int64_t s = (int64_t)1 << block_log2[level];
     bool uniform = true;
     float hi = v;
     for (int e = 1; e < 8; ++e) {
-        const haze_probe p =
-            probe_at(it, q[0] + s * (e & 1), q[1] + s * ((e >> 1) & 1), q[2] + s * (e >> 2));
+        const int dx = e & 1, dy = (e >> 1) & 1, dz = e >> 2;
+        if (constant_frame != NULL && cell[0] + dx <= constant_frame->hi[0] &&
+            cell[1] + dy <= constant_frame->hi[1] && cell[2] + dz <= constant_frame->hi[2])
+            continue; /* a sibling inside the same constant parent block: also v */
+        const int64_t x = q[0] + s * dx, y = q[1] + s * dy, z = q[2] + s * dz;
+        if (lower != NULL && (x & ~127) == lower->origin[0] && (y & ~127) == lower->origin[1] &&
+            (z & ~127) == lower->origin[2]) {
+            /* A sibling 8^3 block in the same lower node: its slot, without a probe. */
+            const uint32_t n = haze_lower_offset((int32_t)x, (int32_t)y, (int32_t)z);
+            if (haze_mask_on(lower->child_mask, n)) {
+                uniform = false;
+                hi = max_ignoring_nan(hi, it->tree->leaves[lower->slots[n].child].max);
+            } else {
+                const float w = lower->slots[n].value;
+                uniform = uniform && w == v;
+                hi = max_ignoring_nan(hi, w);
+            }
+            continue;
+        }
+        if (upper != NULL && (x & ~4095) == upper->origin[0] && (y & ~4095) == upper->origin[1] &&
+            (z & ~4095) == upper->origin[2]) {
+            /* A sibling 128^3 block in the same upper node (level 1, so the first difference
+             * ends the check: the block is subdivided and needs no bound). */
+            const uint32_t n = haze_upper_offset((int32_t)x, (int32_t)y, (int32_t)z);
+            if (haze_mask_on(upper->child_mask, n) || upper->slots[n].value != v) {
+                uniform = false;
+                break;
+            }
+            continue;
+        }
+        const haze_probe p = probe_at(it, x, y, z);
         if ((int)p.level <= level || p.value != v) {
             uniform = false;
             if (level > 0)
@@ -302,6 +335,21 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                 continue;
             }
             value = l->slots[n].value;
+        } else if (!constant && f->upper != NULL && level == 1) {
+            /* A 128^3 block inside a known upper node: its slot says lower node or tile. */
+            const haze_upper *u = f->upper;
+            const uint32_t n = haze_upper_offset((int32_t)q[0], (int32_t)q[1], (int32_t)q[2]);
+            if (haze_mask_on(u->child_mask, n)) {
+                const haze_lower *lw = &it->tree->lowers[u->slots[n].child];
+                if (lw->bound < INFINITY) {
+                    if (emit(it, HAZE_SPAN_DATA, t_start, t_leave, 0.0f, lw->bound, out))
+                        return true;
+                    continue;
+                }
+                descend(it, level, cell, t_start, t_leave, false, 0.0f, lw, NULL);
+                continue;
+            }
+            value = u->slots[n].value;
         } else if (!constant) {
             const haze_probe p = probe_at(it, q[0], q[1], q[2]);
             if ((int)p.level <= level) {
@@ -317,15 +365,16 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                         return true;
                     continue;
                 }
-                descend(it, level, cell, t_start, t_leave, false, 0.0f,
-                        level == 1 ? p.lower : NULL);
+                descend(it, level, cell, t_start, t_leave, false, 0.0f, level == 1 ? p.lower : NULL,
+                        level == 2 ? p.upper : NULL);
                 continue;
             }
             value = p.value;
         }
         /* A constant block: uniform across its upper faces, or not. */
         float bound;
-        if (uniform_block(it, level, q, value, &bound)) {
+        if (uniform_block(it, level, q, value, level == 0 ? f->lower : NULL,
+                          level == 1 ? f->upper : NULL, constant ? f : NULL, cell, &bound)) {
             const haze_span_kind kind = value == 0.0f ? HAZE_SPAN_EMPTY : HAZE_SPAN_TILE;
             if (emit(it, kind, t_start, t_leave, value, value, out))
                 return true;
@@ -336,7 +385,7 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                 return true;
             continue;
         }
-        descend(it, level, cell, t_start, t_leave, true, value, NULL);
+        descend(it, level, cell, t_start, t_leave, true, value, NULL, NULL);
     }
     if (it->has_pending) {
         *out = it->pending;

@@ -172,14 +172,24 @@ void haze_accessor_init(haze_accessor *acc, const haze_tree *tree)
     acc->upper = NULL;
 }
 
+/* Caches what a probe passed through. The cached nodes always form one path (the lower inside
+ * the upper, the leaf inside the lower), so a probe answered from the cache reports its real
+ * parents: a new upper without a lower drops the cached lower and leaf, a new lower without a
+ * leaf drops the leaf (key 1 never matches: node origins are multiples of 8). */
 static void cache(haze_accessor *acc, const haze_probe *p)
 {
     if (p->upper) {
+        if (p->upper != acc->upper && p->lower == NULL)
+            for (int a = 0; a < 3; ++a)
+                acc->lower_key[a] = acc->leaf_key[a] = 1;
         acc->upper = p->upper;
         for (int a = 0; a < 3; ++a)
             acc->upper_key[a] = p->upper->origin[a];
     }
     if (p->lower) {
+        if (p->lower != acc->lower && p->leaf == NULL)
+            for (int a = 0; a < 3; ++a)
+                acc->leaf_key[a] = 1;
         acc->lower = p->lower;
         for (int a = 0; a < 3; ++a)
             acc->lower_key[a] = p->lower->origin[a];

@@ -63,6 +63,7 @@ typedef struct haze_hdda_frame {
     double t_exit;           /* t where the ray leaves the region */
     bool constant;           /* the region is one constant value (subdividing a tile) */
     const haze_lower *lower; /* level 0 inside a lower node: the node, so blocks need no probe */
+    const haze_upper *upper; /* level 1 inside an upper node: likewise */
     float value;             /* that value */
 } haze_hdda_frame;
 
