@@ -68,8 +68,9 @@ rc=$?
 "$haze" compare "$tmp/a.exr" >/dev/null 2>&1
 rc2=$?
 set -e
-[ "$rc" -eq 1 ] && grep -q "a.exr: no channel 'Q'" "$tmp/err.txt" ||
+if [ "$rc" -ne 1 ] || ! grep -q "a.exr: no channel 'Q'" "$tmp/err.txt"; then
   fail "missing channel: exit $rc, '$(cat "$tmp/err.txt")'"
+fi
 [ "$rc2" -eq 2 ] || fail "one image only: exit $rc2, expected 2"
 
 # 5. Known values, NaN and inf. 4x1 images, channels A,B,G,R (FLOAT, uncompressed):
@@ -119,7 +120,7 @@ check_num "$(field rmse "$tmp/g.json") == 0 && $(field nonfinite_b "$tmp/g.json"
 v=$(field rgb_rmse "$tmp/bad.json")
 check_num "$v - sqrt(0.025) < 1e-7 && sqrt(0.025) - $v < 1e-7" ||
   fail "rgb_rmse '$v', expected sqrt(0.025)"
-grep -qi nan "$tmp/bad.json" && fail "NaN leaked into the JSON"
+if grep -qi nan "$tmp/bad.json"; then fail "NaN leaked into the JSON"; fi
 
 if [ "$failures" -ne 0 ]; then
   echo "$failures check(s) failed"

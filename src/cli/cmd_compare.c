@@ -165,9 +165,9 @@ static void print_table(const char *path_a, const char *path_b, const haze_image
            "mean_b", ">1e-3", ">1e-2", "bad_a", "bad_b");
     for (int i = 0; i < count; ++i)
         printf("%-10s %12.6g %12.6g %12.6g %12.6g %9.6f %9.6f %8zu %8zu\n", s[i].name,
-               sqrt(ratio(s[i].sum_sq, s[i].compared)), s[i].compared > 0 ? s[i].max_abs : UNDEFINED,
-               ratio(s[i].sum_a, s[i].finite_a), ratio(s[i].sum_b, s[i].finite_b),
-               ratio((double)s[i].over_1e3, s[i].compared),
+               sqrt(ratio(s[i].sum_sq, s[i].compared)),
+               s[i].compared > 0 ? s[i].max_abs : UNDEFINED, ratio(s[i].sum_a, s[i].finite_a),
+               ratio(s[i].sum_b, s[i].finite_b), ratio((double)s[i].over_1e3, s[i].compared),
                ratio((double)s[i].over_1e2, s[i].compared), pixels - s[i].finite_a,
                pixels - s[i].finite_b);
     if (isfinite(rgb_rmse))
