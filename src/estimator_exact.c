@@ -2,6 +2,7 @@
  * by Simpson's rule (exact for the cubic it is along a ray), closed-form emission, and 3-point
  * Gauss-Legendre for in-scattering and fire with the exact in-cell transmittance. See
  * integrator.h. */
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -24,10 +25,10 @@ static void varying_sources(haze_rs *m, double t, double d, double qs[3], double
     for (int c = 0; c < 3; ++c) {
         /* haze_rs_props adds the constant emission into q and j0; take it back out, it is
          * integrated in closed form. */
-        qs[c] = p.q[c] - (m->emits && d > 0.0 && m->k_sigma[c] > 0.0 ? m->emit_over_absorb[c]
-                                                                     : 0.0);
-        jf[c] = p.j0[c] - (m->emits && d > 0.0 && !(m->k_sigma[c] > 0.0) ? m->emit_sigma[c] * d
-                                                                         : 0.0);
+        qs[c] =
+            p.q[c] - (m->emits && d > 0.0 && m->k_sigma[c] > 0.0 ? m->emit_over_absorb[c] : 0.0);
+        jf[c] =
+            p.j0[c] - (m->emits && d > 0.0 && !(m->k_sigma[c] > 0.0) ? m->emit_sigma[c] * d : 0.0);
     }
 }
 
@@ -55,7 +56,8 @@ static void exact_constant(haze_rs *m, double d, double ta, double tb, int sub)
         n = MAX_PIECES;
     const int pieces = (int)n;
     for (int i = 0; i < pieces && !m->done; ++i) {
-        const double pa = ta + len * i / pieces, pb = i + 1 == pieces ? tb : ta + len * (i + 1) / pieces;
+        const double pa = ta + len * i / pieces,
+                     pb = i + 1 == pieces ? tb : ta + len * (i + 1) / pieces;
         const double half = 0.5 * (pb - pa), mid = 0.5 * (pa + pb);
         double add[3] = {0.0, 0.0, 0.0};
         for (int g = 0; g < 3; ++g) {
@@ -127,7 +129,7 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
     m->c->samples++;
     bool bad = false, any = false;
     for (int n = 0; n < 8; ++n) {
-        if (!(k.c[n] >= 0.0f && k.c[n] <= 3.4e38f)) {
+        if (!(k.c[n] >= 0.0f && k.c[n] <= FLT_MAX)) {
             k.c[n] = 0.0f;
             bad = true;
         }

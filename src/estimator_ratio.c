@@ -74,8 +74,8 @@ static void ratio_constant(haze_rs *m, tracker *tr, double d, double ta, double 
             double qs[3], add[3];
             scatter_source(m, ta + s, d, qs);
             for (int c = 0; c < 3; ++c)
-                add[c] = tr->w[c] * exp(-(m->k_sigma[c] * d - sm) * s) * (m->k_sigma[c] / m->k_max) *
-                         qs[c];
+                add[c] = tr->w[c] * exp(-(m->k_sigma[c] * d - sm) * s) *
+                         (m->k_sigma[c] / m->k_max) * qs[c];
             haze_rs_add(m, add);
             tr->alive = false;
         } else {

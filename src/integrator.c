@@ -2,6 +2,7 @@
  * integrator.h; the exact and ratio estimators are in estimator_exact.c and estimator_ratio.c. */
 #include "haze/integrator.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -94,18 +95,18 @@ static double trilinear_clean(haze_accessor *acc, const double p[3], bool in_ran
     /* Clean: NaN, infinite and negative corners count as 0 (one test for the common case). */
     bool ok = true;
     for (int n = 0; n < 8; ++n)
-        ok &= c[n] >= 0.0f && c[n] <= 3.4e38f;
+        ok &= c[n] >= 0.0f && c[n] <= FLT_MAX;
     if (!ok) {
         for (int n = 0; n < 8; ++n)
-            if (!(c[n] >= 0.0f && c[n] <= 3.4e38f))
+            if (!(c[n] >= 0.0f && c[n] <= FLT_MAX))
                 c[n] = 0.0f;
         *bad = true;
     }
     return haze_trilerp_d(c, f[0], f[1], f[2]);
 }
 
-static double sample_tree(haze_accessor *acc, haze_filter filter, const double p[3],
-                          bool in_range, bool *bad)
+static double sample_tree(haze_accessor *acc, haze_filter filter, const double p[3], bool in_range,
+                          bool *bad)
 {
     if (filter == HAZE_FILTER_TRILINEAR)
         return trilinear_clean(acc, p, in_range, bad);
@@ -410,8 +411,9 @@ static double lattice(const haze_rs *m, int64_t k)
 static double sample_time(const haze_rs *m, int64_t k, double end)
 {
     const double start = lattice(m, k);
-    const double t = m->t_in + ((double)k + m->u) * m->dt;
-    return t < end ? t : start + m->u * (end - start);
+    if (end < m->t_in + (double)(k + 1) * m->dt)
+        return start + m->u * (end - start); /* the clipped last interval */
+    return m->t_in + ((double)k + m->u) * m->dt;
 }
 
 static void interval(haze_rs *m, double d, double ta, double tb, double ts)
@@ -438,6 +440,8 @@ static void merge_class(interval_class *cls, float *value, const haze_span *s)
 static void finish_interval(haze_rs *m, int64_t k, interval_class cls, float value)
 {
     const double ta = lattice(m, k), tb = lattice(m, k + 1);
+    if (!(tb > ta))
+        return; /* t_out on a lattice point: nothing left */
     const double ts = sample_time(m, k, tb);
     switch (cls) {
     case CLS_NONE:
@@ -625,8 +629,8 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
     }
     m->classify = mat->model == HAZE_MODEL_TRANSFER_FUNCTION && vol->transfer != NULL;
     m->shade = m->classify && mat->shading.enabled;
-    m->emits = mat->model == HAZE_MODEL_EMISSION_ABSORPTION ||
-               mat->model == HAZE_MODEL_SINGLE_SCATTER;
+    m->emits =
+        mat->model == HAZE_MODEL_EMISSION_ABSORPTION || mat->model == HAZE_MODEL_SINGLE_SCATTER;
     m->scatters = mat->model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
     m->fire = vol->temperature != NULL && vol->blackbody != NULL && m->emits &&
               mat->fire.intensity > 0.0 && mat->fire.reference_kelvin > 0.0;
@@ -697,22 +701,21 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
         if (opts->estimator == HAZE_ESTIMATOR_RATIO && !m->classify)
             haze_estimate_ratio(m, NULL);
         else
-            haze_estimate_exact(m, NULL,
-                                opts->estimator == HAZE_ESTIMATOR_REFERENCE
-                                    ? (opts->reference_subdivisions > 0
-                                           ? opts->reference_subdivisions
-                                           : 8)
-                                    : 1);
+            haze_estimate_exact(
+                m, NULL,
+                opts->estimator == HAZE_ESTIMATOR_REFERENCE
+                    ? (opts->reference_subdivisions > 0 ? opts->reference_subdivisions : 8)
+                    : 1);
     } else if (opts->estimator == HAZE_ESTIMATOR_MARCH) {
         march_sparse(m, &st);
     } else if (opts->estimator == HAZE_ESTIMATOR_RATIO && !m->classify) {
         haze_estimate_ratio(m, &st); /* (classification has no majorant: exact instead) */
     } else {
-        haze_estimate_exact(m, &st,
-                            opts->estimator == HAZE_ESTIMATOR_REFERENCE
-                                ? (opts->reference_subdivisions > 0 ? opts->reference_subdivisions
-                                                                    : 8)
-                                : 1);
+        haze_estimate_exact(
+            m, &st,
+            opts->estimator == HAZE_ESTIMATOR_REFERENCE
+                ? (opts->reference_subdivisions > 0 ? opts->reference_subdivisions : 8)
+                : 1);
     }
     if (opts->traversal != HAZE_TRAVERSAL_DENSE)
         m->c->nodes_visited += stream_visited(&st);
@@ -758,9 +761,9 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
         const double tau = trilinear_clean(&acc, q, false, &bad);
         m->c->light_cache_lookups++;
         for (int c = 0; c < 3; ++c)
-            T[c] = exp(-tau * (double)(vol->material.absorption[c] > 0.0f
-                                           ? vol->material.absorption[c]
-                                           : 0.0f));
+            T[c] =
+                exp(-tau * (double)(vol->material.absorption[c] > 0.0f ? vol->material.absorption[c]
+                                                                       : 0.0f));
         return;
     }
     haze_volume shadow = *vol;

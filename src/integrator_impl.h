@@ -4,6 +4,7 @@
 #ifndef HAZE_INTEGRATOR_IMPL_H
 #define HAZE_INTEGRATOR_IMPL_H
 
+#include <float.h>
 #include <stdbool.h>
 #include <stdint.h>
 
@@ -34,33 +35,33 @@ typedef struct haze_span_stream {
 typedef struct haze_rs {
     const haze_volume *vol;
     const haze_integrate_options *opts;
-    haze_accessor acc;        /* density */
-    haze_accessor temp_acc;   /* temperature */
-    haze_iray ray;            /* density index space, t in world units */
-    haze_iray temp_ray;       /* temperature index space */
-    haze_ray ray_ws;          /* the world ray */
-    double t_in, t_out;       /* clipped range (union of the volume's trees) */
-    double dt, u;             /* march step (world units) and lattice jitter */
-    double voxels_per_t;      /* voxels crossed per world unit along the ray */
-    double k_sigma[3];        /* sigma * absorption[c]: extinction per unit density */
-    double k_max;             /* max over channels of k_sigma */
+    haze_accessor acc;      /* density */
+    haze_accessor temp_acc; /* temperature */
+    haze_iray ray;          /* density index space, t in world units */
+    haze_iray temp_ray;     /* temperature index space */
+    haze_ray ray_ws;        /* the world ray */
+    double t_in, t_out;     /* clipped range (union of the volume's trees) */
+    double dt, u;           /* march step (world units) and lattice jitter */
+    double voxels_per_t;    /* voxels crossed per world unit along the ray */
+    double k_sigma[3];      /* sigma * absorption[c]: extinction per unit density */
+    double k_max;           /* max over channels of k_sigma */
     double emit_over_absorb[3];
-    double emit_sigma[3];     /* sigma * E where A == 0 */
-    bool emits;               /* emission proportional to density */
-    bool scatters;            /* single_scatter with lights */
-    bool fire;                /* emission from the temperature grid */
-    bool classify;            /* transfer function model */
-    bool shade;               /* classify with Blinn-Phong shading */
-    bool varying;             /* properties vary inside a constant-density tile (scatter) */
-    double tau[3];            /* optical depth so far */
-    double T[3];              /* exp(-tau) */
+    double emit_sigma[3]; /* sigma * E where A == 0 */
+    bool emits;           /* emission proportional to density */
+    bool scatters;        /* single_scatter with lights */
+    bool fire;            /* emission from the temperature grid */
+    bool classify;        /* transfer function model */
+    bool shade;           /* classify with Blinn-Phong shading */
+    bool varying;         /* properties vary inside a constant-density tile (scatter) */
+    double tau[3];        /* optical depth so far */
+    double T[3];          /* exp(-tau) */
     double rgb[3];
-    double tau_stop;          /* -ln(t_min) */
-    bool in_range;            /* sample points within +-2^30: skip the sampler's range check */
+    double tau_stop; /* -ln(t_min) */
+    bool in_range;   /* sample points within +-2^30: skip the sampler's range check */
     bool done;
     bool z_found;
     double t_z;
-    uint64_t rng;             /* ratio: the ray's random stream */
+    uint64_t rng; /* ratio: the ray's random stream */
     haze_counters *c;
 } haze_rs;
 
@@ -69,7 +70,7 @@ typedef struct haze_rs {
 /* NaN, infinite and negative voxel values count as 0 (material.h). */
 static inline double haze_clean(float v)
 {
-    return v > 0.0f && v <= 3.4e38f ? (double)v : 0.0;
+    return v > 0.0f && v <= FLT_MAX ? (double)v : 0.0;
 }
 
 /* Trilinear interpolation in double of 8 corners ordered c[dx*4 + dy*2 + dz] (sampler.h). */

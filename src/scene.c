@@ -368,8 +368,7 @@ static haze_status parse_transfer(const ctx *c, const cJSON *arr, haze_transfer 
         if (s == HAZE_OK)
             s = get_vec3(c, o, p, "color", 0.0, "an array of 3 non-negative numbers", col);
         if (s == HAZE_OK)
-            s = get_number(c, o, p, "opacity", 0.0, false, 1.0, false, "an opacity in [0, 1]",
-                           &op);
+            s = get_number(c, o, p, "opacity", 0.0, false, 1.0, false, "an opacity in [0, 1]", &op);
         if (s != HAZE_OK)
             return s;
         if (i > 0 && !(value > pts[i - 1].value)) {
@@ -392,10 +391,18 @@ static haze_status parse_transfer(const ctx *c, const cJSON *arr, haze_transfer 
 
 static haze_status parse_material(const ctx *c, const cJSON *m, haze_scene *scene)
 {
-    static const char *const keys[] = {
-        "model",   "sigma",   "sigma_per_voxel", "absorption",          "emission",
-        "albedo",  "phase_g", "fire",            "transfer_function",   "shading",
-        "opacity_step_voxels", NULL};
+    static const char *const keys[] = {"model",
+                                       "sigma",
+                                       "sigma_per_voxel",
+                                       "absorption",
+                                       "emission",
+                                       "albedo",
+                                       "phase_g",
+                                       "fire",
+                                       "transfer_function",
+                                       "shading",
+                                       "opacity_step_voxels",
+                                       NULL};
     static const char *const models[] = {"absorption", "emission_absorption", "single_scatter",
                                          "transfer_function", NULL};
     haze_material *mat = &scene->material;
@@ -467,11 +474,22 @@ static haze_status parse_material(const ctx *c, const cJSON *m, haze_scene *scen
 
 static haze_status parse_render(const ctx *c, const cJSON *r, haze_scene *scene)
 {
-    static const char *const keys[] = {
-        "resolution", "spp",     "step_voxels",        "estimator",          "traversal",
-        "filter",     "seed",    "t_min",              "z_alpha",            "half",
-        "shadow_step_voxels",    "shadows",            "light_cache_factor", "compositing",
-        "reference_subdivisions", NULL};
+    static const char *const keys[] = {"resolution",
+                                       "spp",
+                                       "step_voxels",
+                                       "estimator",
+                                       "traversal",
+                                       "filter",
+                                       "seed",
+                                       "t_min",
+                                       "z_alpha",
+                                       "half",
+                                       "shadow_step_voxels",
+                                       "shadows",
+                                       "light_cache_factor",
+                                       "compositing",
+                                       "reference_subdivisions",
+                                       NULL};
     static const char *const estimators[] = {"march", "exact", "ratio", "reference", NULL};
     static const char *const traversals[] = {"sparse", "dense", NULL};
     static const char *const filters[] = {"nearest", "trilinear", "tricubic", NULL};

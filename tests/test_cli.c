@@ -432,8 +432,8 @@ static void render_scene_files(void **state)
 static cJSON *render_stats(const char *input, const char *const *extra)
 {
     static run_result r;
-    const char *a[32] = {"render", input, "-o", path_of("cli_work.exr"), "--quiet", "--stats",
-                         "--threads", "1"};
+    const char *a[32] = {"render",  input,     "-o",        path_of("cli_work.exr"),
+                         "--quiet", "--stats", "--threads", "1"};
     int n = 8;
     for (int i = 0; extra[i] && n < 30; ++i)
         a[n++] = extra[i];
@@ -518,8 +518,9 @@ static void estimators_and_header(void **state)
         assert_true(strncmp(at.v.s, names[e], strlen(names[e])) == 0);
     }
     static run_result r;
-    const char *bad[] = {"render", path_of("cloud.vdb"), "-o", path_of("cli_work.exr"),
-                         "--estimator", "magic", NULL};
+    const char *bad[] = {
+        "render", path_of("cloud.vdb"), "-o", path_of("cli_work.exr"), "--estimator", "magic",
+        NULL};
     run_argv(&r, bad);
     assert_int_equal(r.code, 2);
     assert_non_null(strstr(r.err, "march, exact, ratio or reference"));

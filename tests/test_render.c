@@ -236,6 +236,7 @@ static void single_scatter_slab_closed_form(void **state)
     const haze_light sun = {HAZE_LIGHT_DIRECTIONAL, {0, 0, -1}, {0, 0, 0}, {E, E, E}, 0, 0};
     vol.lights = &sun;
     vol.light_count = 1;
+    vol.shadow_step_voxels = 0.25; /* the shadow's ramp voxel, integrated to well under 2e-3 */
     haze_integrate_options o = HAZE_INTEGRATE_OPTIONS_DEFAULT;
     o.step_voxels = 0.05;
     o.t_min = 0.0;
@@ -251,7 +252,7 @@ static void single_scatter_slab_closed_form(void **state)
     assert_close(res.alpha, 1.0 - exp(-sigma * L), 1e-6);
     assert_int_equal(c.samples, 0);
     const uint64_t intervals = (uint64_t)(L / 0.05 + 0.5);
-    assert_true(c.shadow_samples > 0 && c.shadow_samples <= intervals * 5);
+    assert_true(c.shadow_samples > 0 && c.shadow_samples <= intervals * (8 / 0.25 + 4));
     /* Without lights: no shadow work at all. */
     vol.light_count = 0;
     memset(&c, 0, sizeof c);

@@ -198,8 +198,7 @@ static void every_error_names_file_path_and_expectation(void **state)
            "render.shadows: expected one of \"marched\", \"cached\", got 1");
     expect("comp.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"compositing\": \"x\"}}",
            "render.compositing: expected one of \"front_to_back\", \"back_to_front\"");
-    expect("lcf.json",
-           "{\"volume\": {\"file\": \"a\"}, \"render\": {\"light_cache_factor\": 0}}",
+    expect("lcf.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"light_cache_factor\": 0}}",
            "render.light_cache_factor: expected a whole number from 1 to 64, got 0");
     expect("subdiv.json",
            "{\"volume\": {\"file\": \"a\"}, \"render\": {\"reference_subdivisions\": 1.5}}",
@@ -220,8 +219,7 @@ static void every_error_names_file_path_and_expectation(void **state)
     expect("fire_ref.json",
            "{\"volume\": {\"file\": \"a\"}, \"material\": {\"fire\": {\"reference_kelvin\": 0}}}",
            "material.fire.reference_kelvin: expected a positive temperature in kelvin, got 0");
-    expect("shading.json",
-           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"shading\": \"yes\"}}",
+    expect("shading.json", "{\"volume\": {\"file\": \"a\"}, \"material\": {\"shading\": \"yes\"}}",
            "material.shading: expected true, false or an object, got \"yes\"");
     expect("shin.json",
            "{\"volume\": {\"file\": \"a\"}, \"material\": {\"shading\": {\"shininess\": 0}}}",
