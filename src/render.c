@@ -160,9 +160,10 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
             uint64_t budget = (uint64_t)cam->width * (uint64_t)cam->height * (uint64_t)opts->spp;
             if (budget < (1u << 18))
                 budget = 1u << 18;
-            const haze_status s =
-                haze_light_cache_build(vol, i, &opts->integrate, opts->light_cache_factor, budget,
-                                       ex, &caches[i], &cache_counters, NULL, err);
+            const bool automatic = opts->light_cache_factor <= 0;
+            const haze_status s = haze_light_cache_build(
+                vol, i, &opts->integrate, automatic ? 2 : opts->light_cache_factor,
+                automatic ? budget : (uint64_t)1 << 26, ex, &caches[i], &cache_counters, NULL, err);
             if (s != HAZE_OK) {
                 for (int j = 0; j < vol->light_count; ++j)
                     haze_tree_destroy(caches[j]);

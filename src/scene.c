@@ -542,7 +542,7 @@ static haze_status parse_render(const ctx *c, const cJSON *r, haze_scene *scene)
     if (s == HAZE_OK)
         s = get_choice(c, r, "render", "compositing", compositing, &comp);
     if (s == HAZE_OK)
-        s = get_int(c, r, "render", "light_cache_factor", 1, 64, "a whole number from 1 to 64",
+        s = get_int(c, r, "render", "light_cache_factor", 0, 64, "a whole number from 0 to 64",
                     &factor);
     if (s == HAZE_OK)
         s = get_int(c, r, "render", "reference_subdivisions", 1, 256,

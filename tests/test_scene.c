@@ -198,8 +198,8 @@ static void every_error_names_file_path_and_expectation(void **state)
            "render.shadows: expected one of \"marched\", \"cached\", got 1");
     expect("comp.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"compositing\": \"x\"}}",
            "render.compositing: expected one of \"front_to_back\", \"back_to_front\"");
-    expect("lcf.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"light_cache_factor\": 0}}",
-           "render.light_cache_factor: expected a whole number from 1 to 64, got 0");
+    expect("lcf.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"light_cache_factor\": 65}}",
+           "render.light_cache_factor: expected a whole number from 0 to 64, got 65");
     expect("subdiv.json",
            "{\"volume\": {\"file\": \"a\"}, \"render\": {\"reference_subdivisions\": 1.5}}",
            "render.reference_subdivisions: expected a whole number from 1 to 256, got 1.5");

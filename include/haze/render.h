@@ -33,14 +33,16 @@ typedef struct haze_render_options {
     haze_integrate_options integrate;
     int tile_size; /* pixels per tile side */
     haze_shadows shadows;
-    int light_cache_factor; /* cached: density voxels per cache voxel (a power of two, >= 1) */
+    int light_cache_factor; /* cached: density voxels per cache voxel (a power of two, >= 1), or
+                             * 0: automatic, the finest with about one cache voxel per primary ray
+                             */
     int pixel_center;       /* spp > 1: every ray through the pixel center (no antialiasing), so
                              * only the estimator's own randomness differs between rays */
 } haze_render_options;
 
 #define HAZE_RENDER_OPTIONS_DEFAULT                                                                \
     {                                                                                              \
-        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 2, 0                       \
+        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, 0                       \
     }
 
 /* Called from worker threads after each tile with the number of pixels done so far (atomic).
@@ -50,8 +52,9 @@ typedef void (*haze_progress_fn)(void *ctx, int64_t pixels_done, int64_t pixels_
 /* Renders vol through cam into img (which must be cam's size and have channels R, G, B, A, Z).
  * ex NULL renders serially. counters (may be NULL) receive the totals. With cached shadows and a
  * single_scatter volume with lights, each shadow-casting light's cache is built first (through
- * ex) and freed after, with at most max(2^18, width * height * spp) voxels (its factor doubles
- * until it fits); vol->light_cache, when the caller set it, is used as given. */
+ * ex) and freed after: with light_cache_factor 0 at the finest factor (from 2) that keeps it
+ * within max(2^18, width * height * spp) voxels, else at the given factor (doubled only past 2^26
+ * voxels); vol->light_cache, when the caller set it, is used as given. */
 haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                         const haze_render_options *opts, const haze_executor *ex, haze_image *img,
                         haze_counters *counters, haze_progress_fn progress, void *progress_ctx,

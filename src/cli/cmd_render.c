@@ -29,7 +29,8 @@ static void usage(FILE *out)
           "  --reference-subdivisions N   reference: quadrature pieces per voxel cell (8)\n"
           "  --filter trilinear|nearest|tricubic\n"
           "  --shadows marched|cached   shadow rays per sample, or a per-light cache volume\n"
-          "  --light-cache-factor N     cached: density voxels per cache voxel (default 2)\n"
+          "  --light-cache-factor N     cached: density voxels per cache voxel (default: auto,\n"
+          "                         the finest with about one cache voxel per primary ray)\n"
           "  --shadow-step VOXELS   shadow ray march step (default 3)\n"
           "  --compositing front_to_back|back_to_front\n"
           "  --pixel-center         with --spp N: all rays through the pixel center (benchmarks)\n"
@@ -541,9 +542,9 @@ int haze_cmd_render(int argc, char **argv)
         goto fail;
     }
     /* Fire: the temperature grid, only when the scene names it and the model emits. */
-    const bool fire = scene.volume.temperature_grid[0] != '\0' && mat.fire.intensity > 0.0 &&
-                      (mat.model == HAZE_MODEL_EMISSION_ABSORPTION ||
-                       mat.model == HAZE_MODEL_SINGLE_SCATTER);
+    const bool fire =
+        scene.volume.temperature_grid[0] != '\0' && mat.fire.intensity > 0.0 &&
+        (mat.model == HAZE_MODEL_EMISSION_ABSORPTION || mat.model == HAZE_MODEL_SINGLE_SCATTER);
     if (fire) {
         const double t_temp = now_s();
         haze_vdb_load_stats ts = {0};
