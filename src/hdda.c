@@ -19,7 +19,19 @@ static double largest_component(const double d[3])
     return m;
 }
 
-static const int32_t block_log2[HAZE_HDDA_LEVELS] = {3, 7, 12};
+/* 8^3 leaves, 32^3 superblocks (no node: a lower node's super_empty mask), 128^3 lower nodes and
+ * 4096^3 upper nodes. */
+static const int32_t block_log2[HAZE_HDDA_LEVELS] = {3, 5, 7, 12};
+
+/* log2 of the side of the region a probe's value covers, per haze_level (voxel, 8^3 tile, 128^3
+ * tile, 4096^3 root tile). */
+static const int32_t tile_log2[4] = {0, 3, 7, 12};
+
+/* Whether a probe's value covers less than a whole block of this level (finer data inside). */
+static bool finer(haze_level l, int level)
+{
+    return tile_log2[l] < block_log2[level];
+}
 
 static double block_size(int level)
 {
@@ -172,15 +184,15 @@ bool haze_hdda_init(haze_hdda *it, const haze_tree *tree, const haze_iray *ray, 
     uint64_t cells = 0;
     for (int a = 0; a < 3; ++a) {
         /* The box reaches one voxel below INT32_MIN: one block beyond int32's lowest. */
-        blo[a] = block_of(lo[a], 2, INT32_MIN / 4096 - 1, INT32_MAX / 4096);
-        bhi[a] = block_of(hi[a], 2, INT32_MIN / 4096 - 1, INT32_MAX / 4096);
+        blo[a] = block_of(lo[a], 3, INT32_MIN / 4096 - 1, INT32_MAX / 4096);
+        bhi[a] = block_of(hi[a], 3, INT32_MIN / 4096 - 1, INT32_MAX / 4096);
         cells += (uint64_t)((int64_t)bhi[a] - blo[a] + 1);
     }
-    /* Each level crosses at most (sum of block spans + 1) blocks per parent; a parent has 32 or 16
-     * children per axis. The bound only exists to guarantee termination. */
-    it->max_steps = (cells + 1) * (3 * 32 + 1) * (3 * 16 + 1) + 1024;
+    /* Each level crosses at most (sum of block spans + 1) blocks per parent; a parent has 32, 4 or
+     * 4 children per axis. The bound only exists to guarantee termination. */
+    it->max_steps = (cells + 1) * (3 * 32 + 1) * (3 * 4 + 1) * (3 * 4 + 1) + 1024;
     it->t_end = tout;
-    push_frame(it, 2, blo, bhi, tin, tout, false, 0.0f, NULL, NULL);
+    push_frame(it, 3, blo, bhi, tin, tout, false, 0.0f, NULL, NULL);
     *t_in = tin;
     *t_out = tout;
     return true;
@@ -249,7 +261,7 @@ static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
             continue;
         }
         const haze_probe p = probe_at(it, x, y, z);
-        if ((int)p.level <= level || p.value != v) {
+        if (finer(p.level, level) || p.value != v) {
             uniform = false;
             if (level > 0)
                 break; /* the block gets subdivided: its bound is not needed */
@@ -257,7 +269,7 @@ static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
         float m = p.value;
         if (p.level == HAZE_LEVEL_LEAF)
             m = p.leaf->max;
-        else if ((int)p.level <= level) {
+        else if (finer(p.level, level)) {
             /* Finer nodes are there; their bound is the node's. */
             m = p.lower ? p.lower->max : (p.upper ? p.upper->max : p.value);
         }
@@ -335,7 +347,21 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                 continue;
             }
             value = l->slots[n].value;
-        } else if (!constant && f->upper != NULL && level == 1) {
+        } else if (!constant && f->lower != NULL && level == 1) {
+            /* A 32^3 superblock inside a known lower node: skipped whole when its mask says the
+             * field is 0 there, else walked block by block. */
+            const haze_lower *l = f->lower;
+            const uint32_t sb = (((uint32_t)q[0] & 127u) >> 5) << 4 |
+                                (((uint32_t)q[1] & 127u) >> 5) << 2 |
+                                (((uint32_t)q[2] & 127u) >> 5);
+            if ((l->super_empty >> sb) & 1u) {
+                if (emit(it, HAZE_SPAN_EMPTY, t_start, t_leave, 0.0f, 0.0f, out))
+                    return true;
+                continue;
+            }
+            descend(it, level, cell, t_start, t_leave, false, 0.0f, l, NULL);
+            continue;
+        } else if (!constant && f->upper != NULL && level == 2) {
             /* A 128^3 block inside a known upper node: its slot says lower node or tile. */
             const haze_upper *u = f->upper;
             const uint32_t n = haze_upper_offset((int32_t)q[0], (int32_t)q[1], (int32_t)q[2]);
@@ -352,21 +378,21 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
             value = u->slots[n].value;
         } else if (!constant) {
             const haze_probe p = probe_at(it, q[0], q[1], q[2]);
-            if ((int)p.level <= level) {
+            if (finer(p.level, level)) {
                 /* Finer nodes inside this block. */
                 if (level == 0) {
                     if (emit(it, HAZE_SPAN_DATA, t_start, t_leave, 0.0f, p.leaf->bound, out))
                         return true;
                     continue;
                 }
-                if (level == 1 && p.lower != NULL && p.lower->bound < INFINITY) {
+                if (level == 2 && p.lower != NULL && p.lower->bound < INFINITY) {
                     /* A lower node made only of leaves is all DATA: no need to step its leaves. */
                     if (emit(it, HAZE_SPAN_DATA, t_start, t_leave, 0.0f, p.lower->bound, out))
                         return true;
                     continue;
                 }
-                descend(it, level, cell, t_start, t_leave, false, 0.0f, level == 1 ? p.lower : NULL,
-                        level == 2 ? p.upper : NULL);
+                descend(it, level, cell, t_start, t_leave, false, 0.0f, level <= 2 ? p.lower : NULL,
+                        level == 3 ? p.upper : NULL);
                 continue;
             }
             value = p.value;
@@ -374,7 +400,7 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
         /* A constant block: uniform across its upper faces, or not. */
         float bound;
         if (uniform_block(it, level, q, value, level == 0 ? f->lower : NULL,
-                          level == 1 ? f->upper : NULL, constant ? f : NULL, cell, &bound)) {
+                          level == 2 ? f->upper : NULL, constant ? f : NULL, cell, &bound)) {
             const haze_span_kind kind = value == 0.0f ? HAZE_SPAN_EMPTY : HAZE_SPAN_TILE;
             if (emit(it, kind, t_start, t_leave, value, value, out))
                 return true;

@@ -603,8 +603,9 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
     memset(out, 0, sizeof *out);
     out->t_z = -1.0;
     out->transmittance[0] = out->transmittance[1] = out->transmittance[2] = 1.0f;
-    rs_with_recorder w;
-    memset(&w, 0, sizeof w);
+    rs_with_recorder w; /* the recorder (3 KB) is only initialized for back-to-front */
+    memset(&w.rs, 0, sizeof w.rs);
+    w.recording = false;
     haze_rs *m = &w.rs;
     m->vol = vol;
     m->opts = opts;
@@ -690,6 +691,8 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
     const bool back_to_front = opts->compositing == HAZE_COMPOSITE_BACK_TO_FRONT &&
                                opts->estimator == HAZE_ESTIMATOR_MARCH;
     if (back_to_front) {
+        w.rec.count = 0;
+        w.rec.failed = false;
         w.recording = true;
         w.rec.items = w.rec.local;
         w.rec.cap = sizeof w.rec.local / sizeof w.rec.local[0];

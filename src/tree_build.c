@@ -699,6 +699,46 @@ static void leaf_bounds(haze_tree *t)
     }
 }
 
+/* Whether the 8^3 block at origin (x, y, z) is a 0 tile (not a leaf, value exactly 0). */
+static bool zero_block(haze_accessor *acc, const haze_lower *l, int64_t x, int64_t y, int64_t z)
+{
+    if (x < INT32_MIN || y < INT32_MIN || z < INT32_MIN || x > INT32_MAX - 8 || y > INT32_MAX - 8 ||
+        z > INT32_MAX - 8)
+        return acc->tree->background == 0.0f;
+    if ((x & ~127) == l->origin[0] && (y & ~127) == l->origin[1] && (z & ~127) == l->origin[2]) {
+        const uint32_t n = haze_lower_offset((int32_t)x, (int32_t)y, (int32_t)z);
+        return !haze_mask_on(l->child_mask, n) && l->slots[n].value == 0.0f;
+    }
+    const haze_probe p = haze_accessor_probe(acc, (int32_t)x, (int32_t)y, (int32_t)z);
+    return p.level != HAZE_LEVEL_LEAF && p.value == 0.0f;
+}
+
+/* Each lower node's super_empty mask: a 32^3 superblock is empty when the 5^3 blocks from its
+ * corner block to one past its upper faces are all 0 tiles. */
+static void super_masks(void *ctx, int64_t begin, int64_t end)
+{
+    haze_tree *t = ctx;
+    haze_accessor acc;
+    haze_accessor_init(&acc, t);
+    for (int64_t i = begin; i < end; ++i) {
+        haze_lower *l = &t->lowers[i];
+        uint64_t mask = 0;
+        for (uint32_t sb = 0; sb < 64; ++sb) {
+            const int64_t ox = l->origin[0] + (int64_t)((sb >> 4) & 3u) * 32,
+                          oy = l->origin[1] + (int64_t)((sb >> 2) & 3u) * 32,
+                          oz = l->origin[2] + (int64_t)(sb & 3u) * 32;
+            bool empty = true;
+            for (int bx = 0; bx < 5 && empty; ++bx)
+                for (int by = 0; by < 5 && empty; ++by)
+                    for (int bz = 0; bz < 5 && empty; ++bz)
+                        empty = zero_block(&acc, l, ox + 8 * bx, oy + 8 * by, oz + 8 * bz);
+            if (empty)
+                mask |= UINT64_C(1) << sb;
+        }
+        l->super_empty = mask;
+    }
+}
+
 /* Moves an array into the tree, shrunk to its length. */
 static void *shrink(void *p, size_t n, size_t elem)
 {
@@ -829,8 +869,10 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
     haze_executor_run(ex, tree->leaf_count, 256, finish_neighbors, &nc);
     const bool linked = link_constant_blocks(tree, nc.is_value);
     free(nc.is_value);
-    if (linked)
+    if (linked) {
         leaf_bounds(tree);
+        haze_executor_run(ex, tree->lower_count, 4, super_masks, tree);
+    }
     if (!linked) {
         haze_tree_destroy(tree);
         tree = NULL;

@@ -254,9 +254,9 @@ static void check_zero_range(haze_accessor *acc, double ta, double tb, double h,
  * plus one per boundary crossed on each axis (+2 per level for rounding at the ends). */
 static double visit_bound(const haze_iray *r, double t_in, double t_out)
 {
-    static const double size[3] = {8.0, 128.0, 4096.0};
+    static const double size[4] = {8.0, 32.0, 128.0, 4096.0}; /* the DDA's four levels */
     double bound = 0.0;
-    for (int l = 0; l < 3; ++l) {
+    for (int l = 0; l < 4; ++l) {
         bound += 3.0;
         for (int a = 0; a < 3; ++a)
             bound += 1.0 + (t_out - t_in) * fabs(r->dir[a]) / size[l];
@@ -1407,8 +1407,9 @@ static void long_walks_are_completed(void **state)
     haze_span s;
     while (haze_hdda_step(&it, &s)) {
     }
-    /* 1001 8^3 blocks (the leaves and the one below the first), 64 128^3 blocks, 3 root regions. */
-    assert_true(it.visited >= 1001 && it.visited <= 1100);
+    /* 1001 8^3 blocks (the leaves and the one below the first), about 250 32^3 superblocks, 64
+     * 128^3 blocks, 3 root regions. */
+    assert_true(it.visited >= 1001 && it.visited <= 1400);
     assert_true(it.steps > 3000 && it.steps < it.max_steps);
     /* Off the diagonal: crossings at distinct times, EMPTY and DATA between the leaves. */
     const haze_iray o = make_ray(-10.0, -10.25, -9.75, 1.0, 1.0009765625, 0.9990234375);

@@ -52,18 +52,18 @@ typedef struct haze_iray {
     double dir[3];
 } haze_iray;
 
-enum { HAZE_HDDA_LEVELS = 3 };
+enum { HAZE_HDDA_LEVELS = 4 };
 
 typedef struct haze_hdda_frame {
-    int level;               /* block level: 2 = 4096^3, 1 = 128^3, 0 = 8^3 */
+    int level;               /* block level: 3 = 4096^3, 2 = 128^3, 1 = 32^3, 0 = 8^3 */
     int32_t cell[3];         /* current block index (block origin = cell * size) */
     int32_t lo[3], hi[3];    /* inclusive block index range of the region being walked */
     double t_next[3];        /* t where the ray leaves the current block along each axis */
     double t;                /* t where the ray entered the current block */
     double t_exit;           /* t where the ray leaves the region */
     bool constant;           /* the region is one constant value (subdividing a tile) */
-    const haze_lower *lower; /* level 0 inside a lower node: the node, so blocks need no probe */
-    const haze_upper *upper; /* level 1 inside an upper node: likewise */
+    const haze_lower *lower; /* levels 0-1 inside a lower node: the node, so blocks need no probe */
+    const haze_upper *upper; /* level 2 inside an upper node: likewise */
     float value;             /* that value */
 } haze_hdda_frame;
 

@@ -94,6 +94,10 @@ typedef struct haze_lower {
     float min, max;
     float bound; /* when every slot is a leaf (no tiles): the max of their leaves' bounds, a
                   * majorant of the trilinear field on the node's cells; else +infinity */
+    /* Bit s (s = bx << 4 | by << 2 | bz, b = 32-voxel superblock coordinates in the node): the
+     * trilinear field is exactly 0 over that 32^3 superblock (its 4^3 blocks and the blocks across
+     * its upper faces are all 0 tiles), so the DDA skips it in one step. */
+    uint64_t super_empty;
     uint64_t child_mask[HAZE_LOWER_SIZE / 64];
     uint64_t value_mask[HAZE_LOWER_SIZE / 64]; /* active tiles */
     haze_slot slots[HAZE_LOWER_SIZE];
