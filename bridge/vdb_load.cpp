@@ -16,6 +16,7 @@
 #include <cstring>
 #include <fstream>
 #include <new>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -130,13 +131,80 @@ class BoundedReader
 
 struct GridEnd {
     std::string name;
-    int64_t block; // where the voxel data starts: metadata, transform and topology lie before
+    std::string type; // the tree type, e.g. "Tree_float_5_4_3"
+    int64_t grid;     // where the grid's description starts
+    int64_t block;    // where the voxel data starts: metadata, transform and topology lie before
     int64_t end;
 };
 
+// Bytes a map of this type occupies in a file (what Map::write writes, a fixed layout per type),
+// or -1 when OpenVDB does not know the type.
+int64_t map_bytes(const std::string &type)
+{
+    try {
+        openvdb::math::MapBase::Ptr map = openvdb::math::MapRegistry::createMap(type);
+        if (!map)
+            return -1;
+        std::ostringstream os(std::ios_base::binary);
+        map->write(os);
+        return static_cast<int64_t>(os.str().size());
+    } catch (...) {
+        return -1;
+    }
+}
+
+// Checks a grid's own description (OpenVDB's Archive::readGrid: compression flags, MetaMap::
+// readMeta, Transform::read, the root of Tree::readTopology) against the bytes before its voxel
+// data. OpenVDB trusts its counts: a garbage metadata count or root tile count makes it loop for
+// minutes or allocate terabytes (found by tests/fuzz). Returns false when a count or length
+// cannot fit.
+bool check_description(std::istream &is, int64_t file_size, uint32_t version, const GridEnd &g)
+{
+    if (g.block > file_size)
+        return true; // reported as a cut description by the caller
+    BoundedReader r(is, g.block);
+    if (!r.seek(g.grid))
+        return false;
+    if (version >= openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION && !r.skip(4))
+        return false;
+    uint32_t meta_count = 0;
+    if (!r.pod(&meta_count))
+        return false;
+    for (uint32_t m = 0; m < meta_count; ++m) {
+        std::string name, type;
+        uint32_t bytes = 0;
+        if (!r.str(&name) || !r.str(&type) || !r.pod(&bytes) || !r.skip(bytes))
+            return false;
+    }
+    if (version < openvdb::OPENVDB_FILE_VERSION_GRID_INSTANCING)
+        return true; // older layouts put the transform after the topology: not checked
+    std::string map_type;
+    if (!r.str(&map_type))
+        return false;
+    const int64_t mb = map_bytes(map_type);
+    int64_t value_bytes = 0;
+    if (g.type == "Tree_float_5_4_3")
+        value_bytes = 4;
+    else if (g.type == "Tree_double_5_4_3")
+        value_bytes = 8;
+    if (mb < 0 || value_bytes == 0)
+        return true; // an unknown map or value type: OpenVDB reports those itself
+    int32_t buffers = 0;
+    uint32_t tiles = 0, children = 0;
+    if (!r.skip(mb) || !r.pod(&buffers) || !r.skip(value_bytes) || !r.pod(&tiles) ||
+        !r.pod(&children))
+        return false;
+    // A root tile is a coordinate, a value and an active flag; a child at least its coordinate
+    // and its two 32^3-bit masks.
+    const double need = static_cast<double>(tiles) * static_cast<double>(12 + value_bytes + 1) +
+                        static_cast<double>(children) * (12.0 + 2.0 * 4096.0);
+    return need <= static_cast<double>(g.block - r.pos());
+}
+
 // Fills ends with each grid's end offset; returns false when the header or table is cut or
 // malformed. *has_offsets is false for old files that record no offsets (nothing to check).
-bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends, bool *has_offsets)
+bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends, bool *has_offsets,
+                     uint32_t *file_version)
 {
     BoundedReader r(is, size);
     uint32_t version = 0, a = 0, b = 0;
@@ -147,6 +215,7 @@ bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends,
         return false;
     if (version < 211)
         version = 100 * version + 10 * a + b;
+    *file_version = version;
     if (version >= 212 && !r.pod(&flag))
         return false;
     *has_offsets = flag != 0;
@@ -180,7 +249,8 @@ bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends,
             return false;
         if (grid_pos < r.pos() || block_pos < grid_pos || end_pos < block_pos)
             return false;
-        ends->push_back({openvdb::io::GridDescriptor::stripSuffix(unique), block_pos, end_pos});
+        ends->push_back(
+            {openvdb::io::GridDescriptor::stripSuffix(unique), type, grid_pos, block_pos, end_pos});
         if (g + 1 < grid_count && !r.seek(end_pos))
             return false; // the next descriptor would lie past the end
     }
@@ -200,7 +270,8 @@ haze_status check_complete(const char *path, const char *grid, haze_error *err)
         return haze_fail(err, HAZE_ERR_IO, "%s: %s", path, std::strerror(errno));
     std::vector<GridEnd> ends;
     bool has_offsets = true;
-    if (!read_grid_table(is, static_cast<int64_t>(st.st_size), &ends, &has_offsets))
+    uint32_t version = 0;
+    if (!read_grid_table(is, static_cast<int64_t>(st.st_size), &ends, &has_offsets, &version))
         return haze_fail(err, HAZE_ERR_PARSE,
                          "%s: truncated or corrupt VDB file: its header or grid table is cut",
                          path);
@@ -211,6 +282,11 @@ haze_status check_complete(const char *path, const char *grid, haze_error *err)
             return haze_fail(err, HAZE_ERR_PARSE,
                              "%s: truncated VDB file: the description of grid '%s' is cut", path,
                              e.name.c_str());
+        if (!check_description(is, static_cast<int64_t>(st.st_size), version, e))
+            return haze_fail(err, HAZE_ERR_PARSE,
+                             "%s: corrupt VDB file: the metadata or topology counts of grid '%s' "
+                             "do not fit in the file",
+                             path, e.name.c_str());
         if (grid != nullptr && e.name != grid)
             continue;
         if (e.end > static_cast<int64_t>(st.st_size))

@@ -695,12 +695,19 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
     FILE *f = fopen(path, "rb");
     if (f == NULL)
         return haze_fail(err, HAZE_ERR_IO, "%s: %s", path, strerror(errno));
-    char *text = malloc(MAX_SCENE_BYTES + 1);
+    /* The buffer fits the file (a scene is small; a huge file is refused below). */
+    long guess = -1;
+    if (fseek(f, 0, SEEK_END) == 0)
+        guess = ftell(f);
+    rewind(f);
+    const size_t cap = guess >= 0 && guess <= (long)MAX_SCENE_BYTES ? (size_t)guess + 1
+                                                                    : (size_t)MAX_SCENE_BYTES + 1;
+    char *text = malloc(cap + 1);
     if (text == NULL) {
         fclose(f);
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
     }
-    const size_t n = fread(text, 1, MAX_SCENE_BYTES + 1, f);
+    const size_t n = fread(text, 1, cap, f);
     const bool read_error = ferror(f) != 0;
     fclose(f);
     if (read_error || n > MAX_SCENE_BYTES) {

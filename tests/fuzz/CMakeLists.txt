@@ -1,0 +1,55 @@
+# Fuzz targets for the scene parser and the OpenVDB loading path (tests/fuzz/README.md).
+#
+# Always: a replay executable per target, the target's source with replay_main.c instead of
+# libFuzzer, run by CTest over the committed corpus (fuzz_scene_replay, fuzz_vdb_replay).
+# With -DHAZE_FUZZ=ON (clang only): the libFuzzer binaries fuzz_scene and fuzz_vdb. Configure the
+# whole project with clang and -DHAZE_SANITIZE=address,undefined so that the libraries they link
+# are instrumented the same way.
+option(HAZE_FUZZ "Build the libFuzzer targets fuzz_scene and fuzz_vdb (clang)" OFF)
+
+set(HAZE_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
+
+add_executable(fuzz_scene_replay fuzz_scene.c replay_main.c)
+target_compile_options(fuzz_scene_replay PRIVATE ${HAZE_C_WARNINGS})
+target_link_libraries(fuzz_scene_replay PRIVATE haze_core)
+add_test(NAME fuzz_scene_replay COMMAND fuzz_scene_replay ${HAZE_FUZZ_CORPUS}/scene)
+
+add_executable(fuzz_vdb_replay fuzz_vdb.cpp replay_main.c)
+target_compile_options(fuzz_vdb_replay PRIVATE $<$<COMPILE_LANGUAGE:C>:${HAZE_C_WARNINGS}>
+                                               $<$<COMPILE_LANGUAGE:CXX>:${HAZE_CXX_WARNINGS}>)
+target_link_libraries(fuzz_vdb_replay PRIVATE haze_bridge haze_core)
+set_target_properties(fuzz_vdb_replay PROPERTIES LINKER_LANGUAGE CXX)
+add_test(NAME fuzz_vdb_replay COMMAND fuzz_vdb_replay ${HAZE_FUZZ_CORPUS}/vdb)
+# The inputs that hung OpenVDB 10 (garbage metadata and root tile counts) or made it allocate
+# terabytes: the bridge's bounded walk of each grid's description now rejects them at once.
+add_test(NAME fuzz_vdb_crashes_replay COMMAND fuzz_vdb_replay ${CMAKE_CURRENT_SOURCE_DIR}/crashes)
+set_tests_properties(fuzz_scene_replay fuzz_vdb_replay fuzz_vdb_crashes_replay PROPERTIES
+                     TIMEOUT 60)
+# OpenVDB's own leaks on malformed files (lsan.supp) must not fail the sanitizer pass of test.sh;
+# the committed corpus holds none today, but a future merge may add one.
+set_tests_properties(fuzz_vdb_replay fuzz_vdb_crashes_replay PROPERTIES
+                     ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+
+if(HAZE_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang" OR NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "HAZE_FUZZ needs clang: configure with CC=clang CXX=clang++")
+  endif()
+  if(NOT HAZE_SANITIZE MATCHES "address")
+    message(WARNING "HAZE_FUZZ without -DHAZE_SANITIZE=address,undefined: the libraries the "
+                    "fuzzers link are not instrumented")
+  endif()
+  # Coverage feedback from the code under test, not only from the target's own file.
+  target_compile_options(haze_core PRIVATE -fsanitize=fuzzer-no-link)
+  target_compile_options(haze_bridge PRIVATE -fsanitize=fuzzer-no-link)
+  set(HAZE_FUZZ_FLAGS -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_executable(fuzz_scene fuzz_scene.c)
+  target_compile_options(fuzz_scene PRIVATE ${HAZE_C_WARNINGS} ${HAZE_FUZZ_FLAGS})
+  target_link_options(fuzz_scene PRIVATE ${HAZE_FUZZ_FLAGS})
+  target_link_libraries(fuzz_scene PRIVATE haze_core)
+
+  add_executable(fuzz_vdb fuzz_vdb.cpp)
+  target_compile_options(fuzz_vdb PRIVATE ${HAZE_CXX_WARNINGS} ${HAZE_FUZZ_FLAGS})
+  target_link_options(fuzz_vdb PRIVATE ${HAZE_FUZZ_FLAGS})
+  target_link_libraries(fuzz_vdb PRIVATE haze_bridge haze_core)
+endif()
