@@ -779,6 +779,8 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
     so.step_voxels = vol->shadow_step_voxels > 0.0 ? vol->shadow_step_voxels : 3.0;
     so.t_min = 1e-9; /* the shadow is multiplied in: stop only once it is negligible */
     so.compositing = HAZE_COMPOSITE_FRONT_TO_BACK;
+    if (so.shadow_estimator > 0)
+        so.estimator = (haze_estimator)(so.shadow_estimator - 1);
     if (so.estimator == HAZE_ESTIMATOR_REFERENCE)
         so.estimator = HAZE_ESTIMATOR_EXACT; /* transmittance is exact already */
     const double su = so.estimator == HAZE_ESTIMATOR_RATIO ? haze_rs_uniform(m) : m->u;

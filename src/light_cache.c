@@ -286,6 +286,8 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
     job.so.step_voxels = vol->shadow_step_voxels > 0.0 ? vol->shadow_step_voxels : 3.0;
     job.so.t_min = 1e-9;
     job.so.compositing = HAZE_COMPOSITE_FRONT_TO_BACK;
+    if (job.so.shadow_estimator > 0)
+        job.so.estimator = (haze_estimator)(job.so.shadow_estimator - 1);
     if (job.so.estimator == HAZE_ESTIMATOR_RATIO || job.so.estimator == HAZE_ESTIMATOR_REFERENCE)
         job.so.estimator = HAZE_ESTIMATOR_EXACT; /* a cache wants no noise */
     atomic_init(&job.samples, 0);

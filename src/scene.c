@@ -489,6 +489,7 @@ static haze_status parse_render(const ctx *c, const cJSON *r, haze_scene *scene)
                                        "light_cache_factor",
                                        "compositing",
                                        "reference_subdivisions",
+                                       "shadow_estimator",
                                        NULL};
     static const char *const estimators[] = {"march", "exact", "ratio", "reference", NULL};
     static const char *const traversals[] = {"sparse", "dense", NULL};
@@ -539,6 +540,10 @@ static haze_status parse_render(const ctx *c, const cJSON *r, haze_scene *scene)
         s = get_choice(c, r, "render", "estimator", estimators, &est);
     if (s == HAZE_OK)
         s = get_choice(c, r, "render", "shadows", shadows, &shad);
+    int shadow_est = o->integrate.shadow_estimator - 1;
+    if (s == HAZE_OK)
+        s = get_choice(c, r, "render", "shadow_estimator", estimators, &shadow_est);
+    o->integrate.shadow_estimator = shadow_est + 1;
     if (s == HAZE_OK)
         s = get_choice(c, r, "render", "compositing", compositing, &comp);
     if (s == HAZE_OK)

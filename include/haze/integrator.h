@@ -78,12 +78,14 @@ typedef struct haze_integrate_options {
     haze_estimator estimator;
     int reference_subdivisions; /* reference: quadrature pieces per cell (0: 8) */
     haze_compositing compositing;
+    int shadow_estimator; /* 0: shadow rays use the primary's estimator; else 1 + a haze_estimator
+                           * (e.g. march primaries with exact shadow transmittance) */
 } haze_integrate_options;
 
 #define HAZE_INTEGRATE_OPTIONS_DEFAULT                                                             \
     {                                                                                              \
         HAZE_TRAVERSAL_SPARSE, 0.5, HAZE_FILTER_TRILINEAR, 1e-4, 0.5, HAZE_ESTIMATOR_MARCH, 0,     \
-            HAZE_COMPOSITE_FRONT_TO_BACK                                                           \
+            HAZE_COMPOSITE_FRONT_TO_BACK, 0                                                        \
     }
 
 /* Parses an estimator name ("march", "exact", "ratio", "reference"); -1 when unknown. */
@@ -111,11 +113,11 @@ typedef struct haze_volume {
 /* Work counters; plain sums, so per-thread copies add up to the same totals in any order. */
 typedef struct haze_counters {
     uint64_t rays;
-    uint64_t samples;        /* density reconstructions */
-    uint64_t shadow_samples; /* density reconstructions along shadow rays (0 without lights) */
-    uint64_t nodes_visited;  /* blocks the DDA classified */
-    uint64_t tile_intervals; /* intervals integrated from tiles without sampling */
-    uint64_t bad_samples;    /* samples that read a NaN, infinite or negative voxel (as 0) */
+    uint64_t samples;             /* density reconstructions */
+    uint64_t shadow_samples;      /* density reconstructions along shadow rays (0 without lights) */
+    uint64_t nodes_visited;       /* blocks the DDA classified */
+    uint64_t tile_intervals;      /* intervals integrated from tiles without sampling */
+    uint64_t bad_samples;         /* samples that read a NaN, infinite or negative voxel (as 0) */
     uint64_t temperature_lookups; /* temperature reconstructions (0 without a temperature grid) */
     uint64_t light_cache_lookups; /* shadows read from a cached light volume */
     uint64_t tentative;           /* ratio: tentative collisions drawn */
@@ -124,11 +126,11 @@ typedef struct haze_counters {
 void haze_counters_add(haze_counters *sum, const haze_counters *c);
 
 typedef struct haze_ray_result {
-    float rgb[3];           /* premultiplied radiance */
-    float alpha;            /* 1 - mean transmittance */
-    float transmittance[3]; /* per channel */
+    float rgb[3];            /* premultiplied radiance */
+    float alpha;             /* 1 - mean transmittance */
+    float transmittance[3];  /* per channel */
     double optical_depth[3]; /* per channel, -ln of the transmittance, in double */
-    double t_z;             /* t where alpha first reached z_alpha; < 0 when it never did */
+    double t_z;              /* t where alpha first reached z_alpha; < 0 when it never did */
 } haze_ray_result;
 
 /* Integrates the world-space ray (origin, unit dir) over t in [t0, t1] with lattice jitter u in

@@ -32,6 +32,7 @@ static void usage(FILE *out)
           "  --light-cache-factor N     cached: density voxels per cache voxel (default: auto,\n"
           "                         the finest with about one cache voxel per primary ray)\n"
           "  --shadow-step VOXELS   shadow ray march step (default 3)\n"
+          "  --shadow-estimator NAME    shadow rays' estimator (default: the primary's)\n"
           "  --compositing front_to_back|back_to_front\n"
           "  --pixel-center         with --spp N: all rays through the pixel center (benchmarks)\n"
           "  --threads N            worker threads (default: all cores)\n"
@@ -203,7 +204,7 @@ int haze_cmd_render(int argc, char **argv)
     haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
     bool have_step = false, have_traversal = false, have_filter = false, have_tmin = false;
     bool have_zalpha = false, have_estimator = false, have_subdiv = false, have_shadows = false;
-    bool have_cache_factor = false, have_compositing = false;
+    bool have_cache_factor = false, have_compositing = false, have_shadow_est = false;
     double shadow_step = 0.0;
     bool pixel_center = false;
     haze_material mat = HAZE_MATERIAL_DEFAULT;
@@ -271,6 +272,13 @@ int haze_cmd_render(int argc, char **argv)
                 BAD_VALUE("march, exact, ratio or reference");
             ro.integrate.estimator = (haze_estimator)e;
             have_estimator = true;
+        } else if (strcmp(f, "--shadow-estimator") == 0) {
+            NEED_VALUE();
+            const int e = haze_estimator_parse(v);
+            if (e < 0)
+                BAD_VALUE("march, exact, ratio or reference");
+            ro.integrate.shadow_estimator = e + 1;
+            have_shadow_est = true;
         } else if (strcmp(f, "--reference-subdivisions") == 0) {
             NEED_VALUE();
             long n = 0;
@@ -478,6 +486,8 @@ int haze_cmd_render(int argc, char **argv)
         rs.integrate.estimator = ro.integrate.estimator;
     if (have_subdiv)
         rs.integrate.reference_subdivisions = ro.integrate.reference_subdivisions;
+    if (have_shadow_est)
+        rs.integrate.shadow_estimator = ro.integrate.shadow_estimator;
     if (have_shadows)
         rs.shadows = ro.shadows;
     if (have_cache_factor)
@@ -614,7 +624,8 @@ int haze_cmd_render(int argc, char **argv)
     static const char *const filters[] = {"nearest", "trilinear", "tricubic"};
     snprintf(buf, sizeof buf,
              "%s step_voxels=%g filter=%s traversal=%s t_min=%g reference_subdivisions=%d "
-             "compositing=%s shadows=%s light_cache_factor=%d shadow_step_voxels=%g",
+             "compositing=%s shadows=%s light_cache_factor=%d shadow_step_voxels=%g "
+             "shadow_estimator=%s",
              haze_estimator_name(ro.integrate.estimator), ro.integrate.step_voxels,
              filters[ro.integrate.filter],
              ro.integrate.traversal == HAZE_TRAVERSAL_DENSE ? "dense" : "sparse",
@@ -623,7 +634,10 @@ int haze_cmd_render(int argc, char **argv)
              ro.integrate.compositing == HAZE_COMPOSITE_BACK_TO_FRONT ? "back_to_front"
                                                                       : "front_to_back",
              ro.shadows == HAZE_SHADOWS_CACHED ? "cached" : "marched", ro.light_cache_factor,
-             vol.shadow_step_voxels);
+             vol.shadow_step_voxels,
+             haze_estimator_name(ro.integrate.shadow_estimator > 0
+                                     ? (haze_estimator)(ro.integrate.shadow_estimator - 1)
+                                     : ro.integrate.estimator));
     attr_string(&attrs[na++], "haze:estimator", buf);
     snprintf(buf, sizeof buf, "spp=%ld seed=%llu", spp, seed);
     attr_string(&attrs[na++], "haze:sampling", buf);
