@@ -129,6 +129,21 @@ class BoundedReader
     bool ok_ = true;
 };
 
+// Skips a MetaMap (MetaMap::readMeta: a count, then name, type name and sized value per entry).
+bool skip_meta_map(BoundedReader &r)
+{
+    uint32_t meta_count = 0;
+    if (!r.pod(&meta_count))
+        return false;
+    for (uint32_t m = 0; m < meta_count; ++m) {
+        std::string name, type;
+        uint32_t bytes = 0;
+        if (!r.str(&name) || !r.str(&type) || !r.pod(&bytes) || !r.skip(bytes))
+            return false;
+    }
+    return true;
+}
+
 struct GridEnd {
     std::string name;
     std::string type; // the tree type, e.g. "Tree_float_5_4_3"
@@ -167,15 +182,8 @@ bool check_description(std::istream &is, int64_t file_size, uint32_t version, co
         return false;
     if (version >= openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION && !r.skip(4))
         return false;
-    uint32_t meta_count = 0;
-    if (!r.pod(&meta_count))
+    if (!skip_meta_map(r))
         return false;
-    for (uint32_t m = 0; m < meta_count; ++m) {
-        std::string name, type;
-        uint32_t bytes = 0;
-        if (!r.str(&name) || !r.str(&type) || !r.pod(&bytes) || !r.skip(bytes))
-            return false;
-    }
     if (version < openvdb::OPENVDB_FILE_VERSION_GRID_INSTANCING)
         return true; // older layouts put the transform after the topology: not checked
     std::string map_type;
@@ -224,15 +232,8 @@ bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends,
         return false;
     if (!r.skip(version >= openvdb::OPENVDB_FILE_VERSION_BOOST_UUID ? 36 : 16))
         return false;
-    uint32_t meta_count = 0;
-    if (!r.pod(&meta_count))
+    if (!skip_meta_map(r))
         return false;
-    for (uint32_t m = 0; m < meta_count; ++m) {
-        std::string name, type;
-        uint32_t bytes = 0;
-        if (!r.str(&name) || !r.str(&type) || !r.pod(&bytes) || !r.skip(bytes))
-            return false;
-    }
     if (!*has_offsets)
         return true;
     int32_t grid_count = 0;

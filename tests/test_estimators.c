@@ -23,29 +23,6 @@
 static const haze_estimator all_estimators[4] = {HAZE_ESTIMATOR_MARCH, HAZE_ESTIMATOR_EXACT,
                                                  HAZE_ESTIMATOR_RATIO, HAZE_ESTIMATOR_REFERENCE};
 
-static haze_volume volume_of(const haze_tree *t, haze_model model, double sigma)
-{
-    haze_volume v = {.density = t, .material = HAZE_MATERIAL_DEFAULT};
-    v.material.model = model;
-    v.material.sigma = sigma;
-    return v;
-}
-
-static haze_integrate_options options(haze_estimator e)
-{
-    haze_integrate_options o = HAZE_INTEGRATE_OPTIONS_DEFAULT;
-    o.estimator = e;
-    o.t_min = 0.0;
-    return o;
-}
-
-static void unit(double d[3])
-{
-    const double n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    for (int a = 0; a < 3; ++a)
-        d[a] /= n;
-}
-
 static double urand(void)
 {
     return (double)rnd() / 4294967296.0;
@@ -105,13 +82,13 @@ static void random_ray(const double c[3], double far, double spread, haze_ray *r
         if (n2 > 1e-4 && n2 <= 1.0)
             break;
     }
-    unit(d);
+    fields_unit(d);
     for (int a = 0; a < 3; ++a) {
         ray->origin[a] = c[a] + far * d[a];
         q[a] = c[a] + spread * (2.0 * urand() - 1.0);
         ray->dir[a] = q[a] - ray->origin[a];
     }
-    unit(ray->dir);
+    fields_unit(ray->dir);
 }
 
 /* A ray from up to 600 voxels out toward a random point of a random leaf of the model (every
@@ -131,7 +108,7 @@ static bool rays_toward_data(const ref_model *model, haze_ray *ray, int r)
         ray->dir[0] * ray->dir[0] + ray->dir[1] * ray->dir[1] + ray->dir[2] * ray->dir[2];
     if (!(n2 > 0.0))
         return false;
-    unit(ray->dir);
+    fields_unit(ray->dir);
     return true;
 }
 
@@ -168,7 +145,7 @@ static int box_rays(int n, haze_ray *rays, int cap)
             r->origin[a] = diag[i][a];
             r->dir[a] = diag[i][3 + a];
         }
-        unit(r->dir);
+        fields_unit(r->dir);
     }
     const double c[3] = {0.5 * n, 0.5 * n, 0.5 * n};
     while (count < cap)
@@ -183,7 +160,7 @@ static void check_exact_ray(const haze_volume *vol, field_fn fn, const void *ctx
     const double tau = ref_tau(vol->density, fn, ctx, ray, vol->material.sigma, t0, t1);
     for (int e = 0; e < 2; ++e) {
         const haze_integrate_options o =
-            options(e == 0 ? HAZE_ESTIMATOR_EXACT : HAZE_ESTIMATOR_REFERENCE);
+            fields_options(e == 0 ? HAZE_ESTIMATOR_EXACT : HAZE_ESTIMATOR_REFERENCE);
         haze_ray_result res;
         haze_integrate_ray(vol, &o, ray, t0, t1, 0.5, &res, NULL);
         /* 1e-5 relative on the float outputs, 1e-9 on the double optical depth (Simpson is
@@ -211,7 +188,7 @@ static void box_and_sphere_exact(void **state)
         const int n = level == 0 ? 32 : 64;
         const box_ctx box = {{0, 0, 0}, {n, n, n}, 1.0};
         haze_tree *t = fields_box_tree(box.lo, box.hi, 1.0f, level, NULL);
-        const haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 1.5 / n);
+        const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 1.5 / n);
         const int count = box_rays(n, rays, 160);
         for (int r = 0; r < count; ++r)
             check_exact_ray(&vol, box_fn, &box, &rays[r], 0.0, 6.0 * n, &worst);
@@ -220,7 +197,7 @@ static void box_and_sphere_exact(void **state)
     const sphere_ctx sph = {{16, 16, 16}, 0.0, 12.0, 1.0};
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {31, 31, 31};
     haze_tree *t = fields_leaf_tree(lo, hi, sphere_fn, &sph, NULL, true);
-    const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, 0.05);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, 0.05);
     const int count = box_rays(32, rays, 160);
     for (int r = 0; r < count; ++r)
         check_exact_ray(&vol, sphere_fn, &sph, &rays[r], 0.0, 200.0, &worst);
@@ -256,7 +233,7 @@ static void linear_ramp_exact(void **state)
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {63, 15, 15};
     haze_tree *t = fields_leaf_tree(lo, hi, ramp_fn, &rc, NULL, false);
     const double sigma = 0.02;
-    const haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, sigma);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, sigma);
     trees_seed(102);
     for (int r = 0; r < 300; ++r) {
         double p[3], q[3];
@@ -280,10 +257,10 @@ static void linear_ramp_exact(void **state)
             sqrt(ray.dir[0] * ray.dir[0] + ray.dir[1] * ray.dir[1] + ray.dir[2] * ray.dir[2]);
         if (!(len > 1e-3))
             continue;
-        unit(ray.dir);
+        fields_unit(ray.dir);
         const double want = sigma * (rc.a + rc.b * 0.5 * (p[0] + q[0])) * len;
         for (int e = 1; e <= 3; e += 2) {
-            const haze_integrate_options o = options(all_estimators[e]);
+            const haze_integrate_options o = fields_options(all_estimators[e]);
             haze_ray_result res;
             haze_integrate_ray(&vol, &o, &ray, 0.0, len, 0.5, &res, NULL);
             assert_rel(res.optical_depth[0], want, 1e-5, 1e-12);
@@ -322,7 +299,7 @@ static void trilinear_cells_exact(void **state)
                 tc->v[i + 1][j + 1][k + 1] = (float)(urand() * 2.0);
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {15, 15, 15};
     haze_tree *t = fields_leaf_tree(lo, hi, table_fn, tc, NULL, false);
-    const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, 0.05);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, 0.05);
     double worst = 0.0;
     int checked = 0;
     for (int r = 0; r < 400; ++r) {
@@ -354,7 +331,7 @@ static void trilinear_cells_exact(void **state)
             }
             ray.origin[axis] = (double)rnd_range(0, 15) + (kind == 4 ? 1e-7 : 0.0);
             ray.dir[axis] = 0.0;
-            unit(ray.dir);
+            fields_unit(ray.dir);
             t0 = -30.0; /* the whole line through the block */
             t1 = 30.0;
         } else if (kind == 5) { /* starting inside (t0 = 0 inside the block) */
@@ -362,7 +339,7 @@ static void trilinear_cells_exact(void **state)
                 ray.origin[a] = 1.0 + 13.0 * urand();
                 ray.dir[a] = 2.0 * urand() - 1.0;
             }
-            unit(ray.dir);
+            fields_unit(ray.dir);
         } else { /* through cell corners: from a lattice point along an integer direction */
             static const int dirs[][3] = {{1, 1, 1}, {1, 2, 2}, {2, -1, 2}, {-1, 1, 0}, {3, 0, 4}};
             const int *dv = dirs[r % 5];
@@ -370,12 +347,12 @@ static void trilinear_cells_exact(void **state)
                 ray.origin[a] = (double)rnd_range(2, 13);
                 ray.dir[a] = dv[a];
             }
-            unit(ray.dir);
+            fields_unit(ray.dir);
             t0 = -40.0;
             t1 = 40.0;
         }
         const double tau = ref_tau(t, table_fn, tc, &ray, vol.material.sigma, t0, t1);
-        const haze_integrate_options o = options(HAZE_ESTIMATOR_EXACT);
+        const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_EXACT);
         haze_ray_result res;
         haze_integrate_ray(&vol, &o, &ray, t0, t1, 0.5, &res, NULL);
         assert_rel(res.optical_depth[0], tau, 1e-5, 1e-12);
@@ -414,7 +391,7 @@ static double slab_closed_form(bool toward_eye, double a, double sigma, double E
 
 static haze_volume slab_volume(const haze_tree *t, const haze_light *sun, double sigma, double a)
 {
-    haze_volume vol = volume_of(t, HAZE_MODEL_SINGLE_SCATTER, sigma);
+    haze_volume vol = fields_volume(t, HAZE_MODEL_SINGLE_SCATTER, sigma);
     for (int c = 0; c < 3; ++c) {
         vol.material.emission[c] = 0.0f;
         vol.material.albedo[c] = (float)a;
@@ -440,7 +417,7 @@ static void single_scatter_slab_exact_reference(void **state)
             double err[2];
             for (int e = 0; e < 2; ++e) {
                 const haze_integrate_options o =
-                    options(e == 0 ? HAZE_ESTIMATOR_EXACT : HAZE_ESTIMATOR_REFERENCE);
+                    fields_options(e == 0 ? HAZE_ESTIMATOR_EXACT : HAZE_ESTIMATOR_REFERENCE);
                 haze_ray_result res;
                 haze_integrate_ray(&vol, &o, &ray, 0.0, len, 0.5, &res, NULL);
                 err[e] = fabs((double)res.rgb[0] - want) / want;
@@ -468,7 +445,7 @@ static void emission_absorption_slab(void **state)
     const double sigma = 0.01;
     for (int level = 0; level <= 2; level += 2) {
         haze_tree *t = slab_tree(level, 256);
-        haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, sigma);
+        haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, sigma);
         memcpy(vol.material.absorption, A, sizeof A);
         memcpy(vol.material.emission, E, sizeof E);
         const double xy = level == 2 ? 100.5 : 15.5;
@@ -477,7 +454,7 @@ static void emission_absorption_slab(void **state)
         for (int e = 0; e < 4; ++e) {
             if (level == 0 && all_estimators[e] == HAZE_ESTIMATOR_RATIO)
                 continue; /* noisy on data: tested for unbiasedness below */
-            const haze_integrate_options o = options(all_estimators[e]);
+            const haze_integrate_options o = fields_options(all_estimators[e]);
             haze_ray_result res;
             haze_integrate_ray(&vol, &o, &ray, 0.0, len, 0.37, &res, NULL);
             for (int c = 0; c < 3; ++c) {
@@ -530,14 +507,14 @@ static double march_slope(const haze_volume *vol, const haze_ray *ray, double t1
                           const char *what)
 {
     const double steps[4] = {2.0, 1.0, 0.5, 0.25};
-    const haze_integrate_options oe = options(HAZE_ESTIMATOR_EXACT);
+    const haze_integrate_options oe = fields_options(HAZE_ESTIMATOR_EXACT);
     haze_ray_result ex;
     haze_integrate_ray(vol, &oe, ray, 0.0, t1, 0.5, &ex, NULL);
     const double tau = ex.optical_depth[0];
     assert_true(tau > 0.1);
     double err[4];
     for (int s = 0; s < 4; ++s) {
-        haze_integrate_options o = options(HAZE_ESTIMATOR_MARCH);
+        haze_integrate_options o = fields_options(HAZE_ESTIMATOR_MARCH);
         o.step_voxels = steps[s];
         haze_ray_result res;
         haze_integrate_ray(vol, &o, ray, 0.0, t1, 0.5, &res, NULL);
@@ -565,7 +542,7 @@ static void march_converges_second_order(void **state)
     (void)state;
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {63, 63, 63};
     haze_tree *t = fields_leaf_tree(lo, hi, product_fn, NULL, NULL, false);
-    const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, 0.01);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, 0.01);
     trees_seed(107);
     double min_slope = HUGE_VAL, max_slope = 0.0;
     for (int r = 0; r < 20; ++r) {
@@ -577,7 +554,7 @@ static void march_converges_second_order(void **state)
         if (r % 2)
             p[0] = 62.0 - p[0] + 1.0, q[0] = 63.0 - q[0] + 1.0; /* the other diagonal */
         haze_ray ray = {{p[0], p[1], p[2]}, {q[0] - p[0], q[1] - p[1], q[2] - p[2]}};
-        unit(ray.dir);
+        fields_unit(ray.dir);
         /* A length that is a whole number of every step, so no interval is clipped: see
          * march_clipped_last_interval for why (the clipped last interval is not sampled at its
          * own midpoint). */
@@ -597,18 +574,18 @@ static void march_converges_second_order(void **state)
     const blob_ctx blob = {{40.0, 40.0, 40.0}, 49.0};
     const int32_t bhi[3] = {79, 79, 79};
     t = fields_leaf_tree(lo, bhi, blob_fn, &blob, NULL, true);
-    const haze_volume bv = volume_of(t, HAZE_MODEL_ABSORPTION, 0.05);
+    const haze_volume bv = fields_volume(t, HAZE_MODEL_ABSORPTION, 0.05);
     const haze_ray rays[2] = {{{-5.0, 3.3, 7.1}, {0.8, 0.5, 0.6}},
                               {{90.0, 80.0, 3.0}, {-0.7, -0.6, 0.5}}};
     for (int r = 0; r < 2; ++r) {
         haze_ray ray = rays[r];
-        unit(ray.dir);
+        fields_unit(ray.dir);
         (void)march_slope(&bv, &ray, 300.0, true, "Gaussian blob");
-        const haze_integrate_options oe = options(HAZE_ESTIMATOR_EXACT);
+        const haze_integrate_options oe = fields_options(HAZE_ESTIMATOR_EXACT);
         haze_ray_result ex;
         haze_integrate_ray(&bv, &oe, &ray, 0.0, 300.0, 0.5, &ex, NULL);
         stats st = {0, 0, 0};
-        haze_integrate_options o = options(HAZE_ESTIMATOR_MARCH);
+        haze_integrate_options o = fields_options(HAZE_ESTIMATOR_MARCH);
         o.step_voxels = 2.0;
         for (int i = 0; i < 1000; ++i) {
             haze_ray_result res;
@@ -637,10 +614,10 @@ static void march_clipped_last_interval(void **state)
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {63, 15, 15};
     haze_tree *t = fields_leaf_tree(lo, hi, ramp_fn, &rc, NULL, false);
     const double sigma = 0.1;
-    const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, sigma);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, sigma);
     const double x0 = 2.0, len = 41.5; /* 20 steps of 2, then 1.5 */
     const haze_ray ray = {{x0, 7.5, 7.5}, {1.0, 0.0, 0.0}};
-    haze_integrate_options o = options(HAZE_ESTIMATOR_MARCH);
+    haze_integrate_options o = fields_options(HAZE_ESTIMATOR_MARCH);
     o.step_voxels = 2.0;
     haze_ray_result res;
     haze_integrate_ray(&vol, &o, &ray, 0.0, len, 0.5, &res, NULL);
@@ -674,7 +651,7 @@ static void ratio_is_unbiased(void **state)
     trees_seed(104);
     ref_model model;
     haze_tree *t = random_tree(&model, NULL, 300, 40);
-    haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.02);
+    haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.02);
     const float E[3] = {1.0f, 0.5f, 2.0f};
     memcpy(vol.material.emission, E, sizeof E);
     const int N = 4000;
@@ -684,13 +661,13 @@ static void ratio_is_unbiased(void **state)
         haze_ray ray;
         if (!rays_toward_data(&model, &ray, r))
             continue;
-        const haze_integrate_options oe = options(HAZE_ESTIMATOR_EXACT);
+        const haze_integrate_options oe = fields_options(HAZE_ESTIMATOR_EXACT);
         haze_ray_result ex;
         haze_integrate_ray(&vol, &oe, &ray, 0.0, 1500.0, 0.5, &ex, NULL);
         if (!(ex.alpha > 0.1f && ex.alpha < 0.95f))
             continue; /* an informative ray: neither transparent nor opaque */
         stats T = {0, 0, 0}, L = {0, 0, 0};
-        const haze_integrate_options o = options(HAZE_ESTIMATOR_RATIO);
+        const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_RATIO);
         for (int i = 0; i < N; ++i) {
             haze_ray_result res;
             haze_integrate_ray(&vol, &o, &ray, 0.0, 1500.0,
@@ -718,7 +695,7 @@ static void ratio_is_unbiased(void **state)
         const double want = slab_closed_form(toward, a, sigma, E0, z0, len, 255.0);
         const haze_ray ray = {{15.5, 15.5, z0}, {0.0, 0.0, 1.0}};
         stats L = {0, 0, 0};
-        const haze_integrate_options o = options(HAZE_ESTIMATOR_RATIO);
+        const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_RATIO);
         for (int i = 0; i < N; ++i) {
             haze_ray_result res;
             haze_integrate_ray(&sv, &o, &ray, 0.0, len, haze_hash_uniform(77, toward, i, 2), &res,
@@ -751,7 +728,7 @@ static void light_cache_slab(void **state)
         haze_volume vol = slab_volume(t, &sun, sigma, a);
         const double want = slab_closed_form(toward, a, sigma, E, z0, len, 127.0);
         for (int factor = 1; factor <= 2; ++factor) {
-            const haze_integrate_options build = options(HAZE_ESTIMATOR_EXACT);
+            const haze_integrate_options build = fields_options(HAZE_ESTIMATOR_EXACT);
             haze_tree *cache = NULL;
             haze_light_cache_info info;
             assert_int_equal(
@@ -762,7 +739,7 @@ static void light_cache_slab(void **state)
             vol.light_cache = caches;
             for (int e = 0; e < 2; ++e) {
                 haze_integrate_options o =
-                    options(e == 0 ? HAZE_ESTIMATOR_MARCH : HAZE_ESTIMATOR_EXACT);
+                    fields_options(e == 0 ? HAZE_ESTIMATOR_MARCH : HAZE_ESTIMATOR_EXACT);
                 o.step_voxels = 0.5;
                 const haze_ray ray = {{15.5, 15.5, z0}, {0.0, 0.0, 1.0}};
                 haze_counters c;
@@ -792,7 +769,7 @@ static void light_cache_slab(void **state)
             haze_image *img = NULL;
             assert_int_equal(haze_image_create(4, 4, 5, names, &img, NULL), HAZE_OK);
             haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
-            ro.integrate = options(HAZE_ESTIMATOR_EXACT);
+            ro.integrate = fields_options(HAZE_ESTIMATOR_EXACT);
             ro.shadows = HAZE_SHADOWS_CACHED;
             haze_counters rc;
             assert_int_equal(haze_render(&vol, &cam, &ro, NULL, img, &rc, NULL, NULL, NULL),
@@ -824,7 +801,7 @@ static void back_to_front_equals_front_to_back(void **state)
         {HAZE_LIGHT_AMBIENT, {0, 0, 0}, {0, 0, 0}, {0.1, 0.2, 0.3}, 0, 0}};
     int compared = 0;
     for (int model_i = 0; model_i < 2; ++model_i) {
-        haze_volume vol = volume_of(
+        haze_volume vol = fields_volume(
             t, model_i == 0 ? HAZE_MODEL_EMISSION_ABSORPTION : HAZE_MODEL_SINGLE_SCATTER, 0.03);
         vol.material.emission[1] = 0.3f;
         vol.material.absorption[2] = 0.5f;
@@ -866,7 +843,7 @@ static void sparse_equals_dense_exact(void **state)
     trees_seed(106);
     ref_model model;
     haze_tree *t = random_tree(&model, NULL, 300, 80);
-    haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.03);
+    haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.03);
     vol.material.emission[0] = 2.0f;
     int compared = 0;
     for (int r = 0; r < 400; ++r) {
@@ -874,7 +851,7 @@ static void sparse_equals_dense_exact(void **state)
         if (!rays_toward_data(&model, &ray, r))
             continue;
         for (int e = 1; e <= 3; e += 2) {
-            haze_integrate_options o = options(all_estimators[e]);
+            haze_integrate_options o = fields_options(all_estimators[e]);
             o.t_min = r % 2 ? 0.0 : 1e-4;
             haze_ray_result s, d;
             haze_integrate_ray(&vol, &o, &ray, 0.0, 2500.0, 0.5, &s, NULL);

@@ -9,6 +9,7 @@
 #include "haze/integrator.h"
 #include "haze/render.h"
 #include "haze/tree.h"
+#include "support/fields.h"
 #include "support/trees.h"
 
 /* A box [0, n)^3 of constant density 1: as 128^3 upper tiles (tiles = 2), 8^3 lower tiles
@@ -42,21 +43,6 @@ static haze_tree *box_tree(int n, int tiles, double voxel)
     return t;
 }
 
-static haze_volume volume_of(const haze_tree *t, haze_model model, double sigma)
-{
-    haze_volume v = {.density = t, .material = HAZE_MATERIAL_DEFAULT};
-    v.material.model = model;
-    v.material.sigma = sigma;
-    return v;
-}
-
-static void unit(double d[3])
-{
-    const double n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    for (int a = 0; a < 3; ++a)
-        d[a] /= n;
-}
-
 /* Rays that start and end inside the plateau of a box, in random directions: the optical depth
  * is sigma * chord exactly, through the tile path (one span, no samples) and through leaves. */
 static void box_plateau_is_exact(void **state)
@@ -65,7 +51,7 @@ static void box_plateau_is_exact(void **state)
     for (int tiles = 0; tiles <= 2; ++tiles) {
         const int n = tiles == 2 ? 256 : 64;
         haze_tree *t = box_tree(n, tiles, 0.5);
-        const haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.3);
+        const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.3);
         haze_integrate_options o = HAZE_INTEGRATE_OPTIONS_DEFAULT;
         o.t_min = 0.0;
         trees_seed(5);
@@ -79,7 +65,7 @@ static void box_plateau_is_exact(void **state)
                 ray.dir[0] = ray.dir[1] = ray.dir[2] = 0.0;
                 ray.dir[r % 3] = r < 3 ? 1.0 : -1.0;
             }
-            unit(ray.dir);
+            fields_unit(ray.dir);
             /* Stay inside [0.5, n - 10] voxels on every axis: the last 8^3 block before the
              * box's upper faces borders background, so it is (rightly) sampled, not a tile. */
             double len = HUGE_VAL;
@@ -117,7 +103,7 @@ static void box_through_faces_matches_chord(void **state)
         const int n = 64;
         haze_tree *t = box_tree(n, tiles, 1.0);
         const double sigma = 0.02;
-        const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, sigma);
+        const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, sigma);
         haze_camera_desc d = HAZE_CAMERA_DESC_DEFAULT;
         d.projection = HAZE_PROJECTION_ORTHOGRAPHIC;
         d.eye[0] = d.lookat[0] = 31.5;
@@ -177,7 +163,7 @@ static void sphere_chords(void **state)
     haze_tree *t = NULL;
     assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
     const double sigma = 0.01;
-    const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, sigma);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, sigma);
     haze_integrate_options o = HAZE_INTEGRATE_OPTIONS_DEFAULT;
     o.step_voxels = 0.25;
     o.t_min = 0.0;
@@ -228,7 +214,7 @@ static void single_scatter_slab_closed_form(void **state)
     (void)state;
     haze_tree *t = box_tree(256, 2, 1.0);
     const double sigma = 0.02, E = 3.0, albedo = 0.8, p = 1.0 / (4.0 * 3.14159265358979323846);
-    haze_volume vol = volume_of(t, HAZE_MODEL_SINGLE_SCATTER, sigma);
+    haze_volume vol = fields_volume(t, HAZE_MODEL_SINGLE_SCATTER, sigma);
     for (int c = 0; c < 3; ++c) {
         vol.material.emission[c] = 0.0f;
         vol.material.albedo[c] = (float)albedo;
@@ -284,7 +270,7 @@ static void linear_ramp_converges(void **state)
     assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
     /* sigma keeps the optical depth near 0.24, where alpha (a float) resolves it well. */
     const double sigma = 0.01;
-    const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, sigma);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, sigma);
     const double x0 = 3.3, x1 = 55.9;
     const double want_tau = sigma * a * (x1 * x1 - x0 * x0) / 2.0;
     haze_ray ray = {{x0, 7.25, 6.5}, {1.0, 0.0, 0.0}};
@@ -318,7 +304,7 @@ static void depth_is_where_alpha_crosses(void **state)
 {
     (void)state;
     haze_tree *t = box_tree(256, 2, 1.0);
-    const haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.05);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.05);
     haze_integrate_options o = HAZE_INTEGRATE_OPTIONS_DEFAULT;
     haze_ray ray = {{100.0, 100.0, 100.0}, {0.0, 0.6, 0.8}};
     haze_ray_result res;
@@ -340,7 +326,7 @@ static void extreme_densities_stay_finite(void **state)
         leaf->values[v] = (v >> 6) < 4 ? 1e30f : NAN;
     haze_tree *t = NULL;
     assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
-    const haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 1e4);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 1e4);
     haze_integrate_options o = HAZE_INTEGRATE_OPTIONS_DEFAULT;
     haze_counters c;
     memset(&c, 0, sizeof c);
@@ -367,7 +353,7 @@ static void sparse_equals_dense(void **state)
     ref_model m;
     haze_tree *t = random_tree(&m, NULL, 300, 120);
     /* Keep densities non-negative: the random model has negatives, which count as 0 anyway. */
-    const haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.05);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.05);
     long compared = 0;
     for (int r = 0; r < 3000; ++r) {
         haze_ray ray;
@@ -378,7 +364,7 @@ static void sparse_equals_dense(void **state)
         }
         if (r % 10 == 0)
             ray.dir[r % 3] = 0.0;
-        unit(ray.dir);
+        fields_unit(ray.dir);
         haze_integrate_options o = HAZE_INTEGRATE_OPTIONS_DEFAULT;
         o.step_voxels = 0.7;
         haze_ray_result s, d;
@@ -412,7 +398,7 @@ static void image_is_independent_of_scheduling(void **state)
     trees_seed(12);
     ref_model m;
     haze_tree *t = random_tree(&m, NULL, 200, 60);
-    const haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.05);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.05);
     haze_camera_desc d = HAZE_CAMERA_DESC_DEFAULT;
     d.eye[0] = 900;
     d.eye[1] = 300;

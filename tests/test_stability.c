@@ -22,29 +22,6 @@ static const haze_estimator all_estimators[4] = {HAZE_ESTIMATOR_MARCH, HAZE_ESTI
 
 #define assert_rel(a, b, rel, abs_) assert_close((a), (b), (rel)*fabs((double)(b)) + (abs_))
 
-static haze_volume volume_of(const haze_tree *t, haze_model model, double sigma)
-{
-    haze_volume v = {.density = t, .material = HAZE_MATERIAL_DEFAULT};
-    v.material.model = model;
-    v.material.sigma = sigma;
-    return v;
-}
-
-static haze_integrate_options options(haze_estimator e)
-{
-    haze_integrate_options o = HAZE_INTEGRATE_OPTIONS_DEFAULT;
-    o.estimator = e;
-    o.t_min = 0.0;
-    return o;
-}
-
-static void unit(double d[3])
-{
-    const double n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    for (int a = 0; a < 3; ++a)
-        d[a] /= n;
-}
-
 static double urand(void)
 {
     return (double)rnd() / 4294967296.0;
@@ -66,7 +43,7 @@ static void assert_finite_result(const haze_ray_result *r)
 static void ratio_means(const haze_volume *vol, const haze_ray *ray, double t0, double t1, int n,
                         uint64_t seed, stats *T, stats *L)
 {
-    const haze_integrate_options o = options(HAZE_ESTIMATOR_RATIO);
+    const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_RATIO);
     for (int i = 0; i < n; ++i) {
         haze_ray_result res;
         haze_integrate_ray(vol, &o, ray, t0, t1, haze_hash_uniform(seed, (uint64_t)i, 0, 3), &res,
@@ -144,7 +121,7 @@ static void dense_next_to_thin(void **state)
     (void)state;
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {23, 7, 7};
     haze_tree *t = fields_leaf_tree(lo, hi, contrast_fn, NULL, NULL, false);
-    haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 1.0);
+    haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 1.0);
     const float E[3] = {2.0f, 1.0f, 0.5f};
     memcpy(vol.material.emission, E, sizeof E);
     const haze_ray rays[2] = {{{-5.0, 3.5, 3.5}, {1.0, 0.0, 0.0}},
@@ -152,7 +129,7 @@ static void dense_next_to_thin(void **state)
     for (int r = 0; r < 2; ++r)
         for (int e = 0; e < 4; ++e)
             for (int tm = 0; tm < 2; ++tm) {
-                haze_integrate_options o = options(all_estimators[e]);
+                haze_integrate_options o = fields_options(all_estimators[e]);
                 o.t_min = tm ? 1e-4 : 0.0;
                 const int seeds = o.estimator == HAZE_ESTIMATOR_RATIO ? 64 : 1;
                 stats mean_rgb = {0, 0, 0};
@@ -204,18 +181,18 @@ static void ten_thousand_voxel_ray(void **state)
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {9999, 7, 7};
     haze_tree *t = fields_leaf_tree(lo, hi, long_fn, NULL, NULL, false);
     const double sigma = 0.05, d = 0.0009765625;
-    const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, sigma);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, sigma);
     for (int kind = 0; kind < 4; ++kind) {
         const bool oblique = kind & 1, through = kind & 2;
         haze_ray ray = {{through ? -20.0 : 0.25, oblique ? 2.0 : 3.5, 3.5},
                         {1.0, oblique ? 1e-4 : 0.0, 0.0}};
-        unit(ray.dir);
+        fields_unit(ray.dir);
         const double stretch = sqrt(1.0 + (oblique ? 1e-8 : 0.0));
         const double L = through ? 10000.0 * stretch : 9998.5 * stretch;
         const double t1 = through ? 20000.0 : L;
         const double want = sigma * d * L;
         for (int e = 0; e < 4; ++e) {
-            const haze_integrate_options o = options(all_estimators[e]);
+            const haze_integrate_options o = fields_options(all_estimators[e]);
             if (o.estimator == HAZE_ESTIMATOR_RATIO) {
                 stats T = {0, 0, 0}, Lc = {0, 0, 0};
                 ratio_means(&vol, &ray, 0.0, t1, 1000, 10 + kind, &T, &Lc);
@@ -262,14 +239,14 @@ static void million_voxel_ray(void **state)
             haze_tree *t = NULL;
             assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
             const double sigma = 0.02 / s; /* per world unit: 0.02 per voxel */
-            const haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, sigma);
+            const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, sigma);
             const haze_ray ray = {{off - 10.0 * s, off + 3.5 * s, off + 3.5 * s}, {1, 0, 0}};
             const double want = 0.02 * 8.0 * count; /* 8 voxels of 1 per leaf */
             haze_counters c[3];
             haze_ray_result res[3];
             for (int e = 0; e < 3; ++e) {
                 haze_integrate_options o =
-                    options(e == 1 ? HAZE_ESTIMATOR_EXACT : HAZE_ESTIMATOR_MARCH);
+                    fields_options(e == 1 ? HAZE_ESTIMATOR_EXACT : HAZE_ESTIMATOR_MARCH);
                 if (e == 2)
                     o.traversal = HAZE_TRAVERSAL_DENSE;
                 memset(&c[e], 0, sizeof c[e]);
@@ -317,7 +294,7 @@ static void thin_shell(void **state)
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {47, 47, 47};
     haze_tree *t = fields_leaf_tree(lo, hi, shell_fn, &sh, NULL, true);
     const double sigma = 0.01;
-    const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, sigma);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, sigma);
     enum { RAYS = 60 };
     haze_ray rays[RAYS];
     double want[RAYS];
@@ -328,15 +305,15 @@ static void thin_shell(void **state)
         double d[3];
         for (int a = 0; a < 3; ++a)
             d[a] = 2.0 * urand() - 1.0;
-        unit(d);
+        fields_unit(d);
         for (int a = 0; a < 3; ++a) {
             rays[r].origin[a] = sh.c[a] + 60.0 * d[a];
             rays[r].dir[a] = sh.c[a] + 22.0 * (2.0 * urand() - 1.0) - rays[r].origin[a];
         }
-        unit(rays[r].dir);
+        fields_unit(rays[r].dir);
         want[r] = sigma_tau(t, shell_fn, &sh, &rays[r], sigma, 0.0, 200.0);
         for (int e = 1; e <= 3; e += 2) {
-            const haze_integrate_options o = options(all_estimators[e]);
+            const haze_integrate_options o = fields_options(all_estimators[e]);
             haze_ray_result res;
             haze_integrate_ray(&vol, &o, &rays[r], 0.0, 200.0, 0.5, &res, NULL);
             assert_rel(res.optical_depth[0], want[r], 1e-5, 1e-12);
@@ -346,7 +323,7 @@ static void thin_shell(void **state)
     /* March: mean and max alpha error over rays and 16 jitters per step. */
     const double steps[4] = {4.0, 2.0, 1.0, 0.5};
     for (int s = 0; s < 4; ++s) {
-        haze_integrate_options o = options(HAZE_ESTIMATOR_MARCH);
+        haze_integrate_options o = fields_options(HAZE_ESTIMATOR_MARCH);
         o.step_voxels = steps[s];
         double sum = 0.0, worst = 0.0, bias = 0.0;
         for (int r = 0; r < RAYS; ++r)
@@ -367,7 +344,7 @@ static void thin_shell(void **state)
     for (int spp = 1; spp <= 64; spp *= 2) {
         double se2 = 0.0;
         stats bias = {0, 0, 0};
-        const haze_integrate_options o = options(HAZE_ESTIMATOR_RATIO);
+        const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_RATIO);
         for (int r = 0; r < RAYS; ++r)
             for (int trial = 0; trial < 40; ++trial) {
                 double a = 0.0;
@@ -419,8 +396,8 @@ static void half_float_data(void **state)
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {31, 31, 31};
     haze_tree *tf = fields_leaf_tree(lo, hi, noise_fn, &f, NULL, true);
     haze_tree *th = fields_leaf_tree(lo, hi, noise_fn, &h, NULL, true);
-    haze_volume vf = volume_of(tf, HAZE_MODEL_EMISSION_ABSORPTION, 0.05);
-    haze_volume vh = volume_of(th, HAZE_MODEL_EMISSION_ABSORPTION, 0.05);
+    haze_volume vf = fields_volume(tf, HAZE_MODEL_EMISSION_ABSORPTION, 0.05);
+    haze_volume vh = fields_volume(th, HAZE_MODEL_EMISSION_ABSORPTION, 0.05);
     vf.material.emission[1] = vh.material.emission[1] = 0.5f;
     trees_seed(202);
     double worst = 0.0;
@@ -430,9 +407,9 @@ static void half_float_data(void **state)
             ray.origin[a] = 16.0 + 40.0 * (2.0 * urand() - 1.0);
             ray.dir[a] = 16.0 + 8.0 * (2.0 * urand() - 1.0) - ray.origin[a];
         }
-        unit(ray.dir);
+        fields_unit(ray.dir);
         for (int e = 0; e < 4; ++e) {
-            const haze_integrate_options o = options(all_estimators[e]);
+            const haze_integrate_options o = fields_options(all_estimators[e]);
             if (o.estimator == HAZE_ESTIMATOR_RATIO) {
                 if (r % 8 != 0)
                     continue;
@@ -496,7 +473,7 @@ static void bad_voxels_count_as_zero(void **state)
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {23, 15, 15};
     const bad_ctx clean_ctx = {0};
     haze_tree *clean = fields_leaf_tree(lo, hi, bad_fn, &clean_ctx, NULL, false);
-    haze_volume vc = volume_of(clean, HAZE_MODEL_EMISSION_ABSORPTION, 0.1);
+    haze_volume vc = fields_volume(clean, HAZE_MODEL_EMISSION_ABSORPTION, 0.1);
     trees_seed(203);
     haze_ray rays[30];
     for (int r = 0; r < 30; ++r) {
@@ -512,16 +489,16 @@ static void bad_voxels_count_as_zero(void **state)
             }
             rays[r].origin[r % 3] = r < 3 ? -5.0 : 30.0;
         }
-        unit(rays[r].dir);
+        fields_unit(rays[r].dir);
     }
     for (int kind = 1; kind <= 5; ++kind) {
         const bad_ctx bc = {kind};
         haze_tree *t = fields_leaf_tree(lo, hi, bad_fn, &bc, NULL, false);
-        haze_volume vb = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.1);
+        haze_volume vb = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.1);
         const bool inf_majorant = kind == 2 || kind == 5;
         for (int dense = 0; dense < 2; ++dense)
             for (int e = 0; e < 4; ++e) {
-                haze_integrate_options o = options(all_estimators[e]);
+                haze_integrate_options o = fields_options(all_estimators[e]);
                 o.traversal = dense ? HAZE_TRAVERSAL_DENSE : HAZE_TRAVERSAL_SPARSE;
                 uint64_t bad = 0;
                 for (int r = 0; r < 30; ++r) {
@@ -549,7 +526,7 @@ static void bad_voxels_count_as_zero(void **state)
             for (int r = 0; r < 30; r += 10) {
                 stats T = {0, 0, 0}, L = {0, 0, 0};
                 ratio_means(&vb, &rays[r], 0.0, 100.0, 1000, 40 + r, &T, &L);
-                const haze_integrate_options oe = options(HAZE_ESTIMATOR_EXACT);
+                const haze_integrate_options oe = fields_options(HAZE_ESTIMATOR_EXACT);
                 haze_ray_result ex;
                 haze_integrate_ray(&vc, &oe, &rays[r], 0.0, 100.0, 0.5, &ex, NULL);
                 assert_mean_within_3se(&T, ex.transmittance[0]);
@@ -578,11 +555,11 @@ static void huge_majorant_terminates(void **state)
     (void)state;
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {7, 7, 7};
     haze_tree *t = fields_leaf_tree(lo, hi, huge_nan_fn, NULL, NULL, false);
-    const haze_volume vol = volume_of(t, HAZE_MODEL_EMISSION_ABSORPTION, 1e4);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 1e4);
     const haze_ray back = {{12.0, 3.5, 3.5}, {-1.0, 0.0, 0.0}};
     for (int dense = 0; dense < 2; ++dense)
         for (int e = 0; e < 4; ++e) {
-            haze_integrate_options o = options(all_estimators[e]);
+            haze_integrate_options o = fields_options(all_estimators[e]);
             o.traversal = dense ? HAZE_TRAVERSAL_DENSE : HAZE_TRAVERSAL_SPARSE;
             haze_counters c;
             memset(&c, 0, sizeof c);
@@ -617,8 +594,8 @@ static void far_from_origin(void **state)
         {0.5, 0, 0, off[0]}, {0, 0.5, 0, off[1]}, {0, 0, 0.5, off[2]}, {0, 0, 0, 1}};
     haze_tree *tn = fields_leaf_tree(lo, hi, bad_fn, &clean_ctx, near_m, false);
     haze_tree *tf = fields_leaf_tree(lo, hi, bad_fn, &clean_ctx, far_m, false);
-    haze_volume vn = volume_of(tn, HAZE_MODEL_EMISSION_ABSORPTION, 0.2);
-    haze_volume vf = volume_of(tf, HAZE_MODEL_EMISSION_ABSORPTION, 0.2);
+    haze_volume vn = fields_volume(tn, HAZE_MODEL_EMISSION_ABSORPTION, 0.2);
+    haze_volume vf = fields_volume(tf, HAZE_MODEL_EMISSION_ABSORPTION, 0.2);
     trees_seed(204);
     for (int r = 0; r < 40; ++r) {
         haze_ray rn, rf;
@@ -626,12 +603,12 @@ static void far_from_origin(void **state)
             rn.origin[a] = (a == 0 ? 6.0 : 4.0) + 20.0 * (2.0 * urand() - 1.0);
             rn.dir[a] = (a == 0 ? 6.0 : 4.0) + 3.0 * (2.0 * urand() - 1.0) - rn.origin[a];
         }
-        unit(rn.dir);
+        fields_unit(rn.dir);
         rf = rn;
         for (int a = 0; a < 3; ++a)
             rf.origin[a] += off[a];
         for (int e = 0; e < 4; ++e) {
-            const haze_integrate_options o = options(all_estimators[e]);
+            const haze_integrate_options o = fields_options(all_estimators[e]);
             haze_ray_result a, b;
             haze_integrate_ray(&vn, &o, &rn, 0.0, 100.0, 0.3, &a, NULL);
             haze_integrate_ray(&vf, &o, &rf, 0.0, 100.0, 0.3, &b, NULL);
@@ -657,14 +634,14 @@ static void start_inside_and_tiles_only(void **state)
     const box_ctx box = {{0, 0, 0}, {32, 32, 32}, 1.0};
     haze_tree *t = fields_box_tree(lo, hi, 1.0f, 0, NULL);
     const double sigma = 0.05;
-    const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, sigma);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, sigma);
     const haze_ray axis = {{10.0, 12.5, 9.0}, {1.0, 0.0, 0.0}};
     const double chord = 31.0 - 10.0 + 0.5;
     haze_ray obl = {{10.3, 12.1, 9.7}, {0.3, -0.5, 0.8}};
-    unit(obl.dir);
+    fields_unit(obl.dir);
     const double obl_tau = sigma_tau(t, box_fn, &box, &obl, sigma, 0.0, 100.0);
     for (int e = 0; e < 4; ++e) {
-        const haze_integrate_options o = options(all_estimators[e]);
+        const haze_integrate_options o = fields_options(all_estimators[e]);
         for (int k = 0; k < 2; ++k) {
             const haze_ray *ray = k ? &obl : &axis;
             const double want = k ? obl_tau : sigma * chord;
@@ -688,11 +665,11 @@ static void start_inside_and_tiles_only(void **state)
     const int32_t thi[3] = {256, 256, 256};
     haze_tree *tiles = fields_box_tree(lo, thi, 1.0f, 2, NULL);
     assert_int_equal(tiles->leaf_count, 0);
-    const haze_volume tv = volume_of(tiles, HAZE_MODEL_ABSORPTION, 0.01);
+    const haze_volume tv = fields_volume(tiles, HAZE_MODEL_ABSORPTION, 0.01);
     const haze_ray through = {{-10.0, 100.5, 37.0}, {1.0, 0.0, 0.0}};
     const haze_ray inside = {{100.0, 100.0, 100.0}, {0.0, 0.0, -1.0}};
     for (int e = 0; e < 4; ++e) {
-        const haze_integrate_options o = options(all_estimators[e]);
+        const haze_integrate_options o = fields_options(all_estimators[e]);
         for (int k = 0; k < 2; ++k) {
             const haze_ray *ray = k ? &inside : &through;
             const double want = 0.01 * (k ? 100.5 : 256.0);
@@ -726,7 +703,7 @@ static void rays_on_planes_and_corners(void **state)
     const box_ctx box = {{0, 0, 0}, {n, n, n}, 1.0};
     haze_tree *t = fields_box_tree(lo, hi, 1.0f, 0, NULL);
     const double sigma = 0.05;
-    const haze_volume vol = volume_of(t, HAZE_MODEL_ABSORPTION, sigma);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, sigma);
     const double offs[][2] = {
         {0, 0}, {n - 1.0, n - 1.0}, {-1, -1}, {-0.5, 0}, {n, 3}, {n - 0.5, n - 0.5}, {-1, 5},
         {7, 8}, {-0.25, n - 1.0},   {3, -1}};
@@ -743,7 +720,7 @@ static void rays_on_planes_and_corners(void **state)
                 ray.dir[a1] = ray.dir[a2] = 0.0;
                 const double want = sigma * n * profile(offs[i][0], n) * profile(offs[i][1], n);
                 for (int e = 0; e < 4; ++e) {
-                    const haze_integrate_options o = options(all_estimators[e]);
+                    const haze_integrate_options o = fields_options(all_estimators[e]);
                     if (o.estimator == HAZE_ESTIMATOR_RATIO) {
                         if (i % 3 != 0)
                             continue;
@@ -765,7 +742,7 @@ static void rays_on_planes_and_corners(void **state)
                         {{n + 3.0, -3.0, 7.0}, {-1.0, 1.0, 0.0}},
                         {{-5.0, -3.0, -1.0}, {0.8, 0.6, 0.0}}};
     for (int r = 0; r < 4; ++r) {
-        unit(diag[r].dir);
+        fields_unit(diag[r].dir);
         const double want = sigma_tau(t, box_fn, &box, &diag[r], sigma, 0.0, 100.0);
         if (r == 3)
             assert_close(want, 0.0, 0.0);
@@ -773,7 +750,7 @@ static void rays_on_planes_and_corners(void **state)
             if (all_estimators[e] == HAZE_ESTIMATOR_MARCH ||
                 all_estimators[e] == HAZE_ESTIMATOR_RATIO)
                 continue; /* the diagonal lattice is not aligned with the cells */
-            const haze_integrate_options o = options(all_estimators[e]);
+            const haze_integrate_options o = fields_options(all_estimators[e]);
             haze_ray_result res;
             haze_integrate_ray(&vol, &o, &diag[r], 0.0, 100.0, 0.5, &res, NULL);
             assert_finite_result(&res);
@@ -781,7 +758,7 @@ static void rays_on_planes_and_corners(void **state)
         }
         /* march and ratio: finite, and exactly 0 on the grazing ray. */
         for (int e = 0; e <= 2; e += 2) {
-            const haze_integrate_options o = options(all_estimators[e]);
+            const haze_integrate_options o = fields_options(all_estimators[e]);
             haze_ray_result res;
             haze_integrate_ray(&vol, &o, &diag[r], 0.0, 100.0, 0.5, &res, NULL);
             assert_finite_result(&res);

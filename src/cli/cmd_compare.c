@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "cmd_compare.h"
+#include "cli.h"
 #include "haze/image.h"
 
 #define MAX_COMPARED HAZE_IMAGE_MAX_CHANNELS
@@ -33,16 +33,6 @@ static void usage(FILE *out)
           "                   white); pixels with NaN or inf in either image are magenta\n"
           "  --scale S        heat map gain (default: 1 / the largest difference)\n",
           out);
-}
-
-static bool parse_double(const char *s, double *out)
-{
-    char *end = NULL;
-    const double v = strtod(s, &end);
-    if (end == s || *end != '\0' || !isfinite(v))
-        return false;
-    *out = v;
-    return true;
 }
 
 /* Splits a comma-separated list into names; false on an empty, over-long or repeated name. */
@@ -276,7 +266,7 @@ int haze_cmd_compare(int argc, char **argv)
             diff = v;
             ++i;
         } else if (strcmp(f, "--scale") == 0) {
-            if (!parse_double(v, &scale) || !(scale > 0.0)) {
+            if (!haze_cli_parse_double(v, &scale) || !(scale > 0.0)) {
                 fprintf(stderr, "haze compare: --scale '%s': expected a positive number\n", v);
                 return 2;
             }

@@ -61,16 +61,6 @@ static double now_s(void)
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
-static bool parse_double(const char *s, double *out)
-{
-    char *end = NULL;
-    const double v = strtod(s, &end);
-    if (end == s || *end != '\0' || !isfinite(v))
-        return false;
-    *out = v;
-    return true;
-}
-
 static bool parse_vec3(const char *s, double v[3])
 {
     char *end = NULL;
@@ -253,7 +243,8 @@ int haze_cmd_render(int argc, char **argv)
             have_spp = true;
         } else if (strcmp(f, "--step") == 0) {
             NEED_VALUE();
-            if (!parse_double(v, &ro.integrate.step_voxels) || !(ro.integrate.step_voxels > 0.0))
+            if (!haze_cli_parse_double(v, &ro.integrate.step_voxels) ||
+                !(ro.integrate.step_voxels > 0.0))
                 BAD_VALUE("a positive number of voxels");
             have_step = true;
         } else if (strcmp(f, "--traversal") == 0) {
@@ -304,7 +295,7 @@ int haze_cmd_render(int argc, char **argv)
             have_cache_factor = true;
         } else if (strcmp(f, "--shadow-step") == 0) {
             NEED_VALUE();
-            if (!parse_double(v, &shadow_step) || !(shadow_step > 0.0))
+            if (!haze_cli_parse_double(v, &shadow_step) || !(shadow_step > 0.0))
                 BAD_VALUE("a positive number of voxels");
         } else if (strcmp(f, "--pixel-center") == 0) {
             pixel_center = true;
@@ -356,22 +347,22 @@ int haze_cmd_render(int argc, char **argv)
             have_up = true;
         } else if (strcmp(f, "--fov") == 0) {
             NEED_VALUE();
-            if (!parse_double(v, &fov) || !(fov > 0.0 && fov < 180.0))
+            if (!haze_cli_parse_double(v, &fov) || !(fov > 0.0 && fov < 180.0))
                 BAD_VALUE("degrees in (0, 180)");
             have_fov = true;
         } else if (strcmp(f, "--focal") == 0) {
             NEED_VALUE();
-            if (!parse_double(v, &focal) || !(focal > 0.0))
+            if (!haze_cli_parse_double(v, &focal) || !(focal > 0.0))
                 BAD_VALUE("a positive focal length in mm");
             have_focal = true;
         } else if (strcmp(f, "--aperture") == 0) {
             NEED_VALUE();
-            if (!parse_double(v, &aperture) || !(aperture > 0.0))
+            if (!haze_cli_parse_double(v, &aperture) || !(aperture > 0.0))
                 BAD_VALUE("a positive film width in mm");
             have_aperture = true;
         } else if (strcmp(f, "--ortho") == 0) {
             NEED_VALUE();
-            if (!parse_double(v, &ortho) || !(ortho > 0.0))
+            if (!haze_cli_parse_double(v, &ortho) || !(ortho > 0.0))
                 BAD_VALUE("a positive frame width in world units");
         } else if (strcmp(f, "--model") == 0) {
             NEED_VALUE();
@@ -382,18 +373,18 @@ int haze_cmd_render(int argc, char **argv)
             have_model = true;
         } else if (strcmp(f, "--sigma") == 0) {
             NEED_VALUE();
-            if (!parse_double(v, &sigma) || !(sigma > 0.0))
+            if (!haze_cli_parse_double(v, &sigma) || !(sigma > 0.0))
                 BAD_VALUE("a positive extinction");
             have_sigma = true;
         } else if (strcmp(f, "--t-min") == 0) {
             NEED_VALUE();
-            if (!parse_double(v, &ro.integrate.t_min) ||
+            if (!haze_cli_parse_double(v, &ro.integrate.t_min) ||
                 !(ro.integrate.t_min >= 0.0 && ro.integrate.t_min < 1.0))
                 BAD_VALUE("a transmittance in [0, 1)");
             have_tmin = true;
         } else if (strcmp(f, "--z-alpha") == 0) {
             NEED_VALUE();
-            if (!parse_double(v, &ro.integrate.z_alpha) ||
+            if (!haze_cli_parse_double(v, &ro.integrate.z_alpha) ||
                 !(ro.integrate.z_alpha > 0.0 && ro.integrate.z_alpha <= 1.0))
                 BAD_VALUE("an alpha in (0, 1]");
             have_zalpha = true;

@@ -1,9 +1,20 @@
 /* The haze command: dispatches to subcommands. */
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
-#include "cmd_compare.h"
+
+bool haze_cli_parse_double(const char *s, double *out)
+{
+    char *end = NULL;
+    const double v = strtod(s, &end);
+    if (end == s || *end != '\0' || !isfinite(v))
+        return false;
+    *out = v;
+    return true;
+}
 
 static void usage(FILE *out)
 {

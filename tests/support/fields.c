@@ -209,3 +209,26 @@ double stats_stderr(const stats *s)
 {
     return s->n > 1.0 ? sqrt(s->m2 / (s->n - 1.0) / s->n) : HUGE_VAL;
 }
+
+haze_volume fields_volume(const haze_tree *t, haze_model model, double sigma)
+{
+    haze_volume v = {.density = t, .material = HAZE_MATERIAL_DEFAULT};
+    v.material.model = model;
+    v.material.sigma = sigma;
+    return v;
+}
+
+haze_integrate_options fields_options(haze_estimator e)
+{
+    haze_integrate_options o = HAZE_INTEGRATE_OPTIONS_DEFAULT;
+    o.estimator = e;
+    o.t_min = 0.0;
+    return o;
+}
+
+void fields_unit(double d[3])
+{
+    const double n = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    for (int a = 0; a < 3; ++a)
+        d[a] /= n;
+}

@@ -6,6 +6,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "haze/integrator.h"
 #include "haze/tree.h"
 
 /* A voxel value at integer index coordinates. */
@@ -46,5 +47,14 @@ typedef struct stats {
 } stats;
 void stats_add(stats *s, double x);
 double stats_stderr(const stats *s); /* standard error of the mean */
+
+/* The default material with the given model and sigma, over tree t (no lights). */
+haze_volume fields_volume(const haze_tree *t, haze_model model, double sigma);
+
+/* Default integration options with estimator e and no early termination (t_min 0). */
+haze_integrate_options fields_options(haze_estimator e);
+
+/* Normalizes d in place. */
+void fields_unit(double d[3]);
 
 #endif
