@@ -37,7 +37,7 @@ static void varying_sources(haze_rs *m, double t, double d, double qs[3], double
 static void exact_constant(haze_rs *m, double d, double ta, double tb, int sub)
 {
     m->c->tile_intervals++;
-    if (!m->varying && !m->fire) {
+    if (!m->varying && !m->grid_emits) {
         haze_props p;
         haze_rs_props(m, 0.5 * (ta + tb), d, &p);
         haze_rs_composite(m, &p, ta, tb);
@@ -137,7 +137,7 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
     }
     if (bad)
         m->c->bad_samples++;
-    if (!any && !m->fire)
+    if (!any && !m->grid_emits)
         return;
     for (int a = 0; a < 3; ++a)
         k.base[a] = m->ray.origin[a] - (double)ijk[a];
@@ -155,7 +155,7 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
         for (int c = 0; c < 3; ++c)
             add[c] += m->k_sigma[c] > 0.0 ? m->T[c] * m->emit_over_absorb[c] * -expm1(-dtau[c])
                                           : m->T[c] * m->emit_sigma[c] * D;
-    if ((m->scatters && D > 0.0) || m->fire) {
+    if ((m->scatters && D > 0.0) || m->grid_emits) {
         double n = ceil(m->k_max * D / PIECE_TAU);
         n = n < 1.0 ? 1.0 : (n > 64.0 ? 64.0 : n);
         const int pieces = (int)n * sub;

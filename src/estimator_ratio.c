@@ -102,7 +102,7 @@ static void ratio_span(haze_rs *m, tracker *tr, double ta, double tb, double maj
     const double kmaj = m->k_max * (majorant_density > 0.0 ? majorant_density : 0.0);
     /* Fire emits where there is no extinction: draw at least one point per voxel there. */
     double rate = kmaj;
-    if (m->fire && rate < m->voxels_per_t)
+    if (m->grid_emits && rate < m->voxels_per_t)
         rate = m->voxels_per_t;
     if (!(rate > 0.0))
         return;
@@ -125,7 +125,7 @@ static void ratio_span(haze_rs *m, tracker *tr, double ta, double tb, double maj
         double k[3];
         for (int c = 0; c < 3; ++c)
             k[c] = m->k_sigma[c] * d;
-        if (m->emits || m->fire) {
+        if (m->emits || m->grid_emits) {
             haze_props e;
             const bool scat = m->scatters;
             m->scatters = false; /* emission only: in-scattering is the delta path's */

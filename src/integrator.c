@@ -23,6 +23,7 @@ void haze_counters_add(haze_counters *sum, const haze_counters *c)
     sum->temperature_lookups += c->temperature_lookups;
     sum->light_cache_lookups += c->light_cache_lookups;
     sum->tentative += c->tentative;
+    sum->emission_lookups += c->emission_lookups;
 }
 
 static const char *const estimator_names[] = {"march", "exact", "ratio", "reference"};
@@ -228,6 +229,16 @@ void haze_rs_props(haze_rs *m, double t, double d, haze_props *p)
         for (int c = 0; c < 3; ++c)
             p->q[c] += (double)mat->albedo[c] * L[c];
     }
+    if (m->emission_grid) {
+        const double q[3] = {m->emit_ray.origin[0] + t * m->emit_ray.dir[0],
+                             m->emit_ray.origin[1] + t * m->emit_ray.dir[1],
+                             m->emit_ray.origin[2] + t * m->emit_ray.dir[2]};
+        bool bad = false;
+        const double e = sample_tree(&m->emit_acc, m->opts->filter, q, false, &bad);
+        m->c->emission_lookups++;
+        for (int c = 0; c < 3; ++c)
+            p->j0[c] += mat->emission_scale * e * (double)mat->emission[c];
+    }
     if (m->fire) {
         const double q[3] = {m->temp_ray.origin[0] + t * m->temp_ray.dir[0],
                              m->temp_ray.origin[1] + t * m->temp_ray.dir[1],
@@ -350,16 +361,16 @@ static bool stream_fill(haze_span_stream *s, int i)
 
 bool haze_span_next(haze_span_stream *s, haze_span *out)
 {
-    if (s->n == 1)
+    if (s->n == 1 && s->density == 0)
         return haze_hdda_step(&s->it[0], out);
     if (!(s->t < s->t_end))
         return false;
     /* What each tree does from s->t on: its current span, or EMPTY up to where its next begins. */
-    haze_span_kind kind[2];
+    haze_span_kind density = HAZE_SPAN_EMPTY;
+    bool others_empty = true;
     float value = 0.0f, max = 0.0f;
     double end = s->t_end;
-    for (int i = 0; i < 2; ++i) {
-        kind[i] = HAZE_SPAN_EMPTY;
+    for (int i = 0; i < s->n; ++i) {
         while (stream_fill(s, i) && s->cur[i].t1 <= s->t)
             s->live[i] = false;
         if (!s->live[i])
@@ -368,24 +379,26 @@ bool haze_span_next(haze_span_stream *s, haze_span *out)
             end = fmin(end, s->cur[i].t0);
             continue;
         }
-        kind[i] = s->cur[i].kind;
         end = fmin(end, s->cur[i].t1);
-        if (i == 0) {
-            value = s->cur[0].value;
-            max = s->cur[0].max;
+        if (i == s->density) {
+            density = s->cur[i].kind;
+            value = s->cur[i].value;
+            max = s->cur[i].max;
+        } else if (s->cur[i].kind != HAZE_SPAN_EMPTY) {
+            others_empty = false;
         }
     }
     out->t0 = s->t;
     out->t1 = end > s->t ? end : s->t_end;
-    /* Density decides TILE (constant extinction, no emission where temperature is EMPTY). */
-    if (kind[0] == HAZE_SPAN_EMPTY && kind[1] == HAZE_SPAN_EMPTY)
+    /* Density decides TILE (constant extinction, and no emission grid has data there). */
+    if (density == HAZE_SPAN_EMPTY && others_empty)
         out->kind = HAZE_SPAN_EMPTY;
-    else if (kind[0] == HAZE_SPAN_TILE && kind[1] == HAZE_SPAN_EMPTY)
+    else if (density == HAZE_SPAN_TILE && others_empty)
         out->kind = HAZE_SPAN_TILE;
     else
         out->kind = HAZE_SPAN_DATA;
     out->value = out->kind == HAZE_SPAN_TILE ? value : 0.0f;
-    out->max = kind[0] == HAZE_SPAN_EMPTY ? 0.0f : max;
+    out->max = density == HAZE_SPAN_EMPTY ? 0.0f : max;
     s->t = out->t1;
     return true;
 }
@@ -635,6 +648,8 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
     m->scatters = mat->model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
     m->fire = vol->temperature != NULL && vol->blackbody != NULL && m->emits &&
               mat->fire.intensity > 0.0 && mat->fire.reference_kelvin > 0.0;
+    m->emission_grid = vol->emission != NULL && m->emits && mat->emission_scale > 0.0;
+    m->grid_emits = m->fire || m->emission_grid;
     m->varying = m->scatters;
     m->ray_ws = *ray;
     m->k_max = 0.0;
@@ -657,19 +672,28 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
     if (opts->filter == HAZE_FILTER_TRICUBIC)
         m->in_range = false;
 
-    /* The traversal: the density tree, and the temperature tree when fire reads it. */
+    /* The traversal: the density tree, and the temperature and emission trees when the model
+     * reads them. */
     haze_span_stream st;
     memset(&st, 0, sizeof st);
-    const haze_tree *trees[2] = {tree, m->fire ? vol->temperature : NULL};
-    const haze_iray *rays[2] = {&m->ray, &m->temp_ray};
+    st.density = -1;
+    const haze_tree *trees[3] = {tree, m->fire ? vol->temperature : NULL,
+                                 m->emission_grid ? vol->emission : NULL};
+    const haze_iray *rays[3] = {&m->ray, &m->temp_ray, &m->emit_ray};
     if (m->fire) {
         haze_accessor_init(&m->temp_acc, vol->temperature);
         to_index(vol->temperature, ray, &m->temp_ray);
     }
+    if (m->emission_grid) {
+        haze_accessor_init(&m->emit_acc, vol->emission);
+        to_index(vol->emission, ray, &m->emit_ray);
+    }
     bool hit = false;
     m->t_in = HUGE_VAL;
     m->t_out = -HUGE_VAL;
-    for (int i = 0; i < 2 && trees[i]; ++i) {
+    for (int i = 0; i < 3; ++i) {
+        if (trees[i] == NULL)
+            continue;
         double a, b;
         const bool h = opts->traversal == HAZE_TRAVERSAL_DENSE
                            ? haze_hdda_clip(trees[i], rays[i], t0, t1, &a, &b)
@@ -677,6 +701,8 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
         if (!h)
             continue;
         hit = true;
+        if (i == 0)
+            st.density = st.n;
         st.n++;
         if (a < m->t_in)
             m->t_in = a;
@@ -772,6 +798,7 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
     haze_volume shadow = *vol;
     shadow.material.model = HAZE_MODEL_ABSORPTION;
     shadow.temperature = NULL;
+    shadow.emission = NULL;
     shadow.lights = NULL;
     shadow.light_count = 0;
     shadow.light_cache = NULL;

@@ -22,13 +22,14 @@ typedef struct haze_props {
     double j0[3];
 } haze_props;
 
-/* Spans of the volume along the ray: the density tree's, merged with the temperature tree's when
- * the scene has one (emission is where either has data). */
+/* Spans of the volume along the ray: the density tree's, merged with the temperature and emission
+ * trees' when the scene has them (emission is where any of them has data). */
 typedef struct haze_span_stream {
-    haze_hdda it[2];
+    haze_hdda it[3];
     int n;
-    haze_span cur[2];
-    bool live[2]; /* cur[i] is a span not yet used up */
+    int density; /* index of the density tree's iterator, -1 when the ray misses it */
+    haze_span cur[3];
+    bool live[3]; /* cur[i] is a span not yet used up */
     double t, t_end;
 } haze_span_stream;
 
@@ -39,17 +40,21 @@ typedef struct haze_rs {
     haze_accessor temp_acc; /* temperature */
     haze_iray ray;          /* density index space, t in world units */
     haze_iray temp_ray;     /* temperature index space */
-    haze_ray ray_ws;        /* the world ray */
-    double t_in, t_out;     /* clipped range (union of the volume's trees) */
-    double dt, u;           /* march step (world units) and lattice jitter */
-    double voxels_per_t;    /* voxels crossed per world unit along the ray */
-    double k_sigma[3];      /* sigma * absorption[c]: extinction per unit density */
-    double k_max;           /* max over channels of k_sigma */
+    haze_accessor emit_acc; /* emission grid */
+    haze_iray emit_ray;
+    haze_ray ray_ws;     /* the world ray */
+    double t_in, t_out;  /* clipped range (union of the volume's trees) */
+    double dt, u;        /* march step (world units) and lattice jitter */
+    double voxels_per_t; /* voxels crossed per world unit along the ray */
+    double k_sigma[3];   /* sigma * absorption[c]: extinction per unit density */
+    double k_max;        /* max over channels of k_sigma */
     double emit_over_absorb[3];
     double emit_sigma[3]; /* sigma * E where A == 0 */
     bool emits;           /* emission proportional to density */
     bool scatters;        /* single_scatter with lights */
     bool fire;            /* emission from the temperature grid */
+    bool emission_grid;   /* emission from an emission grid */
+    bool grid_emits;      /* fire or emission_grid: emission where density may be 0 */
     bool classify;        /* transfer function model */
     bool shade;           /* classify with Blinn-Phong shading */
     bool varying;         /* properties vary inside a constant-density tile (scatter) */

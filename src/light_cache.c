@@ -279,6 +279,7 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
     job.shadow.material.absorption[0] = job.shadow.material.absorption[1] =
         job.shadow.material.absorption[2] = 1.0f; /* tau per unit absorption */
     job.shadow.temperature = NULL;
+    job.shadow.emission = NULL;
     job.shadow.lights = NULL;
     job.shadow.light_count = 0;
     job.shadow.light_cache = NULL;

@@ -223,7 +223,8 @@ static haze_status parse_placement(const ctx *c, const cJSON *obj, double m[4][4
 
 static haze_status parse_volume(const ctx *c, const cJSON *v, haze_scene *scene)
 {
-    static const char *const keys[] = {"file", "grid", "temperature_grid", "placement", NULL};
+    static const char *const keys[] = {"file",          "grid",      "temperature_grid",
+                                       "emission_grid", "placement", NULL};
     haze_status s = known_keys(c, "volume", v, keys);
     if (s != HAZE_OK)
         return s;
@@ -246,6 +247,13 @@ static haze_status parse_volume(const ctx *c, const cJSON *v, haze_scene *scene)
             strlen(tgrid->valuestring) >= sizeof scene->volume.temperature_grid)
             return bad(c, "volume.temperature_grid", "a grid name", tgrid);
         strcpy(scene->volume.temperature_grid, tgrid->valuestring);
+    }
+    const cJSON *egrid = cJSON_GetObjectItemCaseSensitive(v, "emission_grid");
+    if (egrid != NULL) {
+        if (!cJSON_IsString(egrid) || egrid->valuestring[0] == '\0' ||
+            strlen(egrid->valuestring) >= sizeof scene->volume.emission_grid)
+            return bad(c, "volume.emission_grid", "a grid name", egrid);
+        strcpy(scene->volume.emission_grid, egrid->valuestring);
     }
     const cJSON *pl = cJSON_GetObjectItemCaseSensitive(v, "placement");
     if (pl != NULL) {
@@ -402,6 +410,7 @@ static haze_status parse_material(const ctx *c, const cJSON *m, haze_scene *scen
                                        "transfer_function",
                                        "shading",
                                        "opacity_step_voxels",
+                                       "emission_scale",
                                        NULL};
     static const char *const models[] = {"absorption", "emission_absorption", "single_scatter",
                                          "transfer_function", NULL};
@@ -455,6 +464,9 @@ static haze_status parse_material(const ctx *c, const cJSON *m, haze_scene *scen
     if (s == HAZE_OK)
         s = get_number(c, m, "material", "opacity_step_voxels", 0.0, true, HUGE_VAL, true,
                        "a positive number of voxels", &mat->opacity_step_voxels);
+    if (s == HAZE_OK)
+        s = get_number(c, m, "material", "emission_scale", 0.0, false, HUGE_VAL, true,
+                       "a non-negative radiance per grid unit", &mat->emission_scale);
     const cJSON *obj = cJSON_GetObjectItemCaseSensitive(m, "fire");
     if (s == HAZE_OK && obj != NULL)
         s = parse_fire(c, obj, &mat->fire);
@@ -782,6 +794,13 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
         s = haze_fail(err, HAZE_ERR_PARSE,
                       "%s: volume.temperature_grid: unused (it needs material.fire.intensity > 0 "
                       "and an emitting model: emission_absorption or single_scatter)",
+                      path);
+    else if (scene->volume.emission_grid[0] != '\0' &&
+             (scene->material.model == HAZE_MODEL_ABSORPTION ||
+              scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION))
+        s = haze_fail(err, HAZE_ERR_PARSE,
+                      "%s: volume.emission_grid: unused (it needs an emitting model: "
+                      "emission_absorption or single_scatter)",
                       path);
 done:
     cJSON_Delete(root);

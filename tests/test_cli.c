@@ -471,7 +471,29 @@ static void unused_work_is_zero(void **state)
     cJSON_Delete(st);
     st = render_stats(path_of("fire.vdb"), none);
     assert_true(num(st, "temperature_lookups") == 0.0);
+    assert_true(num(st, "emission_lookups") == 0.0);
     cJSON_Delete(st);
+    /* An emission grid (here the temperature grid read as plain emission strength). */
+    f = fopen(scene, "w");
+    fputs("{\"volume\": {\"file\": \"fire.vdb\", \"emission_grid\": \"temperature\"},\n"
+          " \"material\": {\"model\": \"emission_absorption\", \"emission\": [1, 0.5, 0.2],\n"
+          "              \"emission_scale\": 1e-3}}\n",
+          f);
+    fclose(f);
+    st = render_stats(scene, none);
+    assert_true(num(st, "emission_lookups") > 0.0);
+    assert_true(num(st, "temperature_lookups") == 0.0);
+    cJSON_Delete(st);
+    {
+        haze_image *img = read_exr(path_of("cli_work.exr"));
+        double r = 0.0, b = 0.0;
+        for (int i = 0; i < img->width * img->height; ++i) {
+            r += (double)haze_image_channel(img, "R")[i];
+            b += (double)haze_image_channel(img, "B")[i];
+        }
+        assert_true(r > 0.0 && r > 4.0 * b); /* the emission color, [1, 0.5, 0.2] */
+        haze_image_destroy(img);
+    }
     /* Lights: shadow rays, or none at all with the cache. */
     f = fopen(scene, "w");
     fputs("{\"volume\": {\"file\": \"cloud.vdb\"},\n"

@@ -207,6 +207,14 @@ static void every_error_names_file_path_and_expectation(void **state)
            "render.filter: expected one of \"nearest\", \"trilinear\", \"tricubic\"");
     expect("tgrid.json", "{\"volume\": {\"file\": \"a\", \"temperature_grid\": 3}}",
            "volume.temperature_grid: expected a grid name, got 3");
+    expect("egrid.json", "{\"volume\": {\"file\": \"a\", \"emission_grid\": \"\"}}",
+           "volume.emission_grid: expected a grid name");
+    expect("egrid_unused.json",
+           "{\"volume\": {\"file\": \"a\", \"emission_grid\": \"e\"}, \"material\": "
+           "{\"model\": \"absorption\"}}",
+           "volume.emission_grid: unused");
+    expect("escale.json", "{\"volume\": {\"file\": \"a\"}, \"material\": {\"emission_scale\": -1}}",
+           "material.emission_scale: expected a non-negative radiance per grid unit, got -1");
     expect("tgrid_unused.json",
            "{\"volume\": {\"file\": \"a\", \"temperature_grid\": \"temperature\"}}",
            "volume.temperature_grid: unused");

@@ -100,7 +100,9 @@ typedef struct haze_volume {
     const haze_tree *density;
     const haze_tree *temperature; /* fire: NULL without (then no temperature is ever looked up) */
     const struct haze_blackbody_table *blackbody; /* fire: required with a temperature grid */
-    const struct haze_transfer *transfer;         /* HAZE_MODEL_TRANSFER_FUNCTION: required */
+    const haze_tree *emission; /* emission grid: radiance per world unit = material.emission_scale
+                                * * value * material.emission[c]; NULL without */
+    const struct haze_transfer *transfer; /* HAZE_MODEL_TRANSFER_FUNCTION: required */
     haze_material material;
     const haze_light *lights; /* single_scatter; transfer_function shading directions */
     int light_count;
@@ -121,6 +123,7 @@ typedef struct haze_counters {
     uint64_t temperature_lookups; /* temperature reconstructions (0 without a temperature grid) */
     uint64_t light_cache_lookups; /* shadows read from a cached light volume */
     uint64_t tentative;           /* ratio: tentative collisions drawn */
+    uint64_t emission_lookups;    /* emission grid reconstructions (0 without one) */
 } haze_counters;
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c);

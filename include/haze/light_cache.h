@@ -22,9 +22,9 @@ extern "C" {
 #endif
 
 typedef struct haze_light_cache_info {
-    int factor;       /* density voxels per cache voxel, as built */
-    uint64_t voxels;  /* cache voxels computed (one shadow ray each) */
-    uint32_t leaves;  /* cache leaves */
+    int factor;      /* density voxels per cache voxel, as built */
+    uint64_t voxels; /* cache voxels computed (one shadow ray each) */
+    uint32_t leaves; /* cache leaves */
 } haze_light_cache_info;
 
 /* Builds the cache of vol->lights[light] (not ambient). opts gives the shadow rays' estimator and

@@ -31,9 +31,9 @@ typedef enum haze_model {
 } haze_model;
 
 typedef struct haze_fire {
-    double intensity; /* 0: no fire */
+    double intensity;                             /* 0: no fire */
     double temperature_scale, temperature_offset; /* kelvin = value * scale + offset */
-    double reference_kelvin; /* brightness 1 at this temperature, > 0 */
+    double reference_kelvin;                      /* brightness 1 at this temperature, > 0 */
 } haze_fire;
 
 typedef struct haze_shading {
@@ -51,12 +51,14 @@ typedef struct haze_material {
     haze_fire fire;
     haze_shading shading;       /* transfer_function */
     double opacity_step_voxels; /* transfer_function: the length its opacities are for */
+    double emission_scale; /* emission grid: radiance per world unit per grid unit (x emission) */
 } haze_material;
 
 #define HAZE_MATERIAL_DEFAULT                                                                      \
     {                                                                                              \
         HAZE_MODEL_EMISSION_ABSORPTION, 1.0, {1.0f, 1.0f, 1.0f}, {1.0f, 1.0f, 1.0f},               \
-            {1.0f, 1.0f, 1.0f}, 0.0f, {0.0, 1.0, 0.0, 1500.0}, {0, 0.2f, 0.8f, 0.4f, 32.0f}, 1.0   \
+            {1.0f, 1.0f, 1.0f}, 0.0f, {0.0, 1.0, 0.0, 1500.0}, {0, 0.2f, 0.8f, 0.4f, 32.0f}, 1.0,  \
+            1.0                                                                                    \
     }
 
 /* Parses "absorption", "emission_absorption", "single_scatter" or "transfer_function"; returns -1

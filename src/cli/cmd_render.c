@@ -414,7 +414,7 @@ int haze_cmd_render(int argc, char **argv)
         return 2;
     }
     haze_error err = {0};
-    haze_tree *tree = NULL, *temperature = NULL;
+    haze_tree *tree = NULL, *temperature = NULL, *emission = NULL;
     haze_blackbody_table *bb = NULL;
     haze_image *img = NULL;
     int code = 1;
@@ -565,8 +565,25 @@ int haze_cmd_render(int argc, char **argv)
         ls.convert_s += ts.convert_s;
         extra_load_s += now_s() - t_temp;
     }
+    /* The emission grid, likewise. */
+    const bool emit_grid =
+        scene.volume.emission_grid[0] != '\0' && mat.emission_scale > 0.0 &&
+        (mat.model == HAZE_MODEL_EMISSION_ABSORPTION || mat.model == HAZE_MODEL_SINGLE_SCATTER);
+    if (emit_grid) {
+        const double t_emit = now_s();
+        haze_vdb_load_stats es = {0};
+        if (haze_vdb_load(volume_path, scene.volume.emission_grid, &ex, &emission, &es, &err) !=
+            HAZE_OK)
+            goto fail;
+        if (haze_tree_place(emission, (const double(*)[4])scene.volume.placement, &err) != HAZE_OK)
+            goto fail;
+        ls.read_s += es.read_s;
+        ls.convert_s += es.convert_s;
+        extra_load_s += now_s() - t_emit;
+    }
     haze_volume vol = {.density = tree,
                        .temperature = fire ? temperature : NULL,
+                       .emission = emit_grid ? emission : NULL,
                        .blackbody = bb,
                        .transfer = scene.has_transfer ? &scene.transfer : NULL,
                        .material = mat,
@@ -660,7 +677,8 @@ int haze_cmd_render(int argc, char **argv)
             stderr,
             "{\"rays\":%llu,\"samples\":%llu,\"shadow_samples\":%llu,\"nodes_visited\":%llu,"
             "\"tile_intervals\":%llu,\"bad_samples\":%llu,\"temperature_lookups\":%llu,"
-            "\"light_cache_lookups\":%llu,\"tentative_collisions\":%llu,\"estimator\":\"%s\","
+            "\"light_cache_lookups\":%llu,\"tentative_collisions\":%llu,"
+            "\"emission_lookups\":%llu,\"estimator\":\"%s\","
             "\"load_s\":%.6f,\"read_s\":%.6f,"
             "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld}\n",
             (unsigned long long)counters.rays, (unsigned long long)counters.samples,
@@ -668,8 +686,9 @@ int haze_cmd_render(int argc, char **argv)
             (unsigned long long)counters.tile_intervals, (unsigned long long)counters.bad_samples,
             (unsigned long long)counters.temperature_lookups,
             (unsigned long long)counters.light_cache_lookups,
-            (unsigned long long)counters.tentative, haze_estimator_name(ro.integrate.estimator),
-            load_s, ls.read_s, ls.convert_s, render_s, write_s, (long long)ru.ru_maxrss * 1024);
+            (unsigned long long)counters.tentative, (unsigned long long)counters.emission_lookups,
+            haze_estimator_name(ro.integrate.estimator), load_s, ls.read_s, ls.convert_s, render_s,
+            write_s, (long long)ru.ru_maxrss * 1024);
     }
     code = 0;
 fail:
@@ -678,6 +697,7 @@ fail:
     haze_image_destroy(img);
     haze_tree_destroy(tree);
     haze_tree_destroy(temperature);
+    haze_tree_destroy(emission);
     free(bb);
     return code;
 }
