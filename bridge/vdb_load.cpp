@@ -406,7 +406,10 @@ extern "C" haze_status haze_vdb_list(const char *path, haze_vdb_grid_info **grid
         const size_t n = meta->size();
         auto *out = static_cast<haze_vdb_grid_info *>(std::calloc(n ? n : 1, sizeof **grids));
         if (out == nullptr)
-            return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
+            return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY,
+                             "%s: out of memory reading the file (a corrupt size field can ask for "
+                             "more than any machine has)",
+                             path);
         for (size_t i = 0; i < n; ++i) {
             const openvdb::GridBase &g = *(*meta)[i];
             copy_str(out[i].name, sizeof out[i].name, g.getName());
@@ -421,7 +424,10 @@ extern "C" haze_status haze_vdb_list(const char *path, haze_vdb_grid_info **grid
         *count = static_cast<int>(n);
         return HAZE_OK;
     } catch (const std::bad_alloc &) {
-        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
+        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY,
+                         "%s: out of memory reading the file (a corrupt size field can ask for "
+                         "more than any machine has)",
+                         path);
     } catch (const std::exception &e) {
         return exception_status(path, e, err);
     } catch (...) {
@@ -473,7 +479,10 @@ extern "C" haze_status haze_vdb_load(const char *path, const char *grid, const h
     } catch (const std::bad_alloc &) {
         haze_tree_destroy(*out);
         *out = nullptr;
-        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
+        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY,
+                         "%s: out of memory reading the file (a corrupt size field can ask for "
+                         "more than any machine has)",
+                         path);
     } catch (const std::exception &e) {
         haze_tree_destroy(*out);
         *out = nullptr;
@@ -528,7 +537,10 @@ extern "C" haze_status haze_vdb_count(const char *path, const char *grid, haze_v
         out->is_affine = haze_bridge::affine_matrix(g->transform(), out->index_to_world);
         return HAZE_OK;
     } catch (const std::bad_alloc &) {
-        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
+        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY,
+                         "%s: out of memory reading the file (a corrupt size field can ask for "
+                         "more than any machine has)",
+                         path);
     } catch (const std::exception &e) {
         return exception_status(path, e, err);
     } catch (...) {

@@ -29,6 +29,13 @@ set_tests_properties(fuzz_scene_replay fuzz_vdb_replay fuzz_vdb_crashes_replay P
 # the committed corpus holds none today, but a future merge may add one.
 set_tests_properties(fuzz_vdb_replay fuzz_vdb_crashes_replay PROPERTIES
                      ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+# Files whose corrupt compressed-chunk sizes make OpenVDB ask for terabytes: a normal build gets
+# std::bad_alloc, which the bridge reports as one line; ASan aborts on such a request whatever its
+# options, so these replay only without sanitizers.
+if(NOT HAZE_SANITIZE)
+  add_test(NAME fuzz_vdb_oom_replay COMMAND fuzz_vdb_replay ${CMAKE_CURRENT_SOURCE_DIR}/oom)
+  set_tests_properties(fuzz_vdb_oom_replay PROPERTIES TIMEOUT 60)
+endif()
 
 if(HAZE_FUZZ)
   if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang" OR NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
