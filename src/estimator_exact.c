@@ -1,16 +1,29 @@
 /* The exact and reference estimators: per voxel cell, the optical depth of the trilinear field
- * by Simpson's rule (exact for the cubic it is along a ray), closed-form emission, and 3-point
- * Gauss-Legendre for in-scattering and fire with the exact in-cell transmittance. See
- * integrator.h. */
+ * by Simpson's rule (exact for the cubic it is along a ray), closed-form emission, and 2-point
+ * (reference: 3-point) Gauss-Legendre for in-scattering and fire with the exact in-cell
+ * transmittance. See integrator.h. */
 #include <float.h>
 #include <math.h>
 #include <string.h>
 
 #include "integrator_impl.h"
 
-/* Gauss-Legendre, 3 points on [-1, 1]. */
-static const double gl_x[3] = {-0.7745966692414834, 0.0, 0.7745966692414834};
-static const double gl_w[3] = {0.5555555555555556, 0.8888888888888888, 0.5555555555555556};
+/* Gauss-Legendre on [-1, 1]: 2 points (exact for cubics) for `exact`, 3 (quintics) for
+ * `reference`, each point costing one evaluation of the lights (a shadow ray). */
+typedef struct rule {
+    int n;
+    double x[3], w[3];
+} rule;
+
+static const rule gl2 = {2, {-0.5773502691896258, 0.5773502691896258, 0.0}, {1.0, 1.0, 0.0}};
+static const rule gl3 = {3,
+                         {-0.7745966692414834, 0.0, 0.7745966692414834},
+                         {0.5555555555555556, 0.8888888888888888, 0.5555555555555556}};
+
+static const rule *rule_for(int sub)
+{
+    return sub > 1 ? &gl3 : &gl2;
+}
 
 /* Largest optical depth a quadrature piece may hold: e^-tau is smooth enough across it for
  * Gauss-Legendre. */
@@ -60,14 +73,15 @@ static void exact_constant(haze_rs *m, double d, double ta, double tb, int sub)
                      pb = i + 1 == pieces ? tb : ta + len * (i + 1) / pieces;
         const double half = 0.5 * (pb - pa), mid = 0.5 * (pa + pb);
         double add[3] = {0.0, 0.0, 0.0};
-        for (int g = 0; g < 3; ++g) {
-            const double s = mid + half * gl_x[g];
+        const rule *gl = rule_for(sub);
+        for (int g = 0; g < gl->n; ++g) {
+            const double s = mid + half * gl->x[g];
             double qs[3], jf[3];
             varying_sources(m, s, d, qs, jf);
             for (int c = 0; c < 3; ++c) {
                 const double k = m->k_sigma[c] * d;
                 const double Tn = m->T[c] * exp(-k * (s - pa));
-                add[c] += gl_w[g] * half * Tn * (k * qs[c] + jf[c]);
+                add[c] += gl->w[g] * half * Tn * (k * qs[c] + jf[c]);
             }
         }
         haze_rs_add(m, add);
@@ -163,14 +177,15 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
             const double pa = ta + (tb - ta) * i / pieces,
                          pb = i + 1 == pieces ? tb : ta + (tb - ta) * (i + 1) / pieces;
             const double half = 0.5 * (pb - pa), mid = 0.5 * (pa + pb);
-            for (int g = 0; g < 3; ++g) {
-                const double s = mid + half * gl_x[g], fs = cell_value(&k, s);
+            const rule *gl = rule_for(sub);
+            for (int g = 0; g < gl->n; ++g) {
+                const double s = mid + half * gl->x[g], fs = cell_value(&k, s);
                 const double Ds = any ? cell_integral(&k, ta, s, fa, fs) : 0.0;
                 double qs[3], jf[3];
                 varying_sources(m, s, fs > 0.0 ? fs : 0.0, qs, jf);
                 for (int c = 0; c < 3; ++c) {
                     const double Tn = m->T[c] * exp(-m->k_sigma[c] * Ds);
-                    add[c] += gl_w[g] * half * Tn * (m->k_sigma[c] * fs * qs[c] + jf[c]);
+                    add[c] += gl->w[g] * half * Tn * (m->k_sigma[c] * fs * qs[c] + jf[c]);
                 }
             }
         }

@@ -18,10 +18,10 @@
  * `exact` walks the voxel cells the ray crosses inside DATA spans: the trilinear field along the
  * ray is a cubic in t there, so Simpson's rule on the cell segment gives its optical depth
  * exactly; emission proportional to density then has the closed form E/A T (1 - e^-tau), and
- * in-scattering and fire are integrated per cell by 3-point Gauss-Legendre with the exact in-cell
+ * in-scattering and fire are integrated per cell by 2-point Gauss-Legendre with the exact in-cell
  * transmittance at the nodes (cells thicker than 1/2 in optical depth are split first). No step
- * size. `reference` is `exact` with every cell split into `reference_subdivisions` pieces for the
- * quadrature, and exact shadow rays: the ground truth the benchmarks compare against.
+ * size. `reference` is `exact` with every cell split into `reference_subdivisions` pieces for a
+ * 3-point rule, and exact shadow rays: the ground truth the benchmarks compare against.
  *
  * `ratio` is unbiased: tentative collisions are drawn per span with the span's majorant (the
  * haze tree's max over the block, times the largest channel's extinction); transmittance is
