@@ -246,6 +246,7 @@ void haze_estimate_exact(haze_rs *m, haze_span_stream *s, int sub)
     }
     haze_span sp;
     while (!m->done && haze_span_next(s, &sp)) {
+        haze_rs_hint(m, &sp);
         if (sp.kind == HAZE_SPAN_EMPTY)
             continue;
         if (sp.kind == HAZE_SPAN_TILE)

@@ -289,6 +289,8 @@ static bool emit(haze_hdda *it, haze_span_kind kind, double t0, double t1, float
         if (p->kind == kind && (kind == HAZE_SPAN_DATA || p->value == value) && p->t1 >= t0) {
             p->t1 = t1;
             p->max = max_ignoring_nan(p->max, bound);
+            it->hint_leaf = NULL;
+            it->hint_lower = NULL;
             return false;
         }
         *out = *p;
@@ -298,6 +300,10 @@ static bool emit(haze_hdda *it, haze_span_kind kind, double t0, double t1, float
     it->pending.kind = kind;
     it->pending.value = kind == HAZE_SPAN_DATA ? 0.0f : value;
     it->pending.max = bound;
+    it->pending.leaf = kind == HAZE_SPAN_DATA ? it->hint_leaf : NULL;
+    it->pending.lower = kind == HAZE_SPAN_DATA ? it->hint_lower : NULL;
+    it->hint_leaf = NULL;
+    it->hint_lower = NULL;
     const bool had = it->has_pending;
     it->has_pending = true;
     return had;
@@ -342,11 +348,20 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
             const uint32_t n = haze_lower_offset((int32_t)q[0], (int32_t)q[1], (int32_t)q[2]);
             if (haze_mask_on(l->child_mask, n)) {
                 const haze_leaf *leaf = &it->tree->leaves[l->slots[n].child];
+                it->hint_leaf = leaf;
+                it->hint_lower = l;
                 if (emit(it, HAZE_SPAN_DATA, t_start, t_leave, 0.0f, leaf->bound, out))
                     return true;
                 continue;
             }
             value = l->slots[n].value;
+            if (haze_mask_on(l->uniform_mask, n)) {
+                /* Constant over its cells (precomputed): EMPTY or TILE without neighbour probes. */
+                if (emit(it, value == 0.0f ? HAZE_SPAN_EMPTY : HAZE_SPAN_TILE, t_start, t_leave,
+                         value, value, out))
+                    return true;
+                continue;
+            }
         } else if (!constant && f->lower != NULL && level == 1) {
             /* A 32^3 superblock inside a known lower node: skipped whole when its mask says the
              * field is 0 there, else walked block by block. */
@@ -376,11 +391,19 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                 continue;
             }
             value = u->slots[n].value;
+            if (haze_mask_on(u->uniform_mask, n)) {
+                if (emit(it, value == 0.0f ? HAZE_SPAN_EMPTY : HAZE_SPAN_TILE, t_start, t_leave,
+                         value, value, out))
+                    return true;
+                continue;
+            }
         } else if (!constant) {
             const haze_probe p = probe_at(it, q[0], q[1], q[2]);
             if (finer(p.level, level)) {
                 /* Finer nodes inside this block. */
                 if (level == 0) {
+                    it->hint_leaf = p.leaf;
+                    it->hint_lower = p.lower;
                     if (emit(it, HAZE_SPAN_DATA, t_start, t_leave, 0.0f, p.leaf->bound, out))
                         return true;
                     continue;

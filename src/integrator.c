@@ -368,6 +368,8 @@ bool haze_span_next(haze_span_stream *s, haze_span *out)
     /* What each tree does from s->t on: its current span, or EMPTY up to where its next begins. */
     haze_span_kind density = HAZE_SPAN_EMPTY;
     bool others_empty = true;
+    out->leaf = NULL;
+    out->lower = NULL;
     float value = 0.0f, max = 0.0f;
     double end = s->t_end;
     for (int i = 0; i < s->n; ++i) {
@@ -384,6 +386,8 @@ bool haze_span_next(haze_span_stream *s, haze_span *out)
             density = s->cur[i].kind;
             value = s->cur[i].value;
             max = s->cur[i].max;
+            out->leaf = s->cur[i].t0 == s->t ? s->cur[i].leaf : NULL;
+            out->lower = s->cur[i].t0 == s->t ? s->cur[i].lower : NULL;
         } else if (s->cur[i].kind != HAZE_SPAN_EMPTY) {
             others_empty = false;
         }
@@ -401,6 +405,23 @@ bool haze_span_next(haze_span_stream *s, haze_span *out)
     out->max = density == HAZE_SPAN_EMPTY ? 0.0f : max;
     s->t = out->t1;
     return true;
+}
+
+void haze_rs_hint(haze_rs *m, const haze_span *s)
+{
+    /* The DDA found the leaf this DATA span starts in: the density accessor starts there, so the
+     * first sample needs no descent from the root. */
+    if (s->leaf == NULL)
+        return;
+    haze_accessor *acc = &m->acc;
+    acc->leaf = s->leaf;
+    for (int a = 0; a < 3; ++a)
+        acc->leaf_key[a] = s->leaf->origin[a];
+    if (s->lower != NULL) {
+        acc->lower = s->lower;
+        for (int a = 0; a < 3; ++a)
+            acc->lower_key[a] = s->lower->origin[a];
+    }
 }
 
 static uint64_t stream_visited(const haze_span_stream *s)
@@ -528,6 +549,7 @@ static void march_sparse(haze_rs *m, haze_span_stream *st)
     float value = 0.0f;
     haze_span s;
     while (!m->done && haze_span_next(st, &s)) {
+        haze_rs_hint(m, &s);
         if (m->opts->filter == HAZE_FILTER_TRICUBIC && s.kind == HAZE_SPAN_EMPTY)
             s.kind = HAZE_SPAN_DATA; /* the B-spline reaches past the trilinear footprint */
         for (;;) {

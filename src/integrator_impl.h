@@ -111,6 +111,9 @@ void haze_rs_attenuate(haze_rs *m, const double dtau[3], double ta, double tb);
 
 bool haze_span_next(haze_span_stream *s, haze_span *out);
 
+/* Points the density accessor at the leaf a DATA span starts in (the DDA found it already). */
+void haze_rs_hint(haze_rs *m, const haze_span *s);
+
 /* Shadow transmittance from world point p toward the light along unit dir over [0, dist]. */
 void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3], double dist,
                     double T[3]);

@@ -739,6 +739,85 @@ static void super_masks(void *ctx, int64_t begin, int64_t end)
     }
 }
 
+/* Whether the block of size `size` at (x, y, z) is a tile of value v at that size or coarser
+ * (NaN never is). */
+static bool same_tile(haze_accessor *acc, int64_t x, int64_t y, int64_t z, int size, float v)
+{
+    if (x < INT32_MIN || y < INT32_MIN || z < INT32_MIN || x > INT32_MAX || y > INT32_MAX ||
+        z > INT32_MAX)
+        return acc->tree->background == v;
+    const haze_probe p = haze_accessor_probe(acc, (int32_t)x, (int32_t)y, (int32_t)z);
+    const int covers = p.level == HAZE_LEVEL_LEAF    ? 1
+                       : p.level == HAZE_LEVEL_LOWER ? 8
+                       : p.level == HAZE_LEVEL_UPPER ? 128
+                                                     : 4096;
+    return covers >= size && p.value == v;
+}
+
+/* The uniform masks of lower nodes (8^3 slots) and upper nodes (128^3 slots): a tile whose 7
+ * upper-face neighbour blocks are tiles of its value. Siblings are read from the node's slots. */
+static void lower_uniform(void *ctx, int64_t begin, int64_t end)
+{
+    haze_tree *t = ctx;
+    haze_accessor acc;
+    haze_accessor_init(&acc, t);
+    for (int64_t i = begin; i < end; ++i) {
+        haze_lower *l = &t->lowers[i];
+        for (uint32_t n = 0; n < HAZE_LOWER_SIZE; ++n) {
+            if (haze_mask_on(l->child_mask, n))
+                continue;
+            const float v = l->slots[n].value;
+            const int32_t bx = (int32_t)(n >> 8), by = (int32_t)((n >> 4) & 15u),
+                          bz = (int32_t)(n & 15u);
+            bool uniform = v == v;
+            for (int e = 1; e < 8 && uniform; ++e) {
+                const int dx = e & 1, dy = (e >> 1) & 1, dz = e >> 2;
+                if (bx + dx < 16 && by + dy < 16 && bz + dz < 16) {
+                    const uint32_t m = (uint32_t)(((bx + dx) << 8) | ((by + dy) << 4) | (bz + dz));
+                    uniform = !haze_mask_on(l->child_mask, m) && l->slots[m].value == v;
+                } else {
+                    uniform = same_tile(&acc, (int64_t)l->origin[0] + 8 * (bx + dx),
+                                        (int64_t)l->origin[1] + 8 * (by + dy),
+                                        (int64_t)l->origin[2] + 8 * (bz + dz), 8, v);
+                }
+            }
+            if (uniform)
+                l->uniform_mask[n >> 6] |= UINT64_C(1) << (n & 63);
+        }
+    }
+}
+
+static void upper_uniform(void *ctx, int64_t begin, int64_t end)
+{
+    haze_tree *t = ctx;
+    haze_accessor acc;
+    haze_accessor_init(&acc, t);
+    for (int64_t i = begin; i < end; ++i) {
+        haze_upper *u = &t->uppers[i];
+        for (uint32_t n = 0; n < HAZE_UPPER_SIZE; ++n) {
+            if (haze_mask_on(u->child_mask, n))
+                continue;
+            const float v = u->slots[n].value;
+            const int32_t bx = (int32_t)(n >> 10), by = (int32_t)((n >> 5) & 31u),
+                          bz = (int32_t)(n & 31u);
+            bool uniform = v == v;
+            for (int e = 1; e < 8 && uniform; ++e) {
+                const int dx = e & 1, dy = (e >> 1) & 1, dz = e >> 2;
+                if (bx + dx < 32 && by + dy < 32 && bz + dz < 32) {
+                    const uint32_t m = (uint32_t)(((bx + dx) << 10) | ((by + dy) << 5) | (bz + dz));
+                    uniform = !haze_mask_on(u->child_mask, m) && u->slots[m].value == v;
+                } else {
+                    uniform = same_tile(&acc, (int64_t)u->origin[0] + 128 * (bx + dx),
+                                        (int64_t)u->origin[1] + 128 * (by + dy),
+                                        (int64_t)u->origin[2] + 128 * (bz + dz), 128, v);
+                }
+            }
+            if (uniform)
+                u->uniform_mask[n >> 6] |= UINT64_C(1) << (n & 63);
+        }
+    }
+}
+
 /* Moves an array into the tree, shrunk to its length. */
 static void *shrink(void *p, size_t n, size_t elem)
 {
@@ -872,6 +951,8 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
     if (linked) {
         leaf_bounds(tree);
         haze_executor_run(ex, tree->lower_count, 4, super_masks, tree);
+        haze_executor_run(ex, tree->lower_count, 4, lower_uniform, tree);
+        haze_executor_run(ex, tree->upper_count, 1, upper_uniform, tree);
     }
     if (!linked) {
         haze_tree_destroy(tree);

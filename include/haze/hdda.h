@@ -42,8 +42,10 @@ typedef enum haze_span_kind {
 typedef struct haze_span {
     double t0, t1; /* t0 < t1 */
     haze_span_kind kind;
-    float value; /* TILE: the constant value (0 for EMPTY) */
-    float max;   /* an upper bound of the field on the span (a majorant) */
+    float value;           /* TILE: the constant value (0 for EMPTY) */
+    float max;             /* an upper bound of the field on the span (a majorant) */
+    const haze_leaf *leaf; /* DATA starting in a leaf: that leaf (a hint for samplers), else NULL */
+    const haze_lower *lower; /* and its lower node when known */
 } haze_span;
 
 /* An index-space ray. */
@@ -76,7 +78,9 @@ typedef struct haze_hdda {
     int step[3]; /* -1, 0 or +1 per axis */
     int depth;   /* frames in use */
     haze_hdda_frame frames[HAZE_HDDA_LEVELS];
-    bool has_pending; /* a span waiting to be merged with its successor */
+    bool has_pending;           /* a span waiting to be merged with its successor */
+    const haze_leaf *hint_leaf; /* the leaf (and lower) of the DATA block being emitted */
+    const haze_lower *hint_lower;
     haze_span pending;
     double t_end;     /* end of the clipped ray */
     uint64_t visited; /* blocks classified (the nodes_visited counter) */

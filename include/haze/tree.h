@@ -98,6 +98,9 @@ typedef struct haze_lower {
      * trilinear field is exactly 0 over that 32^3 superblock (its 4^3 blocks and the blocks across
      * its upper faces are all 0 tiles), so the DDA skips it in one step. */
     uint64_t super_empty;
+    /* Bit n: slot n is a tile and the 7 blocks across its upper faces are tiles of the same value
+     * (the trilinear field is that constant over the block's cells): the DDA needs no probe. */
+    uint64_t uniform_mask[HAZE_LOWER_SIZE / 64];
     uint64_t child_mask[HAZE_LOWER_SIZE / 64];
     uint64_t value_mask[HAZE_LOWER_SIZE / 64]; /* active tiles */
     haze_slot slots[HAZE_LOWER_SIZE];
@@ -107,6 +110,9 @@ typedef struct haze_upper {
     int32_t origin[3]; /* a multiple of 4096 */
     float min, max;
     uint32_t pad;
+    /* Bit n: slot n is a tile and the 7 128^3 blocks across its upper faces are tiles of the same
+     * value at 128^3 or coarser (the lower node's uniform_mask, one level up). */
+    uint64_t uniform_mask[HAZE_UPPER_SIZE / 64];
     uint64_t child_mask[HAZE_UPPER_SIZE / 64];
     uint64_t value_mask[HAZE_UPPER_SIZE / 64];
     haze_slot slots[HAZE_UPPER_SIZE];
