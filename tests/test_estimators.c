@@ -32,30 +32,7 @@ static double urand(void)
 #define assert_rel(a, b, rel, abs_) assert_close((a), (b), (rel)*fabs((double)(b)) + (abs_))
 
 /* sigma times the reference integral of fn's field along the world ray, over [t0, t1]. */
-static double ref_tau(const haze_tree *t, field_fn fn, const void *ctx, const haze_ray *ray,
-                      double sigma, double t0, double t1)
-{
-    double io[3], id[3];
-    fields_to_index(t, ray->origin, ray->dir, io, id);
-    return sigma * (double)fields_ray_integral(fn, ctx, io, id, t0, t1);
-}
-
 /* ---- Fields -------------------------------------------------------------------------------- */
-
-typedef struct box_ctx {
-    int32_t lo[3], hi[3]; /* [lo, hi) */
-    double v;
-} box_ctx;
-
-static double box_fn(const void *ctx, int32_t i, int32_t j, int32_t k)
-{
-    const box_ctx *b = ctx;
-    const int32_t p[3] = {i, j, k};
-    for (int a = 0; a < 3; ++a)
-        if (p[a] < b->lo[a] || p[a] >= b->hi[a])
-            return 0.0;
-    return b->v;
-}
 
 typedef struct sphere_ctx {
     double c[3], r0, r1; /* voxels with r0 <= |p - c| <= r1 */
@@ -157,7 +134,7 @@ static int box_rays(int n, haze_ray *rays, int cap)
 static void check_exact_ray(const haze_volume *vol, field_fn fn, const void *ctx,
                             const haze_ray *ray, double t0, double t1, double *worst)
 {
-    const double tau = ref_tau(vol->density, fn, ctx, ray, vol->material.sigma, t0, t1);
+    const double tau = fields_sigma_tau(vol->density, fn, ctx, ray, vol->material.sigma, t0, t1);
     for (int e = 0; e < 2; ++e) {
         const haze_integrate_options o =
             fields_options(e == 0 ? HAZE_ESTIMATOR_EXACT : HAZE_ESTIMATOR_REFERENCE);
@@ -351,7 +328,7 @@ static void trilinear_cells_exact(void **state)
             t0 = -40.0;
             t1 = 40.0;
         }
-        const double tau = ref_tau(t, table_fn, tc, &ray, vol.material.sigma, t0, t1);
+        const double tau = fields_sigma_tau(t, table_fn, tc, &ray, vol.material.sigma, t0, t1);
         const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_EXACT);
         haze_ray_result res;
         haze_integrate_ray(&vol, &o, &ray, t0, t1, 0.5, &res, NULL);

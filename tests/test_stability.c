@@ -61,30 +61,7 @@ static void assert_mean_within_3se(const stats *s, double want)
         fail_msg("mean %.9g, want %.9g, standard error %.3g", s->mean, want, se);
 }
 
-static double sigma_tau(const haze_tree *t, field_fn fn, const void *ctx, const haze_ray *ray,
-                        double sigma, double t0, double t1)
-{
-    double io[3], id[3];
-    fields_to_index(t, ray->origin, ray->dir, io, id);
-    return sigma * (double)fields_ray_integral(fn, ctx, io, id, t0, t1);
-}
-
 /* ---- Fields -------------------------------------------------------------------------------- */
-
-typedef struct box_ctx {
-    int32_t lo[3], hi[3]; /* [lo, hi) */
-    double v;
-} box_ctx;
-
-static double box_fn(const void *ctx, int32_t i, int32_t j, int32_t k)
-{
-    const box_ctx *b = ctx;
-    const int32_t p[3] = {i, j, k};
-    for (int a = 0; a < 3; ++a)
-        if (p[a] < b->lo[a] || p[a] >= b->hi[a])
-            return 0.0;
-    return b->v;
-}
 
 /* The trilinear profile of a box [0, n) of ones along one axis: 0 below -1, a ramp to 1 at 0, 1
  * to n - 1, a ramp to 0 at n. */
@@ -311,7 +288,7 @@ static void thin_shell(void **state)
             rays[r].dir[a] = sh.c[a] + 22.0 * (2.0 * urand() - 1.0) - rays[r].origin[a];
         }
         fields_unit(rays[r].dir);
-        want[r] = sigma_tau(t, shell_fn, &sh, &rays[r], sigma, 0.0, 200.0);
+        want[r] = fields_sigma_tau(t, shell_fn, &sh, &rays[r], sigma, 0.0, 200.0);
         for (int e = 1; e <= 3; e += 2) {
             const haze_integrate_options o = fields_options(all_estimators[e]);
             haze_ray_result res;
@@ -639,7 +616,7 @@ static void start_inside_and_tiles_only(void **state)
     const double chord = 31.0 - 10.0 + 0.5;
     haze_ray obl = {{10.3, 12.1, 9.7}, {0.3, -0.5, 0.8}};
     fields_unit(obl.dir);
-    const double obl_tau = sigma_tau(t, box_fn, &box, &obl, sigma, 0.0, 100.0);
+    const double obl_tau = fields_sigma_tau(t, box_fn, &box, &obl, sigma, 0.0, 100.0);
     for (int e = 0; e < 4; ++e) {
         const haze_integrate_options o = fields_options(all_estimators[e]);
         for (int k = 0; k < 2; ++k) {
@@ -743,7 +720,7 @@ static void rays_on_planes_and_corners(void **state)
                         {{-5.0, -3.0, -1.0}, {0.8, 0.6, 0.0}}};
     for (int r = 0; r < 4; ++r) {
         fields_unit(diag[r].dir);
-        const double want = sigma_tau(t, box_fn, &box, &diag[r], sigma, 0.0, 100.0);
+        const double want = fields_sigma_tau(t, box_fn, &box, &diag[r], sigma, 0.0, 100.0);
         if (r == 3)
             assert_close(want, 0.0, 0.0);
         for (int e = 0; e < 4; ++e) {

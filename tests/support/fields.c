@@ -232,3 +232,21 @@ void fields_unit(double d[3])
     for (int a = 0; a < 3; ++a)
         d[a] /= n;
 }
+
+double fields_sigma_tau(const haze_tree *t, field_fn fn, const void *ctx, const haze_ray *ray,
+                        double sigma, double t0, double t1)
+{
+    double io[3], id[3];
+    fields_to_index(t, ray->origin, ray->dir, io, id);
+    return sigma * (double)fields_ray_integral(fn, ctx, io, id, t0, t1);
+}
+
+double box_fn(const void *ctx, int32_t i, int32_t j, int32_t k)
+{
+    const box_ctx *b = ctx;
+    const int32_t p[3] = {i, j, k};
+    for (int a = 0; a < 3; ++a)
+        if (p[a] < b->lo[a] || p[a] >= b->hi[a])
+            return 0.0;
+    return b->v;
+}

@@ -57,4 +57,16 @@ haze_integrate_options fields_options(haze_estimator e);
 /* Normalizes d in place. */
 void fields_unit(double d[3]);
 
+/* sigma times the exact integral of fn's trilinear field along the world ray over [t0, t1]. */
+double fields_sigma_tau(const haze_tree *t, field_fn fn, const void *ctx, const haze_ray *ray,
+                        double sigma, double t0, double t1);
+
+/* A box of value v over voxels [lo, hi), 0 elsewhere (a field_fn context). */
+typedef struct box_ctx {
+    int32_t lo[3], hi[3];
+    double v;
+} box_ctx;
+
+double box_fn(const void *ctx, int32_t i, int32_t j, int32_t k);
+
 #endif
