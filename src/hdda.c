@@ -260,7 +260,35 @@ static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
             }
             continue;
         }
+        const haze_lower *nl = it->nb_lower;
+        if (level <= 1 && nl != NULL && (x & ~127) == nl->origin[0] &&
+            (y & ~127) == nl->origin[1] && (z & ~127) == nl->origin[2]) {
+            /* In the lower node the last neighbour probe found (the same face of a constant
+             * parent is checked block after block): its slots, without a probe. */
+            if (level == 0) {
+                const uint32_t n = haze_lower_offset((int32_t)x, (int32_t)y, (int32_t)z);
+                if (haze_mask_on(nl->child_mask, n)) {
+                    uniform = false;
+                    hi = max_ignoring_nan(hi, it->tree->leaves[nl->slots[n].child].max);
+                } else {
+                    const float w = nl->slots[n].value;
+                    uniform = uniform && w == v;
+                    hi = max_ignoring_nan(hi, w);
+                }
+                continue;
+            }
+            /* A 32^3 neighbour: uniform only where the node's mask says it is all 0. */
+            const uint32_t sb = (((uint32_t)x & 127u) >> 5) << 4 |
+                                (((uint32_t)y & 127u) >> 5) << 2 | (((uint32_t)z & 127u) >> 5);
+            if (!(v == 0.0f && ((nl->super_empty >> sb) & 1u))) {
+                uniform = false;
+                break;
+            }
+            continue;
+        }
         const haze_probe p = probe_at(it, x, y, z);
+        if (p.lower != NULL)
+            it->nb_lower = p.lower;
         if (finer(p.level, level) || p.value != v) {
             uniform = false;
             if (level > 0)
