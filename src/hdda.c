@@ -251,10 +251,20 @@ static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
         }
         if (upper != NULL && (x & ~4095) == upper->origin[0] && (y & ~4095) == upper->origin[1] &&
             (z & ~4095) == upper->origin[2]) {
-            /* A sibling 128^3 block in the same upper node (level 1, so the first difference
-             * ends the check: the block is subdivided and needs no bound). */
+            /* In the same upper node (levels 1 and 2, so the first difference ends the check:
+             * the block is subdivided and needs no bound): a tile of value v, or at level 1 a
+             * 32^3 region its lower node's mask says is 0. */
             const uint32_t n = haze_upper_offset((int32_t)x, (int32_t)y, (int32_t)z);
-            if (haze_mask_on(upper->child_mask, n) || upper->slots[n].value != v) {
+            bool same;
+            if (haze_mask_on(upper->child_mask, n)) {
+                const haze_lower *lw = &it->tree->lowers[upper->slots[n].child];
+                const uint32_t sb = (((uint32_t)x & 127u) >> 5) << 4 |
+                                    (((uint32_t)y & 127u) >> 5) << 2 | (((uint32_t)z & 127u) >> 5);
+                same = level == 1 && v == 0.0f && ((lw->super_empty >> sb) & 1u);
+            } else {
+                same = upper->slots[n].value == v;
+            }
+            if (!same) {
                 uniform = false;
                 break;
             }
@@ -451,7 +461,8 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
         /* A constant block: uniform across its upper faces, or not. */
         float bound;
         if (uniform_block(it, level, q, value, level == 0 ? f->lower : NULL,
-                          level == 2 ? f->upper : NULL, constant ? f : NULL, cell, &bound)) {
+                          level == 2 || level == 1 ? f->upper : NULL, constant ? f : NULL, cell,
+                          &bound)) {
             const haze_span_kind kind = value == 0.0f ? HAZE_SPAN_EMPTY : HAZE_SPAN_TILE;
             if (emit(it, kind, t_start, t_leave, value, value, out))
                 return true;
@@ -462,7 +473,8 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                 return true;
             continue;
         }
-        descend(it, level, cell, t_start, t_leave, true, value, NULL, NULL);
+        /* A constant 128^3 block's children keep the upper node for their neighbour checks. */
+        descend(it, level, cell, t_start, t_leave, true, value, NULL, level == 2 ? f->upper : NULL);
     }
     if (it->has_pending) {
         *out = it->pending;
