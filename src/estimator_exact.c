@@ -2,7 +2,6 @@
  * by Simpson's rule (exact for the cubic it is along a ray), closed-form emission, and 2-point
  * (reference: 3-point) Gauss-Legendre for in-scattering and fire with the exact in-cell
  * transmittance. See integrator.h. */
-#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -30,19 +29,11 @@ static const rule *rule_for(int sub)
 #define PIECE_TAU 0.5
 #define MAX_PIECES 4096
 
-/* The in-scattered (per unit extinction) and fire (per unit length) sources at t. */
+/* The in-scattered (per unit extinction) and grid-emitted (per unit length) sources at t. */
 static void varying_sources(haze_rs *m, double t, double d, double qs[3], double jf[3])
 {
-    haze_props p;
-    haze_rs_props(m, t, d, &p);
-    for (int c = 0; c < 3; ++c) {
-        /* haze_rs_props adds the constant emission into q and j0; take it back out, it is
-         * integrated in closed form. */
-        qs[c] =
-            p.q[c] - (m->emits && d > 0.0 && m->k_sigma[c] > 0.0 ? m->emit_over_absorb[c] : 0.0);
-        jf[c] =
-            p.j0[c] - (m->emits && d > 0.0 && !(m->k_sigma[c] > 0.0) ? m->emit_sigma[c] * d : 0.0);
-    }
+    haze_rs_scatter(m, t, d, qs);
+    haze_rs_grid_emission(m, t, jf);
 }
 
 /* ---- Constant density (tiles) -------------------------------------------------------------- */
@@ -87,16 +78,7 @@ static void exact_constant(haze_rs *m, double d, double ta, double tb, int sub)
         haze_rs_add(m, add);
         /* The constant part (emission) and the attenuation, exactly. */
         haze_props p;
-        memset(&p, 0, sizeof p);
-        for (int c = 0; c < 3; ++c) {
-            p.k[c] = m->k_sigma[c] * d;
-            if (m->emits && d > 0.0) {
-                if (m->k_sigma[c] > 0.0)
-                    p.q[c] = m->emit_over_absorb[c];
-                else
-                    p.j0[c] = m->emit_sigma[c] * d;
-            }
-        }
+        haze_rs_constant(m, d, &p);
         haze_rs_composite(m, &p, pa, pb);
     }
 }
@@ -141,16 +123,11 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
     cell k;
     haze_sample_cell(&m->acc, ijk[0], ijk[1], ijk[2], k.c);
     m->c->samples++;
-    bool bad = false, any = false;
-    for (int n = 0; n < 8; ++n) {
-        if (!(k.c[n] >= 0.0f && k.c[n] <= FLT_MAX)) {
-            k.c[n] = 0.0f;
-            bad = true;
-        }
-        any = any || k.c[n] > 0.0f;
-    }
-    if (bad)
+    if (haze_clean_corners(k.c))
         m->c->bad_samples++;
+    bool any = false;
+    for (int n = 0; n < 8; ++n)
+        any = any || k.c[n] > 0.0f;
     if (!any && !m->grid_emits)
         return;
     for (int a = 0; a < 3; ++a)

@@ -52,15 +52,6 @@ static bool roulette(haze_rs *m, tracker *tr)
     return true;
 }
 
-/* In-scattered radiance per unit extinction at t (albedo times lights), for a collision. */
-static void scatter_source(haze_rs *m, double t, double d, double qs[3])
-{
-    haze_props p;
-    haze_rs_props(m, t, d, &p);
-    for (int c = 0; c < 3; ++c)
-        qs[c] = p.q[c] - (m->emits && m->k_sigma[c] > 0.0 ? m->emit_over_absorb[c] : 0.0);
-}
-
 /* A constant-density span: transmittance and emission exactly, in-scattering by sampling the
  * free-flight distance analytically. */
 static void ratio_constant(haze_rs *m, tracker *tr, double d, double ta, double tb)
@@ -72,7 +63,7 @@ static void ratio_constant(haze_rs *m, tracker *tr, double d, double ta, double 
         const double s = -log1p(-haze_rs_uniform(m)) / sm;
         if (s < len) {
             double qs[3], add[3];
-            scatter_source(m, ta + s, d, qs);
+            haze_rs_scatter(m, ta + s, d, qs);
             for (int c = 0; c < 3; ++c)
                 add[c] = tr->w[c] * exp(-(m->k_sigma[c] * d - sm) * s) *
                          (m->k_sigma[c] / m->k_max) * qs[c];
@@ -126,21 +117,21 @@ static void ratio_span(haze_rs *m, tracker *tr, double ta, double tb, double maj
         for (int c = 0; c < 3; ++c)
             k[c] = m->k_sigma[c] * d;
         if (m->emits || m->grid_emits) {
+            /* Emission only: in-scattering is the delta path's. */
             haze_props e;
-            const bool scat = m->scatters;
-            m->scatters = false; /* emission only: in-scattering is the delta path's */
-            haze_rs_props(m, t, d, &e);
-            m->scatters = scat;
+            double jf[3];
+            haze_rs_constant(m, d, &e);
+            haze_rs_grid_emission(m, t, jf);
             double add[3];
             for (int c = 0; c < 3; ++c)
-                add[c] = m->T[c] * (k[c] * e.q[c] + e.j0[c]) / rate;
+                add[c] = m->T[c] * (k[c] * e.q[c] + e.j0[c] + jf[c]) / rate;
             haze_rs_add(m, add);
         }
         if (tr->alive && m->scatters && d > 0.0) {
             const double sm = m->k_max * d;
             if (haze_rs_uniform(m) * rate < sm) {
                 double qs[3], add[3];
-                scatter_source(m, t, d, qs);
+                haze_rs_scatter(m, t, d, qs);
                 for (int c = 0; c < 3; ++c)
                     add[c] = tr->w[c] * (k[c] / sm) * qs[c];
                 haze_rs_add(m, add);

@@ -2,7 +2,6 @@
  * integrator.h; the exact and ratio estimators are in estimator_exact.c and estimator_ratio.c. */
 #include "haze/integrator.h"
 
-#include <float.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -93,16 +92,8 @@ static double trilinear_clean(haze_accessor *acc, const double p[3], bool in_ran
     }
     float c[8];
     haze_sample_cell(acc, ijk[0], ijk[1], ijk[2], c);
-    /* Clean: NaN, infinite and negative corners count as 0 (one test for the common case). */
-    bool ok = true;
-    for (int n = 0; n < 8; ++n)
-        ok &= c[n] >= 0.0f && c[n] <= FLT_MAX;
-    if (!ok) {
-        for (int n = 0; n < 8; ++n)
-            if (!(c[n] >= 0.0f && c[n] <= FLT_MAX))
-                c[n] = 0.0f;
+    if (haze_clean_corners(c))
         *bad = true;
-    }
     return haze_trilerp_d(c, f[0], f[1], f[2]);
 }
 
@@ -120,12 +111,19 @@ static double sample_tree(haze_accessor *acc, haze_filter filter, const double p
     return v;
 }
 
+/* The filter's cleaned reconstruction of acc's tree at r(t). */
+static double sample_ray(haze_accessor *acc, const haze_iray *r, double t, haze_filter filter,
+                         bool in_range, bool *bad)
+{
+    const double p[3] = {r->origin[0] + t * r->dir[0], r->origin[1] + t * r->dir[1],
+                         r->origin[2] + t * r->dir[2]};
+    return sample_tree(acc, filter, p, in_range, bad);
+}
+
 double haze_rs_density(haze_rs *m, double t)
 {
-    const double p[3] = {m->ray.origin[0] + t * m->ray.dir[0], m->ray.origin[1] + t * m->ray.dir[1],
-                         m->ray.origin[2] + t * m->ray.dir[2]};
     bool bad = false;
-    const double v = sample_tree(&m->acc, m->opts->filter, p, m->in_range, &bad);
+    const double v = sample_ray(&m->acc, &m->ray, t, m->opts->filter, m->in_range, &bad);
     m->c->samples++;
     if (bad)
         m->c->bad_samples++;
@@ -194,16 +192,65 @@ static void shade(haze_rs *m, double t, double f[3])
     }
 }
 
-void haze_rs_props(haze_rs *m, double t, double d, haze_props *p)
+void haze_rs_constant(const haze_rs *m, double d, haze_props *p)
 {
     memset(p, 0, sizeof *p);
+    for (int c = 0; c < 3; ++c)
+        p->k[c] = m->k_sigma[c] * d;
+    if (m->emits && d > 0.0)
+        for (int c = 0; c < 3; ++c) {
+            if (m->k_sigma[c] > 0.0)
+                p->q[c] = m->emit_over_absorb[c];
+            else
+                p->j0[c] = m->emit_sigma[c] * d;
+        }
+}
+
+void haze_rs_scatter(haze_rs *m, double t, double d, double qs[3])
+{
+    qs[0] = qs[1] = qs[2] = 0.0;
+    if (!m->scatters || !(d > 0.0))
+        return;
+    double L[3];
+    in_scatter(m, t, L);
+    for (int c = 0; c < 3; ++c)
+        qs[c] = (double)m->vol->material.albedo[c] * L[c];
+}
+
+void haze_rs_grid_emission(haze_rs *m, double t, double jf[3])
+{
+    jf[0] = jf[1] = jf[2] = 0.0;
     const haze_material *mat = &m->vol->material;
+    bool bad = false;
+    if (m->emission_grid) {
+        const double e = sample_ray(&m->emit_acc, &m->emit_ray, t, m->opts->filter, false, &bad);
+        m->c->emission_lookups++;
+        for (int c = 0; c < 3; ++c)
+            jf[c] += mat->emission_scale * e * (double)mat->emission[c];
+    }
+    if (m->fire) {
+        const double raw = sample_ray(&m->temp_acc, &m->temp_ray, t, m->opts->filter, false, &bad);
+        m->c->temperature_lookups++;
+        const double kelvin = raw * mat->fire.temperature_scale + mat->fire.temperature_offset;
+        if (raw > 0.0 && kelvin > 0.0) {
+            float bb[3];
+            haze_blackbody_lookup(m->vol->blackbody, kelvin, bb);
+            const double r = kelvin / mat->fire.reference_kelvin, power = r * r * r * r;
+            for (int c = 0; c < 3; ++c)
+                jf[c] += mat->fire.intensity * power * (double)bb[c];
+        }
+    }
+}
+
+void haze_rs_props(haze_rs *m, double t, double d, haze_props *p)
+{
     if (m->classify) {
+        memset(p, 0, sizeof *p);
         float col[3], opacity;
         haze_transfer_eval(m->vol->transfer, d, col, &opacity);
         if (!(opacity > 0.0f))
             return;
-        const double ref = mat->opacity_step_voxels / m->voxels_per_t;
+        const double ref = m->vol->material.opacity_step_voxels / m->voxels_per_t;
         const double k = haze_opacity_to_extinction(opacity, ref);
         double f[3] = {1.0, 1.0, 1.0};
         if (m->shade)
@@ -214,46 +261,13 @@ void haze_rs_props(haze_rs *m, double t, double d, haze_props *p)
         }
         return;
     }
-    for (int c = 0; c < 3; ++c)
-        p->k[c] = m->k_sigma[c] * d;
-    if (m->emits && d > 0.0)
-        for (int c = 0; c < 3; ++c) {
-            if (m->k_sigma[c] > 0.0)
-                p->q[c] = m->emit_over_absorb[c];
-            else
-                p->j0[c] = m->emit_sigma[c] * d;
-        }
-    if (m->scatters && d > 0.0) {
-        double L[3];
-        in_scatter(m, t, L);
-        for (int c = 0; c < 3; ++c)
-            p->q[c] += (double)mat->albedo[c] * L[c];
-    }
-    if (m->emission_grid) {
-        const double q[3] = {m->emit_ray.origin[0] + t * m->emit_ray.dir[0],
-                             m->emit_ray.origin[1] + t * m->emit_ray.dir[1],
-                             m->emit_ray.origin[2] + t * m->emit_ray.dir[2]};
-        bool bad = false;
-        const double e = sample_tree(&m->emit_acc, m->opts->filter, q, false, &bad);
-        m->c->emission_lookups++;
-        for (int c = 0; c < 3; ++c)
-            p->j0[c] += mat->emission_scale * e * (double)mat->emission[c];
-    }
-    if (m->fire) {
-        const double q[3] = {m->temp_ray.origin[0] + t * m->temp_ray.dir[0],
-                             m->temp_ray.origin[1] + t * m->temp_ray.dir[1],
-                             m->temp_ray.origin[2] + t * m->temp_ray.dir[2]};
-        bool bad = false;
-        const double raw = sample_tree(&m->temp_acc, m->opts->filter, q, false, &bad);
-        m->c->temperature_lookups++;
-        const double kelvin = raw * mat->fire.temperature_scale + mat->fire.temperature_offset;
-        if (raw > 0.0 && kelvin > 0.0) {
-            float bb[3];
-            haze_blackbody_lookup(m->vol->blackbody, kelvin, bb);
-            const double r = kelvin / mat->fire.reference_kelvin, power = r * r * r * r;
-            for (int c = 0; c < 3; ++c)
-                p->j0[c] += mat->fire.intensity * power * (double)bb[c];
-        }
+    haze_rs_constant(m, d, p);
+    double qs[3], jf[3];
+    haze_rs_scatter(m, t, d, qs);
+    haze_rs_grid_emission(m, t, jf);
+    for (int c = 0; c < 3; ++c) {
+        p->q[c] += qs[c];
+        p->j0[c] += jf[c];
     }
 }
 
@@ -745,28 +759,22 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
         w.rec.items = w.rec.local;
         w.rec.cap = sizeof w.rec.local / sizeof w.rec.local[0];
     }
-    if (opts->traversal == HAZE_TRAVERSAL_DENSE && opts->estimator == HAZE_ESTIMATOR_MARCH) {
-        march_dense(m);
-    } else if (opts->traversal == HAZE_TRAVERSAL_DENSE) {
-        /* Dense traversal: exact walks every cell, ratio one span with the global majorant. */
-        if (opts->estimator == HAZE_ESTIMATOR_RATIO && !m->classify)
-            haze_estimate_ratio(m, NULL);
+    /* Dense traversal hands the estimators no spans: exact walks every cell, ratio one span with
+     * the global majorant. Classification has no majorant, so ratio falls back to exact. */
+    const bool dense = opts->traversal == HAZE_TRAVERSAL_DENSE;
+    haze_span_stream *spans = dense ? NULL : &st;
+    if (opts->estimator == HAZE_ESTIMATOR_MARCH) {
+        if (dense)
+            march_dense(m);
         else
-            haze_estimate_exact(
-                m, NULL,
-                opts->estimator == HAZE_ESTIMATOR_REFERENCE
-                    ? (opts->reference_subdivisions > 0 ? opts->reference_subdivisions : 8)
-                    : 1);
-    } else if (opts->estimator == HAZE_ESTIMATOR_MARCH) {
-        march_sparse(m, &st);
+            march_sparse(m, &st);
     } else if (opts->estimator == HAZE_ESTIMATOR_RATIO && !m->classify) {
-        haze_estimate_ratio(m, &st); /* (classification has no majorant: exact instead) */
+        haze_estimate_ratio(m, spans);
     } else {
-        haze_estimate_exact(
-            m, &st,
-            opts->estimator == HAZE_ESTIMATOR_REFERENCE
-                ? (opts->reference_subdivisions > 0 ? opts->reference_subdivisions : 8)
-                : 1);
+        const int sub = opts->estimator != HAZE_ESTIMATOR_REFERENCE ? 1
+                        : opts->reference_subdivisions > 0          ? opts->reference_subdivisions
+                                                                    : 8;
+        haze_estimate_exact(m, spans, sub);
     }
     if (opts->traversal != HAZE_TRAVERSAL_DENSE)
         m->c->nodes_visited += stream_visited(&st);
@@ -794,6 +802,26 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
 
 /* ---- Lights ---------------------------------------------------------------------------------- */
 
+void haze_shadow_setup(const haze_volume *vol, const haze_integrate_options *opts,
+                       haze_volume *shadow, haze_integrate_options *so)
+{
+    *shadow = *vol;
+    shadow->material.model = HAZE_MODEL_ABSORPTION;
+    shadow->temperature = NULL;
+    shadow->emission = NULL;
+    shadow->lights = NULL;
+    shadow->light_count = 0;
+    shadow->light_cache = NULL;
+    *so = *opts;
+    so->step_voxels = vol->shadow_step_voxels > 0.0 ? vol->shadow_step_voxels : 3.0;
+    so->t_min = 1e-9; /* the shadow is multiplied in: stop only once it is negligible */
+    so->compositing = HAZE_COMPOSITE_FRONT_TO_BACK;
+    if (so->shadow_estimator > 0)
+        so->estimator = (haze_estimator)(so->shadow_estimator - 1);
+    if (so->estimator == HAZE_ESTIMATOR_REFERENCE)
+        so->estimator = HAZE_ESTIMATOR_EXACT; /* transmittance is exact already */
+}
+
 void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3], double dist,
                     double T[3])
 {
@@ -817,21 +845,9 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
                                                                        : 0.0f));
         return;
     }
-    haze_volume shadow = *vol;
-    shadow.material.model = HAZE_MODEL_ABSORPTION;
-    shadow.temperature = NULL;
-    shadow.emission = NULL;
-    shadow.lights = NULL;
-    shadow.light_count = 0;
-    shadow.light_cache = NULL;
-    haze_integrate_options so = *m->opts;
-    so.step_voxels = vol->shadow_step_voxels > 0.0 ? vol->shadow_step_voxels : 3.0;
-    so.t_min = 1e-9; /* the shadow is multiplied in: stop only once it is negligible */
-    so.compositing = HAZE_COMPOSITE_FRONT_TO_BACK;
-    if (so.shadow_estimator > 0)
-        so.estimator = (haze_estimator)(so.shadow_estimator - 1);
-    if (so.estimator == HAZE_ESTIMATOR_REFERENCE)
-        so.estimator = HAZE_ESTIMATOR_EXACT; /* transmittance is exact already */
+    haze_volume shadow;
+    haze_integrate_options so;
+    haze_shadow_setup(vol, m->opts, &shadow, &so);
     const double su = so.estimator == HAZE_ESTIMATOR_RATIO ? haze_rs_uniform(m) : m->u;
     const haze_ray ray = {{p[0], p[1], p[2]}, {dir[0], dir[1], dir[2]}};
     haze_counters sc;
@@ -850,30 +866,17 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
 static void light_at(haze_rs *m, int i, const double p[3], const double to_eye[3], double L[3])
 {
     const haze_light *l = &m->vol->lights[i];
-    double dir[3], dist = HUGE_VAL, scale = 1.0;
+    double dir[3], dist;
     L[0] = L[1] = L[2] = 0.0;
-    if (l->type == HAZE_LIGHT_DIRECTIONAL) {
-        for (int a = 0; a < 3; ++a)
-            dir[a] = -l->direction[a];
-    } else {
-        double d2 = 0.0;
-        for (int a = 0; a < 3; ++a) {
-            dir[a] = l->position[a] - p[a];
-            d2 += dir[a] * dir[a];
-        }
-        if (!(d2 > 0.0))
-            return;
-        dist = sqrt(d2);
-        for (int a = 0; a < 3; ++a)
-            dir[a] /= dist;
-        scale = 1.0 / d2;
-        if (l->type == HAZE_LIGHT_SPOT) {
-            const double c =
-                -(dir[0] * l->direction[0] + dir[1] * l->direction[1] + dir[2] * l->direction[2]);
-            double f = (c - l->cos_outer) / (l->cos_inner - l->cos_outer);
-            f = f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f);
-            scale *= f * f * (3.0 - 2.0 * f);
-        }
+    if (!haze_light_toward(l, p, dir, &dist))
+        return;
+    double scale = l->type == HAZE_LIGHT_DIRECTIONAL ? 1.0 : 1.0 / (dist * dist);
+    if (l->type == HAZE_LIGHT_SPOT) {
+        const double c =
+            -(dir[0] * l->direction[0] + dir[1] * l->direction[1] + dir[2] * l->direction[2]);
+        double f = (c - l->cos_outer) / (l->cos_inner - l->cos_outer);
+        f = f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f);
+        scale *= f * f * (3.0 - 2.0 * f);
     }
     if (scale == 0.0)
         return;

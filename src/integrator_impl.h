@@ -78,6 +78,21 @@ static inline double haze_clean(float v)
     return v > 0.0f && v <= FLT_MAX ? (double)v : 0.0;
 }
 
+/* Cleans a cell's 8 corners in place (the policy of haze_clean); true when any needed it. One
+ * test covers the common case. */
+static inline bool haze_clean_corners(float c[8])
+{
+    bool ok = true;
+    for (int n = 0; n < 8; ++n)
+        ok &= c[n] >= 0.0f && c[n] <= FLT_MAX;
+    if (ok)
+        return false;
+    for (int n = 0; n < 8; ++n)
+        if (!(c[n] >= 0.0f && c[n] <= FLT_MAX))
+            c[n] = 0.0f;
+    return true;
+}
+
 /* Trilinear interpolation in double of 8 corners ordered c[dx*4 + dy*2 + dz] (sampler.h). */
 static inline double haze_trilerp_d(const float c[8], double u, double v, double w)
 {
@@ -92,9 +107,20 @@ static inline double haze_trilerp_d(const float c[8], double u, double v, double
 /* Cleaned density at t with the configured filter; counted. */
 double haze_rs_density(haze_rs *m, double t);
 
-/* Optical properties at t for density d (cleaned). Evaluates lights (shadow rays) when the model
- * scatters, temperature when it has fire, the transfer function and shading when it classifies. */
+/* Optical properties at t for density d (cleaned): haze_rs_constant plus haze_rs_scatter (into q)
+ * plus haze_rs_grid_emission (into j0), or the transfer function and shading when it classifies. */
 void haze_rs_props(haze_rs *m, double t, double d, haze_props *p);
+
+/* The parts of the physical models' properties that depend on density alone: extinction and
+ * emission proportional to density. */
+void haze_rs_constant(const haze_rs *m, double d, haze_props *p);
+
+/* In-scattered radiance per unit extinction at t (albedo times the lights through shadow rays);
+ * 0 unless the model scatters and d > 0. */
+void haze_rs_scatter(haze_rs *m, double t, double d, double qs[3]);
+
+/* Radiance per unit length from the emission and temperature grids at t; 0 without them. */
+void haze_rs_grid_emission(haze_rs *m, double t, double jf[3]);
 
 /* Composites constant properties over [ta, tb] and updates Z and early termination. */
 void haze_rs_composite(haze_rs *m, const haze_props *p, double ta, double tb);

@@ -161,7 +161,7 @@ typedef struct fill_job {
     const haze_light *light;
     haze_tree_builder *b;
     double f;
-    atomic_uint_fast64_t samples, nodes, rays;
+    atomic_uint_fast64_t samples, nodes;
 } fill_job;
 
 static void fill_leaves(void *ctx, int64_t begin, int64_t end)
@@ -180,20 +180,11 @@ static void fill_leaves(void *ctx, int64_t begin, int64_t end)
             for (int r = 0; r < 3; ++r)
                 p[r] = m[r][0] * idx[0] + m[r][1] * idx[1] + m[r][2] * idx[2] + m[r][3];
             haze_ray ray;
-            double dist = HUGE_VAL;
+            double dist;
             memcpy(ray.origin, p, sizeof p);
-            if (job->light->type == HAZE_LIGHT_DIRECTIONAL) {
-                for (int a = 0; a < 3; ++a)
-                    ray.dir[a] = -job->light->direction[a];
-            } else {
-                double d2 = 0.0;
-                for (int a = 0; a < 3; ++a) {
-                    ray.dir[a] = job->light->position[a] - p[a];
-                    d2 += ray.dir[a] * ray.dir[a];
-                }
-                dist = sqrt(d2);
-                for (int a = 0; a < 3; ++a)
-                    ray.dir[a] = dist > 0.0 ? ray.dir[a] / dist : (a == 0);
+            if (!haze_light_toward(job->light, p, ray.dir, &dist)) {
+                leaf->values[n] = 0.0f; /* at the light itself */
+                continue;
             }
             haze_ray_result res;
             haze_integrate_ray(&job->shadow, &job->so, &ray, 0.0, dist, 0.5, &res, &c);
@@ -205,7 +196,6 @@ static void fill_leaves(void *ctx, int64_t begin, int64_t end)
     }
     atomic_fetch_add(&job->samples, c.samples);
     atomic_fetch_add(&job->nodes, c.nodes_visited);
-    atomic_fetch_add(&job->rays, c.rays);
 }
 
 haze_status haze_light_cache_build(const haze_volume *vol, int light,
@@ -274,26 +264,13 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
     job.light = &vol->lights[light];
     job.b = b;
     job.f = (double)f;
-    job.shadow = *vol;
-    job.shadow.material.model = HAZE_MODEL_ABSORPTION;
+    haze_shadow_setup(vol, opts, &job.shadow, &job.so);
     job.shadow.material.absorption[0] = job.shadow.material.absorption[1] =
         job.shadow.material.absorption[2] = 1.0f; /* tau per unit absorption */
-    job.shadow.temperature = NULL;
-    job.shadow.emission = NULL;
-    job.shadow.lights = NULL;
-    job.shadow.light_count = 0;
-    job.shadow.light_cache = NULL;
-    job.so = *opts;
-    job.so.step_voxels = vol->shadow_step_voxels > 0.0 ? vol->shadow_step_voxels : 3.0;
-    job.so.t_min = 1e-9;
-    job.so.compositing = HAZE_COMPOSITE_FRONT_TO_BACK;
-    if (job.so.shadow_estimator > 0)
-        job.so.estimator = (haze_estimator)(job.so.shadow_estimator - 1);
-    if (job.so.estimator == HAZE_ESTIMATOR_RATIO || job.so.estimator == HAZE_ESTIMATOR_REFERENCE)
+    if (job.so.estimator == HAZE_ESTIMATOR_RATIO)
         job.so.estimator = HAZE_ESTIMATOR_EXACT; /* a cache wants no noise */
     atomic_init(&job.samples, 0);
     atomic_init(&job.nodes, 0);
-    atomic_init(&job.rays, 0);
     haze_executor_run(ex, leaves, 16, fill_leaves, &job);
     haze_tree_builder_set_meta(b, "light_cache", "float", HAZE_GRID_FOG_VOLUME);
     s = haze_tree_builder_finish(b, ex, out, err);

@@ -143,6 +143,12 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
                         const haze_ray *ray, double t0, double t1, double u, haze_ray_result *out,
                         haze_counters *counters);
 
+/* The volume and options a shadow ray integrates with, for traced and cached shadows alike: vol's
+ * density under the absorption model (no lights, emission grids or light cache), the shadow step
+ * (3 voxels when 0), t_min 1e-9, front to back, opts' shadow estimator (reference as exact). */
+void haze_shadow_setup(const haze_volume *vol, const haze_integrate_options *opts,
+                       haze_volume *shadow, haze_integrate_options *so);
+
 #ifdef __cplusplus
 }
 #endif

@@ -31,6 +31,10 @@ typedef struct haze_light {
  * direction toward the eye; g in (-1, 1), 0 is isotropic (1 / 4 pi). Pure. */
 double haze_phase_hg(double cos_theta, double g);
 
+/* The unit direction from world point p toward light l (not ambient) and the distance to it
+ * (infinite for a directional light). False when p is at a point or spot light's position. */
+int haze_light_toward(const haze_light *l, const double p[3], double dir[3], double *dist);
+
 #ifdef __cplusplus
 }
 #endif
