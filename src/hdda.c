@@ -258,8 +258,7 @@ static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
             bool same;
             if (haze_mask_on(upper->child_mask, n)) {
                 const haze_lower *lw = &it->tree->lowers[upper->slots[n].child];
-                const uint32_t sb = (((uint32_t)x & 127u) >> 5) << 4 |
-                                    (((uint32_t)y & 127u) >> 5) << 2 | (((uint32_t)z & 127u) >> 5);
+                const uint32_t sb = haze_super_offset(x, y, z);
                 same = level == 1 && v == 0.0f && ((lw->super_empty >> sb) & 1u);
             } else {
                 same = upper->slots[n].value == v;
@@ -288,8 +287,7 @@ static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
                 continue;
             }
             /* A 32^3 neighbour: uniform only where the node's mask says it is all 0. */
-            const uint32_t sb = (((uint32_t)x & 127u) >> 5) << 4 |
-                                (((uint32_t)y & 127u) >> 5) << 2 | (((uint32_t)z & 127u) >> 5);
+            const uint32_t sb = haze_super_offset(x, y, z);
             if (!(v == 0.0f && ((nl->super_empty >> sb) & 1u))) {
                 uniform = false;
                 break;
@@ -404,9 +402,7 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
             /* A 32^3 superblock inside a known lower node: skipped whole when its mask says the
              * field is 0 there, else walked block by block. */
             const haze_lower *l = f->lower;
-            const uint32_t sb = (((uint32_t)q[0] & 127u) >> 5) << 4 |
-                                (((uint32_t)q[1] & 127u) >> 5) << 2 |
-                                (((uint32_t)q[2] & 127u) >> 5);
+            const uint32_t sb = haze_super_offset(q[0], q[1], q[2]);
             if ((l->super_empty >> sb) & 1u) {
                 if (emit(it, HAZE_SPAN_EMPTY, t_start, t_leave, 0.0f, 0.0f, out))
                     return true;

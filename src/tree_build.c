@@ -699,18 +699,29 @@ static void leaf_bounds(haze_tree *t)
     }
 }
 
-/* Whether the 8^3 block at origin (x, y, z) is a 0 tile (not a leaf, value exactly 0). */
+/* Whether the block of size `size` at (x, y, z) is a tile of value v at that size or coarser
+ * (NaN never is). */
+static bool same_tile(haze_accessor *acc, int64_t x, int64_t y, int64_t z, int size, float v)
+{
+    if (x < INT32_MIN || y < INT32_MIN || z < INT32_MIN || x > INT32_MAX || y > INT32_MAX ||
+        z > INT32_MAX)
+        return acc->tree->background == v;
+    const haze_probe p = haze_accessor_probe(acc, (int32_t)x, (int32_t)y, (int32_t)z);
+    const int covers = p.level == HAZE_LEVEL_LEAF    ? 1
+                       : p.level == HAZE_LEVEL_LOWER ? 8
+                       : p.level == HAZE_LEVEL_UPPER ? 128
+                                                     : 4096;
+    return covers >= size && p.value == v;
+}
+
+/* Whether the 8^3 block at origin (x, y, z) is a 0 tile: from l's slots inside it, else a probe. */
 static bool zero_block(haze_accessor *acc, const haze_lower *l, int64_t x, int64_t y, int64_t z)
 {
-    if (x < INT32_MIN || y < INT32_MIN || z < INT32_MIN || x > INT32_MAX - 8 || y > INT32_MAX - 8 ||
-        z > INT32_MAX - 8)
-        return acc->tree->background == 0.0f;
     if ((x & ~127) == l->origin[0] && (y & ~127) == l->origin[1] && (z & ~127) == l->origin[2]) {
         const uint32_t n = haze_lower_offset((int32_t)x, (int32_t)y, (int32_t)z);
         return !haze_mask_on(l->child_mask, n) && l->slots[n].value == 0.0f;
     }
-    const haze_probe p = haze_accessor_probe(acc, (int32_t)x, (int32_t)y, (int32_t)z);
-    return p.level != HAZE_LEVEL_LEAF && p.value == 0.0f;
+    return same_tile(acc, x, y, z, 8, 0.0f);
 }
 
 /* Each lower node's super_empty mask: a 32^3 superblock is empty when the 5^3 blocks from its
@@ -739,23 +750,38 @@ static void super_masks(void *ctx, int64_t begin, int64_t end)
     }
 }
 
-/* Whether the block of size `size` at (x, y, z) is a tile of value v at that size or coarser
- * (NaN never is). */
-static bool same_tile(haze_accessor *acc, int64_t x, int64_t y, int64_t z, int size, float v)
+/* The uniform mask of one internal node with 2^log2 slots per axis, each a block of `size`
+ * voxels: a tile whose 7 upper-face neighbour blocks are tiles of its value at that size or
+ * coarser. Siblings are read from the node's slots, the rest probed. */
+static void uniform_mask(haze_accessor *acc, const int32_t origin[3], const uint64_t *child_mask,
+                         const haze_slot *slots, int log2, int size, uint64_t *mask)
 {
-    if (x < INT32_MIN || y < INT32_MIN || z < INT32_MIN || x > INT32_MAX || y > INT32_MAX ||
-        z > INT32_MAX)
-        return acc->tree->background == v;
-    const haze_probe p = haze_accessor_probe(acc, (int32_t)x, (int32_t)y, (int32_t)z);
-    const int covers = p.level == HAZE_LEVEL_LEAF    ? 1
-                       : p.level == HAZE_LEVEL_LOWER ? 8
-                       : p.level == HAZE_LEVEL_UPPER ? 128
-                                                     : 4096;
-    return covers >= size && p.value == v;
+    const int32_t dim = 1 << log2;
+    const uint32_t count = 1u << (3 * log2);
+    for (uint32_t n = 0; n < count; ++n) {
+        if (haze_mask_on(child_mask, n))
+            continue;
+        const float v = slots[n].value;
+        const int32_t b[3] = {(int32_t)(n >> (2 * log2)),
+                              (int32_t)((n >> log2) & (uint32_t)(dim - 1)),
+                              (int32_t)(n & (uint32_t)(dim - 1))};
+        bool uniform = v == v;
+        for (int e = 1; e < 8 && uniform; ++e) {
+            const int32_t c[3] = {b[0] + (e & 1), b[1] + ((e >> 1) & 1), b[2] + (e >> 2)};
+            if (c[0] < dim && c[1] < dim && c[2] < dim) {
+                const uint32_t m = (uint32_t)((c[0] << (2 * log2)) | (c[1] << log2) | c[2]);
+                uniform = !haze_mask_on(child_mask, m) && slots[m].value == v;
+            } else {
+                uniform = same_tile(acc, (int64_t)origin[0] + (int64_t)size * c[0],
+                                    (int64_t)origin[1] + (int64_t)size * c[1],
+                                    (int64_t)origin[2] + (int64_t)size * c[2], size, v);
+            }
+        }
+        if (uniform)
+            mask[n >> 6] |= UINT64_C(1) << (n & 63);
+    }
 }
 
-/* The uniform masks of lower nodes (8^3 slots) and upper nodes (128^3 slots): a tile whose 7
- * upper-face neighbour blocks are tiles of its value. Siblings are read from the node's slots. */
 static void lower_uniform(void *ctx, int64_t begin, int64_t end)
 {
     haze_tree *t = ctx;
@@ -763,27 +789,7 @@ static void lower_uniform(void *ctx, int64_t begin, int64_t end)
     haze_accessor_init(&acc, t);
     for (int64_t i = begin; i < end; ++i) {
         haze_lower *l = &t->lowers[i];
-        for (uint32_t n = 0; n < HAZE_LOWER_SIZE; ++n) {
-            if (haze_mask_on(l->child_mask, n))
-                continue;
-            const float v = l->slots[n].value;
-            const int32_t bx = (int32_t)(n >> 8), by = (int32_t)((n >> 4) & 15u),
-                          bz = (int32_t)(n & 15u);
-            bool uniform = v == v;
-            for (int e = 1; e < 8 && uniform; ++e) {
-                const int dx = e & 1, dy = (e >> 1) & 1, dz = e >> 2;
-                if (bx + dx < 16 && by + dy < 16 && bz + dz < 16) {
-                    const uint32_t m = (uint32_t)(((bx + dx) << 8) | ((by + dy) << 4) | (bz + dz));
-                    uniform = !haze_mask_on(l->child_mask, m) && l->slots[m].value == v;
-                } else {
-                    uniform = same_tile(&acc, (int64_t)l->origin[0] + 8 * (bx + dx),
-                                        (int64_t)l->origin[1] + 8 * (by + dy),
-                                        (int64_t)l->origin[2] + 8 * (bz + dz), 8, v);
-                }
-            }
-            if (uniform)
-                l->uniform_mask[n >> 6] |= UINT64_C(1) << (n & 63);
-        }
+        uniform_mask(&acc, l->origin, l->child_mask, l->slots, HAZE_LOWER_LOG2, 8, l->uniform_mask);
     }
 }
 
@@ -794,27 +800,8 @@ static void upper_uniform(void *ctx, int64_t begin, int64_t end)
     haze_accessor_init(&acc, t);
     for (int64_t i = begin; i < end; ++i) {
         haze_upper *u = &t->uppers[i];
-        for (uint32_t n = 0; n < HAZE_UPPER_SIZE; ++n) {
-            if (haze_mask_on(u->child_mask, n))
-                continue;
-            const float v = u->slots[n].value;
-            const int32_t bx = (int32_t)(n >> 10), by = (int32_t)((n >> 5) & 31u),
-                          bz = (int32_t)(n & 31u);
-            bool uniform = v == v;
-            for (int e = 1; e < 8 && uniform; ++e) {
-                const int dx = e & 1, dy = (e >> 1) & 1, dz = e >> 2;
-                if (bx + dx < 32 && by + dy < 32 && bz + dz < 32) {
-                    const uint32_t m = (uint32_t)(((bx + dx) << 10) | ((by + dy) << 5) | (bz + dz));
-                    uniform = !haze_mask_on(u->child_mask, m) && u->slots[m].value == v;
-                } else {
-                    uniform = same_tile(&acc, (int64_t)u->origin[0] + 128 * (bx + dx),
-                                        (int64_t)u->origin[1] + 128 * (by + dy),
-                                        (int64_t)u->origin[2] + 128 * (bz + dz), 128, v);
-                }
-            }
-            if (uniform)
-                u->uniform_mask[n >> 6] |= UINT64_C(1) << (n & 63);
-        }
+        uniform_mask(&acc, u->origin, u->child_mask, u->slots, HAZE_UPPER_LOG2, 128,
+                     u->uniform_mask);
     }
 }
 

@@ -202,6 +202,13 @@ static inline uint32_t haze_upper_offset(int32_t i, int32_t j, int32_t k)
            (uint32_t)((k & 4095) >> 7);
 }
 
+/* The bit of a lower node's super_empty mask for the 32^3 superblock holding (i,j,k). */
+static inline uint32_t haze_super_offset(int64_t i, int64_t j, int64_t k)
+{
+    return ((((uint32_t)i & 127u) >> 5) << 4) | ((((uint32_t)j & 127u) >> 5) << 2) |
+           (((uint32_t)k & 127u) >> 5);
+}
+
 static inline bool haze_mask_on(const uint64_t *mask, uint32_t n)
 {
     return (mask[n >> 6] >> (n & 63)) & 1u;
