@@ -179,6 +179,23 @@ static void attr_float(haze_attr *a, const char *name, float value)
     a->v.f = value;
 }
 
+/* Loads a second grid of the volume file (temperature, emission) under the scene's placement;
+ * its read and conversion times are added to *ls, its wall time to *load_s. */
+static haze_status load_extra_grid(const char *path, const char *grid, const haze_scene *scene,
+                                   const haze_executor *ex, haze_tree **out,
+                                   haze_vdb_load_stats *ls, double *load_s, haze_error *err)
+{
+    const double t0 = now_s();
+    haze_vdb_load_stats gs = {0};
+    haze_status s = haze_vdb_load(path, grid, ex, out, &gs, err);
+    if (s == HAZE_OK)
+        s = haze_tree_place(*out, (const double(*)[4])scene->volume.placement, err);
+    ls->read_s += gs.read_s;
+    ls->convert_s += gs.convert_s;
+    *load_s += now_s() - t0;
+    return s;
+}
+
 int haze_cmd_render(int argc, char **argv)
 {
     const char *input = NULL, *output = NULL, *grid = NULL, *png = NULL;
@@ -547,13 +564,8 @@ int haze_cmd_render(int argc, char **argv)
         scene.volume.temperature_grid[0] != '\0' && mat.fire.intensity > 0.0 &&
         (mat.model == HAZE_MODEL_EMISSION_ABSORPTION || mat.model == HAZE_MODEL_SINGLE_SCATTER);
     if (fire) {
-        const double t_temp = now_s();
-        haze_vdb_load_stats ts = {0};
-        if (haze_vdb_load(volume_path, scene.volume.temperature_grid, &ex, &temperature, &ts,
-                          &err) != HAZE_OK)
-            goto fail;
-        if (haze_tree_place(temperature, (const double(*)[4])scene.volume.placement, &err) !=
-            HAZE_OK)
+        if (load_extra_grid(volume_path, scene.volume.temperature_grid, &scene, &ex, &temperature,
+                            &ls, &extra_load_s, &err) != HAZE_OK)
             goto fail;
         bb = malloc(sizeof *bb);
         if (bb == NULL) {
@@ -561,26 +573,14 @@ int haze_cmd_render(int argc, char **argv)
             goto fail;
         }
         haze_blackbody_table_init(bb);
-        ls.read_s += ts.read_s;
-        ls.convert_s += ts.convert_s;
-        extra_load_s += now_s() - t_temp;
     }
     /* The emission grid, likewise. */
     const bool emit_grid =
         scene.volume.emission_grid[0] != '\0' && mat.emission_scale > 0.0 &&
         (mat.model == HAZE_MODEL_EMISSION_ABSORPTION || mat.model == HAZE_MODEL_SINGLE_SCATTER);
-    if (emit_grid) {
-        const double t_emit = now_s();
-        haze_vdb_load_stats es = {0};
-        if (haze_vdb_load(volume_path, scene.volume.emission_grid, &ex, &emission, &es, &err) !=
-            HAZE_OK)
-            goto fail;
-        if (haze_tree_place(emission, (const double(*)[4])scene.volume.placement, &err) != HAZE_OK)
-            goto fail;
-        ls.read_s += es.read_s;
-        ls.convert_s += es.convert_s;
-        extra_load_s += now_s() - t_emit;
-    }
+    if (emit_grid && load_extra_grid(volume_path, scene.volume.emission_grid, &scene, &ex,
+                                     &emission, &ls, &extra_load_s, &err) != HAZE_OK)
+        goto fail;
     haze_volume vol = {.density = tree,
                        .temperature = fire ? temperature : NULL,
                        .emission = emit_grid ? emission : NULL,
