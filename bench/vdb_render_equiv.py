@@ -38,7 +38,9 @@ def resolve_volume(scene_path, scene):
     raise FileNotFoundError(f)
 
 
-def args_for(scene_path, out, res, step, shadow_step, threads):
+def flags_for(scene_path, res, step, shadow_step, threads, cutoff=0):
+    """vdb_render's flags for the scene's camera, material and directional light (cutoff None:
+    vdb_render's default -cutoff)."""
     with open(scene_path) as f:
         s = json.load(f)
     mat, cam = s["material"], s["camera"]
@@ -52,14 +54,31 @@ def args_for(scene_path, out, res, step, shadow_step, threads):
     to_light = [-x / n for x in d]
     color = [c * light.get("intensity", 1.0) / (4 * math.pi) for c in light.get("color", [1, 1, 1])]
     fmt = lambda v: ",".join(f"{x:.9g}" for x in v)
-    cmd = ["vdb_render", resolve_volume(scene_path, s), out,
-           "-translate", fmt(cam["eye"]), "-lookat", fmt(cam["lookat"]),
-           "-up", fmt(cam.get("up", [0, 1, 0])),
-           "-focal", f"{cam.get('focal_mm', 50)}", "-aperture", f"{cam.get('aperture_mm', 41.2136)}",
-           "-res", res, "-absorb", fmt(absorb), "-scatter", fmt(scatter),
-           "-light", fmt(to_light + color), "-gain", "0", "-cutoff", "0",
-           "-step", f"{step}", "-shadowstep", f"{shadow_step}", "-cpus", str(threads)]
-    return cmd
+    flags = ["-translate", fmt(cam["eye"]), "-lookat", fmt(cam["lookat"]),
+             "-up", fmt(cam.get("up", [0, 1, 0])),
+             "-focal", f"{cam.get('focal_mm', 50)}", "-aperture", f"{cam.get('aperture_mm', 41.2136)}",
+             "-res", res, "-absorb", fmt(absorb), "-scatter", fmt(scatter),
+             "-light", fmt(to_light + color), "-gain", "0",
+             "-step", f"{step}", "-shadowstep", f"{shadow_step}", "-cpus", str(threads)]
+    if cutoff is not None:
+        flags += ["-cutoff", f"{cutoff}"]
+    return flags
+
+
+def args_for(scene_path, out, res, step, shadow_step, threads):
+    with open(scene_path) as f:
+        s = json.load(f)
+    return ["vdb_render", resolve_volume(scene_path, s), out] + flags_for(
+        scene_path, res, step, shadow_step, threads)
+
+
+if __name__ == "__main__":
+    # vdb_render_equiv.py SCENE RES STEP SHADOW_STEP THREADS [CUTOFF|default]: prints the flags,
+    # one per line (for shell scripts).
+    import sys
+    a = sys.argv[1:]
+    cut = 0 if len(a) < 6 else (None if a[5] == "default" else float(a[5]))
+    print("\n".join(flags_for(a[0], a[1], a[2], a[3], a[4], cut)))
 
 
 def render(scene_path, out, res, step, threads, shadow_step=None):
