@@ -31,7 +31,7 @@ add_dependencies(test_vdb volumes)
 add_test(NAME vdb COMMAND test_vdb ${HAZE_VOLUME_DIR} ${PROJECT_SOURCE_DIR}/../shared/data)
 
 # The command line contract.
-haze_c_test(cli ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+haze_c_test(cli ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/crashes)
 target_link_libraries(test_cli PRIVATE haze_bridge cjson)
 set_target_properties(test_cli PROPERTIES LINKER_LANGUAGE CXX)
 add_dependencies(test_cli haze volumes)

@@ -17,6 +17,7 @@
 
 static const char *g_haze;
 static const char *g_volumes;
+static const char *g_crashes; /* tests/fuzz/crashes: files that once hung OpenVDB */
 
 typedef struct run_result {
     int code;
@@ -345,6 +346,30 @@ static void render_errors(void **state)
     run_argv(&r, scatter);
     assert_int_equal(r.code, 1);
     assert_non_null(strstr(r.err, "--model single_scatter needs lights"));
+    /* transfer_function needs a transfer function, which only scene files give. */
+    const char *tf[] = {"render",  vdb, "-o", "/tmp/haze_x.exr", "--model", "transfer_function",
+                        "--quiet", NULL};
+    run_argv(&r, tf);
+    assert_int_equal(r.code, 1);
+    assert_non_null(strstr(r.err, "--model transfer_function needs a transfer function"));
+    /* Every new flag's bad value: usage error, exit 2, naming the flag and what it takes. */
+    const char *const bad_flags[][3] = {
+        {"--shadows", "traced", "marched or cached"},
+        {"--shadow-estimator", "magic", "march, exact, ratio or reference"},
+        {"--reference-subdivisions", "0", "a whole number from 1 to 256"},
+        {"--light-cache-factor", "65", "a whole number from 1 to 64"},
+        {"--shadow-step", "-1", "a positive number of voxels"},
+        {"--compositing", "sideways", "front_to_back or back_to_front"},
+        {"--filter", "sinc", "trilinear, nearest or tricubic"},
+    };
+    for (size_t i = 0; i < sizeof bad_flags / sizeof bad_flags[0]; ++i) {
+        const char *a[] = {"render",        vdb, "-o", "/tmp/haze_x.exr", bad_flags[i][0],
+                           bad_flags[i][1], NULL};
+        run_argv(&r, a);
+        assert_int_equal(r.code, 2);
+        if (strstr(r.err, bad_flags[i][0]) == NULL || strstr(r.err, bad_flags[i][2]) == NULL)
+            fail_msg("%s %s: stderr '%s'", bad_flags[i][0], bad_flags[i][1], r.err);
+    }
     assert_int_not_equal(access("/tmp/haze_x.exr", F_OK), 0);
 }
 
@@ -426,6 +451,27 @@ static void render_scene_files(void **state)
     assert_int_not_equal(access(out, F_OK), 0);
     unlink(scene);
     unlink(bad);
+}
+
+/* Files whose grid metadata or root tile counts are garbage (they made OpenVDB 10 loop for
+ * minutes): one line, exit 1, at once, for info and render alike. */
+static void corrupt_counts_fail_with_one_line(void **state)
+{
+    (void)state;
+    if (g_crashes == NULL)
+        skip();
+    const char *files[] = {"timeout-grid-metadata-count.vdb", "timeout-root-tile-count.vdb"};
+    for (int i = 0; i < 2; ++i) {
+        char path[1200];
+        snprintf(path, sizeof path, "%s/%s", g_crashes, files[i]);
+        expect_cli_error(path, NULL, "corrupt VDB file: the metadata or topology counts of grid");
+        static run_result r;
+        const char *a[] = {"render", path, "-o", "/tmp/haze_corrupt.exr", "--quiet", NULL};
+        run_argv(&r, a);
+        assert_int_equal(r.code, 1);
+        assert_non_null(strstr(r.err, "corrupt VDB file: the metadata or topology counts"));
+        assert_int_not_equal(access("/tmp/haze_corrupt.exr", F_OK), 0);
+    }
 }
 
 /* Renders args (NULL-terminated, after "render" ... "-o" out) and returns the --stats object. */
@@ -552,11 +598,12 @@ static void estimators_and_header(void **state)
 int main(int argc, char **argv)
 {
     if (argc < 3) {
-        fprintf(stderr, "usage: test_cli HAZE_BINARY VOLUME_DIR\n");
+        fprintf(stderr, "usage: test_cli HAZE_BINARY VOLUME_DIR [FUZZ_CRASH_DIR]\n");
         return 2;
     }
     g_haze = argv[1];
     g_volumes = argv[2];
+    g_crashes = argc > 3 ? argv[3] : NULL;
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bad_files_fail_with_one_line),
         cmocka_unit_test(usage_errors_exit_2),
@@ -567,6 +614,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(render_scene_files),
         cmocka_unit_test(render_rotated_far_grid),
         cmocka_unit_test(unused_work_is_zero),
+        cmocka_unit_test(corrupt_counts_fail_with_one_line),
         cmocka_unit_test(estimators_and_header),
     };
     return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
