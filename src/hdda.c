@@ -105,6 +105,7 @@ static void push_frame(haze_hdda *it, int level, const int32_t lo[3], const int3
     f->upper = upper;
     f->t = t_enter;
     f->t_exit = t_exit;
+    f->pad_to = t_exit;
     f->constant = constant;
     f->value = value;
     for (int a = 0; a < 3; ++a) {
@@ -145,6 +146,42 @@ bool haze_hdda_clip(const haze_tree *tree, const haze_iray *ray, double t0, doub
     return true;
 }
 
+static bool emit(haze_hdda *it, haze_span_kind kind, double t0, double t1, float value, float bound,
+                 haze_span *out);
+
+/* Where the ray is inside the box [lo, hi] within [t0, t1]: false when nowhere (or only on its
+ * boundary, where a field box's field is 0). The same products as next_boundary, so a box face
+ * on a block face gives the DDA's own boundary time. */
+static bool field_range(const haze_hdda *it, const double lo[3], const double hi[3], double t0,
+                        double t1, double *a, double *b)
+{
+    double tin = t0, tout = t1;
+    for (int k = 0; k < 3; ++k) {
+        if (it->step[k] == 0) {
+            const double p = it->ray.origin[k] + t0 * it->ray.dir[k];
+            if (!(p >= lo[k] && p <= hi[k]))
+                return false;
+            continue;
+        }
+        double ta = (lo[k] - it->ray.origin[k]) * it->inv_dir[k];
+        double tb = (hi[k] - it->ray.origin[k]) * it->inv_dir[k];
+        if (it->step[k] < 0) {
+            const double s = ta;
+            ta = tb;
+            tb = s;
+        }
+        if (ta > tin)
+            tin = ta;
+        if (tb < tout)
+            tout = tb;
+    }
+    if (!(tout > tin))
+        return false;
+    *a = tin;
+    *b = tout;
+    return true;
+}
+
 /* Walks the child blocks of block `cell` at `level` over [t_start, t_leave]. */
 static void descend(haze_hdda *it, int level, const int32_t cell[3], double t_start, double t_leave,
                     bool constant, float value, const haze_lower *lower, const haze_upper *upper)
@@ -156,6 +193,31 @@ static void descend(haze_hdda *it, int level, const int32_t cell[3], double t_st
         hi[a] = lo[a] + ratio - 1;
     }
     push_frame(it, level - 1, lo, hi, t_start, t_leave, constant, value, lower, upper);
+}
+
+/* Enters a block (a superblock or lower node from the level above, an upper node from level 3)
+ * over [t_start, t_leave], walking only where the ray is inside the field box `origin + [lo, hi]`
+ * (lo > hi on an axis: empty): the rest is EMPTY, before the walk now and after it when the child
+ * frame ends. Returns true when a finished span was written to *out. */
+#define ENTER(it, level, cell, t_start, t_leave, origin, lo, hi, lower, upper, out)                \
+    enter_block(it, level, cell, t_start, t_leave,                                               \
+                (const double[3]){(double)(origin)[0] + (lo)[0], (double)(origin)[1] + (lo)[1],     \
+                                  (double)(origin)[2] + (lo)[2]},                                  \
+                (const double[3]){(double)(origin)[0] + (hi)[0], (double)(origin)[1] + (hi)[1],     \
+                                  (double)(origin)[2] + (hi)[2]},                                  \
+                lower, upper, out)
+
+static bool enter_block(haze_hdda *it, int level, const int32_t cell[3], double t_start,
+                        double t_leave, const double lo[3], const double hi[3],
+                        const haze_lower *lower, const haze_upper *upper, haze_span *out)
+{
+    double a, b;
+    if (!field_range(it, lo, hi, t_start, t_leave, &a, &b))
+        return emit(it, HAZE_SPAN_EMPTY, t_start, t_leave, 0.0f, 0.0f, out);
+    const bool done = a > t_start && emit(it, HAZE_SPAN_EMPTY, t_start, a, 0.0f, 0.0f, out);
+    descend(it, level, cell, a, b, false, 0.0f, lower, upper);
+    it->frames[it->depth - 1].pad_to = t_leave;
+    return done;
 }
 
 bool haze_hdda_init(haze_hdda *it, const haze_tree *tree, const haze_iray *ray, double t0,
@@ -353,7 +415,11 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                             f->cell[1] >= f->lo[1] && f->cell[1] <= f->hi[1] &&
                             f->cell[2] >= f->lo[2] && f->cell[2] <= f->hi[2];
         if (!inside || f->t >= f->t_exit || ++it->steps > it->max_steps) {
+            const double a = f->t < f->t_exit ? f->t : f->t_exit, b = f->pad_to;
             it->depth--;
+            if (b > a && it->steps <= it->max_steps &&
+                emit(it, HAZE_SPAN_EMPTY, a, b, 0.0f, 0.0f, out))
+                return true;
             continue;
         }
         /* The current block's extent along the ray, then advance the frame past it. */
@@ -408,7 +474,9 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                     return true;
                 continue;
             }
-            descend(it, level, cell, t_start, t_leave, false, 0.0f, l, NULL);
+            if (ENTER(it, level, cell, t_start, t_leave, q, l->super_lo[sb], l->super_hi[sb], l,
+                      NULL, out))
+                return true;
             continue;
         } else if (!constant && f->upper != NULL && level == 2) {
             /* A 128^3 block inside a known upper node: its slot says lower node or tile. */
@@ -421,7 +489,9 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                         return true;
                     continue;
                 }
-                descend(it, level, cell, t_start, t_leave, false, 0.0f, lw, NULL);
+                if (ENTER(it, level, cell, t_start, t_leave, lw->origin, lw->field_lo,
+                          lw->field_hi, lw, NULL, out))
+                    return true;
                 continue;
             }
             value = u->slots[n].value;
@@ -445,6 +515,18 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                 if (level == 2 && p.lower != NULL && p.lower->bound < INFINITY) {
                     /* A lower node made only of leaves is all DATA: no need to step its leaves. */
                     if (emit(it, HAZE_SPAN_DATA, t_start, t_leave, 0.0f, p.lower->bound, out))
+                        return true;
+                    continue;
+                }
+                if (level == 2 && p.lower != NULL) {
+                    if (ENTER(it, level, cell, t_start, t_leave, p.lower->origin,
+                              p.lower->field_lo, p.lower->field_hi, p.lower, NULL, out))
+                        return true;
+                    continue;
+                }
+                if (level == 3 && p.upper != NULL) {
+                    if (ENTER(it, level, cell, t_start, t_leave, p.upper->origin,
+                              p.upper->field_lo, p.upper->field_hi, NULL, p.upper, out))
                         return true;
                     continue;
                 }

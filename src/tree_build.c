@@ -724,32 +724,6 @@ static bool zero_block(haze_accessor *acc, const haze_lower *l, int64_t x, int64
     return same_tile(acc, x, y, z, 8, 0.0f);
 }
 
-/* Each lower node's super_empty mask: a 32^3 superblock is empty when the 5^3 blocks from its
- * corner block to one past its upper faces are all 0 tiles. */
-static void super_masks(void *ctx, int64_t begin, int64_t end)
-{
-    haze_tree *t = ctx;
-    haze_accessor acc;
-    haze_accessor_init(&acc, t);
-    for (int64_t i = begin; i < end; ++i) {
-        haze_lower *l = &t->lowers[i];
-        uint64_t mask = 0;
-        for (uint32_t sb = 0; sb < 64; ++sb) {
-            const int64_t ox = l->origin[0] + (int64_t)((sb >> 4) & 3u) * 32,
-                          oy = l->origin[1] + (int64_t)((sb >> 2) & 3u) * 32,
-                          oz = l->origin[2] + (int64_t)(sb & 3u) * 32;
-            bool empty = true;
-            for (int bx = 0; bx < 5 && empty; ++bx)
-                for (int by = 0; by < 5 && empty; ++by)
-                    for (int bz = 0; bz < 5 && empty; ++bz)
-                        empty = zero_block(&acc, l, ox + 8 * bx, oy + 8 * by, oz + 8 * bz);
-            if (empty)
-                mask |= UINT64_C(1) << sb;
-        }
-        l->super_empty = mask;
-    }
-}
-
 /* The uniform mask of one internal node with 2^log2 slots per axis, each a block of `size`
  * voxels: a tile whose 7 upper-face neighbour blocks are tiles of its value at that size or
  * coarser. Siblings are read from the node's slots, the rest probed. */
@@ -805,6 +779,162 @@ static void upper_uniform(void *ctx, int64_t begin, int64_t end)
     }
 }
 
+/* ---- Field boxes ---------------------------------------------------------------------------
+ * Where a node's trilinear field can be non-zero. A value at voxel v reaches the points within
+ * one voxel of it, and a point reads the voxels at floor(p) and floor(p) + 1, so the field on a
+ * node's region comes from the node's own values and from the first layer of the 7 blocks across
+ * its upper faces. Each source is counted by its block's box of non-zero values (a leaf counts
+ * whole), grown by one voxel and clipped to the region. */
+typedef struct box64 {
+    int64_t lo[3], hi[3]; /* inclusive; empty when lo > hi */
+} box64;
+
+typedef struct field_ctx {
+    haze_tree *tree;
+    const haze_ibox *upper_data; /* per upper node: box of its leaves and non-zero tiles */
+} field_ctx;
+
+static box64 box64_empty(void)
+{
+    box64 b;
+    for (int a = 0; a < 3; ++a) {
+        b.lo[a] = INT64_MAX;
+        b.hi[a] = INT64_MIN;
+    }
+    return b;
+}
+
+/* The box b grown by one voxel (a voxel's reach), or the empty box. */
+static box64 reach_of(const haze_ibox *b)
+{
+    box64 r = box64_empty();
+    if (b->min[0] > b->max[0] || b->min[1] > b->max[1] || b->min[2] > b->max[2])
+        return r;
+    for (int a = 0; a < 3; ++a) {
+        r.lo[a] = (int64_t)b->min[a] - 1;
+        r.hi[a] = (int64_t)b->max[a] + 1;
+    }
+    return r;
+}
+
+/* The reach of a constant block of `size` at q: its whole extent grown, unless it is 0. */
+static box64 constant_reach(const int64_t q[3], int64_t size, float v)
+{
+    box64 r = box64_empty();
+    if (v == 0.0f)
+        return r;
+    for (int a = 0; a < 3; ++a) {
+        r.lo[a] = q[a] - 1;
+        r.hi[a] = q[a] + size;
+    }
+    return r;
+}
+
+/* acc |= src clipped to [o, o + size]. */
+static void clip_into(box64 *acc, const box64 *src, const int64_t o[3], int64_t size)
+{
+    int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+        lo[a] = src->lo[a] > o[a] ? src->lo[a] : o[a];
+        hi[a] = src->hi[a] < o[a] + size ? src->hi[a] : o[a] + size;
+        if (lo[a] > hi[a])
+            return;
+    }
+    for (int a = 0; a < 3; ++a) {
+        if (lo[a] < acc->lo[a])
+            acc->lo[a] = lo[a];
+        if (hi[a] > acc->hi[a])
+            acc->hi[a] = hi[a];
+    }
+}
+
+static void store_field_box(const box64 *b, const int32_t origin[3], int16_t lo[3], int16_t hi[3])
+{
+    for (int a = 0; a < 3; ++a) {
+        if (b->lo[0] > b->hi[0] || b->lo[1] > b->hi[1] || b->lo[2] > b->hi[2]) {
+            lo[a] = 1;
+            hi[a] = 0;
+            continue;
+        }
+        lo[a] = (int16_t)(b->lo[a] - origin[a]);
+        hi[a] = (int16_t)(b->hi[a] - origin[a]);
+    }
+}
+
+/* The reach of the 4096^3 block at q (an upper node, a root tile or unstored background). */
+static box64 block4096_reach(const field_ctx *c, const int64_t q[3])
+{
+    const haze_tree *t = c->tree;
+    if (q[0] > INT32_MAX || q[1] > INT32_MAX || q[2] > INT32_MAX)
+        return constant_reach(q, 4096, t->background);
+    const int32_t r = haze_tree_find_root(t, (int32_t)q[0], (int32_t)q[1], (int32_t)q[2]);
+    if (r < 0)
+        return constant_reach(q, 4096, t->background);
+    const haze_root_entry *e = &t->roots[r];
+    if (e->child != HAZE_NO_CHILD)
+        return reach_of(&c->upper_data[e->child]);
+    return constant_reach(q, 4096, e->value);
+}
+
+/* Each lower node's superblock field boxes (from the 5^3 8^3 blocks from a superblock's corner
+ * block to one past its upper faces), its super_empty mask (the superblocks whose box is empty)
+ * and its own field box, their union. */
+static void lower_fields(void *ctx, int64_t begin, int64_t end)
+{
+    const field_ctx *c = ctx;
+    haze_accessor acc;
+    haze_accessor_init(&acc, c->tree);
+    for (int64_t i = begin; i < end; ++i) {
+        haze_lower *l = &c->tree->lowers[i];
+        box64 node = box64_empty();
+        uint64_t empty = 0;
+        for (uint32_t sb = 0; sb < 64; ++sb) {
+            const int64_t o[3] = {l->origin[0] + (int64_t)((sb >> 4) & 3u) * 32,
+                                  l->origin[1] + (int64_t)((sb >> 2) & 3u) * 32,
+                                  l->origin[2] + (int64_t)(sb & 3u) * 32};
+            box64 field = box64_empty();
+            for (int bx = 0; bx < 5; ++bx)
+                for (int by = 0; by < 5; ++by)
+                    for (int bz = 0; bz < 5; ++bz) {
+                        const int64_t q[3] = {o[0] + 8 * bx, o[1] + 8 * by, o[2] + 8 * bz};
+                        if (zero_block(&acc, l, q[0], q[1], q[2]))
+                            continue;
+                        const box64 r = constant_reach(q, 8, 1.0f);
+                        clip_into(&field, &r, o, 32);
+                    }
+            const bool none = field.lo[0] > field.hi[0];
+            if (none)
+                empty |= UINT64_C(1) << sb;
+            for (int a = 0; a < 3; ++a) {
+                l->super_lo[sb][a] = (int8_t)(none ? 1 : field.lo[a] - o[a]);
+                l->super_hi[sb][a] = (int8_t)(none ? 0 : field.hi[a] - o[a]);
+            }
+            const int64_t lo[3] = {l->origin[0], l->origin[1], l->origin[2]};
+            clip_into(&node, &field, lo, 128);
+        }
+        l->super_empty = empty;
+        store_field_box(&node, l->origin, l->field_lo, l->field_hi);
+    }
+}
+
+static void upper_fields(const field_ctx *c)
+{
+    for (uint32_t i = 0; i < c->tree->upper_count; ++i) {
+        haze_upper *u = &c->tree->uppers[i];
+        const int64_t o[3] = {u->origin[0], u->origin[1], u->origin[2]};
+        box64 field = box64_empty();
+        const box64 own = reach_of(&c->upper_data[i]);
+        clip_into(&field, &own, o, 4096);
+        for (int e = 1; e < 8; ++e) {
+            const int64_t q[3] = {o[0] + 4096 * (e & 1), o[1] + 4096 * ((e >> 1) & 1),
+                                  o[2] + 4096 * (e >> 2)};
+            const box64 r = block4096_reach(c, q);
+            clip_into(&field, &r, o, 4096);
+        }
+        store_field_box(&field, u->origin, u->field_lo, u->field_hi);
+    }
+}
+
 /* Moves an array into the tree, shrunk to its length. */
 static void *shrink(void *p, size_t n, size_t elem)
 {
@@ -826,7 +956,9 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
     f.leaf_stats = malloc(((size_t)b->leaf_count + 1) * sizeof(active_stats));
     f.lower_stats = malloc(((size_t)b->lower_count + 1) * sizeof(active_stats));
     f.lower_data = malloc(((size_t)b->lower_count + 1) * sizeof(haze_ibox));
-    if (tree == NULL || f.leaf_stats == NULL || f.lower_stats == NULL || f.lower_data == NULL) {
+    haze_ibox *upper_data = malloc(((size_t)b->upper_count + 1) * sizeof(haze_ibox));
+    if (tree == NULL || f.leaf_stats == NULL || f.lower_stats == NULL || f.lower_data == NULL ||
+        upper_data == NULL) {
         status = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "tree builder: out of memory");
         goto fail;
     }
@@ -843,6 +975,8 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
     float tmin = b->background, tmax = b->background;
     for (uint32_t ui = 0; ui < b->upper_count; ++ui) {
         haze_upper *u = &b->uppers[ui];
+        haze_ibox *ud = &upper_data[ui];
+        box_init(ud);
         float lo = INFINITY, hi = -INFINITY;
         for (uint32_t n = 0; n < HAZE_UPPER_SIZE; ++n) {
             if (haze_mask_on(u->child_mask, n)) {
@@ -850,14 +984,14 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
                 lo = min_of(lo, b->lowers[c].min);
                 hi = max_of(hi, b->lowers[c].max);
                 stats_merge(&all, &f.lower_stats[c]);
-                box_merge(&data, &f.lower_data[c]);
+                box_merge(ud, &f.lower_data[c]);
                 continue;
             }
             const float v = u->slots[n].value;
             lo = min_of(lo, v);
             hi = max_of(hi, v);
             if (v != 0.0f)
-                box_add(&data, u->origin[0] + (int32_t)((n >> 10) << 7),
+                box_add(ud, u->origin[0] + (int32_t)((n >> 10) << 7),
                         u->origin[1] + (int32_t)(((n >> 5) & 31) << 7),
                         u->origin[2] + (int32_t)((n & 31) << 7), 128);
             if (haze_mask_on(u->value_mask, n)) {
@@ -870,6 +1004,7 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
         }
         u->min = lo <= hi ? lo : b->background;
         u->max = lo <= hi ? hi : b->background;
+        box_merge(&data, ud);
     }
     for (uint32_t r = 0; r < b->root_count; ++r) {
         const haze_root_entry *e = &b->roots[r];
@@ -937,9 +1072,11 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
     free(nc.is_value);
     if (linked) {
         leaf_bounds(tree);
-        haze_executor_run(ex, tree->lower_count, 4, super_masks, tree);
         haze_executor_run(ex, tree->lower_count, 4, lower_uniform, tree);
         haze_executor_run(ex, tree->upper_count, 1, upper_uniform, tree);
+        field_ctx fc = {tree, upper_data};
+        haze_executor_run(ex, tree->lower_count, 4, lower_fields, &fc);
+        upper_fields(&fc);
     }
     if (!linked) {
         haze_tree_destroy(tree);
@@ -954,6 +1091,7 @@ fail:
     free(f.leaf_stats);
     free(f.lower_stats);
     free(f.lower_data);
+    free(upper_data);
     free(tree);
     haze_tree_builder_destroy(b);
     return status;

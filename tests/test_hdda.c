@@ -861,11 +861,12 @@ static void tiles_at_every_level_beside_leaves_and_background(void **state)
     expect_spans(t, "lower tiles beside a leaf", &r1, 0.0, 60.0, w1, 2);
 
     /* The 128^3 tile of 3 beside the leaf of 1 at (120, 64, 64), along x at y = z = 64.5: the
-     * block below the leaf and the leaf are DATA, and the leaf's max is 3, not its own 1, because
-     * its cells at x in [127, 128) read the tile. */
+     * voxel below the leaf (its value reaches x = 119, the lower node's field box) and the leaf
+     * are DATA, and the leaf's max is 3, not its own 1, because its cells at x in [127, 128) read
+     * the tile. */
     const haze_iray r2 = make_ray(100.0, 64.5, 64.5, 1.0, 0.0, 0.0);
-    const want_span w2[] = {{0.0, 12.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f},
-                            {12.0, 28.0, HAZE_SPAN_DATA, 0.0f, 3.0f},
+    const want_span w2[] = {{0.0, 19.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f},
+                            {19.0, 28.0, HAZE_SPAN_DATA, 0.0f, 3.0f},
                             {28.0, 148.0, HAZE_SPAN_TILE, 3.0f, 3.0f},
                             {148.0, 156.0, HAZE_SPAN_DATA, 0.0f, 3.0f},
                             {156.0, 200.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f}};
@@ -882,8 +883,8 @@ static void tiles_at_every_level_beside_leaves_and_background(void **state)
 
     /* An 8^3 tile alone: never TILE (its own upper faces touch background). */
     const haze_iray r4 = make_ray(780.0, 803.5, 803.5, 1.0, 0.0, 0.0);
-    const want_span w4[] = {{0.0, 12.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f},
-                            {12.0, 28.0, HAZE_SPAN_DATA, 0.0f, 5.0f},
+    const want_span w4[] = {{0.0, 19.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f},
+                            {19.0, 28.0, HAZE_SPAN_DATA, 0.0f, 5.0f},
                             {28.0, 40.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f}};
     expect_spans(t, "lower tile beside background", &r4, 0.0, 40.0, w4, 3);
 
@@ -978,10 +979,10 @@ static void adjacent_tiles_of_different_values(void **state)
                             {180.0, 300.0, HAZE_SPAN_TILE, 1.0f, 1.0f},
                             {300.0, 301.0, HAZE_SPAN_DATA, 0.0f, 1.0f}};
     expect_spans(t, "two upper tiles, reversed", &rr, 0.0, HUGE_VAL, wr, 5);
-    /* The two 8^3 tiles: all DATA from x = 8 to 32 (block [8,16) reads the first tile). */
+    /* The two 8^3 tiles: all DATA from x = 15 to 32 (the first tile's value reaches x = 15). */
     const haze_iray r2 = make_ray(0.0, 203.5, 19.5, 1.0, 0.0, 0.0);
-    const want_span w2[] = {{0.0, 8.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f},
-                            {8.0, 32.0, HAZE_SPAN_DATA, 0.0f, 3.0f},
+    const want_span w2[] = {{0.0, 15.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f},
+                            {15.0, 32.0, HAZE_SPAN_DATA, 0.0f, 3.0f},
                             {32.0, 40.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f}};
     expect_spans(t, "two lower tiles", &r2, 0.0, 40.0, w2, 3);
     /* Across the shared face diagonally and at grazing angles, against brute force. */
@@ -1345,11 +1346,12 @@ static void empty_space_is_skipped_hierarchically(void **state)
     add_pattern_leaf(b, 0, 0, 0);
     add_pattern_leaf(b, 3000, 0, 0);
     haze_tree *t = end_tree(b);
-    /* Along x: DATA x in [-1, 8) (block below + leaf), EMPTY to 2992, DATA to the box end 3008. */
+    /* Along x: DATA x in [-1, 8) (the voxel below + leaf), EMPTY to 2999 (where the second
+     * leaf's values reach), DATA to the box end 3008. */
     const haze_iray r = make_ray(-50.0, 3.5, 2.5, 1.0, 0.0, 0.0);
     const want_span w[] = {{49.0, 58.0, HAZE_SPAN_DATA, 0.0f, 1.5f},
-                           {58.0, 3042.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f},
-                           {3042.0, 3058.0, HAZE_SPAN_DATA, 0.0f, 1.5f}};
+                           {58.0, 3049.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f},
+                           {3049.0, 3058.0, HAZE_SPAN_DATA, 0.0f, 1.5f}};
     expect_spans(t, "two leaves 3000 apart", &r, 0.0, HUGE_VAL, w, 3);
     haze_hdda it;
     double ti, to;
@@ -1419,7 +1421,7 @@ static void long_walks_are_completed(void **state)
 }
 
 /* 10c'. No drift: a row of 2000 leaves 24 voxels apart walked along x with a non-dyadic speed
- * alternates DATA (a leaf and the block below it) and EMPTY; after thousands of steps every
+ * alternates DATA (a leaf and the voxel below it) and EMPTY; after thousands of steps every
  * boundary is still within 4 ulp of (x - o) / d, where summing t += delta would have drifted. */
 static void span_boundaries_do_not_drift(void **state)
 {
@@ -1431,7 +1433,10 @@ static void span_boundaries_do_not_drift(void **state)
     const double o = -30.3, d = 0.7;
     const haze_iray r = make_ray(o, 3.5, 4.5, d, 0.0, 0.0);
     const walk w = check_ray_opt(t, "a row of 2000 leaves", &r, 0.0, HUGE_VAL, false);
-    /* DATA [24k - 8, 24k + 8) and EMPTY [24k + 8, 24k + 16) for every k, from x = -1 to 47992. */
+    /* DATA [24k - 1, 24k + 8) and EMPTY [24k + 8, 24k + 23) for every k, from x = -1 to 47992,
+     * where a leaf's 32^3 superblock holds only that leaf (its field box starts where the leaf's
+     * values reach); where it holds two, the union box covers the gap between them and the
+     * block below the second leaf is DATA whole: DATA [24k - 8, 24k + 8). */
     assert_int_equal(w.n, 2 * 2000 - 1);
     double worst = 0.0;
     for (int i = 0; i < w.n; ++i) {
@@ -1439,7 +1444,9 @@ static void span_boundaries_do_not_drift(void **state)
         assert_int_equal(spans[i].kind, i % 2 ? HAZE_SPAN_EMPTY : HAZE_SPAN_DATA);
         if (i + 1 == w.n)
             break;
-        const double x = 24.0 * k + (i % 2 ? 16.0 : 8.0);
+        double x = 24.0 * k + (i % 2 ? 23.0 : 8.0);
+        if (i % 2 && fabs(spans[i].t1 - (x - 7.0 - o) / d) < fabs(spans[i].t1 - (x - o) / d))
+            x -= 7.0;
         const double exact = (x - o) / d;
         worst = fmax(worst, fabs(spans[i].t1 - exact) / (DBL_EPSILON * exact));
     }

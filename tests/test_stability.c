@@ -190,7 +190,7 @@ static void ten_thousand_voxel_ray(void **state)
  * the same with a world transform of voxel size 1e-3 translated by 1e3): the lattice is
  * t_in + k dt, so every leaf sees the same sample phase and march with u = 1/2, step 1/2 (aligned
  * with the cells: midpoints are exact on each linear piece) equals exact to 1e-9; the sparse
- * sample count is exactly 5 times a single leaf's; dense samples every one of the 2,000,002
+ * samples are those of the leaves' 9-voxel DATA spans only; dense samples every one of the 2,000,002
  * intervals from x = -1 to 1e6 and agrees. */
 static void million_voxel_ray(void **state)
 {
@@ -233,12 +233,16 @@ static void million_voxel_ray(void **state)
                 assert_rel(res[e].rgb[0], -expm1(-want), 1e-6, 0.0);
             }
             /* The first leaf's DATA spans are clipped by the data box; every later one sees the
-             * same 16-voxel DATA span (the leaf and the block below it) at the same phase: 33
-             * samples. Dense: one sample per interval of the clipped range. */
-            if (count == 1)
+             * same 9-voxel DATA span (the leaf and the voxel below it, where its values reach)
+             * at the same phase: 18 intervals, plus one at either end where rounding puts the
+             * span's boundary a hair inside the neighbouring interval (that interval is then
+             * sampled too). Dense: one sample per interval of the clipped range. */
+            if (count == 1) {
                 single = c[0].samples;
-            else
-                assert_int_equal(c[0].samples, single + 33 * (uint64_t)(count - 1));
+            } else {
+                assert_true(c[0].samples >= single + 18 * (uint64_t)(count - 1));
+                assert_true(c[0].samples <= single + 20 * (uint64_t)(count - 1));
+            }
             if (count == 5)
                 assert_int_equal(c[2].samples, 2000002);
             haze_tree_destroy(t);

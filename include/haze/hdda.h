@@ -63,6 +63,8 @@ typedef struct haze_hdda_frame {
     double t_next[3];        /* t where the ray leaves the current block along each axis */
     double t;                /* t where the ray entered the current block */
     double t_exit;           /* t where the ray leaves the region */
+    double pad_to;           /* the parent block ends here: [t_exit, pad_to] is EMPTY (a node
+                              * walked only inside its field box) */
     bool constant;           /* the region is one constant value (subdividing a tile) */
     const haze_lower *lower; /* levels 0-1 inside a lower node: the node, so blocks need no probe */
     const haze_upper *upper; /* level 2 inside an upper node: likewise */

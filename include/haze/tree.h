@@ -94,10 +94,19 @@ typedef struct haze_lower {
     float min, max;
     float bound; /* when every slot is a leaf (no tiles): the max of their leaves' bounds, a
                   * majorant of the trilinear field on the node's cells; else +infinity */
+    /* The trilinear field on the node's region is 0 at every point outside the inclusive box
+     * [origin + field_lo, origin + field_hi] (continuous coordinates, offsets in [0, 128]; empty
+     * when field_lo > field_hi on an axis): the 8^3 blocks that are not all 0 (a leaf, a non-zero
+     * tile) in the node and across its upper faces, each grown by the voxel a footprint reaches,
+     * clipped to the region. The DDA walks a node only inside it. */
+    int16_t field_lo[3], field_hi[3];
     /* Bit s (s = bx << 4 | by << 2 | bz, b = 32-voxel superblock coordinates in the node): the
      * trilinear field is exactly 0 over that 32^3 superblock (its 4^3 blocks and the blocks across
      * its upper faces are all 0 tiles), so the DDA skips it in one step. */
     uint64_t super_empty;
+    /* Superblock s's field box, as field_lo/hi but relative to the superblock's origin, in
+     * [0, 32]; the node's field box is their union. */
+    int8_t super_lo[64][3], super_hi[64][3];
     /* Bit n: slot n is a tile and the 7 blocks across its upper faces are tiles of the same value
      * (the trilinear field is that constant over the block's cells): the DDA needs no probe. */
     uint64_t uniform_mask[HAZE_LOWER_SIZE / 64];
@@ -109,6 +118,7 @@ typedef struct haze_lower {
 typedef struct haze_upper {
     int32_t origin[3]; /* a multiple of 4096 */
     float min, max;
+    int16_t field_lo[3], field_hi[3]; /* as in haze_lower, offsets in [0, 4096] */
     uint32_t pad;
     /* Bit n: slot n is a tile and the 7 128^3 blocks across its upper faces are tiles of the same
      * value at 128^3 or coarser (the lower node's uniform_mask, one level up). */
