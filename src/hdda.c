@@ -200,10 +200,10 @@ static void descend(haze_hdda *it, int level, const int32_t cell[3], double t_st
  * (lo > hi on an axis: empty): the rest is EMPTY, before the walk now and after it when the child
  * frame ends. Returns true when a finished span was written to *out. */
 #define ENTER(it, level, cell, t_start, t_leave, origin, lo, hi, lower, upper, out)                \
-    enter_block(it, level, cell, t_start, t_leave,                                               \
-                (const double[3]){(double)(origin)[0] + (lo)[0], (double)(origin)[1] + (lo)[1],     \
+    enter_block(it, level, cell, t_start, t_leave,                                                 \
+                (const double[3]){(double)(origin)[0] + (lo)[0], (double)(origin)[1] + (lo)[1],    \
                                   (double)(origin)[2] + (lo)[2]},                                  \
-                (const double[3]){(double)(origin)[0] + (hi)[0], (double)(origin)[1] + (hi)[1],     \
+                (const double[3]){(double)(origin)[0] + (hi)[0], (double)(origin)[1] + (hi)[1],    \
                                   (double)(origin)[2] + (hi)[2]},                                  \
                 lower, upper, out)
 
@@ -489,8 +489,8 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                         return true;
                     continue;
                 }
-                if (ENTER(it, level, cell, t_start, t_leave, lw->origin, lw->field_lo,
-                          lw->field_hi, lw, NULL, out))
+                if (ENTER(it, level, cell, t_start, t_leave, lw->origin, lw->field_lo, lw->field_hi,
+                          lw, NULL, out))
                     return true;
                 continue;
             }
@@ -519,14 +519,14 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                     continue;
                 }
                 if (level == 2 && p.lower != NULL) {
-                    if (ENTER(it, level, cell, t_start, t_leave, p.lower->origin,
-                              p.lower->field_lo, p.lower->field_hi, p.lower, NULL, out))
+                    if (ENTER(it, level, cell, t_start, t_leave, p.lower->origin, p.lower->field_lo,
+                              p.lower->field_hi, p.lower, NULL, out))
                         return true;
                     continue;
                 }
                 if (level == 3 && p.upper != NULL) {
-                    if (ENTER(it, level, cell, t_start, t_leave, p.upper->origin,
-                              p.upper->field_lo, p.upper->field_hi, NULL, p.upper, out))
+                    if (ENTER(it, level, cell, t_start, t_leave, p.upper->origin, p.upper->field_lo,
+                              p.upper->field_hi, NULL, p.upper, out))
                         return true;
                     continue;
                 }
