@@ -190,8 +190,8 @@ static void ten_thousand_voxel_ray(void **state)
  * the same with a world transform of voxel size 1e-3 translated by 1e3): the lattice is
  * t_in + k dt, so every leaf sees the same sample phase and march with u = 1/2, step 1/2 (aligned
  * with the cells: midpoints are exact on each linear piece) equals exact to 1e-9; the sparse
- * samples are those of the leaves' 9-voxel DATA spans only; dense samples every one of the 2,000,002
- * intervals from x = -1 to 1e6 and agrees. */
+ * samples are those of the leaves' 9-voxel DATA spans only; dense samples every one of the
+ * 2,000,002 intervals from x = -1 to 1e6 and agrees. */
 static void million_voxel_ray(void **state)
 {
     (void)state;
