@@ -38,6 +38,10 @@ static double block_size(int level)
     return (double)((int64_t)1 << block_log2[level]);
 }
 
+/* 1 / block_size: a power of two, so p * inv_block_size is exactly p / block_size. */
+static const double inv_block_size[HAZE_HDDA_LEVELS] = {1.0 / 8.0, 1.0 / 32.0, 1.0 / 128.0,
+                                                        1.0 / 4096.0};
+
 bool haze_ray_box(const haze_iray *ray, const double lo[3], const double hi[3], double t0,
                   double t1, double *t_in, double *t_out)
 {
@@ -76,7 +80,7 @@ bool haze_ray_box(const haze_iray *ray, const double lo[3], const double hi[3], 
 /* Block index of coordinate p at a level, clamped to [lo, hi]. */
 static int32_t block_of(double p, int level, int32_t lo, int32_t hi)
 {
-    const double c = floor(p / block_size(level));
+    const double c = floor(p * inv_block_size[level]);
     if (!(c >= (double)lo))
         return lo;
     if (c > (double)hi)

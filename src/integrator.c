@@ -289,10 +289,22 @@ static double mean_alpha(const double tau[3], double s, const double k[3])
 static void advance(haze_rs *m, const double k[3], double ta, double tb)
 {
     const double len = tb - ta;
+    if (m->tau_only) {
+        double least = HUGE_VAL;
+        for (int c = 0; c < 3; ++c) {
+            m->tau[c] += k[c] * len;
+            if (m->tau[c] < least)
+                least = m->tau[c];
+        }
+        if (least >= m->tau_stop)
+            m->done = true;
+        return;
+    }
     double tau_new[3], T_new[3];
     for (int c = 0; c < 3; ++c) {
         tau_new[c] = m->tau[c] + k[c] * len;
-        T_new[c] = exp(-tau_new[c]);
+        /* Grey media (the common case) need one exponential, not three. */
+        T_new[c] = c > 0 && tau_new[c] == tau_new[c - 1] ? T_new[c - 1] : exp(-tau_new[c]);
     }
     if (!m->z_found) {
         const double alpha_new = 1.0 - (T_new[0] + T_new[1] + T_new[2]) / 3.0;
@@ -328,11 +340,17 @@ void haze_rs_composite(haze_rs *m, const haze_props *p, double ta, double tb)
     const double len = tb - ta;
     if (!(len > 0.0))
         return;
+    if (m->tau_only) {
+        advance(m, p->k, ta, tb); /* an absorption medium: no source */
+        return;
+    }
     double src[3];
     bool any = false;
+    double absorbed[3]; /* 1 - e^-dtau */
     for (int c = 0; c < 3; ++c) {
         const double dtau = p->k[c] * len;
-        src[c] = p->q[c] * -expm1(-dtau);
+        absorbed[c] = c > 0 && p->k[c] == p->k[c - 1] ? absorbed[c - 1] : -expm1(-dtau);
+        src[c] = p->q[c] * absorbed[c];
         if (p->j0[c] != 0.0)
             src[c] += p->j0[c] * len * expm1_ratio(dtau);
         any = any || p->k[c] > 0.0 || src[c] != 0.0;
@@ -643,9 +661,9 @@ static recorder *rs_recorder(haze_rs *m)
     return w->recording ? &w->rec : NULL;
 }
 
-void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,
-                        const haze_ray *ray, double t0, double t1, double u, haze_ray_result *out,
-                        haze_counters *counters)
+static void integrate(const haze_volume *vol, const haze_integrate_options *opts,
+                      const haze_ray *ray, double t0, double t1, double u, haze_ray_result *out,
+                      haze_counters *counters, bool shadow)
 {
     haze_counters scratch;
     memset(&scratch, 0, sizeof scratch);
@@ -658,6 +676,9 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
     haze_rs *m = &w.rs;
     m->vol = vol;
     m->opts = opts;
+    haze_shadow_ctx shadow_ctx; /* filled on the first shadow ray */
+    shadow_ctx.ready = false;
+    m->shadow = shadow ? NULL : &shadow_ctx;
     m->c = counters ? counters : &scratch;
     m->c->rays++;
     const haze_tree *tree = vol->density;
@@ -687,6 +708,10 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
     m->emission_grid = vol->emission != NULL && m->emits && mat->emission_scale > 0.0;
     m->grid_emits = m->fire || m->emission_grid;
     m->varying = m->scatters;
+    m->tau_only =
+        shadow && mat->model == HAZE_MODEL_ABSORPTION && !m->classify &&
+        (opts->estimator == HAZE_ESTIMATOR_MARCH || opts->estimator == HAZE_ESTIMATOR_EXACT) &&
+        opts->compositing == HAZE_COMPOSITE_FRONT_TO_BACK;
     m->ray_ws = *ray;
     m->k_max = 0.0;
     for (int c = 0; c < 3; ++c) {
@@ -710,9 +735,10 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
 
     /* The traversal: the density tree, and the temperature and emission trees when the model
      * reads them. */
-    haze_span_stream st;
-    memset(&st, 0, sizeof st);
+    haze_span_stream st; /* each iterator is set up by haze_hdda_init; the rest here */
+    st.n = 0;
     st.density = -1;
+    st.live[0] = st.live[1] = st.live[2] = false;
     const haze_tree *trees[3] = {tree, m->fire ? vol->temperature : NULL,
                                  m->emission_grid ? vol->emission : NULL};
     const haze_iray *rays[3] = {&m->ray, &m->temp_ray, &m->emit_ray};
@@ -790,6 +816,9 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
             free(w.rec.items);
     }
 
+    if (m->tau_only)
+        for (int c = 0; c < 3; ++c)
+            m->T[c] = exp(-m->tau[c]);
     for (int c = 0; c < 3; ++c) {
         out->rgb[c] = isfinite(m->rgb[c]) && m->rgb[c] < 3.4e38 ? (float)m->rgb[c] : 0.0f;
         out->transmittance[c] = (float)m->T[c];
@@ -798,6 +827,20 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
     const double alpha = 1.0 - (m->T[0] + m->T[1] + m->T[2]) / 3.0;
     out->alpha = isfinite(alpha) ? (float)alpha : 0.0f;
     out->t_z = m->z_found ? m->t_z : -1.0;
+}
+
+void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,
+                        const haze_ray *ray, double t0, double t1, double u, haze_ray_result *out,
+                        haze_counters *counters)
+{
+    integrate(vol, opts, ray, t0, t1, u, out, counters, false);
+}
+
+void haze_integrate_shadow_ray(const haze_volume *shadow, const haze_integrate_options *so,
+                               const haze_ray *ray, double t0, double t1, double u,
+                               haze_ray_result *out, haze_counters *counters)
+{
+    integrate(shadow, so, ray, t0, t1, u, out, counters, true);
 }
 
 /* ---- Lights ---------------------------------------------------------------------------------- */
@@ -845,15 +888,19 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
                                                                        : 0.0f));
         return;
     }
-    haze_volume shadow;
-    haze_integrate_options so;
-    haze_shadow_setup(vol, m->opts, &shadow, &so);
+    haze_shadow_ctx *sh = m->shadow;
+    HAZE_ASSERT(sh != NULL);
+    if (!sh->ready) {
+        haze_shadow_setup(vol, m->opts, &sh->vol, &sh->opts);
+        sh->ready = true;
+    }
+    const haze_integrate_options so = sh->opts;
     const double su = so.estimator == HAZE_ESTIMATOR_RATIO ? haze_rs_uniform(m) : m->u;
     const haze_ray ray = {{p[0], p[1], p[2]}, {dir[0], dir[1], dir[2]}};
     haze_counters sc;
     memset(&sc, 0, sizeof sc);
     haze_ray_result r;
-    haze_integrate_ray(&shadow, &so, &ray, 0.0, dist, su, &r, &sc);
+    haze_integrate_shadow_ray(&sh->vol, &sh->opts, &ray, 0.0, dist, su, &r, &sc);
     m->c->shadow_samples += sc.samples;
     m->c->nodes_visited += sc.nodes_visited;
     m->c->tentative += sc.tentative;

@@ -33,6 +33,13 @@ typedef struct haze_span_stream {
     double t, t_end;
 } haze_span_stream;
 
+/* A primary ray's shadow-ray set-up (haze_shadow_setup), made on its first shadow ray. */
+typedef struct haze_shadow_ctx {
+    bool ready;
+    haze_volume vol;
+    haze_integrate_options opts;
+} haze_shadow_ctx;
+
 typedef struct haze_rs {
     const haze_volume *vol;
     const haze_integrate_options *opts;
@@ -58,6 +65,7 @@ typedef struct haze_rs {
     bool classify;        /* transfer function model */
     bool shade;           /* classify with Blinn-Phong shading */
     bool varying;         /* properties vary inside a constant-density tile (scatter) */
+    bool tau_only;        /* a shadow ray: sum tau alone; T = exp(-tau) once at the end */
     double tau[3];        /* optical depth so far */
     double T[3];          /* exp(-tau) */
     double rgb[3];
@@ -66,7 +74,8 @@ typedef struct haze_rs {
     bool done;
     bool z_found;
     double t_z;
-    uint64_t rng; /* ratio: the ray's random stream */
+    uint64_t rng;            /* ratio: the ray's random stream */
+    haze_shadow_ctx *shadow; /* traced shadows' set-up, or NULL (a shadow ray itself) */
     haze_counters *c;
 } haze_rs;
 

@@ -187,7 +187,7 @@ static void fill_leaves(void *ctx, int64_t begin, int64_t end)
                 continue;
             }
             haze_ray_result res;
-            haze_integrate_ray(&job->shadow, &job->so, &ray, 0.0, dist, 0.5, &res, &c);
+            haze_integrate_shadow_ray(&job->shadow, &job->so, &ray, 0.0, dist, 0.5, &res, &c);
             const double tau = res.optical_depth[0];
             leaf->values[n] = isfinite(tau) && tau < 3.0e38 ? (float)tau : 3.0e38f;
         }

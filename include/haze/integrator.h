@@ -143,6 +143,13 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
                         const haze_ray *ray, double t0, double t1, double u, haze_ray_result *out,
                         haze_counters *counters);
 
+/* A shadow ray through a volume and options from haze_shadow_setup: the same transmittance and
+ * optical depth as haze_integrate_ray gives (rgb 0), but with the march and exact estimators
+ * only the optical depth is summed along the way (no per-step exponentials, no Z: t_z < 0). */
+void haze_integrate_shadow_ray(const haze_volume *shadow, const haze_integrate_options *so,
+                               const haze_ray *ray, double t0, double t1, double u,
+                               haze_ray_result *out, haze_counters *counters);
+
 /* The volume and options a shadow ray integrates with, for traced and cached shadows alike: vol's
  * density under the absorption model (no lights, emission grids or light cache), the shadow step
  * (3 voxels when 0), t_min 1e-9, front to back, opts' shadow estimator (reference as exact). */
