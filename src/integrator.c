@@ -23,6 +23,7 @@ void haze_counters_add(haze_counters *sum, const haze_counters *c)
     sum->light_cache_lookups += c->light_cache_lookups;
     sum->tentative += c->tentative;
     sum->emission_lookups += c->emission_lookups;
+    sum->culled_rays += c->culled_rays;
 }
 
 static const char *const estimator_names[] = {"march", "exact", "ratio", "reference"};

@@ -28,6 +28,159 @@ double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
     return (double)(h >> 11) * (1.0 / 9007199254740992.0);
 }
 
+/* ---- Screen coverage ------------------------------------------------------------------------
+ * A primary ray that misses the reach of every stored value sees a field of 0 all along: sparse
+ * traversal would walk it to emit only EMPTY spans. Before the image, every lower node's
+ * superblock field boxes (or the nodes' own boxes, when superblocks are many) and the non-zero
+ * 128^3 and root tiles, grown by the filter's reach, are projected to the screen; pixels no box
+ * covers (with a pixel's margin) are not traced. A superblock's box holds its own values' reach
+ * within it, so grown by one voxel it holds all of their reach. Off for
+ * dense traversal (it samples everything, as a reference), tricubic filtering (its EMPTY spans
+ * are sampled), a non-zero background, and when a box reaches behind the eye plane. */
+
+typedef struct coverage {
+    const haze_camera *cam;
+    uint8_t *mask; /* per pixel: 1 = trace */
+    bool all;      /* a box reached behind the eye: trace everything */
+} coverage;
+
+/* Marks the pixels the index box [lo, hi] of tree can reach. */
+static void cover_box(coverage *cv, const haze_tree *tree, const double lo[3], const double hi[3])
+{
+    const haze_camera *cam = cv->cam;
+    double x0 = HUGE_VAL, x1 = -HUGE_VAL, y0 = HUGE_VAL, y1 = -HUGE_VAL;
+    int behind = 0;
+    for (int c = 0; c < 8; ++c) {
+        const double q[3] = {c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]};
+        double w[3];
+        for (int r = 0; r < 3; ++r) {
+            const double *m = tree->index_to_world[r];
+            w[r] = m[0] * q[0] + m[1] * q[1] + m[2] * q[2] + m[3];
+        }
+        double px, py;
+        if (!haze_camera_project(cam, w, &px, &py) || !isfinite(px) || !isfinite(py)) {
+            behind++;
+            continue;
+        }
+        x0 = fmin(x0, px);
+        x1 = fmax(x1, px);
+        y0 = fmin(y0, py);
+        y1 = fmax(y1, py);
+    }
+    if (behind == 8 && cam->projection == HAZE_PROJECTION_PERSPECTIVE) {
+        /* Wholly behind the eye plane: no ray reaches it, unless it is at the eye itself. */
+        double near = HUGE_VAL;
+        for (int c = 0; c < 8; ++c) {
+            const double q[3] = {c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1],
+                                 c & 4 ? hi[2] : lo[2]};
+            double w[3];
+            for (int r = 0; r < 3; ++r) {
+                const double *m = tree->index_to_world[r];
+                w[r] = m[0] * q[0] + m[1] * q[1] + m[2] * q[2] + m[3];
+            }
+            near = fmin(near, -haze_camera_depth(cam, w));
+        }
+        if (near > 0.0)
+            return;
+    }
+    if (behind > 0) {
+        cv->all = true;
+        return;
+    }
+    const double W = cam->width, H = cam->height;
+    if (x1 < -1.0 || y1 < -1.0 || x0 > W + 1.0 || y0 > H + 1.0)
+        return;
+    const int ix0 = x0 < 1.0 ? 0 : (int)x0 - 1, iy0 = y0 < 1.0 ? 0 : (int)y0 - 1;
+    const int ix1 = x1 >= W - 1.0 ? cam->width - 1 : (int)x1 + 1;
+    const int iy1 = y1 >= H - 1.0 ? cam->height - 1 : (int)y1 + 1;
+    for (int y = iy0; y <= iy1; ++y)
+        memset(cv->mask + (size_t)y * (size_t)cam->width + (size_t)ix0, 1, (size_t)(ix1 - ix0 + 1));
+}
+
+/* The boxes of one tree, grown by `reach` voxels. */
+static void cover_tree(coverage *cv, const haze_tree *tree, double reach)
+{
+    if (tree == NULL)
+        return;
+    if (tree->background != 0.0f) {
+        cv->all = true;
+        return;
+    }
+    const uint64_t pixels = (uint64_t)cv->cam->width * (uint64_t)cv->cam->height;
+    const bool super = (uint64_t)tree->lower_count * 64u <= pixels / 4u + 64u;
+    for (uint32_t i = 0; i < tree->lower_count && !cv->all; ++i) {
+        const haze_lower *l = &tree->lowers[i];
+        for (uint32_t sb = 0; sb < (super ? 64u : 1u); ++sb) {
+            const int8_t *slo = l->super_lo[sb], *shi = l->super_hi[sb];
+            double lo[3], hi[3];
+            bool empty = false;
+            for (int a = 0; a < 3; ++a) {
+                const double o = (double)l->origin[a];
+                if (super) {
+                    const uint32_t b =
+                        a == 0 ? (sb >> 4) & 3u : (a == 1 ? (sb >> 2) & 3u : sb & 3u);
+                    lo[a] = o + 32.0 * b + slo[a] - reach;
+                    hi[a] = o + 32.0 * b + shi[a] + reach;
+                    empty = empty || slo[a] > shi[a];
+                } else {
+                    lo[a] = o + l->field_lo[a] - reach;
+                    hi[a] = o + l->field_hi[a] + reach;
+                    empty = empty || l->field_lo[a] > l->field_hi[a];
+                }
+            }
+            if (!empty)
+                cover_box(cv, tree, lo, hi);
+        }
+    }
+    for (uint32_t i = 0; i < tree->upper_count && !cv->all; ++i) {
+        const haze_upper *u = &tree->uppers[i];
+        for (uint32_t n = 0; n < HAZE_UPPER_SIZE && !cv->all; ++n) {
+            if (haze_mask_on(u->child_mask, n) || u->slots[n].value == 0.0f)
+                continue;
+            const uint32_t b[3] = {n >> 10, (n >> 5) & 31u, n & 31u};
+            double lo[3], hi[3];
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = (double)u->origin[a] + 128.0 * b[a] - 1.0 - reach;
+                hi[a] = (double)u->origin[a] + 128.0 * b[a] + 128.0 + reach;
+            }
+            cover_box(cv, tree, lo, hi);
+        }
+    }
+    for (uint32_t r = 0; r < tree->root_count && !cv->all; ++r) {
+        const haze_root_entry *e = &tree->roots[r];
+        if (e->child != HAZE_NO_CHILD || e->value == 0.0f)
+            continue;
+        double lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = (double)e->origin[a] - 1.0 - reach;
+            hi[a] = (double)e->origin[a] + 4096.0 + reach;
+        }
+        cover_box(cv, tree, lo, hi);
+    }
+}
+
+/* The pixels to trace, or NULL for all of them (coverage off, or out of memory). */
+static uint8_t *coverage_mask(const haze_volume *vol, const haze_camera *cam,
+                              const haze_render_options *opts)
+{
+    if (opts->integrate.traversal == HAZE_TRAVERSAL_DENSE ||
+        opts->integrate.filter == HAZE_FILTER_TRICUBIC || vol->density == NULL)
+        return NULL;
+    coverage cv = {cam, calloc((size_t)cam->width * (size_t)cam->height, 1), false};
+    if (cv.mask == NULL)
+        return NULL;
+    /* A value reaches one voxel (trilinear, nearest); one more voxel for rounding. */
+    const double reach = 1.0;
+    cover_tree(&cv, vol->density, reach);
+    cover_tree(&cv, vol->temperature, reach);
+    cover_tree(&cv, vol->emission, reach);
+    if (cv.all) {
+        free(cv.mask);
+        return NULL;
+    }
+    return cv.mask;
+}
+
 typedef struct render_job {
     const haze_volume *vol;
     const haze_camera *cam;
@@ -39,6 +192,7 @@ typedef struct render_job {
     int64_t pixels_total;
     haze_progress_fn progress;
     void *progress_ctx;
+    const uint8_t *trace; /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
 } render_job;
 
 static void render_pixel(render_job *job, int x, int y, haze_counters *c)
@@ -46,7 +200,10 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     const haze_render_options *o = job->opts;
     const uint64_t pixel = (uint64_t)y * (uint64_t)job->cam->width + (uint64_t)x;
     double rgb[3] = {0, 0, 0}, alpha = 0.0, z = HUGE_VAL;
-    for (int s = 0; s < o->spp; ++s) {
+    const int spp = job->trace == NULL || job->trace[pixel] ? o->spp : 0;
+    c->rays += (uint64_t)(o->spp - spp);
+    c->culled_rays += (uint64_t)(o->spp - spp);
+    for (int s = 0; s < spp; ++s) {
         double px = x + 0.5, py = y + 0.5;
         if (o->spp > 1 && !o->pixel_center) {
             px = x + haze_hash_uniform(o->seed, pixel, (uint64_t)s, 1);
@@ -175,7 +332,10 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         cached.light_cache = (const haze_tree *const *)caches;
         job.vol = &cached;
     }
+    uint8_t *trace = coverage_mask(job.vol, cam, opts);
+    job.trace = trace;
     haze_executor_run(ex, tiles, 1, render_tiles, &job);
+    free(trace);
     if (counters) {
         *counters = cache_counters;
         for (int64_t t = 0; t < tiles; ++t)

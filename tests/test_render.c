@@ -434,6 +434,118 @@ static void image_is_independent_of_scheduling(void **state)
     free(m.items);
 }
 
+/* A sparse tree for screen coverage: clusters of 2^3 leaves far apart (one against a lower node's
+ * low face with no lower node below it, one against an upper node's), 8^3 and 128^3 tiles, on a
+ * rotated grid. */
+static haze_tree *coverage_tree(void)
+{
+    haze_tree_builder *b = NULL;
+    assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
+    const int32_t clusters[][3] = {
+        {0, 0, 0}, {128, 40, 16}, {-200, 96, 300}, {4096, 8, 8}, {600, -300, 64}};
+    for (size_t i = 0; i < sizeof clusters / sizeof clusters[0]; ++i)
+        for (int c = 0; c < 8; ++c) {
+            const int32_t o[3] = {clusters[i][0] + 8 * (c & 1), clusters[i][1] + 4 * (c & 2),
+                                  clusters[i][2] + 2 * (c & 4)};
+            uint32_t li;
+            assert_int_equal(haze_tree_builder_add_leaf(b, o, &li, NULL), HAZE_OK);
+            haze_leaf *leaf = haze_tree_builder_leaf(b, li);
+            for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
+                leaf->values[v] = 0.5f + 0.5f * (float)((v * 37) % 11) / 11.0f;
+            memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+        }
+    const int32_t t8[3] = {256, 256, -64}, t128[3] = {-512, -384, -256};
+    assert_int_equal(haze_tree_builder_add_tile(b, HAZE_LEVEL_LOWER, t8, 2.0f, true, NULL),
+                     HAZE_OK);
+    assert_int_equal(haze_tree_builder_add_tile(b, HAZE_LEVEL_UPPER, t128, 0.25f, true, NULL),
+                     HAZE_OK);
+    const double c = cos(0.4), sn = sin(0.4);
+    const double m[4][4] = {{c, -sn, 0, 10}, {sn, c, 0, -20}, {0, 0, 1.25, 5}, {0, 0, 0, 1}};
+    assert_int_equal(haze_tree_builder_set_transform(b, m, NULL), HAZE_OK);
+    haze_tree *t = NULL;
+    assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
+    return t;
+}
+
+/* Renders through haze_render (with screen coverage) and checks every pixel against its ray
+ * traced directly; returns the counters. */
+static haze_counters render_against_rays(const haze_volume *vol, const haze_camera_desc *d,
+                                         haze_integrate_options io)
+{
+    haze_camera cam;
+    assert_int_equal(haze_camera_init(&cam, d, NULL), HAZE_OK);
+    const char *names[] = {"R", "G", "B", "A", "Z"};
+    haze_image *img = NULL;
+    assert_int_equal(haze_image_create(d->width, d->height, 5, names, &img, NULL), HAZE_OK);
+    haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
+    ro.integrate = io;
+    ro.seed = 5;
+    haze_counters c;
+    assert_int_equal(haze_render(vol, &cam, &ro, NULL, img, &c, NULL, NULL, NULL), HAZE_OK);
+    long seen = 0;
+    for (int y = 0; y < d->height; ++y)
+        for (int x = 0; x < d->width; ++x) {
+            const uint64_t pixel = (uint64_t)y * (uint64_t)d->width + (uint64_t)x;
+            haze_ray ray;
+            haze_camera_ray(&cam, x + 0.5, y + 0.5, &ray);
+            haze_ray_result r;
+            haze_integrate_ray(vol, &io, &ray, 0.0, HUGE_VAL, haze_hash_uniform(5, pixel, 0, 0), &r,
+                               NULL);
+            assert_true(haze_image_channel(img, "R")[pixel] == r.rgb[0]);
+            assert_true(haze_image_channel(img, "G")[pixel] == r.rgb[1]);
+            assert_true(haze_image_channel(img, "B")[pixel] == r.rgb[2]);
+            assert_true(haze_image_channel(img, "A")[pixel] == r.alpha);
+            seen += r.alpha > 0.0f;
+        }
+    assert_true(seen > 20);
+    haze_image_destroy(img);
+    return c;
+}
+
+/* Screen coverage skips only rays that see nothing: every pixel equals its ray traced directly,
+ * from outside (perspective and orthographic, many rays culled), from inside (nothing culled),
+ * and with dense traversal or tricubic filtering (coverage off). */
+static void coverage_skips_only_empty_rays(void **state)
+{
+    (void)state;
+    haze_tree *t = coverage_tree();
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.5);
+    haze_camera_desc d = HAZE_CAMERA_DESC_DEFAULT;
+    d.width = 96;
+    d.height = 64;
+    d.fov_y_deg = 25.0;
+    /* From above the data, from the side, from inside the 128^3 tile, and close up (a pixel is
+     * half a voxel: the box edges, where the field fades to 0, are resolved). */
+    const double eyes[4][3] = {
+        {300, 200, 2500}, {-2400, 300, -500}, {-278, -488, -350}, {116.6, 77.1, 120}};
+    const double looks[4][3] = {{150, 0, 0}, {0, 0, 0}, {0, 0, 0}, {116.6, 77.1, 35}};
+    haze_integrate_options io = HAZE_INTEGRATE_OPTIONS_DEFAULT;
+    io.step_voxels = 0.5;
+    for (int e = 0; e < 4; ++e) {
+        for (int proj = 0; proj < 2; ++proj) {
+            memcpy(d.eye, eyes[e], sizeof d.eye);
+            memcpy(d.lookat, looks[e], sizeof d.lookat);
+            d.projection = proj ? HAZE_PROJECTION_ORTHOGRAPHIC : HAZE_PROJECTION_PERSPECTIVE;
+            d.ortho_width = e == 3 ? 32.0 : 2500.0;
+            const haze_counters c = render_against_rays(&vol, &d, io);
+            assert_int_equal(c.rays, 96 * 64);
+            if (e == 2 && proj == 0)
+                assert_int_equal(c.culled_rays, 0); /* a box straddles the eye plane */
+            else if (e != 2)
+                assert_true(c.culled_rays > 96 * 64 / (e == 3 ? 8 : 2));
+        }
+    }
+    d.projection = HAZE_PROJECTION_PERSPECTIVE;
+    memcpy(d.eye, eyes[0], sizeof d.eye);
+    memcpy(d.lookat, looks[0], sizeof d.lookat);
+    io.traversal = HAZE_TRAVERSAL_DENSE;
+    assert_int_equal(render_against_rays(&vol, &d, io).culled_rays, 0);
+    io.traversal = HAZE_TRAVERSAL_SPARSE;
+    io.filter = HAZE_FILTER_TRICUBIC;
+    assert_int_equal(render_against_rays(&vol, &d, io).culled_rays, 0);
+    haze_tree_destroy(t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -446,6 +558,7 @@ int main(void)
         cmocka_unit_test(extreme_densities_stay_finite),
         cmocka_unit_test(sparse_equals_dense),
         cmocka_unit_test(image_is_independent_of_scheduling),
+        cmocka_unit_test(coverage_skips_only_empty_rays),
     };
     return cmocka_run_group_tests_name("render", tests, NULL, NULL);
 }

@@ -124,6 +124,8 @@ typedef struct haze_counters {
     uint64_t light_cache_lookups; /* shadows read from a cached light volume */
     uint64_t tentative;           /* ratio: tentative collisions drawn */
     uint64_t emission_lookups;    /* emission grid reconstructions (0 without one) */
+    uint64_t culled_rays; /* of rays: primary rays render's screen coverage showed to miss every
+                           * field box, so they were not traced (they see nothing) */
 } haze_counters;
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c);

@@ -678,7 +678,7 @@ int haze_cmd_render(int argc, char **argv)
             "{\"rays\":%llu,\"samples\":%llu,\"shadow_samples\":%llu,\"nodes_visited\":%llu,"
             "\"tile_intervals\":%llu,\"bad_samples\":%llu,\"temperature_lookups\":%llu,"
             "\"light_cache_lookups\":%llu,\"tentative_collisions\":%llu,"
-            "\"emission_lookups\":%llu,\"estimator\":\"%s\","
+            "\"emission_lookups\":%llu,\"culled_rays\":%llu,\"estimator\":\"%s\","
             "\"load_s\":%.6f,\"read_s\":%.6f,"
             "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld}\n",
             (unsigned long long)counters.rays, (unsigned long long)counters.samples,
@@ -687,8 +687,8 @@ int haze_cmd_render(int argc, char **argv)
             (unsigned long long)counters.temperature_lookups,
             (unsigned long long)counters.light_cache_lookups,
             (unsigned long long)counters.tentative, (unsigned long long)counters.emission_lookups,
-            haze_estimator_name(ro.integrate.estimator), load_s, ls.read_s, ls.convert_s, render_s,
-            write_s, (long long)ru.ru_maxrss * 1024);
+            (unsigned long long)counters.culled_rays, haze_estimator_name(ro.integrate.estimator),
+            load_s, ls.read_s, ls.convert_s, render_s, write_s, (long long)ru.ru_maxrss * 1024);
     }
     code = 0;
 fail:
