@@ -3,8 +3,10 @@
  * The ray lives in index space with a parameter t that the caller chooses (haze uses world
  * distance): p(t) = origin + t * dir, dir need not be unit length. The walk first clips the ray
  * to the tree's data box (data_bbox grown by the one voxel a trilinear footprint reaches), so it
- * never DDAs through empty root space, then runs an Amanatides-Woo DDA over 4096^3, 128^3 and
- * 8^3 blocks, descending where a block holds finer nodes.
+ * never DDAs through empty root space, then runs an Amanatides-Woo DDA over 4096^3, 128^3, 32^3
+ * and 8^3 blocks, descending where a block holds finer nodes. An upper node, lower node or 32^3
+ * superblock is walked only where the ray is inside its field box (tree.h: where its trilinear
+ * field can be non-zero); the rest of it is one EMPTY stretch.
  *
  * Each span is one of
  *   EMPTY  the reconstructed (trilinear) field is exactly 0 on the span: skip it;
