@@ -42,24 +42,20 @@ static double block_size(int level)
 static const double inv_block_size[HAZE_HDDA_LEVELS] = {1.0 / 8.0, 1.0 / 32.0, 1.0 / 128.0,
                                                         1.0 / 4096.0};
 
-bool haze_ray_box(const haze_iray *ray, const double lo[3], const double hi[3], double t0,
-                  double t1, double *t_in, double *t_out)
+/* The slab test both box clips share: [t0, t1] of the ray o + t d against the box [lo, hi], given
+ * inv = 1 / d per axis, or 0 where the ray is parallel to that slab and `at` says where it is on
+ * that axis (inside, boundary included, or a miss). */
+static bool slabs(const double o[3], const double inv[3], const double at[3], const double lo[3],
+                  const double hi[3], double t0, double t1, double *t_in, double *t_out)
 {
     double tin = t0, tout = t1;
-    for (int a = 0; a < 3; ++a)
-        if (!isfinite(ray->origin[a]) || !isfinite(ray->dir[a]))
-            return false; /* NaN would make every comparison below false, i.e. "inside" */
-    const double tiny = TINY_DIR * largest_component(ray->dir);
     for (int a = 0; a < 3; ++a) {
-        const double o = ray->origin[a], d = ray->dir[a];
-        if (!(fabs(d) > tiny) || fabs(d) == 0.0) {
-            /* Parallel to this slab: inside it (boundary included) or a miss. */
-            if (o < lo[a] || o > hi[a])
+        if (inv[a] == 0.0) {
+            if (!(at[a] >= lo[a] && at[a] <= hi[a]))
                 return false;
             continue;
         }
-        const double inv = 1.0 / d;
-        double ta = (lo[a] - o) * inv, tb = (hi[a] - o) * inv;
+        double ta = (lo[a] - o[a]) * inv[a], tb = (hi[a] - o[a]) * inv[a];
         if (ta > tb) {
             const double s = ta;
             ta = tb;
@@ -75,6 +71,21 @@ bool haze_ray_box(const haze_iray *ray, const double lo[3], const double hi[3], 
     *t_in = tin;
     *t_out = tout;
     return true;
+}
+
+bool haze_ray_box(const haze_iray *ray, const double lo[3], const double hi[3], double t0,
+                  double t1, double *t_in, double *t_out)
+{
+    for (int a = 0; a < 3; ++a)
+        if (!isfinite(ray->origin[a]) || !isfinite(ray->dir[a]))
+            return false; /* NaN would make every comparison below false, i.e. "inside" */
+    const double tiny = TINY_DIR * largest_component(ray->dir);
+    double inv[3];
+    for (int a = 0; a < 3; ++a) {
+        const double d = ray->dir[a];
+        inv[a] = !(fabs(d) > tiny) || fabs(d) == 0.0 ? 0.0 : 1.0 / d;
+    }
+    return slabs(ray->origin, inv, ray->origin, lo, hi, t0, t1, t_in, t_out);
 }
 
 /* Block index of coordinate p at a level, clamped to [lo, hi]. */
@@ -159,31 +170,9 @@ static bool emit(haze_hdda *it, haze_span_kind kind, double t0, double t1, float
 static bool field_range(const haze_hdda *it, const double lo[3], const double hi[3], double t0,
                         double t1, double *a, double *b)
 {
-    double tin = t0, tout = t1;
-    for (int k = 0; k < 3; ++k) {
-        if (it->step[k] == 0) {
-            const double p = it->ray.origin[k] + t0 * it->ray.dir[k];
-            if (!(p >= lo[k] && p <= hi[k]))
-                return false;
-            continue;
-        }
-        double ta = (lo[k] - it->ray.origin[k]) * it->inv_dir[k];
-        double tb = (hi[k] - it->ray.origin[k]) * it->inv_dir[k];
-        if (it->step[k] < 0) {
-            const double s = ta;
-            ta = tb;
-            tb = s;
-        }
-        if (ta > tin)
-            tin = ta;
-        if (tb < tout)
-            tout = tb;
-    }
-    if (!(tout > tin))
-        return false;
-    *a = tin;
-    *b = tout;
-    return true;
+    const double *o = it->ray.origin, *d = it->ray.dir;
+    const double at[3] = {o[0] + t0 * d[0], o[1] + t0 * d[1], o[2] + t0 * d[2]};
+    return slabs(o, it->inv_dir, at, lo, hi, t0, t1, a, b);
 }
 
 /* Walks the child blocks of block `cell` at `level` over [t_start, t_leave]. */
