@@ -48,7 +48,7 @@ typedef struct coverage {
 static void cover_box(coverage *cv, const haze_tree *tree, const double lo[3], const double hi[3])
 {
     const haze_camera *cam = cv->cam;
-    double x0 = HUGE_VAL, x1 = -HUGE_VAL, y0 = HUGE_VAL, y1 = -HUGE_VAL;
+    double x0 = HUGE_VAL, x1 = -HUGE_VAL, y0 = HUGE_VAL, y1 = -HUGE_VAL, deepest = -HUGE_VAL;
     int behind = 0;
     for (int c = 0; c < 8; ++c) {
         const double q[3] = {c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]};
@@ -57,6 +57,7 @@ static void cover_box(coverage *cv, const haze_tree *tree, const double lo[3], c
             const double *m = tree->index_to_world[r];
             w[r] = m[0] * q[0] + m[1] * q[1] + m[2] * q[2] + m[3];
         }
+        deepest = fmax(deepest, haze_camera_depth(cam, w));
         double px, py;
         if (!haze_camera_project(cam, w, &px, &py) || !isfinite(px) || !isfinite(py)) {
             behind++;
@@ -67,22 +68,9 @@ static void cover_box(coverage *cv, const haze_tree *tree, const double lo[3], c
         y0 = fmin(y0, py);
         y1 = fmax(y1, py);
     }
-    if (behind == 8 && cam->projection == HAZE_PROJECTION_PERSPECTIVE) {
-        /* Wholly behind the eye plane: no ray reaches it, unless it is at the eye itself. */
-        double near = HUGE_VAL;
-        for (int c = 0; c < 8; ++c) {
-            const double q[3] = {c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1],
-                                 c & 4 ? hi[2] : lo[2]};
-            double w[3];
-            for (int r = 0; r < 3; ++r) {
-                const double *m = tree->index_to_world[r];
-                w[r] = m[0] * q[0] + m[1] * q[1] + m[2] * q[2] + m[3];
-            }
-            near = fmin(near, -haze_camera_depth(cam, w));
-        }
-        if (near > 0.0)
-            return;
-    }
+    /* Wholly behind the eye plane: no ray reaches it, unless it touches the eye plane. */
+    if (behind == 8 && cam->projection == HAZE_PROJECTION_PERSPECTIVE && deepest < 0.0)
+        return;
     if (behind > 0) {
         cv->all = true;
         return;
