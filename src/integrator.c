@@ -895,8 +895,8 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
         haze_shadow_setup(vol, m->opts, &sh->vol, &sh->opts);
         sh->ready = true;
     }
-    const haze_integrate_options so = sh->opts;
-    const double su = so.estimator == HAZE_ESTIMATOR_RATIO ? haze_rs_uniform(m) : m->u;
+    const bool ratio = sh->opts.estimator == HAZE_ESTIMATOR_RATIO;
+    const double su = ratio ? haze_rs_uniform(m) : m->u;
     const haze_ray ray = {{p[0], p[1], p[2]}, {dir[0], dir[1], dir[2]}};
     haze_counters sc;
     memset(&sc, 0, sizeof sc);
@@ -906,8 +906,7 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
     m->c->nodes_visited += sc.nodes_visited;
     m->c->tentative += sc.tentative;
     for (int c = 0; c < 3; ++c)
-        T[c] = so.estimator == HAZE_ESTIMATOR_RATIO ? (double)r.transmittance[c]
-                                                    : exp(-r.optical_depth[c]);
+        T[c] = ratio ? (double)r.transmittance[c] : exp(-r.optical_depth[c]);
 }
 
 /* Light arriving at world point p from light i, through the volume, times the phase function. */

@@ -817,17 +817,21 @@ static box64 reach_of(const haze_ibox *b)
     return r;
 }
 
-/* The reach of a constant block of `size` at q: its whole extent grown, unless it is 0. */
-static box64 constant_reach(const int64_t q[3], int64_t size, float v)
+/* The reach of every voxel of the block of `size` at q: its extent grown by one voxel. */
+static box64 block_reach(const int64_t q[3], int64_t size)
 {
-    box64 r = box64_empty();
-    if (v == 0.0f)
-        return r;
+    box64 r;
     for (int a = 0; a < 3; ++a) {
         r.lo[a] = q[a] - 1;
         r.hi[a] = q[a] + size;
     }
     return r;
+}
+
+/* The reach of a constant block of `size` at q: the block's, unless it is 0. */
+static box64 constant_reach(const int64_t q[3], int64_t size, float v)
+{
+    return v == 0.0f ? box64_empty() : block_reach(q, size);
 }
 
 /* acc |= src clipped to [o, o + size]. */
@@ -850,14 +854,10 @@ static void clip_into(box64 *acc, const box64 *src, const int64_t o[3], int64_t 
 
 static void store_field_box(const box64 *b, const int32_t origin[3], int16_t lo[3], int16_t hi[3])
 {
+    const bool none = b->lo[0] > b->hi[0] || b->lo[1] > b->hi[1] || b->lo[2] > b->hi[2];
     for (int a = 0; a < 3; ++a) {
-        if (b->lo[0] > b->hi[0] || b->lo[1] > b->hi[1] || b->lo[2] > b->hi[2]) {
-            lo[a] = 1;
-            hi[a] = 0;
-            continue;
-        }
-        lo[a] = (int16_t)(b->lo[a] - origin[a]);
-        hi[a] = (int16_t)(b->hi[a] - origin[a]);
+        lo[a] = (int16_t)(none ? 1 : b->lo[a] - origin[a]);
+        hi[a] = (int16_t)(none ? 0 : b->hi[a] - origin[a]);
     }
 }
 
@@ -899,7 +899,7 @@ static void lower_fields(void *ctx, int64_t begin, int64_t end)
                         const int64_t q[3] = {o[0] + 8 * bx, o[1] + 8 * by, o[2] + 8 * bz};
                         if (zero_block(&acc, l, q[0], q[1], q[2]))
                             continue;
-                        const box64 r = constant_reach(q, 8, 1.0f);
+                        const box64 r = block_reach(q, 8);
                         clip_into(&field, &r, o, 32);
                     }
             const bool none = field.lo[0] > field.hi[0];
