@@ -14,6 +14,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
+#include <stdatomic.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -34,7 +35,8 @@ typedef struct exr_stream {
     haze_output *out;  /* writing */
     haze_error io_err; /* first failure of our own callbacks, with errno's reason */
     bool io_failed;
-    char message[256]; /* first message OpenEXR reported */
+    atomic_flag message_taken; /* chunks are encoded on many threads: one of them reports */
+    char message[256];         /* first message OpenEXR reported */
 } exr_stream;
 
 static void on_exr_error(exr_const_context_t ctxt, exr_result_t code, const char *msg)
@@ -45,7 +47,7 @@ static void on_exr_error(exr_const_context_t ctxt, exr_result_t code, const char
         return;
     exr_stream *s = user;
     /* The first message names the root cause; later ones tend to be consequences. */
-    if (s->message[0] == '\0' && msg != NULL)
+    if (msg != NULL && !atomic_flag_test_and_set(&s->message_taken))
         snprintf(s->message, sizeof s->message, "%s", msg);
 }
 
@@ -284,59 +286,138 @@ static exr_result_t define_header(exr_context_t ctxt, const haze_image *img,
     return rv;
 }
 
-/* Encodes every scanline chunk from sanitized copies of the rows. */
-static exr_result_t write_chunks(exr_context_t ctxt, const haze_image *img, bool half,
-                                 const char **what)
-{
-    const int part = 0;
-    int32_t lines = 0;
-    *what = "cannot write pixels";
-    exr_result_t rv = exr_get_scanlines_per_chunk(ctxt, part, &lines);
-    if (rv != EXR_ERR_SUCCESS)
-        return rv;
-    const size_t plane = (size_t)lines * (size_t)img->width;
-    float *scratch = malloc(plane * (size_t)img->channel_count * sizeof(float));
-    if (scratch == NULL)
-        return EXR_ERR_OUT_OF_MEMORY;
+/* One scanline chunk, encoded (packed and compressed) apart from the others. */
+typedef struct encoded_chunk {
+    exr_chunk_info_t info;
+    void *data; /* what the file stores for the chunk, malloc'd */
+    size_t size;
+    exr_result_t rv;
+} encoded_chunk;
 
+typedef struct encode_job {
+    exr_const_context_t ctxt;
+    const haze_image *img;
+    bool half;
+    int32_t lines;
+    encoded_chunk *chunks;
+} encode_job;
+
+/* The pipeline's last stage: keeps the bytes instead of writing them, so chunks encoded on many
+ * threads are written afterwards, in file order. */
+static exr_result_t keep_chunk(exr_encode_pipeline_t *enc)
+{
+    encoded_chunk *ch = enc->encoding_user_data;
+    ch->size = (size_t)enc->compressed_bytes;
+    ch->data = malloc(ch->size > 0 ? ch->size : 1);
+    if (ch->data == NULL)
+        return EXR_ERR_OUT_OF_MEMORY;
+    if (ch->size > 0)
+        memcpy(ch->data, enc->compressed_buffer, ch->size);
+    return EXR_ERR_SUCCESS;
+}
+
+/* Encodes chunks [begin, end) from sanitized copies of their rows; one pipeline per range. */
+static void encode_range(void *ctx, int64_t begin, int64_t end)
+{
+    const encode_job *job = ctx;
+    const haze_image *img = job->img;
+    const size_t plane = (size_t)job->lines * (size_t)img->width;
+    float *scratch = malloc(plane * (size_t)img->channel_count * sizeof(float));
     exr_encode_pipeline_t enc = EXR_ENCODE_PIPELINE_INITIALIZER;
     bool enc_ready = false;
-    for (int y = 0; y < img->height && rv == EXR_ERR_SUCCESS; y += lines) {
-        exr_chunk_info_t cinfo;
-        rv = exr_write_scanline_chunk_info(ctxt, part, y, &cinfo);
-        if (rv != EXR_ERR_SUCCESS)
-            break;
-        rv = enc_ready ? exr_encoding_update(ctxt, part, &cinfo, &enc)
-                       : exr_encoding_initialize(ctxt, part, &cinfo, &enc);
-        if (rv != EXR_ERR_SUCCESS)
-            break;
+    for (int64_t i = begin; i < end; ++i) {
+        encoded_chunk *ch = &job->chunks[i];
+        if (scratch == NULL) {
+            ch->rv = EXR_ERR_OUT_OF_MEMORY;
+            continue;
+        }
+        exr_result_t rv = enc_ready ? exr_encoding_update(job->ctxt, 0, &ch->info, &enc)
+                                    : exr_encoding_initialize(job->ctxt, 0, &ch->info, &enc);
         const bool first = !enc_ready;
-        enc_ready = true;
+        if (rv == EXR_ERR_SUCCESS)
+            enc_ready = true;
         /* The pipeline lists channels in header (sorted) order; match them by name. */
-        for (int k = 0; k < enc.channel_count; ++k) {
-            exr_coding_channel_info_t *ch = &enc.channels[k];
-            const int c = image_channel_index(img, ch->channel_name);
+        for (int k = 0; k < enc.channel_count && rv == EXR_ERR_SUCCESS; ++k) {
+            exr_coding_channel_info_t *cc = &enc.channels[k];
+            const int c = image_channel_index(img, cc->channel_name);
             if (c < 0) {
                 rv = EXR_ERR_INCORRECT_CHUNK;
                 break;
             }
             float *dst = scratch + plane * (size_t)c;
-            copy_rows(img, c, cinfo.start_y, cinfo.height, half && !is_depth(img->channel_names[c]),
-                      dst);
-            ch->encode_from_ptr = (const uint8_t *)dst;
-            ch->user_pixel_stride = (int32_t)sizeof(float);
-            ch->user_line_stride = (int32_t)(sizeof(float) * (size_t)img->width);
-            ch->user_data_type = EXR_PIXEL_FLOAT;
-            ch->user_bytes_per_element = (int16_t)sizeof(float);
+            copy_rows(img, c, ch->info.start_y, ch->info.height,
+                      job->half && !is_depth(img->channel_names[c]), dst);
+            cc->encode_from_ptr = (const uint8_t *)dst;
+            cc->user_pixel_stride = (int32_t)sizeof(float);
+            cc->user_line_stride = (int32_t)(sizeof(float) * (size_t)img->width);
+            cc->user_data_type = EXR_PIXEL_FLOAT;
+            cc->user_bytes_per_element = (int16_t)sizeof(float);
         }
-        if (rv == EXR_ERR_SUCCESS && first)
-            rv = exr_encoding_choose_default_routines(ctxt, part, &enc);
-        if (rv == EXR_ERR_SUCCESS)
-            rv = exr_encoding_run(ctxt, part, &enc);
+        if (rv == EXR_ERR_SUCCESS && first) {
+            rv = exr_encoding_choose_default_routines(job->ctxt, 0, &enc);
+            enc.yield_until_ready_fn = NULL; /* nothing is written from here */
+            enc.write_fn = keep_chunk;
+        }
+        if (rv == EXR_ERR_SUCCESS) {
+            enc.encoding_user_data = ch;
+            rv = exr_encoding_run(job->ctxt, 0, &enc);
+        }
+        ch->rv = rv;
     }
     if (enc_ready)
-        exr_encoding_destroy(ctxt, &enc);
+        exr_encoding_destroy(job->ctxt, &enc);
     free(scratch);
+}
+
+/* Raw bytes of the chunks encoded in one batch, unless the options say otherwise. */
+#define BATCH_BYTES ((size_t)64 << 20)
+
+/* Encodes the scanline chunks in batches, in parallel through ex (compression is most of a
+ * write), and writes each batch in file order. */
+static exr_result_t write_chunks(exr_context_t ctxt, const haze_image *img, bool half,
+                                 const haze_executor *ex, size_t batch_bytes, const char **what)
+{
+    int32_t lines = 0;
+    *what = "cannot write pixels";
+    exr_result_t rv = exr_get_scanlines_per_chunk(ctxt, 0, &lines);
+    if (rv != EXR_ERR_SUCCESS)
+        return rv;
+    if (lines < 1)
+        return EXR_ERR_INVALID_ARGUMENT;
+    const int64_t total = ((int64_t)img->height + lines - 1) / lines;
+    const size_t chunk_bytes =
+        (size_t)lines * (size_t)img->width * (size_t)img->channel_count * sizeof(float);
+    int64_t batch = (int64_t)((batch_bytes > 0 ? batch_bytes : BATCH_BYTES) /
+                              (chunk_bytes > 0 ? chunk_bytes : 1));
+    if (batch < 1)
+        batch = 1;
+    if (batch > total)
+        batch = total;
+    encoded_chunk *chunks = calloc((size_t)batch, sizeof *chunks);
+    if (chunks == NULL)
+        return EXR_ERR_OUT_OF_MEMORY;
+    encode_job job = {ctxt, img, half, lines, chunks};
+    for (int64_t first = 0; first < total && rv == EXR_ERR_SUCCESS; first += batch) {
+        const int64_t n = total - first < batch ? total - first : batch;
+        for (int64_t i = 0; i < n && rv == EXR_ERR_SUCCESS; ++i) {
+            memset(&chunks[i], 0, sizeof chunks[i]);
+            rv =
+                exr_write_scanline_chunk_info(ctxt, 0, (int)((first + i) * lines), &chunks[i].info);
+        }
+        if (rv != EXR_ERR_SUCCESS)
+            break;
+        haze_executor_run(ex, n, 1, encode_range, &job);
+        for (int64_t i = 0; i < n; ++i) {
+            if (rv == EXR_ERR_SUCCESS)
+                rv = chunks[i].rv;
+            if (rv == EXR_ERR_SUCCESS)
+                rv = exr_write_scanline_chunk(ctxt, 0, chunks[i].info.start_y, chunks[i].data,
+                                              chunks[i].size);
+            free(chunks[i].data);
+            chunks[i].data = NULL;
+        }
+    }
+    free(chunks);
     return rv;
 }
 
@@ -360,6 +441,7 @@ haze_status haze_exr_write(const haze_image *img, const char *path, const haze_e
         return s;
 
     exr_stream stream = {.path = path, .fd = -1, .out = &out};
+    atomic_flag_clear(&stream.message_taken);
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn = on_exr_error;
     init.user_data = &stream;
@@ -371,7 +453,7 @@ haze_status haze_exr_write(const haze_image *img, const char *path, const haze_e
     if (rv == EXR_ERR_SUCCESS)
         rv = define_header(ctxt, img, opts, &what);
     if (rv == EXR_ERR_SUCCESS)
-        rv = write_chunks(ctxt, img, opts->half, &what);
+        rv = write_chunks(ctxt, img, opts->half, opts->executor, opts->batch_bytes, &what);
     if (rv == EXR_ERR_SUCCESS) {
         /* finish writes the chunk offset table; its failure means a broken file. */
         what = "cannot finish file";
@@ -396,6 +478,7 @@ static haze_status open_read(const char *path, exr_stream *stream, exr_context_t
 {
     *ctxt = NULL;
     memset(stream, 0, sizeof *stream);
+    atomic_flag_clear(&stream->message_taken);
     stream->path = path;
     stream->fd = -1;
     if (path == NULL)

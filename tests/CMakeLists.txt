@@ -20,6 +20,9 @@ foreach(concept camera image hdda integrator render scene)
     haze_c_test(${concept})
   endif()
 endforeach()
+# The EXR writer's parallel chunk encoding is tested with real threads.
+find_package(Threads REQUIRED)
+target_link_libraries(test_image PRIVATE Threads::Threads)
 
 # The bridge against OpenVDB itself (C++: it reads the same grids with OpenVDB to compare).
 add_executable(test_vdb test_vdb.cpp)

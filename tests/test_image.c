@@ -10,6 +10,7 @@
 #include <errno.h>
 #include <math.h>
 #include <png.h>
+#include <pthread.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -351,6 +352,86 @@ static void exr_float_round_trip_is_exact(void **state)
     haze_image_destroy(back);
     haze_image_destroy(img);
     assert_int_equal(entries_without_temporaries(s->dir), 1);
+}
+
+/* An executor that runs every index of a batch on its own thread, started last index first, so
+ * chunks are encoded concurrently and out of order. */
+typedef struct index_task {
+    haze_range_fn fn;
+    void *ctx;
+    int64_t i;
+} index_task;
+
+static void *run_index(void *p)
+{
+    const index_task *t = p;
+    t->fn(t->ctx, t->i, t->i + 1);
+    return NULL;
+}
+
+static void thread_per_index(void *self, int64_t count, int64_t grain, haze_range_fn fn, void *ctx)
+{
+    int *batches = self;
+    (void)grain;
+    ++*batches;
+    index_task *tasks = calloc((size_t)count, sizeof *tasks);
+    pthread_t *threads = calloc((size_t)count, sizeof *threads);
+    assert_non_null(tasks);
+    assert_non_null(threads);
+    for (int64_t i = count - 1; i >= 0; --i) {
+        tasks[i] = (index_task){fn, ctx, i};
+        assert_int_equal(pthread_create(&threads[i], NULL, run_index, &tasks[i]), 0);
+    }
+    for (int64_t i = 0; i < count; ++i)
+        assert_int_equal(pthread_join(threads[i], NULL), 0);
+    free(threads);
+    free(tasks);
+}
+
+/* Chunks compressed on many threads, in any order and in batches of any size, give the file the
+ * serial writer gives, byte for byte (float and half). */
+static void exr_parallel_encoding_writes_the_same_bytes(void **state)
+{
+    scratch *s = *state;
+    const int w = 53, h = 200; /* 13 ZIP chunks of 16 lines, the last one partial */
+    const char *names[] = {"R", "G", "B", "A", "Z"};
+    haze_image *img = make_image(w, h, 5, names);
+    for (int c = 0; c < 5; ++c)
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                img->channels[c][y * w + x] = (x + y) % 7 == 0 ? 0.0f : awkward(c, x, y);
+    for (int half = 0; half < 2; ++half) {
+        haze_error err = {0};
+        haze_exr_options serial = HAZE_EXR_OPTIONS_DEFAULT;
+        serial.half = half;
+        char serial_path[256];
+        snprintf(serial_path, sizeof serial_path, "%s", at(s, "serial.exr"));
+        assert_int_equal(haze_exr_write(img, serial_path, &serial, &err), HAZE_OK);
+        size_t serial_size;
+        unsigned char *want = read_file_bytes(serial_path, &serial_size);
+        /* One batch for the whole image, then batches of 1 and of 4 chunks. */
+        const size_t chunk_bytes = 16u * (size_t)w * 5u * sizeof(float);
+        const size_t budgets[] = {0, 1, 4 * chunk_bytes};
+        const int batches_expected[] = {1, 13, 4};
+        for (int b = 0; b < 3; ++b) {
+            int batches = 0;
+            const haze_executor ex = {thread_per_index, &batches};
+            haze_exr_options opts = serial;
+            opts.executor = &ex;
+            opts.batch_bytes = budgets[b];
+            const char *path = at(s, "parallel.exr");
+            assert_int_equal(haze_exr_write(img, path, &opts, &err), HAZE_OK);
+            assert_int_equal(batches, batches_expected[b]);
+            size_t size;
+            unsigned char *got = read_file_bytes(path, &size);
+            assert_int_equal(size, serial_size);
+            assert_memory_equal(got, want, size);
+            free(got);
+        }
+        free(want);
+    }
+    haze_image_destroy(img);
+    assert_int_equal(entries_without_temporaries(s->dir), 2);
 }
 
 static void exr_half_round_trip_keeps_depth_float(void **state)
@@ -1063,6 +1144,7 @@ int main(void)
         cmocka_unit_test(create_zero_fills_and_finds_channels),
         cmocka_unit_test(sanitize_counts_and_zeroes_non_finite),
         SCRATCH(exr_float_round_trip_is_exact),
+        SCRATCH(exr_parallel_encoding_writes_the_same_bytes),
         SCRATCH(exr_half_round_trip_keeps_depth_float),
         SCRATCH(exr_row_zero_is_the_top),
         SCRATCH(exr_attributes_round_trip_by_type),

@@ -20,6 +20,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "haze/parallel.h"
 #include "haze/status.h"
 
 #ifdef __cplusplus
@@ -85,11 +86,17 @@ typedef struct haze_exr_options {
     bool half;
     const haze_attr *attrs; /* attr_count header attributes, written with their OpenEXR types */
     int attr_count;
+    /* Compresses chunks in parallel through this (NULL: on the calling thread); the file is the
+     * same byte for byte either way. */
+    const haze_executor *executor;
+    /* Raw bytes of the chunks compressed at once before they are written (0: 64 MiB); bounds the
+     * memory the compressed copies take. */
+    size_t batch_bytes;
 } haze_exr_options;
 
 #define HAZE_EXR_OPTIONS_DEFAULT                                                                   \
     {                                                                                              \
-        false, NULL, 0                                                                             \
+        false, NULL, 0, NULL, 0                                                                    \
     }
 
 /* Writes img to path as a single-part scanline OpenEXR: ZIP compression, data and display window

@@ -661,6 +661,7 @@ int haze_cmd_render(int argc, char **argv)
     xo.half = half;
     xo.attrs = attrs;
     xo.attr_count = na;
+    xo.executor = &ex;
     if (haze_exr_write(img, output, &xo, &err) != HAZE_OK)
         goto fail;
     if (png != NULL) {
