@@ -58,6 +58,12 @@ typedef struct haze_vdb_load_stats {
 haze_status haze_vdb_load(const char *path, const char *grid, const haze_executor *ex,
                           haze_tree **out, haze_vdb_load_stats *stats, haze_error *err);
 
+/* Reads the vec3s or vec3d grid named grid (required) and converts it into three haze trees, one
+ * per component (x, y, z: red, green, blue), each with the grid's topology and transform. On
+ * failure no tree is left. Otherwise as haze_vdb_load. */
+haze_status haze_vdb_load_color(const char *path, const char *grid, const haze_executor *ex,
+                                haze_tree *out[3], haze_vdb_load_stats *stats, haze_error *err);
+
 /* OpenVDB's own view of any grid, whatever its value type: what `haze info` shows for grids haze
  * cannot load (vec3, int, bool), and what tests compare haze trees against. */
 typedef struct haze_vdb_counts {

@@ -12,10 +12,22 @@ namespace haze_bridge
 namespace
 {
 
+// A voxel value as haze stores it: scalars as float, vec3 grids one component per tree.
+template <typename T> float component(const T &v, int)
+{
+    return static_cast<float>(v);
+}
+
+template <typename T> float component(const openvdb::math::Vec3<T> &v, int c)
+{
+    return static_cast<float>(v[c]);
+}
+
 template <typename LeafT> struct FillJob {
     std::vector<const LeafT *> source;
     std::vector<uint32_t> target;
     haze_tree_builder *builder;
+    int component; // vec3 grids: which one
 };
 
 template <typename LeafT> void fill_leaves(void *ctx, int64_t begin, int64_t end)
@@ -26,7 +38,7 @@ template <typename LeafT> void fill_leaves(void *ctx, int64_t begin, int64_t end
         haze_leaf *dst = haze_tree_builder_leaf(job->builder, job->target[static_cast<size_t>(n)]);
         const auto *values = src.buffer().data();
         for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
-            dst->values[v] = static_cast<float>(values[v]);
+            dst->values[v] = component(values[v], job->component);
         const auto &mask = src.getValueMask();
         for (int w = 0; w < HAZE_LEAF_SIZE / 64; ++w)
             dst->value_mask[w] = mask.template getWord<uint64_t>(static_cast<openvdb::Index>(w));
@@ -47,8 +59,9 @@ haze_grid_class grid_class_of(const openvdb::GridBase &grid)
     }
 }
 
+// Converts the grid (component c of a vec3 grid) into a haze tree.
 template <typename GridT>
-haze_status convert_typed(const GridT &grid, const char *path, const haze_executor *ex,
+haze_status convert_typed(const GridT &grid, const char *path, const haze_executor *ex, int comp,
                           haze_tree **out, haze_error *err)
 {
     using TreeT = typename GridT::TreeType;
@@ -61,7 +74,7 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
                   "haze reads 5-4-3 trees only");
 
     const TreeT &tree = grid.tree();
-    const auto bg = static_cast<float>(tree.background());
+    const float bg = component(tree.background(), comp);
     haze_tree_builder *b = nullptr;
     haze_status s = haze_tree_builder_create(bg, &b, err);
     if (s != HAZE_OK)
@@ -73,6 +86,7 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
     // Topology, serially: the builder decides where every node lives.
     FillJob<LeafT> job;
     job.builder = b;
+    job.component = comp;
     job.source.reserve(counts[0]);
     job.target.reserve(counts[0]);
     auto add_tile = [&](haze_level level, const openvdb::Coord &c, float v, bool on) {
@@ -85,15 +99,15 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
     };
     const RootT &root = tree.root();
     for (auto it = root.cbeginValueAll(); it && s == HAZE_OK; ++it)
-        add_tile(HAZE_LEVEL_ROOT, it.getCoord(), static_cast<float>(*it), it.isValueOn());
+        add_tile(HAZE_LEVEL_ROOT, it.getCoord(), component(*it, comp), it.isValueOn());
     for (auto ui = root.cbeginChildOn(); ui && s == HAZE_OK; ++ui) {
         const UpperT &upper = *ui;
         for (auto it = upper.cbeginValueAll(); it && s == HAZE_OK; ++it)
-            add_tile(HAZE_LEVEL_UPPER, it.getCoord(), static_cast<float>(*it), it.isValueOn());
+            add_tile(HAZE_LEVEL_UPPER, it.getCoord(), component(*it, comp), it.isValueOn());
         for (auto li = upper.cbeginChildOn(); li && s == HAZE_OK; ++li) {
             const LowerT &lower = *li;
             for (auto it = lower.cbeginValueAll(); it && s == HAZE_OK; ++it)
-                add_tile(HAZE_LEVEL_LOWER, it.getCoord(), static_cast<float>(*it), it.isValueOn());
+                add_tile(HAZE_LEVEL_LOWER, it.getCoord(), component(*it, comp), it.isValueOn());
             for (auto fi = lower.cbeginChildOn(); fi && s == HAZE_OK; ++fi) {
                 const openvdb::Coord &c = fi->origin();
                 const int32_t o[3] = {c.x(), c.y(), c.z()};
@@ -133,7 +147,10 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
         return haze_fail(err, s, "%s: grid '%s': %s", path, grid.getName().c_str(), msg);
     }
     const std::string type = grid.saveFloatAsHalf() ? std::string("half") : grid.valueType();
-    haze_tree_builder_set_meta(b, grid.getName().c_str(), type.c_str(), grid_class_of(grid));
+    std::string name = grid.getName();
+    if (openvdb::VecTraits<typename GridT::ValueType>::IsVec)
+        name += std::string(".") + "xyz"[comp];
+    haze_tree_builder_set_meta(b, name.c_str(), type.c_str(), grid_class_of(grid));
     return haze_tree_builder_finish(b, ex, out, err);
 }
 
@@ -156,12 +173,37 @@ haze_status convert_grid(const openvdb::GridBase &grid, const char *path, const 
                          haze_tree **out, haze_error *err)
 {
     if (const auto *g = dynamic_cast<const openvdb::FloatGrid *>(&grid))
-        return convert_typed(*g, path, ex, out, err);
+        return convert_typed(*g, path, ex, 0, out, err);
     if (const auto *g = dynamic_cast<const openvdb::DoubleGrid *>(&grid))
-        return convert_typed(*g, path, ex, out, err);
+        return convert_typed(*g, path, ex, 0, out, err);
     return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                      "%s: grid '%s' has type %s; haze needs a scalar float or double grid", path,
                      grid.getName().c_str(), grid.valueType().c_str());
+}
+
+haze_status convert_vec3_grid(const openvdb::GridBase &grid, const char *path,
+                              const haze_executor *ex, haze_tree *out[3], haze_error *err)
+{
+    out[0] = out[1] = out[2] = nullptr;
+    haze_status s = HAZE_OK;
+    const auto *gs = dynamic_cast<const openvdb::Vec3SGrid *>(&grid);
+    const auto *gd = dynamic_cast<const openvdb::Vec3DGrid *>(&grid);
+    for (int c = 0; c < 3 && s == HAZE_OK; ++c) {
+        if (gs != nullptr)
+            s = convert_typed(*gs, path, ex, c, &out[c], err);
+        else if (gd != nullptr)
+            s = convert_typed(*gd, path, ex, c, &out[c], err);
+        else
+            s = haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                          "%s: grid '%s' has type %s; a color grid must be vec3s or vec3d", path,
+                          grid.getName().c_str(), grid.valueType().c_str());
+    }
+    if (s != HAZE_OK)
+        for (int c = 0; c < 3; ++c) {
+            haze_tree_destroy(out[c]);
+            out[c] = nullptr;
+        }
+    return s;
 }
 
 } // namespace haze_bridge

@@ -14,6 +14,11 @@ namespace haze_bridge
 haze_status convert_grid(const openvdb::GridBase &grid, const char *path, const haze_executor *ex,
                          haze_tree **out, haze_error *err);
 
+// Converts a loaded vec3s or vec3d grid into three haze trees, one per component (x, y, z), each
+// with the grid's topology; on failure none is left.
+haze_status convert_vec3_grid(const openvdb::GridBase &grid, const char *path,
+                              const haze_executor *ex, haze_tree *out[3], haze_error *err);
+
 // Copies the grid's affine index-to-world map into m (column-vector convention). Returns false
 // when the map is not linear.
 bool affine_matrix(const openvdb::math::Transform &xform, double m[4][4]);

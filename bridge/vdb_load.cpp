@@ -311,6 +311,11 @@ bool is_scalar_type(const std::string &t)
     return t == "float" || t == "double";
 }
 
+bool is_vec3_type(const std::string &t)
+{
+    return t == "vec3s" || t == "vec3d";
+}
+
 void copy_str(char *dst, size_t n, const std::string &src)
 {
     std::snprintf(dst, n, "%s", src.c_str());
@@ -341,15 +346,22 @@ std::string list_names(const openvdb::GridPtrVec &grids)
     return names.empty() ? std::string("none") : names;
 }
 
-// Picks the grid to read from the metadata; fails with a message naming what the file has.
+// Picks the grid to read from the metadata (a scalar one, or a named vec3 one for color); fails
+// with a message naming what the file has.
 haze_status pick_grid(const char *path, const openvdb::GridPtrVec &grids, const char *want,
-                      openvdb::GridBase::Ptr *picked, haze_error *err)
+                      bool vec3, openvdb::GridBase::Ptr *picked, haze_error *err)
 {
+    if (vec3 && (want == nullptr || want[0] == '\0'))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: a color grid must be named", path);
     if (want != nullptr && want[0] != '\0') {
         for (const auto &g : grids) {
             if (g->getName() != want)
                 continue;
-            if (!is_scalar_type(g->valueType()))
+            if (vec3 && !is_vec3_type(g->valueType()))
+                return haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                                 "%s: grid '%s' has type %s; a color grid must be vec3s or vec3d",
+                                 path, want, g->valueType().c_str());
+            if (!vec3 && !is_scalar_type(g->valueType()))
                 return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                                  "%s: grid '%s' has type %s; haze needs a scalar float or double "
                                  "grid",
@@ -435,10 +447,25 @@ extern "C" haze_status haze_vdb_list(const char *path, haze_vdb_grid_info **grid
     }
 }
 
-extern "C" haze_status haze_vdb_load(const char *path, const char *grid, const haze_executor *ex,
-                                     haze_tree **out, haze_vdb_load_stats *stats, haze_error *err)
+namespace
 {
-    *out = nullptr;
+
+void destroy_trees(haze_tree **out, int n)
+{
+    for (int c = 0; c < n; ++c) {
+        haze_tree_destroy(out[c]);
+        out[c] = nullptr;
+    }
+}
+
+// haze_vdb_load (one scalar grid into out[0]) and haze_vdb_load_color (a vec3 grid into
+// out[0..2]).
+haze_status load_grid(const char *path, const char *grid, bool vec3, const haze_executor *ex,
+                      haze_tree **out, haze_vdb_load_stats *stats, haze_error *err)
+{
+    const int n = vec3 ? 3 : 1;
+    for (int c = 0; c < n; ++c)
+        out[c] = nullptr;
     haze_status s = check_file(path, err);
     if (s != HAZE_OK)
         return s;
@@ -451,7 +478,7 @@ extern "C" haze_status haze_vdb_load(const char *path, const char *grid, const h
         file.open(false);
         openvdb::GridPtrVecPtr meta = file.readAllGridMetadata();
         openvdb::GridBase::Ptr picked;
-        if ((s = pick_grid(path, *meta, grid, &picked, err)) != HAZE_OK)
+        if ((s = pick_grid(path, *meta, grid, vec3, &picked, err)) != HAZE_OK)
             return s;
         if (!picked->transform().isLinear())
             return haze_fail(err, HAZE_ERR_UNSUPPORTED,
@@ -466,7 +493,8 @@ extern "C" haze_status haze_vdb_load(const char *path, const char *grid, const h
         file.close();
         const double read_s = seconds_since(t0);
         const auto t1 = Clock::now();
-        s = haze_bridge::convert_grid(*loaded, path, ex, out, err);
+        s = vec3 ? haze_bridge::convert_vec3_grid(*loaded, path, ex, out, err)
+                 : haze_bridge::convert_grid(*loaded, path, ex, out, err);
         if (s != HAZE_OK)
             return s;
         if (stats != nullptr) {
@@ -477,21 +505,33 @@ extern "C" haze_status haze_vdb_load(const char *path, const char *grid, const h
         }
         return HAZE_OK;
     } catch (const std::bad_alloc &) {
-        haze_tree_destroy(*out);
-        *out = nullptr;
+        destroy_trees(out, n);
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY,
                          "%s: out of memory reading the file (a corrupt size field can ask for "
                          "more than any machine has)",
                          path);
     } catch (const std::exception &e) {
-        haze_tree_destroy(*out);
-        *out = nullptr;
+        destroy_trees(out, n);
         return exception_status(path, e, err);
     } catch (...) {
-        haze_tree_destroy(*out);
-        *out = nullptr;
+        destroy_trees(out, n);
         return haze_fail(err, HAZE_ERR_PARSE, "%s: cannot read VDB file", path);
     }
+}
+
+} // namespace
+
+extern "C" haze_status haze_vdb_load(const char *path, const char *grid, const haze_executor *ex,
+                                     haze_tree **out, haze_vdb_load_stats *stats, haze_error *err)
+{
+    return load_grid(path, grid, false, ex, out, stats, err);
+}
+
+extern "C" haze_status haze_vdb_load_color(const char *path, const char *grid,
+                                           const haze_executor *ex, haze_tree *out[3],
+                                           haze_vdb_load_stats *stats, haze_error *err)
+{
+    return load_grid(path, grid, true, ex, out, stats, err);
 }
 
 extern "C" haze_status haze_vdb_count(const char *path, const char *grid, haze_vdb_counts *out,

@@ -29,11 +29,24 @@ static const rule *rule_for(int sub)
 #define PIECE_TAU 0.5
 #define MAX_PIECES 4096
 
-/* The in-scattered (per unit extinction) and grid-emitted (per unit length) sources at t. */
+/* The sources that vary along the ray at t: in-scattered (per unit extinction) and grid-emitted
+ * (per unit length); with a color grid also the density's own emission, tinted (then the closed
+ * forms below leave it out). */
 static void varying_sources(haze_rs *m, double t, double d, double qs[3], double jf[3])
 {
     haze_rs_scatter(m, t, d, qs);
     haze_rs_grid_emission(m, t, jf);
+    if (m->tint && d > 0.0) {
+        haze_props e;
+        haze_rs_constant(m, d, &e);
+        for (int c = 0; c < 3; ++c)
+            e.q[c] += qs[c];
+        haze_rs_tint(m, t, d, &e);
+        for (int c = 0; c < 3; ++c) {
+            qs[c] = e.q[c];
+            jf[c] += e.j0[c];
+        }
+    }
 }
 
 /* ---- Constant density (tiles) -------------------------------------------------------------- */
@@ -76,9 +89,13 @@ static void exact_constant(haze_rs *m, double d, double ta, double tb, int sub)
             }
         }
         haze_rs_add(m, add);
-        /* The constant part (emission) and the attenuation, exactly. */
+        /* The constant part (emission, unless tinted above) and the attenuation, exactly. */
         haze_props p;
         haze_rs_constant(m, d, &p);
+        if (m->tint) {
+            memset(p.q, 0, sizeof p.q);
+            memset(p.j0, 0, sizeof p.j0);
+        }
         haze_rs_composite(m, &p, pa, pb);
     }
 }
@@ -142,11 +159,11 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
     double dtau[3], add[3] = {0.0, 0.0, 0.0};
     for (int c = 0; c < 3; ++c)
         dtau[c] = m->k_sigma[c] * D;
-    if (m->emits && D > 0.0)
+    if (m->emits && !m->tint && D > 0.0)
         for (int c = 0; c < 3; ++c)
             add[c] += m->k_sigma[c] > 0.0 ? m->T[c] * m->emit_over_absorb[c] * -expm1(-dtau[c])
                                           : m->T[c] * m->emit_sigma[c] * D;
-    if ((m->scatters && D > 0.0) || m->grid_emits) {
+    if (((m->scatters || m->tint) && D > 0.0) || m->grid_emits) {
         double n = ceil(m->k_max * D / PIECE_TAU);
         n = n < 1.0 ? 1.0 : (n > 64.0 ? 64.0 : n);
         const int pieces = (int)n * sub;

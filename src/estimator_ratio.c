@@ -116,6 +116,9 @@ static void ratio_span(haze_rs *m, tracker *tr, double ta, double tb, double maj
         double k[3];
         for (int c = 0; c < 3; ++c)
             k[c] = m->k_sigma[c] * d;
+        double col[3] = {1.0, 1.0, 1.0}; /* the color grid's tint of the density's sources */
+        if (m->tint && d > 0.0)
+            haze_rs_color(m, t, col);
         if (m->emits || m->grid_emits) {
             /* Emission only: in-scattering is the delta path's. */
             haze_props e;
@@ -124,7 +127,7 @@ static void ratio_span(haze_rs *m, tracker *tr, double ta, double tb, double maj
             haze_rs_grid_emission(m, t, jf);
             double add[3];
             for (int c = 0; c < 3; ++c)
-                add[c] = m->T[c] * (k[c] * e.q[c] + e.j0[c] + jf[c]) / rate;
+                add[c] = m->T[c] * ((k[c] * e.q[c] + e.j0[c]) * col[c] + jf[c]) / rate;
             haze_rs_add(m, add);
         }
         if (tr->alive && m->scatters && d > 0.0) {
@@ -133,7 +136,7 @@ static void ratio_span(haze_rs *m, tracker *tr, double ta, double tb, double maj
                 double qs[3], add[3];
                 haze_rs_scatter(m, t, d, qs);
                 for (int c = 0; c < 3; ++c)
-                    add[c] = tr->w[c] * (k[c] / sm) * qs[c];
+                    add[c] = tr->w[c] * (k[c] / sm) * qs[c] * col[c];
                 haze_rs_add(m, add);
                 tr->alive = false;
             } else {
@@ -178,8 +181,10 @@ void haze_estimate_ratio(haze_rs *m, haze_span_stream *s)
             haze_rs_hint(m, &sp);
             if (sp.kind == HAZE_SPAN_EMPTY)
                 continue;
-            if (sp.kind == HAZE_SPAN_TILE)
+            if (sp.kind == HAZE_SPAN_TILE && !m->tint)
                 ratio_constant(m, &tr, haze_clean(sp.value), sp.t0, sp.t1);
+            else if (sp.kind == HAZE_SPAN_TILE)
+                exact_fallback(m, &tr, sp.t0, sp.t1); /* tinted: the sources vary in the tile */
             else if (sp.max < 3.4e38f)
                 ratio_span(m, &tr, sp.t0, sp.t1, (double)sp.max);
             else

@@ -24,6 +24,7 @@ void haze_counters_add(haze_counters *sum, const haze_counters *c)
     sum->tentative += c->tentative;
     sum->emission_lookups += c->emission_lookups;
     sum->culled_rays += c->culled_rays;
+    sum->color_lookups += c->color_lookups;
 }
 
 static const char *const estimator_names[] = {"march", "exact", "ratio", "reference"};
@@ -218,6 +219,26 @@ void haze_rs_scatter(haze_rs *m, double t, double d, double qs[3])
         qs[c] = (double)m->vol->material.albedo[c] * L[c];
 }
 
+void haze_rs_color(haze_rs *m, double t, double col[3])
+{
+    bool bad = false;
+    for (int c = 0; c < 3; ++c)
+        col[c] = sample_ray(&m->color_acc[c], &m->color_ray[c], t, m->opts->filter, false, &bad);
+    m->c->color_lookups++;
+}
+
+void haze_rs_tint(haze_rs *m, double t, double d, haze_props *p)
+{
+    if (!m->tint || !(d > 0.0))
+        return;
+    double col[3];
+    haze_rs_color(m, t, col);
+    for (int c = 0; c < 3; ++c) {
+        p->q[c] *= col[c];
+        p->j0[c] *= col[c];
+    }
+}
+
 void haze_rs_grid_emission(haze_rs *m, double t, double jf[3])
 {
     jf[0] = jf[1] = jf[2] = 0.0;
@@ -265,11 +286,12 @@ void haze_rs_props(haze_rs *m, double t, double d, haze_props *p)
     haze_rs_constant(m, d, p);
     double qs[3], jf[3];
     haze_rs_scatter(m, t, d, qs);
-    haze_rs_grid_emission(m, t, jf);
-    for (int c = 0; c < 3; ++c) {
+    for (int c = 0; c < 3; ++c)
         p->q[c] += qs[c];
+    haze_rs_tint(m, t, d, p); /* the density's own sources, not the grids' */
+    haze_rs_grid_emission(m, t, jf);
+    for (int c = 0; c < 3; ++c)
         p->j0[c] += jf[c];
-    }
 }
 
 /* 1 - exp(-x) over x, stable at 0. */
@@ -708,7 +730,8 @@ static void integrate(const haze_volume *vol, const haze_integrate_options *opts
               mat->fire.intensity > 0.0 && mat->fire.reference_kelvin > 0.0;
     m->emission_grid = vol->emission != NULL && m->emits && mat->emission_scale > 0.0;
     m->grid_emits = m->fire || m->emission_grid;
-    m->varying = m->scatters;
+    m->tint = m->emits && vol->color[0] != NULL && vol->color[1] != NULL && vol->color[2] != NULL;
+    m->varying = m->scatters || m->tint;
     m->tau_only =
         shadow && mat->model == HAZE_MODEL_ABSORPTION && !m->classify &&
         (opts->estimator == HAZE_ESTIMATOR_MARCH || opts->estimator == HAZE_ESTIMATOR_EXACT) &&
@@ -751,6 +774,11 @@ static void integrate(const haze_volume *vol, const haze_integrate_options *opts
         haze_accessor_init(&m->emit_acc, vol->emission);
         to_index(vol->emission, ray, &m->emit_ray);
     }
+    if (m->tint)
+        for (int c = 0; c < 3; ++c) {
+            haze_accessor_init(&m->color_acc[c], vol->color[c]);
+            to_index(vol->color[c], ray, &m->color_ray[c]);
+        }
     bool hit = false;
     m->t_in = HUGE_VAL;
     m->t_out = -HUGE_VAL;
@@ -853,6 +881,7 @@ void haze_shadow_setup(const haze_volume *vol, const haze_integrate_options *opt
     shadow->material.model = HAZE_MODEL_ABSORPTION;
     shadow->temperature = NULL;
     shadow->emission = NULL;
+    shadow->color[0] = shadow->color[1] = shadow->color[2] = NULL;
     shadow->lights = NULL;
     shadow->light_count = 0;
     shadow->light_cache = NULL;

@@ -49,6 +49,8 @@ typedef struct haze_rs {
     haze_iray temp_ray;     /* temperature index space */
     haze_accessor emit_acc; /* emission grid */
     haze_iray emit_ray;
+    haze_accessor color_acc[3]; /* color grid, per channel */
+    haze_iray color_ray[3];
     haze_ray ray_ws;     /* the world ray */
     double t_in, t_out;  /* clipped range (union of the volume's trees) */
     double dt, u;        /* march step (world units) and lattice jitter */
@@ -62,9 +64,10 @@ typedef struct haze_rs {
     bool fire;            /* emission from the temperature grid */
     bool emission_grid;   /* emission from an emission grid */
     bool grid_emits;      /* fire or emission_grid: emission where density may be 0 */
+    bool tint;            /* a color grid multiplies the density's emission and albedo */
     bool classify;        /* transfer function model */
     bool shade;           /* classify with Blinn-Phong shading */
-    bool varying;         /* properties vary inside a constant-density tile (scatter) */
+    bool varying;         /* properties vary inside a constant-density tile (scatter, tint) */
     bool tau_only;        /* a shadow ray: sum tau alone; T = exp(-tau) once at the end */
     double tau[3];        /* optical depth so far */
     double T[3];          /* exp(-tau) */
@@ -127,6 +130,13 @@ void haze_rs_constant(const haze_rs *m, double d, haze_props *p);
 /* In-scattered radiance per unit extinction at t (albedo times the lights through shadow rays);
  * 0 unless the model scatters and d > 0. */
 void haze_rs_scatter(haze_rs *m, double t, double d, double qs[3]);
+
+/* The color grid's three channels at t (cleaned); counted. */
+void haze_rs_color(haze_rs *m, double t, double col[3]);
+
+/* Multiplies the density's own sources in p (q and j0, before the grids' emission is added) by
+ * the color at t, when the volume has a color grid and d > 0. */
+void haze_rs_tint(haze_rs *m, double t, double d, haze_props *p);
 
 /* Radiance per unit length from the emission and temperature grids at t; 0 without them. */
 void haze_rs_grid_emission(haze_rs *m, double t, double jf[3]);

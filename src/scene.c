@@ -221,10 +221,25 @@ static haze_status parse_placement(const ctx *c, const cJSON *obj, double m[4][4
     return HAZE_OK;
 }
 
+/* volume.<key>, a grid name, into dst (left as is when the key is absent). */
+static haze_status grid_name(const ctx *c, const cJSON *v, const char *key, char *dst, size_t size)
+{
+    const cJSON *g = cJSON_GetObjectItemCaseSensitive(v, key);
+    if (g == NULL)
+        return HAZE_OK;
+    if (!cJSON_IsString(g) || g->valuestring[0] == '\0' || strlen(g->valuestring) >= size) {
+        char path[64];
+        snprintf(path, sizeof path, "volume.%s", key);
+        return bad(c, path, "a grid name", g);
+    }
+    strcpy(dst, g->valuestring);
+    return HAZE_OK;
+}
+
 static haze_status parse_volume(const ctx *c, const cJSON *v, haze_scene *scene)
 {
-    static const char *const keys[] = {"file",          "grid",      "temperature_grid",
-                                       "emission_grid", "placement", NULL};
+    static const char *const keys[] = {
+        "file", "grid", "temperature_grid", "emission_grid", "color_grid", "placement", NULL};
     haze_status s = known_keys(c, "volume", v, keys);
     if (s != HAZE_OK)
         return s;
@@ -234,27 +249,14 @@ static haze_status parse_volume(const ctx *c, const cJSON *v, haze_scene *scene)
     if (strlen(file->valuestring) >= sizeof scene->volume.file)
         return bad(c, "volume.file", "a shorter path", NULL);
     strcpy(scene->volume.file, file->valuestring);
-    const cJSON *grid = cJSON_GetObjectItemCaseSensitive(v, "grid");
-    if (grid != NULL) {
-        if (!cJSON_IsString(grid) || grid->valuestring[0] == '\0' ||
-            strlen(grid->valuestring) >= sizeof scene->volume.density_grid)
-            return bad(c, "volume.grid", "a grid name", grid);
-        strcpy(scene->volume.density_grid, grid->valuestring);
-    }
-    const cJSON *tgrid = cJSON_GetObjectItemCaseSensitive(v, "temperature_grid");
-    if (tgrid != NULL) {
-        if (!cJSON_IsString(tgrid) || tgrid->valuestring[0] == '\0' ||
-            strlen(tgrid->valuestring) >= sizeof scene->volume.temperature_grid)
-            return bad(c, "volume.temperature_grid", "a grid name", tgrid);
-        strcpy(scene->volume.temperature_grid, tgrid->valuestring);
-    }
-    const cJSON *egrid = cJSON_GetObjectItemCaseSensitive(v, "emission_grid");
-    if (egrid != NULL) {
-        if (!cJSON_IsString(egrid) || egrid->valuestring[0] == '\0' ||
-            strlen(egrid->valuestring) >= sizeof scene->volume.emission_grid)
-            return bad(c, "volume.emission_grid", "a grid name", egrid);
-        strcpy(scene->volume.emission_grid, egrid->valuestring);
-    }
+    haze_scene_volume *vol = &scene->volume;
+    if ((s = grid_name(c, v, "grid", vol->density_grid, sizeof vol->density_grid)) != HAZE_OK ||
+        (s = grid_name(c, v, "temperature_grid", vol->temperature_grid,
+                       sizeof vol->temperature_grid)) != HAZE_OK ||
+        (s = grid_name(c, v, "emission_grid", vol->emission_grid, sizeof vol->emission_grid)) !=
+            HAZE_OK ||
+        (s = grid_name(c, v, "color_grid", vol->color_grid, sizeof vol->color_grid)) != HAZE_OK)
+        return s;
     const cJSON *pl = cJSON_GetObjectItemCaseSensitive(v, "placement");
     if (pl != NULL) {
         if (!cJSON_IsObject(pl))
@@ -800,6 +802,13 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
               scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION))
         s = haze_fail(err, HAZE_ERR_PARSE,
                       "%s: volume.emission_grid: unused (it needs an emitting model: "
+                      "emission_absorption or single_scatter)",
+                      path);
+    else if (scene->volume.color_grid[0] != '\0' &&
+             (scene->material.model == HAZE_MODEL_ABSORPTION ||
+              scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION))
+        s = haze_fail(err, HAZE_ERR_PARSE,
+                      "%s: volume.color_grid: unused (it tints emission and scattering: it needs "
                       "emission_absorption or single_scatter)",
                       path);
 done:

@@ -540,6 +540,46 @@ static void unused_work_is_zero(void **state)
         assert_true(r > 0.0 && r > 4.0 * b); /* the emission color, [1, 0.5, 0.2] */
         haze_image_destroy(img);
     }
+    /* A color grid tints the plume's scattering; the plume alone never looks it up. */
+    f = fopen(scene, "w");
+    fputs("{\"volume\": {\"file\": \"plume.vdb\", \"color_grid\": \"Cd\"},\n"
+          " \"material\": {\"model\": \"single_scatter\", \"emission\": [0, 0, 0]},\n"
+          " \"lights\": [{\"type\": \"ambient\"}]}\n",
+          f);
+    fclose(f);
+    double tinted[3] = {0.0, 0.0, 0.0}, plain[3] = {0.0, 0.0, 0.0};
+    for (int pass = 0; pass < 2; ++pass) {
+        st = render_stats(pass == 0 ? scene : path_of("plume.vdb"), none);
+        if (pass == 0)
+            assert_true(num(st, "color_lookups") > 0.0);
+        else
+            assert_true(num(st, "color_lookups") == 0.0);
+        cJSON_Delete(st);
+        haze_image *img = read_exr(path_of("cli_work.exr"));
+        const char *ch[3] = {"R", "G", "B"};
+        for (int c = 0; c < 3; ++c)
+            for (int i = 0; i < img->width * img->height; ++i)
+                (pass == 0 ? tinted : plain)[c] += (double)haze_image_channel(img, ch[c])[i];
+        haze_image_destroy(img);
+    }
+    /* Grey without the color grid; with it, between the two tints (orange and blue-grey). */
+    assert_true(fabs(plain[0] - plain[2]) <= 1e-6 * plain[0]);
+    assert_true(tinted[0] > 0.0 && tinted[2] > 0.0 && fabs(tinted[0] / tinted[2] - 1.0) > 0.02);
+    /* A scalar grid is no color grid: one line naming the file, exit 1, no image. */
+    f = fopen(scene, "w");
+    fputs("{\"volume\": {\"file\": \"plume.vdb\", \"color_grid\": \"density\"}}\n", f);
+    fclose(f);
+    {
+        static run_result rr;
+        const char *a[] = {"render", scene, "-o", path_of("cli_color.exr"), "--quiet", NULL};
+        run_argv(&rr, a);
+        assert_int_equal(rr.code, 1);
+        assert_non_null(strstr(rr.err, "plume.vdb: grid 'density' has type float; a color grid "
+                                       "must be vec3s or vec3d"));
+        const char *nl = strchr(rr.err, '\n');
+        assert_true(nl != NULL && nl[1] == '\0'); /* one line */
+        assert_int_not_equal(access(path_of("cli_color.exr"), F_OK), 0);
+    }
     /* Lights: shadow rays, or none at all with the cache. */
     f = fopen(scene, "w");
     fputs("{\"volume\": {\"file\": \"cloud.vdb\"},\n"

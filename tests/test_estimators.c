@@ -444,6 +444,141 @@ static void emission_absorption_slab(void **state)
     }
 }
 
+/* ---- Color grids ------------------------------------------------------------------------------
+ */
+
+static double within_3se(const stats *st, double want, const char *what);
+
+/* A color channel rising linearly along z: a + b k at voxel k. */
+typedef struct zramp_ctx {
+    double a, b;
+} zramp_ctx;
+
+static double zramp_fn(const void *ctx, int32_t i, int32_t j, int32_t k)
+{
+    (void)i;
+    (void)j;
+    const zramp_ctx *r = ctx;
+    return r->a + r->b * k;
+}
+
+/* The integral over [0, L] of e^{-k t} (a + b t): a (1 - e^{-kL}) / k + b (1 - e^{-kL} (1 + kL))
+ * / k^2 (a L + b L^2 / 2 when k = 0). */
+static double exp_linear_integral(double k, double a, double b, double L)
+{
+    if (k == 0.0)
+        return a * L + b * L * L / 2.0;
+    const double e = exp(-k * L);
+    return a * -expm1(-k * L) / k + b * (1.0 - e * (1.0 + k * L)) / (k * k);
+}
+
+/* A color grid tints the density's emission and albedo by its value at each point. In the slabs
+ * of the tests above with a color rising linearly along the ray, c(t) = a_c + b_c (z0 + t):
+ *   emission-absorption: L_c = sigma E_c * int e^{-sigma A_c t} c(t) dt (closed form above);
+ *   single scattering, light toward the eye: L_c = a sigma p E e^{-sigma (255.5 - z0)} int c.
+ * exact to 1e-5 (tiles and leaves), reference to 1e-7, march at step 1/4 to 1e-3, ratio exact on
+ * tiles (they are integrated deterministically when tinted) and unbiased on leaves. Extinction
+ * is unchanged; color lookups are counted only where they happen. */
+static void color_grid_tints_emission_and_albedo(void **state)
+{
+    (void)state;
+    const zramp_ctx ramps[3] = {{0.2, 1.0 / 256.0}, {0.5, 1.0 / 512.0}, {0.9, -0.5 / 256.0}};
+    const double sigma = 0.01, z0 = 20.0;
+    for (int level = 0; level <= 2; level += 2) {
+        haze_tree *t = slab_tree(level, 256);
+        const double xy = level == 2 ? 100.5 : 15.5;
+        const int32_t clo[3] = {(int32_t)xy - 8, (int32_t)xy - 8, 0},
+                      chi[3] = {(int32_t)xy + 8, (int32_t)xy + 8, 255};
+        haze_tree *col[3];
+        for (int c = 0; c < 3; ++c)
+            col[c] = fields_leaf_tree(clo, chi, zramp_fn, &ramps[c], NULL, false);
+        const haze_ray ray = {{xy, xy, z0}, {0.0, 0.0, 1.0}};
+        const double len = level == 2 ? 90.0 : 200.0;
+
+        /* Emission-absorption, colored absorption too; green emits without absorbing. */
+        const float A[3] = {1.0f, 0.0f, 2.0f}, E[3] = {2.0f, 1.0f, 0.5f};
+        haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, sigma);
+        memcpy(vol.material.absorption, A, sizeof A);
+        memcpy(vol.material.emission, E, sizeof E);
+        for (int c = 0; c < 3; ++c)
+            vol.color[c] = col[c];
+        for (int e = 0; e < 4; ++e) {
+            const haze_estimator est = all_estimators[e];
+            if (level == 0 && est == HAZE_ESTIMATOR_RATIO)
+                continue; /* below */
+            haze_integrate_options o = fields_options(est);
+            o.step_voxels = 0.25;
+            haze_ray_result res;
+            haze_counters n;
+            memset(&n, 0, sizeof n);
+            haze_integrate_ray(&vol, &o, &ray, 0.0, len, 0.37, &res, &n);
+            const double tol = est == HAZE_ESTIMATOR_MARCH
+                                   ? 1e-3
+                                   : (est == HAZE_ESTIMATOR_REFERENCE ? 1e-7 : 1e-5);
+            for (int c = 0; c < 3; ++c) {
+                const double k = sigma * (double)A[c];
+                const double want =
+                    sigma * (double)E[c] *
+                    exp_linear_integral(k, ramps[c].a + ramps[c].b * z0, ramps[c].b, len);
+                assert_rel(res.rgb[c], want, tol, 0.0);
+                assert_rel(res.transmittance[c], exp(-k * len), 1e-6, 0.0);
+            }
+            assert_true(n.color_lookups > 0);
+        }
+        if (level == 0) {
+            /* ratio on leaves: the mean over seeds within 3 standard errors. */
+            stats st[3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+            const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_RATIO);
+            for (int n = 0; n < 4000; ++n) {
+                haze_ray_result res;
+                haze_integrate_ray(&vol, &o, &ray, 0.0, len, (n + 0.5) / 4000.0, &res, NULL);
+                for (int c = 0; c < 3; ++c)
+                    stats_add(&st[c], (double)res.rgb[c]);
+            }
+            for (int c = 0; c < 3; ++c) {
+                const double k = sigma * (double)A[c];
+                const double want =
+                    sigma * (double)E[c] *
+                    exp_linear_integral(k, ramps[c].a + ramps[c].b * z0, ramps[c].b, len);
+                within_3se(&st[c], want, "ratio, colored emission");
+            }
+        }
+        /* Without an emitting model the color is never looked up. */
+        vol.material.model = HAZE_MODEL_ABSORPTION;
+        {
+            haze_ray_result res;
+            haze_counters n;
+            memset(&n, 0, sizeof n);
+            const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_EXACT);
+            haze_integrate_ray(&vol, &o, &ray, 0.0, len, 0.37, &res, &n);
+            assert_int_equal(n.color_lookups, 0);
+            assert_rel(res.rgb[0], 0.0, 0.0, 0.0);
+        }
+
+        /* Single scattering, light toward the eye, grey medium. */
+        const double Es = 3.0, alb = 0.8;
+        const haze_light sun = {HAZE_LIGHT_DIRECTIONAL, {0, 0, -1}, {0, 0, 0}, {Es, Es, Es}, 0, 0};
+        haze_volume sv = slab_volume(t, &sun, sigma, alb);
+        for (int c = 0; c < 3; ++c)
+            sv.color[c] = col[c];
+        for (int e = 1; e < 4; e += 2) { /* exact and reference */
+            const haze_integrate_options o = fields_options(all_estimators[e]);
+            haze_ray_result res;
+            haze_integrate_ray(&sv, &o, &ray, 0.0, len, 0.5, &res, NULL);
+            for (int c = 0; c < 3; ++c) {
+                const double integral =
+                    (ramps[c].a + ramps[c].b * z0) * len + ramps[c].b * len * len / 2.0;
+                const double want =
+                    alb * sigma / (4.0 * PI) * Es * exp(-sigma * (255.5 - z0)) * integral;
+                assert_rel(res.rgb[c], want, e == 1 ? 1e-4 : 1e-5, 0.0);
+            }
+        }
+        for (int c = 0; c < 3; ++c)
+            haze_tree_destroy(col[c]);
+        haze_tree_destroy(t);
+    }
+}
+
 /* ---- March convergence ---------------------------------------------------------------------- */
 
 typedef struct blob_ctx {
@@ -859,6 +994,7 @@ int main(void)
         cmocka_unit_test(trilinear_cells_exact),
         cmocka_unit_test(single_scatter_slab_exact_reference),
         cmocka_unit_test(emission_absorption_slab),
+        cmocka_unit_test(color_grid_tints_emission_and_albedo),
         cmocka_unit_test(march_converges_second_order),
         cmocka_unit_test(march_clipped_last_interval),
         cmocka_unit_test(ratio_is_unbiased),

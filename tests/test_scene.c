@@ -213,6 +213,12 @@ static void every_error_names_file_path_and_expectation(void **state)
            "{\"volume\": {\"file\": \"a\", \"emission_grid\": \"e\"}, \"material\": "
            "{\"model\": \"absorption\"}}",
            "volume.emission_grid: unused");
+    expect("cgrid.json", "{\"volume\": {\"file\": \"a\", \"color_grid\": [1]}}",
+           "volume.color_grid: expected a grid name, got an array");
+    expect("cgrid_unused.json",
+           "{\"volume\": {\"file\": \"a\", \"color_grid\": \"Cd\"}, \"material\": "
+           "{\"model\": \"absorption\"}}",
+           "volume.color_grid: unused");
     expect("escale.json", "{\"volume\": {\"file\": \"a\"}, \"material\": {\"emission_scale\": -1}}",
            "material.emission_scale: expected a non-negative radiance per grid unit, got -1");
     expect("tgrid_unused.json",

@@ -56,13 +56,24 @@ bool same_float(float a, float b)
     return std::memcmp(&a, &b, sizeof a) == 0 || (std::isnan(a) && std::isnan(b));
 }
 
+// A voxel value as haze holds it: scalars as float, component comp of a vec3 (the color trees).
+template <typename T> float as_float(const T &v, int)
+{
+    return static_cast<float>(v);
+}
+
+template <typename T> float as_float(const openvdb::math::Vec3<T> &v, int comp)
+{
+    return static_cast<float>(v[comp]);
+}
+
 // Compares value and active state at one coordinate; counts mismatches instead of failing
 // millions of times.
 template <typename AccT>
 void compare_at(const haze_tree *t, haze_accessor *acc, AccT &vacc, const openvdb::Coord &c,
-                long *bad)
+                int comp, long *bad)
 {
-    const float want = static_cast<float>(vacc.getValue(c));
+    const float want = as_float(vacc.getValue(c), comp);
     const bool on = vacc.isValueOn(c);
     const float got = haze_tree_value(t, c.x(), c.y(), c.z());
     const float got_acc = haze_accessor_value(acc, c.x(), c.y(), c.z());
@@ -75,15 +86,27 @@ void compare_at(const haze_tree *t, haze_accessor *acc, AccT &vacc, const openvd
     }
 }
 
-template <typename GridT> void check_exact(const std::string &path, const GridT &grid)
+// Loads the grid with haze (component comp of a vec3 grid through haze_vdb_load_color) and
+// compares the tree with OpenVDB's.
+template <typename GridT> void check_exact(const std::string &path, const GridT &grid, int comp = 0)
 {
     haze_tree *t = nullptr;
     haze_error err{};
     const haze_executor ex = haze_tbb_executor(2);
     haze_vdb_load_stats st{};
-    const haze_status s = haze_vdb_load(path.c_str(), grid.getName().c_str(), &ex, &t, &st, &err);
-    if (s != HAZE_OK)
+    constexpr bool vec3 = openvdb::VecTraits<typename GridT::ValueType>::IsVec;
+    if (vec3) {
+        haze_tree *rgb[3] = {nullptr, nullptr, nullptr};
+        if (haze_vdb_load_color(path.c_str(), grid.getName().c_str(), &ex, rgb, &st, &err) !=
+            HAZE_OK)
+            fail_msg("%s", err.message);
+        t = rgb[comp];
+        for (int c = 0; c < 3; ++c)
+            if (c != comp)
+                haze_tree_destroy(rgb[c]);
+    } else if (haze_vdb_load(path.c_str(), grid.getName().c_str(), &ex, &t, &st, &err) != HAZE_OK) {
         fail_msg("%s", err.message);
+    }
     const auto &tree = grid.tree();
     auto vacc = grid.getConstAccessor();
     haze_accessor acc;
@@ -97,26 +120,30 @@ template <typename GridT> void check_exact(const std::string &path, const GridT 
     assert_int_equal(t->leaf_count, counts[0]);
     assert_int_equal(t->lower_count, counts[1]);
     assert_int_equal(t->upper_count, counts[2]);
-    assert_true(same_float(t->background, static_cast<float>(tree.background())));
+    assert_true(same_float(t->background, as_float(tree.background(), comp)));
     openvdb::CoordBBox box;
     if (tree.evalActiveVoxelBoundingBox(box)) {
         for (int a = 0; a < 3; ++a) {
             assert_int_equal(t->active_bbox.min[a], box.min()[a]);
             assert_int_equal(t->active_bbox.max[a], box.max()[a]);
         }
-        const auto mm = openvdb::tools::minMax(tree);
-        assert_true(same_float(t->active_min, static_cast<float>(mm.min())));
-        assert_true(same_float(t->active_max, static_cast<float>(mm.max())));
+        float lo = INFINITY, hi = -INFINITY; // over active voxels and tiles, as minMax does
+        for (auto it = tree.cbeginValueOn(); it; ++it) {
+            lo = std::fmin(lo, as_float(*it, comp));
+            hi = std::fmax(hi, as_float(*it, comp));
+        }
+        assert_true(same_float(t->active_min, lo));
+        assert_true(same_float(t->active_max, hi));
     }
 
     // Every value (active or not) of every leaf, and the leaf's bounds by brute force.
     for (auto it = tree.cbeginLeaf(); it; ++it) {
         float lo = INFINITY, hi = -INFINITY;
         for (openvdb::Index n = 0; n < 512; ++n) {
-            const float v = static_cast<float>(it->getValue(n));
+            const float v = as_float(it->getValue(n), comp);
             lo = std::fmin(lo, v);
             hi = std::fmax(hi, v);
-            compare_at(t, &acc, vacc, it->offsetToGlobalCoord(n), &bad);
+            compare_at(t, &acc, vacc, it->offsetToGlobalCoord(n), comp, &bad);
         }
         const haze_leaf *hl =
             haze_accessor_leaf(&acc, it->origin().x(), it->origin().y(), it->origin().z());
@@ -137,9 +164,10 @@ template <typename GridT> void check_exact(const std::string &path, const GridT 
             const openvdb::Coord c(n & 4 ? hi.x() : lo.x(), n & 2 ? hi.y() : lo.y(),
                                    n & 1 ? hi.z() : lo.z());
             for (int d = 0; d < 27; ++d)
-                compare_at(t, &acc, vacc, c.offsetBy(d / 9 - 1, (d / 3) % 3 - 1, d % 3 - 1), &bad);
+                compare_at(t, &acc, vacc, c.offsetBy(d / 9 - 1, (d / 3) % 3 - 1, d % 3 - 1), comp,
+                           &bad);
         }
-        compare_at(t, &acc, vacc, (lo + hi) >> 1, &bad);
+        compare_at(t, &acc, vacc, (lo + hi) >> 1, comp, &bad);
     }
     // Internal node bounds against OpenVDB's own node contents.
     using LowerT = typename GridT::TreeType::RootNodeType::ChildNodeType::ChildNodeType;
@@ -148,13 +176,13 @@ template <typename GridT> void check_exact(const std::string &path, const GridT 
     for (const LowerT *l : lowers) {
         float lo = INFINITY, hi = -INFINITY;
         for (auto v = l->cbeginValueAll(); v; ++v) {
-            lo = std::fmin(lo, static_cast<float>(*v));
-            hi = std::fmax(hi, static_cast<float>(*v));
+            lo = std::fmin(lo, as_float(*v, comp));
+            hi = std::fmax(hi, as_float(*v, comp));
         }
         for (auto c = l->cbeginChildOn(); c; ++c)
             for (openvdb::Index n = 0; n < 512; ++n) {
-                lo = std::fmin(lo, static_cast<float>(c->getValue(n)));
-                hi = std::fmax(hi, static_cast<float>(c->getValue(n)));
+                lo = std::fmin(lo, as_float(c->getValue(n), comp));
+                hi = std::fmax(hi, as_float(c->getValue(n), comp));
             }
         const haze_probe p =
             haze_accessor_probe(&acc, l->origin().x(), l->origin().y(), l->origin().z());
@@ -169,16 +197,16 @@ template <typename GridT> void check_exact(const std::string &path, const GridT 
     std::uniform_int_distribution<int> ux(around.min().x(), around.max().x()),
         uy(around.min().y(), around.max().y()), uz(around.min().z(), around.max().z());
     for (int n = 0; n < 200000; ++n)
-        compare_at(t, &acc, vacc, openvdb::Coord(ux(rng), uy(rng), uz(rng)), &bad);
+        compare_at(t, &acc, vacc, openvdb::Coord(ux(rng), uy(rng), uz(rng)), comp, &bad);
     std::uniform_int_distribution<int> far(-2000000000, 2000000000);
     for (int n = 0; n < 20000; ++n)
-        compare_at(t, &acc, vacc, openvdb::Coord(far(rng), far(rng), far(rng)), &bad);
+        compare_at(t, &acc, vacc, openvdb::Coord(far(rng), far(rng), far(rng)), comp, &bad);
     const int edges[] = {-4097, -4096, -4095, -129, -128, -127, -9,  -8,   -7,   -1,
                          0,     1,     7,     8,    127,  128,  129, 4095, 4096, 4097};
     for (int x : edges)
         for (int y : edges)
             for (int z : edges)
-                compare_at(t, &acc, vacc, openvdb::Coord(x, y, z), &bad);
+                compare_at(t, &acc, vacc, openvdb::Coord(x, y, z), comp, &bad);
     assert_int_equal(bad, 0);
 
     // Trilinear reconstruction against OpenVDB's BoxSampler at random points in and around the
@@ -187,7 +215,7 @@ template <typename GridT> void check_exact(const std::string &path, const GridT 
         fy(around.min().y(), around.max().y()), fz(around.min().z(), around.max().z());
     for (int n = 0; n < 100000; ++n) {
         const openvdb::Vec3d p(float(fx(rng)), float(fy(rng)), float(fz(rng)));
-        const double want = openvdb::tools::BoxSampler::sample(vacc, p);
+        const double want = as_float(openvdb::tools::BoxSampler::sample(vacc, p), comp);
         const double got = haze_sample_trilinear(&acc, float(p.x()), float(p.y()), float(p.z()));
         if (!(std::fabs(want - got) <= 2e-6 * (1.0 + std::fabs(want))) &&
             !(std::isnan(want) || std::isinf(want))) {
@@ -226,9 +254,24 @@ void check_file_exact(const std::string &path)
         fail_msg("%s", err.message);
     int checked = 0;
     for (int g = 0; g < count; ++g) {
-        if (!grids[g].is_scalar || !grids[g].is_affine)
+        if (!grids[g].is_affine)
             continue;
         auto base = read_openvdb(path, grids[g].name);
+        // vec3 grids load as color: three trees, each exact against its component.
+        if (auto v3 = openvdb::gridPtrCast<openvdb::Vec3SGrid>(base)) {
+            for (int c = 0; c < 3; ++c)
+                check_exact(path, *v3, c);
+            ++checked;
+            continue;
+        }
+        if (auto v3 = openvdb::gridPtrCast<openvdb::Vec3DGrid>(base)) {
+            for (int c = 0; c < 3; ++c)
+                check_exact(path, *v3, c);
+            ++checked;
+            continue;
+        }
+        if (!grids[g].is_scalar)
+            continue;
         if (auto fg = openvdb::gridPtrCast<openvdb::FloatGrid>(base))
             check_exact(path, *fg);
         else if (auto dg = openvdb::gridPtrCast<openvdb::DoubleGrid>(base))
@@ -243,7 +286,7 @@ void generated_volumes_are_exact(void **)
 {
     for (const char *f :
          {"cloud.vdb", "fog_sphere.vdb", "cloud_field.vdb", "tiles.vdb", "rotated_far.vdb",
-          "multi.vdb", "double.vdb", "half.vdb", "root_tile.vdb"})
+          "multi.vdb", "double.vdb", "half.vdb", "root_tile.vdb", "plume.vdb", "color.vdb"})
         check_file_exact(vol(f));
 }
 
@@ -369,6 +412,44 @@ void bad_inputs_give_one_line_errors(void **)
 }
 
 // A file cut anywhere fails with a message (never a crash, hang or a silently partial tree).
+// Color grids: three trees named after the components, values as OpenVDB's (vec3d rounded to
+// float); a scalar grid or no name is a one-line error and leaves no tree.
+void color_grids_load_per_component(void **)
+{
+    haze_tree *rgb[3] = {nullptr, nullptr, nullptr};
+    haze_error err{};
+    if (haze_vdb_load_color(vol("color.vdb").c_str(), "Cd", nullptr, rgb, nullptr, &err) != HAZE_OK)
+        fail_msg("%s", err.message);
+    assert_string_equal(rgb[0]->name, "Cd.x");
+    assert_string_equal(rgb[2]->name, "Cd.z");
+    assert_string_equal(rgb[1]->value_type, "vec3d");
+    assert_true(same_float(haze_tree_value(rgb[0], 3, -2, 5), static_cast<float>(0.01 * 15)));
+    assert_true(same_float(haze_tree_value(rgb[1], 3, -2, 5), static_cast<float>(0.5 - 0.02)));
+    assert_true(
+        same_float(haze_tree_value(rgb[2], 3, -2, 5), static_cast<float>(1.0 / 3.0 + 5e-3)));
+    assert_true(same_float(haze_tree_value(rgb[1], 260, 3, 3), 0.5f));    // the 8^3 tile
+    assert_true(same_float(haze_tree_value(rgb[2], 4200, 10, 10), 0.5f)); // the 128^3 tile
+    assert_true(same_float(haze_tree_value(rgb[0], 4200, 10, 10), 1.0f));
+    for (int c = 0; c < 3; ++c)
+        haze_tree_destroy(rgb[c]);
+    const std::string p = vol("color.vdb");
+    for (const char *grid : {"density", "", "nothing"}) {
+        rgb[0] = rgb[1] = rgb[2] = nullptr;
+        assert_int_not_equal(haze_vdb_load_color(p.c_str(), grid, nullptr, rgb, nullptr, &err),
+                             HAZE_OK);
+        assert_null(rgb[0]);
+        assert_null(rgb[2]);
+        assert_non_null(std::strstr(err.message, p.c_str()));
+        assert_null(std::strchr(err.message, '\n'));
+    }
+    assert_non_null(std::strstr(err.message, "no grid named 'nothing'"));
+    haze_vdb_load_color(p.c_str(), "density", nullptr, rgb, nullptr, &err);
+    assert_non_null(
+        std::strstr(err.message, "has type float; a color grid must be vec3s or vec3d"));
+    haze_vdb_load_color(p.c_str(), "", nullptr, rgb, nullptr, &err);
+    assert_non_null(std::strstr(err.message, "a color grid must be named"));
+}
+
 void truncation_anywhere_is_an_error(void **)
 {
     std::ifstream in(vol("fog_sphere.vdb"), std::ios::binary);
@@ -427,6 +508,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(default_grid_is_density_else_first_scalar),
         cmocka_unit_test(only_the_named_grid_is_read),
         cmocka_unit_test(bad_inputs_give_one_line_errors),
+        cmocka_unit_test(color_grids_load_per_component),
         cmocka_unit_test(truncation_anywhere_is_an_error),
         cmocka_unit_test(listing_reads_metadata),
     };

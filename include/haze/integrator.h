@@ -110,6 +110,12 @@ typedef struct haze_volume {
     /* Per light, a cached optical depth volume (light_cache.h) or NULL to trace shadow rays. The
      * array has light_count entries, or is NULL. */
     const haze_tree *const *light_cache;
+    /* Per-voxel color: a vec3 grid as one tree per channel (all three or none). With an emitting
+     * model it multiplies, per channel, what the medium sends out in proportion to its density:
+     * the emission (material.emission) and the single-scattering albedo, at each sample (values
+     * cleaned like density: NaN, infinite and negative count as 0). Extinction, shadows, fire and
+     * the emission grid are unchanged. Looked up only where the density is non-zero. */
+    const haze_tree *color[3];
 } haze_volume;
 
 /* Work counters; plain sums, so per-thread copies add up to the same totals in any order. */
@@ -124,8 +130,9 @@ typedef struct haze_counters {
     uint64_t light_cache_lookups; /* shadows read from a cached light volume */
     uint64_t tentative;           /* ratio: tentative collisions drawn */
     uint64_t emission_lookups;    /* emission grid reconstructions (0 without one) */
-    uint64_t culled_rays; /* of rays: primary rays render's screen coverage showed to miss every
-                           * field box, so they were not traced (they see nothing) */
+    uint64_t culled_rays;   /* of rays: primary rays render's screen coverage showed to miss every
+                             * field box, so they were not traced (they see nothing) */
+    uint64_t color_lookups; /* color grid reconstructions, all three channels (0 without one) */
 } haze_counters;
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c);
@@ -153,8 +160,9 @@ void haze_integrate_shadow_ray(const haze_volume *shadow, const haze_integrate_o
                                haze_ray_result *out, haze_counters *counters);
 
 /* The volume and options a shadow ray integrates with, for traced and cached shadows alike: vol's
- * density under the absorption model (no lights, emission grids or light cache), the shadow step
- * (3 voxels when 0), t_min 1e-9, front to back, opts' shadow estimator (reference as exact). */
+ * density under the absorption model (no lights, color, emission grids or light cache), the shadow
+ * step (3 voxels when 0), t_min 1e-9, front to back, opts' shadow estimator (reference as exact).
+ */
 void haze_shadow_setup(const haze_volume *vol, const haze_integrate_options *opts,
                        haze_volume *shadow, haze_integrate_options *so);
 

@@ -11,6 +11,9 @@
  * with T = value * temperature_scale + temperature_offset in kelvin and B the blackbody color
  * normalized to luminance 1 (blackbody.h); the fourth power is Stefan-Boltzmann's.
  *
+ * A color grid (haze_volume.color, a vec3 grid as three trees) multiplies, per channel, the
+ * sources proportional to density under the emitting models: emission and albedo (integrator.h).
+ *
  * The transfer_function model is the classic visualization look: a transfer function maps the
  * density value to color and opacity per sample; the opacity is per `opacity_step_voxels` of
  * path and is corrected for other lengths (exact exponential compositing does that: extinction

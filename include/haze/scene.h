@@ -28,6 +28,7 @@ typedef struct haze_scene_volume {
     char density_grid[128];          /* "" = the loader's default ("density", else first scalar) */
     char temperature_grid[128];      /* "" = none: fire emission reads this grid (kelvin * scale) */
     char emission_grid[128];         /* "" = none: emission strength per voxel */
+    char color_grid[128];            /* "" = none: a vec3 grid tinting emission and albedo */
     double placement[4][4];          /* world transform applied on top of the grid's own */
 } haze_scene_volume;
 

@@ -11,7 +11,9 @@
 //                    2350 K in the core, stored only inside the flame) and "density" (thin soot in
 //                    the flame, thicker smoke above it), one transform, voxel 0.05
 //   plume.vdb        a smoke plume in a 64 x 192 x 64 voxel box that widens and gets more turbulent
-//                    with height, for directional lighting, voxel 0.05
+//                    with height, for directional lighting, voxel 0.05; beside "density" a vec3s
+//                    "Cd" color grid over the same voxels (sooty orange at the source to blue-grey
+//                    at the top), which only colored_smoke.json reads
 //   phantom.vdb      the 3-D Shepp-Logan head phantom (modified intensities, values in [0, 1]) at
 //                    1/64 voxels over [-1, 1]^3, 2x2x2 supersampled, constant regions as tiles
 // and, for the memory test (loading one grid must not cost the others):
@@ -25,6 +27,8 @@
 //   double.vdb       a double grid
 //   half.vdb         a float grid saved as 16-bit halves
 //   root_tile.vdb    an active tile at the root level (4096^3) beside a leaf
+//   color.vdb        "density" (float) and "Cd" (vec3d): voxels with distinct components and
+//                    active 8^3 and 128^3 tiles, on the same topology
 //   truncated.vdb    the first 60% of fog_sphere.vdb
 #include <openvdb/math/Maps.h>
 #include <openvdb/openvdb.h>
@@ -520,6 +524,27 @@ openvdb::FloatGrid::Ptr make_phantom()
     return g;
 }
 
+// The plume's color: per active density voxel, from sooty orange at the source to blue-grey at
+// the top, with a little noise so the tint varies inside the column.
+openvdb::Vec3SGrid::Ptr make_plume_color(const openvdb::FloatGrid &density)
+{
+    auto cd = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+    cd->setName("Cd");
+    auto acc = cd->getAccessor();
+    const Vec3d low(1.0, 0.55, 0.25), high(0.55, 0.65, 0.85);
+    for (auto it = density.cbeginValueOn(); it; ++it) {
+        const Coord c = it.getCoord();
+        const double h = std::clamp(
+            c.y() / 191.0 + 0.15 * fbm(c.x() / 9.0, c.y() / 9.0, c.z() / 9.0, 440, 3), 0.0, 1.0);
+        const double s = smoothstep(0.05, 0.6, h);
+        const Vec3d col = low * (1.0 - s) + high * s;
+        acc.setValue(c, openvdb::Vec3s(static_cast<float>(col.x()), static_cast<float>(col.y()),
+                                       static_cast<float>(col.z())));
+    }
+    cd->setTransform(density.transform().copy());
+    return cd;
+}
+
 // multi_big.vdb and density_only.vdb, for the memory test: the same "density" grid (a noisy ball
 // of radius 80 voxels, about 2.1 million active voxels) alone and beside three grids of similar
 // size ("temperature", "flame" float; "vel" vec3s), so loading one grid from the big file can be
@@ -574,7 +599,8 @@ int main(int argc, char **argv)
         write(dir + "/rotated_far.vdb", {make_rotated_far()});
         write(dir + "/noise_box.vdb", {make_noise_box()});
         write(dir + "/fire.vdb", make_fire());
-        write(dir + "/plume.vdb", {make_plume()});
+        auto plume = make_plume();
+        write(dir + "/plume.vdb", {plume, make_plume_color(*plume)});
         write(dir + "/phantom.vdb", {make_phantom()});
         const openvdb::GridPtrVec big = make_multi_big();
         write(dir + "/multi_big.vdb", big);
@@ -631,6 +657,27 @@ int main(int argc, char **argv)
         rt->tree().addTile(3, Coord(4096, 0, 0), 0.125f, true);
         rt->tree().setValue(Coord(-5, -6, -7), 0.5f);
         write(dir + "/root_tile.vdb", {rt});
+
+        // A vec3d color grid with an 8^3 and a 128^3 tile beside a density grid of its topology.
+        auto cdd = openvdb::Vec3DGrid::create(openvdb::Vec3d(0.0));
+        cdd->setName("Cd");
+        auto cdens = fog_grid("density");
+        {
+            auto acc = cdd->getAccessor();
+            auto dacc = cdens->getAccessor();
+            for (int x = -12; x < 12; ++x)
+                for (int y = -12; y < 12; ++y)
+                    for (int z = -12; z < 12; ++z) {
+                        acc.setValue(Coord(x, y, z), openvdb::Vec3d(0.01 * (x + 12), 0.5 + 0.01 * y,
+                                                                    1.0 / 3.0 + 1e-3 * z));
+                        dacc.setValue(Coord(x, y, z), 0.5f);
+                    }
+        }
+        cdd->tree().addTile(1, Coord(256, 0, 0), openvdb::Vec3d(0.25, 0.5, 0.75), true);
+        cdd->tree().addTile(2, Coord(4096, 0, 0), openvdb::Vec3d(1.0, 0.0, 0.5), true);
+        cdens->tree().addTile(1, Coord(256, 0, 0), 1.0f, true);
+        cdens->tree().addTile(2, Coord(4096, 0, 0), 1.0f, true);
+        write(dir + "/color.vdb", {cdens, cdd});
 
         // A file cut short in the middle of its voxel data.
         std::ifstream in(dir + "/fog_sphere.vdb", std::ios::binary);

@@ -179,17 +179,20 @@ static void attr_float(haze_attr *a, const char *name, float value)
     a->v.f = value;
 }
 
-/* Loads a second grid of the volume file (temperature, emission) under the scene's placement;
- * its read and conversion times are added to *ls, its wall time to *load_s. */
-static haze_status load_extra_grid(const char *path, const char *grid, const haze_scene *scene,
-                                   const haze_executor *ex, haze_tree **out,
-                                   haze_vdb_load_stats *ls, double *load_s, haze_error *err)
+/* Loads a second grid of the volume file (temperature, emission; with color, the vec3 color grid
+ * into out[0..2]) under the scene's placement; its read and conversion times are added to *ls,
+ * its wall time to *load_s. */
+static haze_status load_extra_grid(const char *path, const char *grid, bool color,
+                                   const haze_scene *scene, const haze_executor *ex,
+                                   haze_tree **out, haze_vdb_load_stats *ls, double *load_s,
+                                   haze_error *err)
 {
     const double t0 = now_s();
     haze_vdb_load_stats gs = {0};
-    haze_status s = haze_vdb_load(path, grid, ex, out, &gs, err);
-    if (s == HAZE_OK)
-        s = haze_tree_place(*out, (const double(*)[4])scene->volume.placement, err);
+    haze_status s = color ? haze_vdb_load_color(path, grid, ex, out, &gs, err)
+                          : haze_vdb_load(path, grid, ex, out, &gs, err);
+    for (int c = 0; c < (color ? 3 : 1) && s == HAZE_OK; ++c)
+        s = haze_tree_place(out[c], (const double(*)[4])scene->volume.placement, err);
     ls->read_s += gs.read_s;
     ls->convert_s += gs.convert_s;
     *load_s += now_s() - t0;
@@ -431,7 +434,7 @@ int haze_cmd_render(int argc, char **argv)
         return 2;
     }
     haze_error err = {0};
-    haze_tree *tree = NULL, *temperature = NULL, *emission = NULL;
+    haze_tree *tree = NULL, *temperature = NULL, *emission = NULL, *color[3] = {NULL, NULL, NULL};
     haze_blackbody_table *bb = NULL;
     haze_image *img = NULL;
     int code = 1;
@@ -564,8 +567,8 @@ int haze_cmd_render(int argc, char **argv)
         scene.volume.temperature_grid[0] != '\0' && mat.fire.intensity > 0.0 &&
         (mat.model == HAZE_MODEL_EMISSION_ABSORPTION || mat.model == HAZE_MODEL_SINGLE_SCATTER);
     if (fire) {
-        if (load_extra_grid(volume_path, scene.volume.temperature_grid, &scene, &ex, &temperature,
-                            &ls, &extra_load_s, &err) != HAZE_OK)
+        if (load_extra_grid(volume_path, scene.volume.temperature_grid, false, &scene, &ex,
+                            &temperature, &ls, &extra_load_s, &err) != HAZE_OK)
             goto fail;
         bb = malloc(sizeof *bb);
         if (bb == NULL) {
@@ -578,8 +581,15 @@ int haze_cmd_render(int argc, char **argv)
     const bool emit_grid =
         scene.volume.emission_grid[0] != '\0' && mat.emission_scale > 0.0 &&
         (mat.model == HAZE_MODEL_EMISSION_ABSORPTION || mat.model == HAZE_MODEL_SINGLE_SCATTER);
-    if (emit_grid && load_extra_grid(volume_path, scene.volume.emission_grid, &scene, &ex,
+    if (emit_grid && load_extra_grid(volume_path, scene.volume.emission_grid, false, &scene, &ex,
                                      &emission, &ls, &extra_load_s, &err) != HAZE_OK)
+        goto fail;
+    /* The color grid: only where it tints something, with an emitting model. */
+    const bool tint =
+        scene.volume.color_grid[0] != '\0' &&
+        (mat.model == HAZE_MODEL_EMISSION_ABSORPTION || mat.model == HAZE_MODEL_SINGLE_SCATTER);
+    if (tint && load_extra_grid(volume_path, scene.volume.color_grid, true, &scene, &ex, color, &ls,
+                                &extra_load_s, &err) != HAZE_OK)
         goto fail;
     haze_volume vol = {.density = tree,
                        .temperature = fire ? temperature : NULL,
@@ -589,7 +599,8 @@ int haze_cmd_render(int argc, char **argv)
                        .material = mat,
                        .lights = scene.lights,
                        .light_count = scene.light_count,
-                       .shadow_step_voxels = scene.shadow_step_voxels};
+                       .shadow_step_voxels = scene.shadow_step_voxels,
+                       .color = {color[0], color[1], color[2]}};
 
     /* Render. */
     const char *names[] = {"R", "G", "B", "A", "Z"};
@@ -679,7 +690,8 @@ int haze_cmd_render(int argc, char **argv)
             "{\"rays\":%llu,\"samples\":%llu,\"shadow_samples\":%llu,\"nodes_visited\":%llu,"
             "\"tile_intervals\":%llu,\"bad_samples\":%llu,\"temperature_lookups\":%llu,"
             "\"light_cache_lookups\":%llu,\"tentative_collisions\":%llu,"
-            "\"emission_lookups\":%llu,\"culled_rays\":%llu,\"estimator\":\"%s\","
+            "\"emission_lookups\":%llu,\"color_lookups\":%llu,\"culled_rays\":%llu,"
+            "\"estimator\":\"%s\","
             "\"load_s\":%.6f,\"read_s\":%.6f,"
             "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld}\n",
             (unsigned long long)counters.rays, (unsigned long long)counters.samples,
@@ -688,8 +700,9 @@ int haze_cmd_render(int argc, char **argv)
             (unsigned long long)counters.temperature_lookups,
             (unsigned long long)counters.light_cache_lookups,
             (unsigned long long)counters.tentative, (unsigned long long)counters.emission_lookups,
-            (unsigned long long)counters.culled_rays, haze_estimator_name(ro.integrate.estimator),
-            load_s, ls.read_s, ls.convert_s, render_s, write_s, (long long)ru.ru_maxrss * 1024);
+            (unsigned long long)counters.color_lookups, (unsigned long long)counters.culled_rays,
+            haze_estimator_name(ro.integrate.estimator), load_s, ls.read_s, ls.convert_s, render_s,
+            write_s, (long long)ru.ru_maxrss * 1024);
     }
     code = 0;
 fail:
@@ -699,6 +712,8 @@ fail:
     haze_tree_destroy(tree);
     haze_tree_destroy(temperature);
     haze_tree_destroy(emission);
+    for (int c = 0; c < 3; ++c)
+        haze_tree_destroy(color[c]);
     free(bb);
     return code;
 }

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# CTest `scenes`: every bundled scene renders with the one command the README lists (here at a
+# small --res), exits 0, writes its EXR and PNG, and sees its volume (not every ray is culled).
+# usage: test_scenes.sh HAZE SCENE_DIR
+set -euo pipefail
+haze=$1
+scenes=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+count=0
+field() {
+  perl -ne 'if (/"\Q'"$1"'\E":([0-9]+)/) { print "$1\n"; exit }' "$2"
+}
+for scene in "$scenes"/*.json; do
+  name=$(basename "$scene" .json)
+  count=$((count + 1))
+  if ! "$haze" render "$scene" -o "$tmp/$name.exr" --png "$tmp/$name.png" --res 48x36 --quiet \
+    --stats 2>"$tmp/$name.stats"; then
+    echo "FAIL: $name: $(cat "$tmp/$name.stats")"
+    failures=$((failures + 1))
+    continue
+  fi
+  rays=$(field rays "$tmp/$name.stats")
+  culled=$(field culled_rays "$tmp/$name.stats")
+  if [[ ! -s "$tmp/$name.exr" || ! -s "$tmp/$name.png" || "$culled" -ge "$rays" ]]; then
+    echo "FAIL: $name: no image, or nothing in view (rays $rays, culled $culled)"
+    failures=$((failures + 1))
+  else
+    echo "ok: $name ($rays rays, $culled culled)"
+  fi
+done
+if [[ $count -lt 8 ]]; then
+  echo "FAIL: only $count bundled scenes found in $scenes"
+  failures=$((failures + 1))
+fi
+exit $((failures > 0))
