@@ -3,6 +3,7 @@
 #include "vdb_convert.h"
 
 #include <openvdb/io/Archive.h>
+#include <openvdb/io/DelayedLoadMetadata.h>
 #include <openvdb/io/File.h>
 #include <openvdb/io/GridDescriptor.h>
 #include <openvdb/openvdb.h>
@@ -130,7 +131,11 @@ class BoundedReader
 };
 
 // Skips a MetaMap (MetaMap::readMeta: a count, then name, type name and sized value per entry).
-bool skip_meta_map(BoundedReader &r)
+// A delayed-load entry starts with its leaf count, which OpenVDB allocates per-leaf tables for
+// before reading anything else (a garbage count made it zero 3 GB for a 18 KB file, found by
+// tests/fuzz): every leaf stores at least its 64-byte value mask, so the count cannot exceed
+// file_size / 64.
+bool skip_meta_map(BoundedReader &r, int64_t file_size)
 {
     uint32_t meta_count = 0;
     if (!r.pod(&meta_count))
@@ -138,8 +143,16 @@ bool skip_meta_map(BoundedReader &r)
     for (uint32_t m = 0; m < meta_count; ++m) {
         std::string name, type;
         uint32_t bytes = 0;
-        if (!r.str(&name) || !r.str(&type) || !r.pod(&bytes) || !r.skip(bytes))
+        if (!r.str(&name) || !r.str(&type) || !r.pod(&bytes))
             return false;
+        if (type == openvdb::io::DelayedLoadMetadata::staticTypeName() && bytes >= 4) {
+            uint32_t leaves = 0;
+            if (!r.pod(&leaves) || static_cast<int64_t>(leaves) > file_size / 64 ||
+                !r.skip(bytes - 4))
+                return false;
+        } else if (!r.skip(bytes)) {
+            return false;
+        }
     }
     return true;
 }
@@ -182,7 +195,7 @@ bool check_description(std::istream &is, int64_t file_size, uint32_t version, co
         return false;
     if (version >= openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION && !r.skip(4))
         return false;
-    if (!skip_meta_map(r))
+    if (!skip_meta_map(r, file_size))
         return false;
     if (version < openvdb::OPENVDB_FILE_VERSION_GRID_INSTANCING)
         return true; // older layouts put the transform after the topology: not checked
@@ -232,7 +245,7 @@ bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends,
         return false;
     if (!r.skip(version >= openvdb::OPENVDB_FILE_VERSION_BOOST_UUID ? 36 : 16))
         return false;
-    if (!skip_meta_map(r))
+    if (!skip_meta_map(r, size))
         return false;
     if (!*has_offsets)
         return true;

@@ -453,15 +453,17 @@ static void render_scene_files(void **state)
     unlink(bad);
 }
 
-/* Files whose grid metadata or root tile counts are garbage (they made OpenVDB 10 loop for
- * minutes): one line, exit 1, at once, for info and render alike. */
+/* Files whose grid metadata, root tile or delayed-load leaf counts are garbage (they made
+ * OpenVDB 10 loop for minutes, or zero 3 GB for an 18 KB file): one line, exit 1, at once, for
+ * info and render alike. */
 static void corrupt_counts_fail_with_one_line(void **state)
 {
     (void)state;
     if (g_crashes == NULL)
         skip();
-    const char *files[] = {"timeout-grid-metadata-count.vdb", "timeout-root-tile-count.vdb"};
-    for (int i = 0; i < 2; ++i) {
+    const char *files[] = {"timeout-grid-metadata-count.vdb", "timeout-root-tile-count.vdb",
+                           "slow-delayedload-count.vdb"};
+    for (int i = 0; i < 3; ++i) {
         char path[1200];
         snprintf(path, sizeof path, "%s/%s", g_crashes, files[i]);
         expect_cli_error(path, NULL, "corrupt VDB file: the metadata or topology counts of grid");

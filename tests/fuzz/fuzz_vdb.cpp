@@ -2,7 +2,8 @@
 //
 // Each input is written to one temporary file per process (/tmp/haze_fuzz_vdb_<pid>.vdb, reused
 // and removed at exit), listed with haze_vdb_list, then loaded with haze_vdb_load for the default
-// grid and for each listed scalar grid (up to 4) on the serial executor. Any error status is fine;
+// grid and for each listed scalar grid (and vec3 grids as color, with haze_vdb_load_color; up to 4
+// in all) on the serial executor. Any error status is fine;
 // a crash, a leak, a sanitizer report or a hang is a bug. The same file builds the corpus replay
 // (tests/fuzz/replay_main.c) without libFuzzer.
 #include "haze_bridge.h"
@@ -13,6 +14,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
@@ -59,6 +61,20 @@ void load(const char *grid)
     haze_tree_destroy(tree);
 }
 
+// A vec3 grid as color: three trees exactly when the load succeeded, none otherwise.
+void load_color(const char *grid)
+{
+    haze_tree *rgb[3] = {nullptr, nullptr, nullptr};
+    haze_error err;
+    const haze_status s = haze_vdb_load_color(g_path, grid, nullptr, rgb, nullptr, &err);
+    check_error(s, err);
+    for (int c = 0; c < 3; ++c) {
+        if ((s == HAZE_OK) != (rgb[c] != nullptr))
+            std::abort();
+        haze_tree_destroy(rgb[c]);
+    }
+}
+
 } // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -72,9 +88,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     check_error(s, err);
     load(nullptr);
     for (int i = 0, tried = 0; s == HAZE_OK && i < count && tried < 4; ++i) {
-        if (!grids[i].is_scalar)
+        const std::string type = grids[i].value_type;
+        if (grids[i].is_scalar)
+            load(grids[i].name);
+        else if (type == "vec3s" || type == "vec3d")
+            load_color(grids[i].name);
+        else
             continue;
-        load(grids[i].name);
         ++tried;
     }
     std::free(grids);
