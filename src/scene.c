@@ -221,6 +221,12 @@ static haze_status parse_placement(const ctx *c, const cJSON *obj, double m[4][4
     return HAZE_OK;
 }
 
+/* The models that read the emission, temperature and color grids. */
+static bool emitting_model(haze_model m)
+{
+    return m == HAZE_MODEL_EMISSION_ABSORPTION || m == HAZE_MODEL_SINGLE_SCATTER;
+}
+
 /* volume.<key>, a grid name, into dst (left as is when the key is absent). */
 static haze_status grid_name(const ctx *c, const cJSON *v, const char *key, char *dst, size_t size)
 {
@@ -790,23 +796,17 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
                       "needs control points)",
                       path);
     else if (scene->volume.temperature_grid[0] != '\0' &&
-             (!(scene->material.fire.intensity > 0.0) ||
-              scene->material.model == HAZE_MODEL_ABSORPTION ||
-              scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION))
+             (!(scene->material.fire.intensity > 0.0) || !emitting_model(scene->material.model)))
         s = haze_fail(err, HAZE_ERR_PARSE,
                       "%s: volume.temperature_grid: unused (it needs material.fire.intensity > 0 "
                       "and an emitting model: emission_absorption or single_scatter)",
                       path);
-    else if (scene->volume.emission_grid[0] != '\0' &&
-             (scene->material.model == HAZE_MODEL_ABSORPTION ||
-              scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION))
+    else if (scene->volume.emission_grid[0] != '\0' && !emitting_model(scene->material.model))
         s = haze_fail(err, HAZE_ERR_PARSE,
                       "%s: volume.emission_grid: unused (it needs an emitting model: "
                       "emission_absorption or single_scatter)",
                       path);
-    else if (scene->volume.color_grid[0] != '\0' &&
-             (scene->material.model == HAZE_MODEL_ABSORPTION ||
-              scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION))
+    else if (scene->volume.color_grid[0] != '\0' && !emitting_model(scene->material.model))
         s = haze_fail(err, HAZE_ERR_PARSE,
                       "%s: volume.color_grid: unused (it tints emission and scattering: it needs "
                       "emission_absorption or single_scatter)",

@@ -193,20 +193,20 @@ static void box_and_sphere_exact(void **state)
  * reproduces it: the integral is (a + b x_mid) * length; exact to 1e-5 relative. */
 typedef struct ramp_ctx {
     double a, b;
+    int axis; /* the ramp runs along this index axis (0: x) */
 } ramp_ctx;
 
 static double ramp_fn(const void *ctx, int32_t i, int32_t j, int32_t k)
 {
-    (void)j;
-    (void)k;
     const ramp_ctx *r = ctx;
-    return r->a + r->b * i;
+    const int32_t ijk[3] = {i, j, k};
+    return r->a + r->b * ijk[r->axis];
 }
 
 static void linear_ramp_exact(void **state)
 {
     (void)state;
-    const ramp_ctx rc = {0.25, 1.0 / 32.0};
+    const ramp_ctx rc = {0.25, 1.0 / 32.0, 0};
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {63, 15, 15};
     haze_tree *t = fields_leaf_tree(lo, hi, ramp_fn, &rc, NULL, false);
     const double sigma = 0.02;
@@ -449,19 +449,6 @@ static void emission_absorption_slab(void **state)
 
 static double within_3se(const stats *st, double want, const char *what);
 
-/* A color channel rising linearly along z: a + b k at voxel k. */
-typedef struct zramp_ctx {
-    double a, b;
-} zramp_ctx;
-
-static double zramp_fn(const void *ctx, int32_t i, int32_t j, int32_t k)
-{
-    (void)i;
-    (void)j;
-    const zramp_ctx *r = ctx;
-    return r->a + r->b * k;
-}
-
 /* The integral over [0, L] of e^{-k t} (a + b t): a (1 - e^{-kL}) / k + b (1 - e^{-kL} (1 + kL))
  * / k^2 (a L + b L^2 / 2 when k = 0). */
 static double exp_linear_integral(double k, double a, double b, double L)
@@ -482,7 +469,9 @@ static double exp_linear_integral(double k, double a, double b, double L)
 static void color_grid_tints_emission_and_albedo(void **state)
 {
     (void)state;
-    const zramp_ctx ramps[3] = {{0.2, 1.0 / 256.0}, {0.5, 1.0 / 512.0}, {0.9, -0.5 / 256.0}};
+    /* Each color channel rises linearly along z (ramp_fn, axis 2). */
+    const ramp_ctx ramps[3] = {
+        {0.2, 1.0 / 256.0, 2}, {0.5, 1.0 / 512.0, 2}, {0.9, -0.5 / 256.0, 2}};
     const double sigma = 0.01, z0 = 20.0;
     for (int level = 0; level <= 2; level += 2) {
         haze_tree *t = slab_tree(level, 256);
@@ -491,7 +480,7 @@ static void color_grid_tints_emission_and_albedo(void **state)
                       chi[3] = {(int32_t)xy + 8, (int32_t)xy + 8, 255};
         haze_tree *col[3];
         for (int c = 0; c < 3; ++c)
-            col[c] = fields_leaf_tree(clo, chi, zramp_fn, &ramps[c], NULL, false);
+            col[c] = fields_leaf_tree(clo, chi, ramp_fn, &ramps[c], NULL, false);
         const haze_ray ray = {{xy, xy, z0}, {0.0, 0.0, 1.0}};
         const double len = level == 2 ? 90.0 : 200.0;
 
@@ -722,7 +711,7 @@ static void march_converges_second_order(void **state)
 static void march_clipped_last_interval(void **state)
 {
     (void)state;
-    const ramp_ctx rc = {0.0, 1.0 / 64.0};
+    const ramp_ctx rc = {0.0, 1.0 / 64.0, 0};
     const int32_t lo[3] = {0, 0, 0}, hi[3] = {63, 15, 15};
     haze_tree *t = fields_leaf_tree(lo, hi, ramp_fn, &rc, NULL, false);
     const double sigma = 0.1;
