@@ -161,6 +161,10 @@ static void info_json_has_the_contract_keys(void **state)
     (void)state;
     static run_result r;
     const char *file = path_of("multi.vdb");
+    /* The text form says what a vec3 grid is good for. */
+    run(&r, "info", file, NULL, NULL);
+    assert_int_equal(r.code, 0);
+    assert_non_null(strstr(r.out, "a vec3 grid: haze reads it as a scene's volume.color_grid"));
     run(&r, "info", file, "--json", NULL);
     assert_int_equal(r.code, 0);
     cJSON *root = cJSON_Parse(r.out);

@@ -224,7 +224,13 @@ static void print_report(const grid_report *r)
     }
     print_mb("OpenVDB", r->openvdb_memory_bytes);
     printf("\n");
-    if (!r->loaded)
+    const bool vec3 =
+        strcmp(r->info.value_type, "vec3s") == 0 || strcmp(r->info.value_type, "vec3d") == 0;
+    if (!r->loaded && vec3 && r->info.is_affine)
+        printf(
+            "  note          a vec3 grid: haze reads it as a scene's volume.color_grid (one tree "
+            "per component), not as density\n");
+    else if (!r->loaded)
         printf("  note          haze renders scalar grids with affine transforms only\n");
 }
 
