@@ -52,7 +52,7 @@ add_library(haze_core STATIC
 )
 # Modules that are being written land here as their files appear.
 foreach(module camera image exr hdda light material integrator estimator_exact estimator_ratio
-               light_cache render scene blackbody transfer)
+               light_cache shadow_extent render scene blackbody transfer)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}.c)
     target_sources(haze_core PRIVATE src/${module}.c)
   endif()

@@ -8,6 +8,7 @@
 
 #include "haze/blackbody.h"
 #include "haze/hdda.h"
+#include "haze/shadow_extent.h"
 #include "haze/transfer.h"
 #include "integrator_impl.h"
 
@@ -685,8 +686,8 @@ static recorder *rs_recorder(haze_rs *m)
 }
 
 static void integrate(const haze_volume *vol, const haze_integrate_options *opts,
-                      const haze_ray *ray, double t0, double t1, double u, haze_ray_result *out,
-                      haze_counters *counters, bool shadow)
+                      const haze_ray *ray, double t0, double t1, double t_field_end, double u,
+                      haze_ray_result *out, haze_counters *counters, bool shadow)
 {
     haze_counters scratch;
     memset(&scratch, 0, sizeof scratch);
@@ -715,6 +716,16 @@ static void integrate(const haze_volume *vol, const haze_integrate_options *opts
     if (!(m->voxels_per_t > 0.0) || !isfinite(m->voxels_per_t) || !(opts->step_voxels > 0.0))
         return;
     m->dt = opts->step_voxels / m->voxels_per_t;
+    if (t_field_end < t1) {
+        /* The field is 0 beyond t_field_end: end on the first lattice point past it (the lattice
+         * starts where the data box clip does), so every interval and sample stays as it was. */
+        double a, b;
+        if (!haze_hdda_clip(tree, &m->ray, t0, t1, &a, &b) || !(t_field_end > a))
+            return;
+        const double end = a + ceil((t_field_end - a) / m->dt) * m->dt;
+        if (end < t1)
+            t1 = end;
+    }
     m->u = u >= 0.0 && u < 1.0 ? u : 0.5;
     {
         uint64_t bits;
@@ -862,14 +873,14 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
                         const haze_ray *ray, double t0, double t1, double u, haze_ray_result *out,
                         haze_counters *counters)
 {
-    integrate(vol, opts, ray, t0, t1, u, out, counters, false);
+    integrate(vol, opts, ray, t0, t1, HUGE_VAL, u, out, counters, false);
 }
 
 void haze_integrate_shadow_ray(const haze_volume *shadow, const haze_integrate_options *so,
-                               const haze_ray *ray, double t0, double t1, double u,
-                               haze_ray_result *out, haze_counters *counters)
+                               const haze_ray *ray, double t0, double t1, double t_field_end,
+                               double u, haze_ray_result *out, haze_counters *counters)
 {
-    integrate(shadow, so, ray, t0, t1, u, out, counters, true);
+    integrate(shadow, so, ray, t0, t1, t_field_end, u, out, counters, true);
 }
 
 /* ---- Lights ---------------------------------------------------------------------------------- */
@@ -885,6 +896,7 @@ void haze_shadow_setup(const haze_volume *vol, const haze_integrate_options *opt
     shadow->lights = NULL;
     shadow->light_count = 0;
     shadow->light_cache = NULL;
+    shadow->shadow_extent = NULL;
     *so = *opts;
     so->step_voxels = vol->shadow_step_voxels > 0.0 ? vol->shadow_step_voxels : 3.0;
     so->t_min = 1e-9; /* the shadow is multiplied in: stop only once it is negligible */
@@ -918,6 +930,15 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
                                                                        : 0.0f));
         return;
     }
+    /* A directional light's extent map: nothing toward the light, or where the data ends. */
+    double reach = HUGE_VAL;
+    if (vol->shadow_extent != NULL && vol->shadow_extent[light] != NULL) {
+        reach = haze_shadow_extent_reach(vol->shadow_extent[light], p);
+        if (!(reach > 0.0)) {
+            T[0] = T[1] = T[2] = 1.0;
+            return;
+        }
+    }
     haze_shadow_ctx *sh = m->shadow;
     HAZE_ASSERT(sh != NULL);
     if (!sh->ready) {
@@ -930,7 +951,7 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
     haze_counters sc;
     memset(&sc, 0, sizeof sc);
     haze_ray_result r;
-    haze_integrate_shadow_ray(&sh->vol, &sh->opts, &ray, 0.0, dist, su, &r, &sc);
+    haze_integrate_shadow_ray(&sh->vol, &sh->opts, &ray, 0.0, dist, reach, su, &r, &sc);
     m->c->shadow_samples += sc.samples;
     m->c->nodes_visited += sc.nodes_visited;
     m->c->tentative += sc.tentative;

@@ -1,6 +1,8 @@
 /* Per-light optical depth volumes. See light_cache.h. */
 #include "haze/light_cache.h"
 
+#include "haze/shadow_extent.h"
+
 #include <math.h>
 #include <stdatomic.h>
 #include <stdlib.h>
@@ -16,8 +18,9 @@ typedef struct regions {
     size_t count, cap;
 } regions;
 
-static bool push(regions *r, const int32_t origin[3], int64_t size)
+static bool push(void *ctx, const int64_t lo[3], const int64_t hi[3])
 {
+    regions *r = ctx;
     if (r->count == r->cap) {
         const size_t cap = r->cap ? r->cap * 2 : 1024;
         region *grown = realloc(r->items, cap * sizeof *grown);
@@ -27,52 +30,14 @@ static bool push(regions *r, const int32_t origin[3], int64_t size)
         r->cap = cap;
     }
     region *g = &r->items[r->count++];
-    for (int a = 0; a < 3; ++a) {
-        g->lo[a] = (int64_t)origin[a] - 1; /* a cell reaching the block from below */
-        g->hi[a] = (int64_t)origin[a] + size;
-    }
+    memcpy(g->lo, lo, sizeof g->lo);
+    memcpy(g->hi, hi, sizeof g->hi);
     return true;
-}
-
-static bool nonzero(float v)
-{
-    return v > 0.0f; /* NaN and negative count as 0 */
 }
 
 static bool collect(const haze_tree *t, regions *r)
 {
-    for (uint32_t i = 0; i < t->leaf_count; ++i)
-        if (nonzero(t->leaves[i].max) && !push(r, t->leaves[i].origin, HAZE_LEAF_DIM))
-            return false;
-    for (uint32_t i = 0; i < t->lower_count; ++i) {
-        const haze_lower *n = &t->lowers[i];
-        for (uint32_t s = 0; s < HAZE_LOWER_SIZE; ++s) {
-            if (haze_mask_on(n->child_mask, s) || !nonzero(n->slots[s].value))
-                continue;
-            const int32_t o[3] = {n->origin[0] + (int32_t)((s >> 8) & 15u) * 8,
-                                  n->origin[1] + (int32_t)((s >> 4) & 15u) * 8,
-                                  n->origin[2] + (int32_t)(s & 15u) * 8};
-            if (!push(r, o, 8))
-                return false;
-        }
-    }
-    for (uint32_t i = 0; i < t->upper_count; ++i) {
-        const haze_upper *n = &t->uppers[i];
-        for (uint32_t s = 0; s < HAZE_UPPER_SIZE; ++s) {
-            if (haze_mask_on(n->child_mask, s) || !nonzero(n->slots[s].value))
-                continue;
-            const int32_t o[3] = {n->origin[0] + (int32_t)((s >> 10) & 31u) * 128,
-                                  n->origin[1] + (int32_t)((s >> 5) & 31u) * 128,
-                                  n->origin[2] + (int32_t)(s & 31u) * 128};
-            if (!push(r, o, 128))
-                return false;
-        }
-    }
-    for (uint32_t i = 0; i < t->root_count; ++i)
-        if (t->roots[i].child == HAZE_NO_CHILD && nonzero(t->roots[i].value) &&
-            !push(r, t->roots[i].origin, 4096))
-            return false;
-    return true;
+    return haze_tree_field_regions(t, push, r);
 }
 
 static int64_t floor_div(int64_t x, int64_t f)
@@ -159,6 +124,7 @@ typedef struct fill_job {
     haze_volume shadow;
     haze_integrate_options so;
     const haze_light *light;
+    const haze_shadow_extent *extent; /* the light's, or NULL */
     haze_tree_builder *b;
     double f;
     atomic_uint_fast64_t samples, nodes;
@@ -186,8 +152,17 @@ static void fill_leaves(void *ctx, int64_t begin, int64_t end)
                 leaf->values[n] = 0.0f; /* at the light itself */
                 continue;
             }
+            double reach = HUGE_VAL; /* where the light's extent map says the data ends */
+            if (job->extent != NULL) {
+                reach = haze_shadow_extent_reach(job->extent, p);
+                if (!(reach > 0.0)) {
+                    leaf->values[n] = 0.0f; /* nothing toward the light */
+                    continue;
+                }
+            }
             haze_ray_result res;
-            haze_integrate_shadow_ray(&job->shadow, &job->so, &ray, 0.0, dist, 0.5, &res, &c);
+            haze_integrate_shadow_ray(&job->shadow, &job->so, &ray, 0.0, dist, reach, 0.5, &res,
+                                      &c);
             const double tau = res.optical_depth[0];
             leaf->values[n] = isfinite(tau) && tau < 3.0e38 ? (float)tau : 3.0e38f;
         }
@@ -262,6 +237,7 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
     memset(&job, 0, sizeof job);
     job.vol = vol;
     job.light = &vol->lights[light];
+    job.extent = vol->shadow_extent != NULL ? vol->shadow_extent[light] : NULL;
     job.b = b;
     job.f = (double)f;
     haze_shadow_setup(vol, opts, &job.shadow, &job.so);

@@ -2,6 +2,7 @@
 #include "haze/render.h"
 
 #include "haze/light_cache.h"
+#include "haze/shadow_extent.h"
 
 #include <math.h>
 #include <stdatomic.h>
@@ -245,6 +246,15 @@ static void render_tiles(void *ctx, int64_t begin, int64_t end)
     }
 }
 
+static void free_extents(haze_shadow_extent **e, int n)
+{
+    if (e == NULL)
+        return;
+    for (int i = 0; i < n; ++i)
+        haze_shadow_extent_destroy(e[i]);
+    free(e);
+}
+
 haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                         const haze_render_options *opts, const haze_executor *ex, haze_image *img,
                         haze_counters *counters, haze_progress_fn progress, void *progress_ctx,
@@ -285,15 +295,34 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     job.pixels_total = (int64_t)cam->width * cam->height;
     job.progress = progress;
     job.progress_ctx = progress_ctx;
-    /* Cached shadows: one optical depth volume per shadow-casting light, built up front. */
+    /* Directional lights' extent maps (shadow rays end where their column's data ends), then
+     * for cached shadows one optical depth volume per shadow-casting light, built up front. */
     haze_counters cache_counters;
     memset(&cache_counters, 0, sizeof cache_counters);
     haze_volume cached = *vol;
     haze_tree **caches = NULL;
-    if (opts->shadows == HAZE_SHADOWS_CACHED && vol->light_cache == NULL &&
-        vol->material.model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0) {
+    haze_shadow_extent **extents = NULL;
+    const bool lit = vol->material.model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
+    if (lit && vol->shadow_extent == NULL) {
+        extents = calloc((size_t)vol->light_count, sizeof *extents);
+        haze_status s =
+            extents ? HAZE_OK : haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
+        for (int i = 0; i < vol->light_count && s == HAZE_OK; ++i)
+            if (vol->lights[i].type == HAZE_LIGHT_DIRECTIONAL)
+                s = haze_shadow_extent_build(vol->density, vol->lights[i].direction, &extents[i],
+                                             err);
+        if (s != HAZE_OK) {
+            free_extents(extents, vol->light_count);
+            free(job.tile_counters);
+            return s;
+        }
+        cached.shadow_extent = (const haze_shadow_extent *const *)extents;
+        job.vol = &cached;
+    }
+    if (opts->shadows == HAZE_SHADOWS_CACHED && vol->light_cache == NULL && lit) {
         caches = calloc((size_t)vol->light_count, sizeof *caches);
         if (caches == NULL) {
+            free_extents(extents, vol->light_count);
             free(job.tile_counters);
             return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
         }
@@ -307,12 +336,13 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                 budget = 1u << 18;
             const bool automatic = opts->light_cache_factor <= 0;
             const haze_status s = haze_light_cache_build(
-                vol, i, &opts->integrate, automatic ? 2 : opts->light_cache_factor,
+                &cached, i, &opts->integrate, automatic ? 2 : opts->light_cache_factor,
                 automatic ? budget : (uint64_t)1 << 26, ex, &caches[i], &cache_counters, NULL, err);
             if (s != HAZE_OK) {
                 for (int j = 0; j < vol->light_count; ++j)
                     haze_tree_destroy(caches[j]);
                 free(caches);
+                free_extents(extents, vol->light_count);
                 free(job.tile_counters);
                 return s;
             }
@@ -334,6 +364,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
             haze_tree_destroy(caches[j]);
         free(caches);
     }
+    free_extents(extents, vol->light_count);
     free(job.tile_counters);
     return HAZE_OK;
 }

@@ -123,6 +123,58 @@ bool haze_ibox_world_bounds(const double index_to_world[4][4], const haze_ibox *
     return true;
 }
 
+static bool field_nonzero(float v)
+{
+    return v > 0.0f; /* NaN and negative count as 0 */
+}
+
+static bool visit_block(haze_region_fn fn, void *ctx, const int32_t origin[3], int64_t size)
+{
+    int64_t lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+        lo[a] = (int64_t)origin[a] - 1; /* a cell reaching the block from below */
+        hi[a] = (int64_t)origin[a] + size;
+    }
+    return fn(ctx, lo, hi);
+}
+
+bool haze_tree_field_regions(const haze_tree *t, haze_region_fn fn, void *ctx)
+{
+    for (uint32_t i = 0; i < t->leaf_count; ++i)
+        if (field_nonzero(t->leaves[i].max) &&
+            !visit_block(fn, ctx, t->leaves[i].origin, HAZE_LEAF_DIM))
+            return false;
+    for (uint32_t i = 0; i < t->lower_count; ++i) {
+        const haze_lower *n = &t->lowers[i];
+        for (uint32_t s = 0; s < HAZE_LOWER_SIZE; ++s) {
+            if (haze_mask_on(n->child_mask, s) || !field_nonzero(n->slots[s].value))
+                continue;
+            const int32_t o[3] = {n->origin[0] + (int32_t)((s >> 8) & 15u) * 8,
+                                  n->origin[1] + (int32_t)((s >> 4) & 15u) * 8,
+                                  n->origin[2] + (int32_t)(s & 15u) * 8};
+            if (!visit_block(fn, ctx, o, 8))
+                return false;
+        }
+    }
+    for (uint32_t i = 0; i < t->upper_count; ++i) {
+        const haze_upper *n = &t->uppers[i];
+        for (uint32_t s = 0; s < HAZE_UPPER_SIZE; ++s) {
+            if (haze_mask_on(n->child_mask, s) || !field_nonzero(n->slots[s].value))
+                continue;
+            const int32_t o[3] = {n->origin[0] + (int32_t)((s >> 10) & 31u) * 128,
+                                  n->origin[1] + (int32_t)((s >> 5) & 31u) * 128,
+                                  n->origin[2] + (int32_t)(s & 31u) * 128};
+            if (!visit_block(fn, ctx, o, 128))
+                return false;
+        }
+    }
+    for (uint32_t i = 0; i < t->root_count; ++i)
+        if (t->roots[i].child == HAZE_NO_CHILD && field_nonzero(t->roots[i].value) &&
+            !visit_block(fn, ctx, t->roots[i].origin, 4096))
+            return false;
+    return true;
+}
+
 size_t haze_tree_memory_bytes(const haze_tree *tree)
 {
     if (tree == NULL)

@@ -116,6 +116,9 @@ typedef struct haze_volume {
      * cleaned like density: NaN, infinite and negative count as 0). Extinction, shadows, fire and
      * the emission grid are unchanged. Looked up only where the density is non-zero. */
     const haze_tree *color[3];
+    /* Per light, the extent map of a directional light (shadow_extent.h) or NULL: shadow rays end
+     * where their column's data ends. The array has light_count entries, or is NULL. */
+    const struct haze_shadow_extent *const *shadow_extent;
 } haze_volume;
 
 /* Work counters; plain sums, so per-thread copies add up to the same totals in any order. */
@@ -154,10 +157,13 @@ void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *op
 
 /* A shadow ray through a volume and options from haze_shadow_setup: the same transmittance and
  * optical depth as haze_integrate_ray gives (rgb 0), but with the march and exact estimators
- * only the optical depth is summed along the way (no per-step exponentials, no Z: t_z < 0). */
+ * only the optical depth is summed along the way (no per-step exponentials, no Z: t_z < 0).
+ * t_field_end (HUGE_VAL: unknown) is where the caller knows the field is 0 from on; the ray ends
+ * there, moved out to the next lattice point of the march so its lattice and samples are those
+ * of the whole ray: the result is the same, without the walk through the empty tail. */
 void haze_integrate_shadow_ray(const haze_volume *shadow, const haze_integrate_options *so,
-                               const haze_ray *ray, double t0, double t1, double u,
-                               haze_ray_result *out, haze_counters *counters);
+                               const haze_ray *ray, double t0, double t1, double t_field_end,
+                               double u, haze_ray_result *out, haze_counters *counters);
 
 /* The volume and options a shadow ray integrates with, for traced and cached shadows alike: vol's
  * density under the absorption model (no lights, color, emission grids or light cache), the shadow

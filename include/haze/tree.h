@@ -186,6 +186,13 @@ int32_t haze_tree_find_root(const haze_tree *tree, int32_t i, int32_t j, int32_t
 bool haze_ibox_world_bounds(const double index_to_world[4][4], const haze_ibox *b, double lo[3],
                             double hi[3]);
 
+/* Calls fn for every block whose field may be non-zero: each leaf whose max is > 0 and each tile
+ * (8^3, 128^3, 4096^3) whose value is > 0, with the closed index box [origin - 1, origin + size]
+ * its trilinear field can reach (NaN and negative values count as 0, as the samplers clean them;
+ * the background is not visited). fn returns false to stop the walk; then so does this. */
+typedef bool (*haze_region_fn)(void *ctx, const int64_t lo[3], const int64_t hi[3]);
+bool haze_tree_field_regions(const haze_tree *tree, haze_region_fn fn, void *ctx);
+
 /* Bytes the tree's arrays and struct occupy. */
 size_t haze_tree_memory_bytes(const haze_tree *tree);
 
