@@ -35,8 +35,9 @@
  *
  * single_scatter adds albedo * L_in per unit extinction, with L_in the lights' radiance at the
  * point through a shadow ray (the same traversal, absorption only, the same estimator (march at
- * its own step), or a lookup in a cached per-light optical depth volume, light_cache.h) times the
- * Henyey-Greenstein phase.
+ * its own step, ending where a directional light's extent map says the data ends,
+ * shadow_extent.h), or a lookup in a cached per-light optical depth volume, light_cache.h) times
+ * the Henyey-Greenstein phase.
  *
  * Thread-safe: all state is on the caller's stack. */
 #ifndef HAZE_INTEGRATOR_H
