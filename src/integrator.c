@@ -915,10 +915,7 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
         /* The cached optical depth per unit absorption at p. */
         const haze_tree *cache = vol->light_cache[light];
         double q[3];
-        for (int r = 0; r < 3; ++r) {
-            const double *w = cache->world_to_index[r];
-            q[r] = w[0] * p[0] + w[1] * p[1] + w[2] * p[2] + w[3];
-        }
+        haze_affine_point((const double(*)[4])cache->world_to_index, p, q);
         haze_accessor acc;
         haze_accessor_init(&acc, cache);
         bool bad = false;

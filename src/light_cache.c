@@ -143,8 +143,7 @@ static void fill_leaves(void *ctx, int64_t begin, int64_t end)
                                    (leaf->origin[1] + (int32_t)((n >> 3) & 7u)) * job->f,
                                    (leaf->origin[2] + (int32_t)(n & 7u)) * job->f};
             double p[3];
-            for (int r = 0; r < 3; ++r)
-                p[r] = m[r][0] * idx[0] + m[r][1] * idx[1] + m[r][2] * idx[2] + m[r][3];
+            haze_affine_point(m, idx, p);
             haze_ray ray;
             double dist;
             memcpy(ray.origin, p, sizeof p);

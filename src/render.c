@@ -54,10 +54,7 @@ static void cover_box(coverage *cv, const haze_tree *tree, const double lo[3], c
     for (int c = 0; c < 8; ++c) {
         const double q[3] = {c & 1 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 4 ? hi[2] : lo[2]};
         double w[3];
-        for (int r = 0; r < 3; ++r) {
-            const double *m = tree->index_to_world[r];
-            w[r] = m[0] * q[0] + m[1] * q[1] + m[2] * q[2] + m[3];
-        }
+        haze_affine_point((const double(*)[4])tree->index_to_world, q, w);
         deepest = fmax(deepest, haze_camera_depth(cam, w));
         double px, py;
         if (!haze_camera_project(cam, w, &px, &py) || !isfinite(px) || !isfinite(py)) {

@@ -29,10 +29,7 @@ static void project(const haze_tree *t, const haze_shadow_extent *e, const doubl
     for (int c = 0; c < 8; ++c) {
         const double p[3] = {c & 4 ? hi[0] : lo[0], c & 2 ? hi[1] : lo[1], c & 1 ? hi[2] : lo[2]};
         double q[3];
-        for (int r = 0; r < 3; ++r) {
-            const double *m = t->index_to_world[r];
-            q[r] = m[0] * p[0] + m[1] * p[1] + m[2] * p[2] + m[3];
-        }
+        haze_affine_point((const double(*)[4])t->index_to_world, p, q);
         for (int a = 0; a < 3; ++a) {
             const double s = axes[a][0] * q[0] + axes[a][1] * q[1] + axes[a][2] * q[2];
             b->lo[a] = s < b->lo[a] ? s : b->lo[a];

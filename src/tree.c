@@ -101,6 +101,12 @@ bool haze_tree_is_active(const haze_tree *tree, int32_t i, int32_t j, int32_t k)
     return probe_root(tree, i, j, k).active;
 }
 
+void haze_affine_point(const double m[4][4], const double p[3], double out[3])
+{
+    for (int r = 0; r < 3; ++r)
+        out[r] = m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2] + m[r][3];
+}
+
 bool haze_ibox_world_bounds(const double index_to_world[4][4], const haze_ibox *b, double lo[3],
                             double hi[3])
 {
@@ -113,11 +119,11 @@ bool haze_ibox_world_bounds(const double index_to_world[4][4], const haze_ibox *
     for (int c = 0; c < 8; ++c) {
         const double p[3] = {c & 4 ? b->max[0] : b->min[0], c & 2 ? b->max[1] : b->min[1],
                              c & 1 ? b->max[2] : b->min[2]};
+        double w[3];
+        haze_affine_point(index_to_world, p, w);
         for (int a = 0; a < 3; ++a) {
-            const double *m = index_to_world[a];
-            const double w = m[0] * p[0] + m[1] * p[1] + m[2] * p[2] + m[3];
-            lo[a] = w < lo[a] ? w : lo[a];
-            hi[a] = w > hi[a] ? w : hi[a];
+            lo[a] = w[a] < lo[a] ? w[a] : lo[a];
+            hi[a] = w[a] > hi[a] ? w[a] : hi[a];
         }
     }
     return true;
@@ -138,6 +144,24 @@ static bool visit_block(haze_region_fn fn, void *ctx, const int32_t origin[3], i
     return fn(ctx, lo, hi);
 }
 
+/* The non-zero tiles of an internal node of 2^log2 children per axis, each child_size wide. */
+static bool visit_tiles(haze_region_fn fn, void *ctx, const int32_t origin[3],
+                        const uint64_t *child_mask, const haze_slot *slots, int log2,
+                        int32_t child_size)
+{
+    const uint32_t n = 1u << log2, count = n * n * n;
+    for (uint32_t s = 0; s < count; ++s) {
+        if (haze_mask_on(child_mask, s) || !field_nonzero(slots[s].value))
+            continue;
+        const int32_t o[3] = {origin[0] + (int32_t)((s >> (2 * log2)) & (n - 1)) * child_size,
+                              origin[1] + (int32_t)((s >> log2) & (n - 1)) * child_size,
+                              origin[2] + (int32_t)(s & (n - 1)) * child_size};
+        if (!visit_block(fn, ctx, o, child_size))
+            return false;
+    }
+    return true;
+}
+
 bool haze_tree_field_regions(const haze_tree *t, haze_region_fn fn, void *ctx)
 {
     for (uint32_t i = 0; i < t->leaf_count; ++i)
@@ -146,27 +170,13 @@ bool haze_tree_field_regions(const haze_tree *t, haze_region_fn fn, void *ctx)
             return false;
     for (uint32_t i = 0; i < t->lower_count; ++i) {
         const haze_lower *n = &t->lowers[i];
-        for (uint32_t s = 0; s < HAZE_LOWER_SIZE; ++s) {
-            if (haze_mask_on(n->child_mask, s) || !field_nonzero(n->slots[s].value))
-                continue;
-            const int32_t o[3] = {n->origin[0] + (int32_t)((s >> 8) & 15u) * 8,
-                                  n->origin[1] + (int32_t)((s >> 4) & 15u) * 8,
-                                  n->origin[2] + (int32_t)(s & 15u) * 8};
-            if (!visit_block(fn, ctx, o, 8))
-                return false;
-        }
+        if (!visit_tiles(fn, ctx, n->origin, n->child_mask, n->slots, HAZE_LOWER_LOG2, 8))
+            return false;
     }
     for (uint32_t i = 0; i < t->upper_count; ++i) {
         const haze_upper *n = &t->uppers[i];
-        for (uint32_t s = 0; s < HAZE_UPPER_SIZE; ++s) {
-            if (haze_mask_on(n->child_mask, s) || !field_nonzero(n->slots[s].value))
-                continue;
-            const int32_t o[3] = {n->origin[0] + (int32_t)((s >> 10) & 31u) * 128,
-                                  n->origin[1] + (int32_t)((s >> 5) & 31u) * 128,
-                                  n->origin[2] + (int32_t)(s & 31u) * 128};
-            if (!visit_block(fn, ctx, o, 128))
-                return false;
-        }
+        if (!visit_tiles(fn, ctx, n->origin, n->child_mask, n->slots, HAZE_UPPER_LOG2, 128))
+            return false;
     }
     for (uint32_t i = 0; i < t->root_count; ++i)
         if (t->roots[i].child == HAZE_NO_CHILD && field_nonzero(t->roots[i].value) &&

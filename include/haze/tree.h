@@ -181,6 +181,10 @@ bool haze_tree_is_active(const haze_tree *tree, int32_t i, int32_t j, int32_t k)
 /* Index of the root entry whose region holds (i,j,k), or -1. Thread-safe. */
 int32_t haze_tree_find_root(const haze_tree *tree, int32_t i, int32_t j, int32_t k);
 
+/* out = M p for the affine map M (row-major, column vectors, the last row 0 0 0 1), e.g. a tree's
+ * index_to_world or world_to_index. out may not alias p. */
+void haze_affine_point(const double m[4][4], const double p[3], double out[3]);
+
 /* Axis-aligned world bounds of the corners of the index box b (voxel centers) under an affine
  * index-to-world map (e.g. tree->index_to_world). False (outputs untouched) when b is empty. */
 bool haze_ibox_world_bounds(const double index_to_world[4][4], const haze_ibox *b, double lo[3],
