@@ -34,19 +34,16 @@ static const rule *rule_for(int sub)
  * forms below leave it out). */
 static void varying_sources(haze_rs *m, double t, double d, double qs[3], double jf[3])
 {
+    if (m->tint && d > 0.0) {
+        /* Tinted, every source varies: all of haze_rs_props but the extinction. */
+        haze_props p;
+        haze_rs_props(m, t, d, &p);
+        memcpy(qs, p.q, sizeof p.q);
+        memcpy(jf, p.j0, sizeof p.j0);
+        return;
+    }
     haze_rs_scatter(m, t, d, qs);
     haze_rs_grid_emission(m, t, jf);
-    if (m->tint && d > 0.0) {
-        haze_props e;
-        haze_rs_constant(m, d, &e);
-        for (int c = 0; c < 3; ++c)
-            e.q[c] += qs[c];
-        haze_rs_tint(m, t, d, &e);
-        for (int c = 0; c < 3; ++c) {
-            qs[c] = e.q[c];
-            jf[c] += e.j0[c];
-        }
-    }
 }
 
 /* ---- Constant density (tiles) -------------------------------------------------------------- */

@@ -272,6 +272,22 @@ static float max_ignoring_nan(float a, float b)
     return b > a ? b : a;
 }
 
+/* The 8^3 block at (x, y, z) in lower node l, for uniform_block: a leaf is not uniform (its max
+ * bounds it), a tile is uniform with v when it equals v. */
+static void lower_slot_neighbour(const haze_hdda *it, const haze_lower *l, int64_t x, int64_t y,
+                                 int64_t z, float v, bool *uniform, float *hi)
+{
+    const uint32_t n = haze_lower_offset((int32_t)x, (int32_t)y, (int32_t)z);
+    if (haze_mask_on(l->child_mask, n)) {
+        *uniform = false;
+        *hi = max_ignoring_nan(*hi, it->tree->leaves[l->slots[n].child].max);
+    } else {
+        const float w = l->slots[n].value;
+        *uniform = *uniform && w == v;
+        *hi = max_ignoring_nan(*hi, w);
+    }
+}
+
 /* For a constant block of value v at level L and origin q: whether the field is v over its whole
  * cell region, i.e. the seven blocks across its upper faces are constant v at level >= L too.
  * *bound gets the largest value those blocks hold; above level 0 the first differing neighbour
@@ -293,15 +309,7 @@ static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
         if (lower != NULL && (x & ~127) == lower->origin[0] && (y & ~127) == lower->origin[1] &&
             (z & ~127) == lower->origin[2]) {
             /* A sibling 8^3 block in the same lower node: its slot, without a probe. */
-            const uint32_t n = haze_lower_offset((int32_t)x, (int32_t)y, (int32_t)z);
-            if (haze_mask_on(lower->child_mask, n)) {
-                uniform = false;
-                hi = max_ignoring_nan(hi, it->tree->leaves[lower->slots[n].child].max);
-            } else {
-                const float w = lower->slots[n].value;
-                uniform = uniform && w == v;
-                hi = max_ignoring_nan(hi, w);
-            }
+            lower_slot_neighbour(it, lower, x, y, z, v, &uniform, &hi);
             continue;
         }
         if (upper != NULL && (x & ~4095) == upper->origin[0] && (y & ~4095) == upper->origin[1] &&
@@ -330,15 +338,7 @@ static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
             /* In the lower node the last neighbour probe found (the same face of a constant
              * parent is checked block after block): its slots, without a probe. */
             if (level == 0) {
-                const uint32_t n = haze_lower_offset((int32_t)x, (int32_t)y, (int32_t)z);
-                if (haze_mask_on(nl->child_mask, n)) {
-                    uniform = false;
-                    hi = max_ignoring_nan(hi, it->tree->leaves[nl->slots[n].child].max);
-                } else {
-                    const float w = nl->slots[n].value;
-                    uniform = uniform && w == v;
-                    hi = max_ignoring_nan(hi, w);
-                }
+                lower_slot_neighbour(it, nl, x, y, z, v, &uniform, &hi);
                 continue;
             }
             /* A 32^3 neighbour: uniform only where the node's mask says it is all 0. */
