@@ -132,7 +132,77 @@ static void classify_cell(haze_rs *m, const cell *k, double ta, double tb, int s
     }
 }
 
-static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, int sub)
+/* What a cell hands the next one along the ray: the field's value where it ends (the field is
+ * continuous, so it is the next cell's value where it starts) and, under the scatter lattice,
+ * the in-scattered light there. Valid at t only. */
+typedef struct carry {
+    double t_f, f;
+    double t_q, q[3];
+} carry;
+
+/* The in-scattered light per unit extinction at t under the scatter lattice, whatever the
+ * density there, reusing the carried value at the same t. */
+static void lattice_q(haze_rs *m, carry *cy, double t, double q[3])
+{
+    if (cy->t_q != t) {
+        haze_rs_scatter_field(m, t, cy->q);
+        cy->t_q = t;
+    }
+    memcpy(q, cy->q, sizeof cy->q);
+}
+
+/* In-scattering of a cell under the scatter lattice (exact with a scatter step, no tint or grid
+ * emission), added to add[]. The cell is cut into pieces of at most PIECE_TAU, and those at the
+ * lattice's points, where the interpolated light has its kinks. On each piece [a, b] the light q
+ * per unit extinction is taken quadratic through its values at a, the middle m and b; with
+ * sigma T = -dT/dt per channel, by parts,
+ *   int_a^b sigma T q dt = T_a q_a - T_b q_b + int_a^b T q' dt,
+ * exact for constant q, with the last integral by Simpson from T and q' at a, m and b (T is
+ * smooth across a piece). Three field values and two of the light per piece, the first of each
+ * carried from the piece before. */
+static void lattice_cell(haze_rs *m, const cell *k, double ta, double tb, double fa, double fm,
+                         double fb, double D, carry *cy, double add[3])
+{
+    double n = ceil(m->k_max * D / PIECE_TAU);
+    const int pieces = n < 1.0 ? 1 : (n > 64.0 ? 64 : (int)n);
+    double Ta[3], qa[3], f0 = fa;
+    memcpy(Ta, m->T, sizeof Ta);
+    lattice_q(m, cy, ta, qa);
+    for (int i = 0; i < pieces; ++i) {
+        const double pa = pieces == 1 ? ta : ta + (tb - ta) * i / pieces,
+                     pb = i + 1 == pieces ? tb : ta + (tb - ta) * (i + 1) / pieces;
+        const double f_end = pieces == 1 ? fb : (i + 1 == pieces ? fb : cell_value(k, pb));
+        double a = pa;
+        for (int cuts = 0; a < pb && cuts < 64; ++cuts) {
+            const double next = haze_rs_lattice_next(m, a);
+            const double b = next < pb && cuts < 63 ? next : pb;
+            const double h = b - a, mid = 0.5 * (a + b);
+            const double f1 = b == pb ? f_end : cell_value(k, b);
+            const double fmid = a == ta && b == tb ? fm : cell_value(k, mid);
+            const double Dp = h / 6.0 * (f0 + 4.0 * fmid + f1);
+            const double Dh = cell_integral(k, a, mid, f0, fmid);
+            double qm[3], qb[3], Tm[3], Tb[3];
+            haze_rs_scatter_field(m, mid, qm);
+            lattice_q(m, cy, b, qb);
+            for (int c = 0; c < 3; ++c) {
+                const bool same = c > 0 && m->k_sigma[c] == m->k_sigma[c - 1] && Ta[c] == Ta[c - 1];
+                Tm[c] = same ? Tm[c - 1] : Ta[c] * exp(-m->k_sigma[c] * Dh);
+                Tb[c] = same ? Tb[c - 1] : Ta[c] * exp(-m->k_sigma[c] * Dp);
+                /* h q' of the quadratic at a, m and b. */
+                const double da = -3.0 * qa[c] + 4.0 * qm[c] - qb[c], dm = qb[c] - qa[c],
+                             db = qa[c] - 4.0 * qm[c] + 3.0 * qb[c];
+                add[c] += Ta[c] * qa[c] - Tb[c] * qb[c] +
+                          (Ta[c] * da + 4.0 * Tm[c] * dm + Tb[c] * db) / 6.0;
+                Ta[c] = Tb[c];
+                qa[c] = qb[c];
+            }
+            a = b;
+            f0 = f1;
+        }
+    }
+}
+
+static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, int sub, carry *cy)
 {
     cell k;
     haze_sample_cell(&m->acc, ijk[0], ijk[1], ijk[2], k.c);
@@ -142,8 +212,11 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
     bool any = false;
     for (int n = 0; n < 8; ++n)
         any = any || k.c[n] > 0.0f;
-    if (!any && !m->grid_emits)
+    if (!any && !m->grid_emits) {
+        cy->t_f = tb; /* every corner 0: so is the field on the far face */
+        cy->f = 0.0;
         return;
+    }
     for (int a = 0; a < 3; ++a)
         k.base[a] = m->ray.origin[a] - (double)ijk[a];
     k.dir = m->ray.dir;
@@ -151,8 +224,11 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
         classify_cell(m, &k, ta, tb, sub);
         return;
     }
-    const double fa = cell_value(&k, ta), fb = cell_value(&k, tb);
-    const double D = any ? cell_integral(&k, ta, tb, fa, fb) : 0.0;
+    const double fa = cy->t_f == ta ? cy->f : cell_value(&k, ta), fb = cell_value(&k, tb);
+    cy->t_f = tb;
+    cy->f = fb;
+    const double fm = any ? cell_value(&k, 0.5 * (ta + tb)) : 0.0;
+    const double D = any ? (tb - ta) / 6.0 * (fa + 4.0 * fm + fb) : 0.0;
     double dtau[3], add[3] = {0.0, 0.0, 0.0};
     for (int c = 0; c < 3; ++c)
         dtau[c] = m->k_sigma[c] * D;
@@ -160,7 +236,10 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
         for (int c = 0; c < 3; ++c)
             add[c] += m->k_sigma[c] > 0.0 ? m->T[c] * m->emit_over_absorb[c] * -expm1(-dtau[c])
                                           : m->T[c] * m->emit_sigma[c] * D;
-    if (((m->scatters || m->tint) && D > 0.0) || m->grid_emits) {
+    if (m->ds > 0.0 && !m->tint && !m->grid_emits) {
+        if (D > 0.0)
+            lattice_cell(m, &k, ta, tb, fa, fm, fb, D, cy, add);
+    } else if (((m->scatters || m->tint) && D > 0.0) || m->grid_emits) {
         double n = ceil(m->k_max * D / PIECE_TAU);
         n = n < 1.0 ? 1.0 : (n > 64.0 ? 64.0 : n);
         const int pieces = (int)n * sub;
@@ -205,6 +284,7 @@ static void exact_cells(haze_rs *m, double ta, double tb, int sub)
         t_next[a] = step[a] == 0 ? HUGE_VAL : ((double)ijk[a] + (step[a] > 0) - o[a]) / d[a];
     }
     const double bound = 3.0 * ((tb - ta) * m->voxels_per_t + 4.0);
+    carry cy = {NAN, 0.0, NAN, {0.0, 0.0, 0.0}};
     double t = ta;
     for (double n = 0.0; t < tb && !m->done && n < bound; n += 1.0) {
         int axis = 0;
@@ -214,7 +294,7 @@ static void exact_cells(haze_rs *m, double ta, double tb, int sub)
             axis = 2;
         const double te = t_next[axis] < tb ? t_next[axis] : tb;
         if (te > t) {
-            exact_cell(m, ijk, t, te, sub);
+            exact_cell(m, ijk, t, te, sub, &cy);
             t = te;
         }
         if (t_next[axis] >= tb)

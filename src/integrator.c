@@ -134,6 +134,7 @@ double haze_rs_density(haze_rs *m, double t)
 }
 
 static void in_scatter(haze_rs *m, double t, double L[3]);
+static void in_scatter_lattice(haze_rs *m, double t, double L[3]);
 
 /* Blinn-Phong factor (per channel) for the classification color at t. */
 static void shade(haze_rs *m, double t, double f[3])
@@ -209,15 +210,27 @@ void haze_rs_constant(const haze_rs *m, double d, haze_props *p)
         }
 }
 
-void haze_rs_scatter(haze_rs *m, double t, double d, double qs[3])
+void haze_rs_scatter_field(haze_rs *m, double t, double qs[3])
 {
     qs[0] = qs[1] = qs[2] = 0.0;
-    if (!m->scatters || !(d > 0.0))
+    if (!m->scatters)
         return;
     double L[3];
-    in_scatter(m, t, L);
+    if (m->ds > 0.0)
+        in_scatter_lattice(m, t, L);
+    else
+        in_scatter(m, t, L);
     for (int c = 0; c < 3; ++c)
         qs[c] = (double)m->vol->material.albedo[c] * L[c];
+}
+
+void haze_rs_scatter(haze_rs *m, double t, double d, double qs[3])
+{
+    if (d > 0.0) {
+        haze_rs_scatter_field(m, t, qs);
+        return;
+    }
+    qs[0] = qs[1] = qs[2] = 0.0;
 }
 
 void haze_rs_color(haze_rs *m, double t, double col[3])
@@ -815,6 +828,9 @@ static void integrate(const haze_volume *vol, const haze_integrate_options *opts
         return;
     st.t = m->t_in;
     st.t_end = m->t_out;
+    if (opts->estimator == HAZE_ESTIMATOR_EXACT && m->scatters && opts->scatter_step_voxels > 0.0 &&
+        isfinite(opts->scatter_step_voxels))
+        m->ds = opts->scatter_step_voxels / m->voxels_per_t;
 
     const bool back_to_front = opts->compositing == HAZE_COMPOSITE_BACK_TO_FRONT &&
                                opts->estimator == HAZE_ESTIMATOR_MARCH;
@@ -908,7 +924,7 @@ void haze_shadow_setup(const haze_volume *vol, const haze_integrate_options *opt
 }
 
 void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3], double dist,
-                    double T[3])
+                    double T[3], double tau[3])
 {
     const haze_volume *vol = m->vol;
     if (vol->light_cache != NULL && vol->light_cache[light] != NULL) {
@@ -919,12 +935,15 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
         haze_accessor acc;
         haze_accessor_init(&acc, cache);
         bool bad = false;
-        const double tau = trilinear_clean(&acc, q, false, &bad);
+        const double depth = trilinear_clean(&acc, q, false, &bad);
         m->c->light_cache_lookups++;
-        for (int c = 0; c < 3; ++c)
-            T[c] =
-                exp(-tau * (double)(vol->material.absorption[c] > 0.0f ? vol->material.absorption[c]
-                                                                       : 0.0f));
+        for (int c = 0; c < 3; ++c) {
+            const double a =
+                vol->material.absorption[c] > 0.0f ? (double)vol->material.absorption[c] : 0.0;
+            T[c] = exp(-depth * a);
+            if (tau != NULL)
+                tau[c] = depth * a;
+        }
         return;
     }
     /* A directional light's extent map: nothing toward the light, or where the data ends. */
@@ -932,7 +951,11 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
     if (vol->shadow_extent != NULL && vol->shadow_extent[light] != NULL) {
         reach = haze_shadow_extent_reach(vol->shadow_extent[light], p);
         if (!(reach > 0.0)) {
-            T[0] = T[1] = T[2] = 1.0;
+            for (int c = 0; c < 3; ++c) {
+                T[c] = 1.0;
+                if (tau != NULL)
+                    tau[c] = 0.0;
+            }
             return;
         }
     }
@@ -952,18 +975,23 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
     m->c->shadow_samples += sc.samples;
     m->c->nodes_visited += sc.nodes_visited;
     m->c->tentative += sc.tentative;
-    for (int c = 0; c < 3; ++c)
+    for (int c = 0; c < 3; ++c) {
         T[c] = ratio ? (double)r.transmittance[c] : exp(-r.optical_depth[c]);
+        if (tau != NULL) /* ratio: the depth of its estimate, 1000 (T = 0 in double) for none */
+            tau[c] = !ratio ? r.optical_depth[c] : (T[c] > 0.0 ? -log(T[c]) : 1000.0);
+    }
 }
 
-/* Light arriving at world point p from light i, through the volume, times the phase function. */
-static void light_at(haze_rs *m, int i, const double p[3], const double to_eye[3], double L[3])
+/* Light i arriving at world point p, scattered toward the eye: its radiance times the phase
+ * function before the shadow (L0), and the shadow's transmittance (T) and optical depth (tau,
+ * when not NULL): L = L0 T. False when nothing arrives; then no shadow ray is traced. */
+static bool light_parts(haze_rs *m, int i, const double p[3], const double to_eye[3], double L0[3],
+                        double T[3], double tau[3])
 {
     const haze_light *l = &m->vol->lights[i];
     double dir[3], dist;
-    L[0] = L[1] = L[2] = 0.0;
     if (!haze_light_toward(l, p, dir, &dist))
-        return;
+        return false;
     double scale = l->type == HAZE_LIGHT_DIRECTIONAL ? 1.0 : 1.0 / (dist * dist);
     if (l->type == HAZE_LIGHT_SPOT) {
         const double c =
@@ -973,34 +1001,144 @@ static void light_at(haze_rs *m, int i, const double p[3], const double to_eye[3
         scale *= f * f * (3.0 - 2.0 * f);
     }
     if (scale == 0.0)
-        return;
+        return false;
     /* The phase angle: light travels along -dir, the scattered light toward the eye. */
     const double cos_theta = -(dir[0] * to_eye[0] + dir[1] * to_eye[1] + dir[2] * to_eye[2]);
     const double phase = haze_phase_hg(cos_theta, (double)m->vol->material.phase_g);
-    double T[3];
-    haze_rs_shadow(m, i, p, dir, dist, T);
     for (int c = 0; c < 3; ++c)
-        L[c] = l->color[c] * scale * phase * T[c];
+        L0[c] = l->color[c] * scale * phase;
+    haze_rs_shadow(m, i, p, dir, dist, T, tau);
+    return true;
+}
+
+/* The world point at t on the ray, and the direction toward the eye. */
+static void ray_point(const haze_rs *m, double t, double p[3], double to_eye[3])
+{
+    for (int a = 0; a < 3; ++a) {
+        p[a] = m->ray_ws.origin[a] + t * m->ray_ws.dir[a];
+        to_eye[a] = -m->ray_ws.dir[a];
+    }
+}
+
+/* Light i at p toward the eye, shadowed, added to L. */
+static void add_light(haze_rs *m, int i, const double p[3], const double to_eye[3], double L[3])
+{
+    const haze_light *l = &m->vol->lights[i];
+    if (l->type == HAZE_LIGHT_AMBIENT) {
+        for (int c = 0; c < 3; ++c)
+            L[c] += l->color[c];
+        return;
+    }
+    double L0[3], T[3];
+    if (light_parts(m, i, p, to_eye, L0, T, NULL))
+        for (int c = 0; c < 3; ++c)
+            L[c] += L0[c] * T[c];
 }
 
 static void in_scatter(haze_rs *m, double t, double L[3])
 {
     double p[3], to_eye[3];
-    for (int a = 0; a < 3; ++a) {
-        p[a] = m->ray_ws.origin[a] + t * m->ray_ws.dir[a];
-        to_eye[a] = -m->ray_ws.dir[a];
+    ray_point(m, t, p, to_eye);
+    L[0] = L[1] = L[2] = 0.0;
+    for (int i = 0; i < m->vol->light_count; ++i)
+        add_light(m, i, p, to_eye, L);
+}
+
+/* A lattice point of the scatter step: per light (the first HAZE_LATTICE_LIGHTS but ambient
+ * ones), the unshadowed radiance and the shadow's optical depth. */
+static void lattice_point(haze_rs *m, double t, haze_lattice_point *q)
+{
+    double p[3], to_eye[3];
+    ray_point(m, t, p, to_eye);
+    const int n =
+        m->vol->light_count < HAZE_LATTICE_LIGHTS ? m->vol->light_count : HAZE_LATTICE_LIGHTS;
+    for (int i = 0; i < n; ++i) {
+        double T[3];
+        if (m->vol->lights[i].type == HAZE_LIGHT_AMBIENT ||
+            !light_parts(m, i, p, to_eye, q->L0[i], T, q->tau[i]))
+            for (int c = 0; c < 3; ++c)
+                q->L0[i][c] = q->tau[i][c] = 0.0;
     }
+}
+
+/* The spacing of the next lattice point: ds where the ray is still clear, growing as its
+ * transmittance T falls (ds / sqrt(T), at most 16 ds): what the light adds there is weighted by
+ * T and the interpolation's error grows as the spacing squared, so each interval's share of the
+ * pixel's error stays about the same. */
+static double lattice_spacing(const haze_rs *m)
+{
+    double T = m->T[0] > m->T[1] ? m->T[0] : m->T[1];
+    T = T > m->T[2] ? T : m->T[2];
+    return T > 1.0 / 256.0 ? m->ds / sqrt(T) : 16.0 * m->ds;
+}
+
+/* Moves the lattice window so that it covers t: lattice_t[0] <= t <= lattice_t[1], or with
+ * `ahead`, lattice_t[0] <= t < lattice_t[1] (the interval that starts at t). The lattice starts
+ * on the base lattice t_in + (k + u) ds and spaces its points by lattice_spacing; points come in
+ * increasing t, so the window mostly moves by one point. False when t is outside the lattice's
+ * range (not a finite time past t_in). */
+static bool lattice_cover(haze_rs *m, double t, bool ahead)
+{
+#define COVERED                                                                                    \
+    (m->lattice_ok && t >= m->lattice_t[0] && (ahead ? t < m->lattice_t[1] : t <= m->lattice_t[1]))
+    if (COVERED)
+        return true;
+    for (int shifts = 0; m->lattice_ok && t >= m->lattice_t[1] && shifts < 4; ++shifts) {
+        m->lattice[0] = m->lattice[1];
+        m->lattice_t[0] = m->lattice_t[1];
+        m->lattice_t[1] += lattice_spacing(m);
+        lattice_point(m, m->lattice_t[1], &m->lattice[1]);
+        if (COVERED)
+            return true;
+    }
+    /* A fresh start (the first node, or past a gap): the base lattice's point at or before t. */
+    const double f = floor((t - m->t_in) / m->ds - m->u);
+    if (!(f >= -1.0 && f < 1e15))
+        return false;
+    m->lattice_t[0] = m->t_in + (f + m->u) * m->ds;
+    m->lattice_t[1] = m->lattice_t[0] + lattice_spacing(m);
+    if (m->lattice_t[0] > t)
+        m->lattice_t[0] = t; /* rounding */
+    if (!(m->lattice_t[1] > t))
+        m->lattice_t[1] = nextafter(t, HUGE_VAL);
+    lattice_point(m, m->lattice_t[0], &m->lattice[0]);
+    lattice_point(m, m->lattice_t[1], &m->lattice[1]);
+    m->lattice_ok = true;
+    return true;
+#undef COVERED
+}
+
+double haze_rs_lattice_next(haze_rs *m, double t)
+{
+    return lattice_cover(m, t, true) ? m->lattice_t[1] : HUGE_VAL;
+}
+
+/* The lights at t from the lattice: each light's unshadowed radiance and shadow optical depth
+ * linear between the two points around t, so the shadow falls off exponentially between them as
+ * it does through a uniform medium. Lights past the lattice's HAZE_LATTICE_LIGHTS, and ambient
+ * ones, are evaluated at t itself. */
+static void in_scatter_lattice(haze_rs *m, double t, double L[3])
+{
+    if (!lattice_cover(m, t, false)) {
+        in_scatter(m, t, L); /* outside the lattice's range: at t itself */
+        return;
+    }
+    const double span = m->lattice_t[1] - m->lattice_t[0];
+    const double w = span > 0.0 ? (t - m->lattice_t[0]) / span : 0.0;
+    const haze_lattice_point *a = &m->lattice[0], *b = &m->lattice[1];
+    double p[3], to_eye[3];
+    ray_point(m, t, p, to_eye);
     L[0] = L[1] = L[2] = 0.0;
     for (int i = 0; i < m->vol->light_count; ++i) {
-        const haze_light *l = &m->vol->lights[i];
-        if (l->type == HAZE_LIGHT_AMBIENT) {
-            for (int c = 0; c < 3; ++c)
-                L[c] += l->color[c];
+        if (i >= HAZE_LATTICE_LIGHTS || m->vol->lights[i].type == HAZE_LIGHT_AMBIENT) {
+            add_light(m, i, p, to_eye, L);
             continue;
         }
-        double Li[3];
-        light_at(m, i, p, to_eye, Li);
-        for (int c = 0; c < 3; ++c)
-            L[c] += Li[c];
+        for (int c = 0; c < 3; ++c) {
+            const double L0 = a->L0[i][c] + (b->L0[i][c] - a->L0[i][c]) * w;
+            const double tau = a->tau[i][c] + (b->tau[i][c] - a->tau[i][c]) * w;
+            if (L0 != 0.0)
+                L[c] += L0 * exp(-tau);
+        }
     }
 }

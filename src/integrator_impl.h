@@ -40,6 +40,14 @@ typedef struct haze_shadow_ctx {
     haze_integrate_options opts;
 } haze_shadow_ctx;
 
+/* A scatter-step lattice point (exact with scatter_step_voxels): per light, the radiance times
+ * the phase before the shadow, and the shadow's optical depth. */
+#define HAZE_LATTICE_LIGHTS 8
+typedef struct haze_lattice_point {
+    double L0[HAZE_LATTICE_LIGHTS][3];
+    double tau[HAZE_LATTICE_LIGHTS][3];
+} haze_lattice_point;
+
 typedef struct haze_rs {
     const haze_volume *vol;
     const haze_integrate_options *opts;
@@ -77,6 +85,12 @@ typedef struct haze_rs {
     bool done;
     bool z_found;
     double t_z;
+    /* exact with a scatter step: the lights' base lattice spacing (world units, 0: none) and the
+     * two lattice points around the last node, at lattice_t (when lattice_ok). */
+    double ds;
+    bool lattice_ok;
+    double lattice_t[2];
+    haze_lattice_point lattice[2];
     uint64_t rng;            /* ratio: the ray's random stream */
     haze_shadow_ctx *shadow; /* traced shadows' set-up, or NULL (a shadow ray itself) */
     haze_counters *c;
@@ -131,6 +145,14 @@ void haze_rs_constant(const haze_rs *m, double d, haze_props *p);
  * 0 unless the model scatters and d > 0. */
 void haze_rs_scatter(haze_rs *m, double t, double d, double qs[3]);
 
+/* In-scattered radiance per unit extinction at t whatever the density there (single_scatter with
+ * lights; else 0): through the scatter lattice when the ray has one. */
+void haze_rs_scatter_field(haze_rs *m, double t, double qs[3]);
+
+/* Under the scatter lattice, its first point after t (HUGE_VAL when t is out of its range): the
+ * light is smooth between lattice points, so quadrature pieces end there. */
+double haze_rs_lattice_next(haze_rs *m, double t);
+
 /* The color grid's three channels at t (cleaned); counted. */
 void haze_rs_color(haze_rs *m, double t, double col[3]);
 
@@ -159,9 +181,10 @@ bool haze_span_next(haze_span_stream *s, haze_span *out);
 /* Points the density accessor at the leaf a DATA span starts in (the DDA found it already). */
 void haze_rs_hint(haze_rs *m, const haze_span *s);
 
-/* Shadow transmittance from world point p toward the light along unit dir over [0, dist]. */
+/* Shadow transmittance T from world point p toward the light along unit dir over [0, dist], and
+ * its optical depth tau when tau is not NULL. */
 void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3], double dist,
-                    double T[3]);
+                    double T[3], double tau[3]);
 
 /* splitmix64 step: a uniform double in [0, 1). */
 static inline double haze_rs_uniform(haze_rs *m)

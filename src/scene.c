@@ -510,6 +510,7 @@ static haze_status parse_render(const ctx *c, const cJSON *r, haze_scene *scene)
                                        "compositing",
                                        "reference_subdivisions",
                                        "shadow_estimator",
+                                       "scatter_step_voxels",
                                        NULL};
     static const char *const estimators[] = {"march", "exact", "ratio", "reference", NULL};
     static const char *const traversals[] = {"sparse", "dense", NULL};
@@ -546,6 +547,9 @@ static haze_status parse_render(const ctx *c, const cJSON *r, haze_scene *scene)
     if (s == HAZE_OK)
         s = get_number(c, r, "render", "shadow_step_voxels", 0.0, true, HUGE_VAL, true,
                        "a positive number of voxels", &scene->shadow_step_voxels);
+    if (s == HAZE_OK)
+        s = get_number(c, r, "render", "scatter_step_voxels", 0.0, false, HUGE_VAL, true,
+                       "a number of voxels >= 0", &o->integrate.scatter_step_voxels);
     if (s == HAZE_OK)
         s = get_number(c, r, "render", "t_min", 0.0, false, 1.0, true, "a transmittance in [0, 1)",
                        &o->integrate.t_min);

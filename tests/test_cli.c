@@ -363,6 +363,7 @@ static void render_errors(void **state)
         {"--reference-subdivisions", "0", "a whole number from 1 to 256"},
         {"--light-cache-factor", "65", "a whole number from 1 to 64"},
         {"--shadow-step", "-1", "a positive number of voxels"},
+        {"--scatter-step", "-2", "a number of voxels >= 0"},
         {"--compositing", "sideways", "front_to_back or back_to_front"},
         {"--filter", "sinc", "trilinear, nearest or tricubic"},
     };
@@ -597,6 +598,29 @@ static void unused_work_is_zero(void **state)
     assert_true(num(st, "shadow_samples") > 0.0);
     assert_true(num(st, "light_cache_lookups") == 0.0);
     cJSON_Delete(st);
+    /* exact lights the ray at every quadrature node; with --scatter-step on a lattice: fewer
+     * shadow samples, the same alpha, and the step in the header. */
+    const char *exact_nodes[] = {"--res", "48x48", "--estimator", "exact", NULL};
+    const char *exact_step[] = {"--res",          "48x48", "--estimator", "exact",
+                                "--scatter-step", "2",     NULL};
+    st = render_stats(scene, exact_nodes);
+    const double nodes_shadow = num(st, "shadow_samples");
+    cJSON_Delete(st);
+    haze_image *at_nodes = read_exr(path_of("cli_work.exr"));
+    st = render_stats(scene, exact_step);
+    assert_true(num(st, "shadow_samples") > 0.0 && num(st, "shadow_samples") < 0.8 * nodes_shadow);
+    cJSON_Delete(st);
+    haze_image *on_lattice = read_exr(path_of("cli_work.exr"));
+    assert_memory_equal(haze_image_channel(at_nodes, "A"), haze_image_channel(on_lattice, "A"),
+                        48 * 48 * sizeof(float));
+    haze_image_destroy(at_nodes);
+    haze_image_destroy(on_lattice);
+    {
+        haze_attr at;
+        assert_int_equal(haze_exr_read_attr(path_of("cli_work.exr"), "haze:estimator", &at, NULL),
+                         HAZE_OK);
+        assert_non_null(strstr(at.v.s, "scatter_step_voxels=2"));
+    }
     const char *cached[] = {"--res", "48x48", "--shadows", "cached", NULL};
     st = render_stats(scene, cached);
     assert_true(num(st, "light_cache_lookups") > 0.0);

@@ -814,6 +814,124 @@ static void ratio_is_unbiased(void **state)
 
 /* ---- Light cache ---------------------------------------------------------------------------- */
 
+/* exact with a scatter step lights the ray only on a lattice and interpolates each light's shadow
+ * optical depth linearly between its points. In the slab that depth is linear along the ray, so
+ * the interpolation is exact: the closed form to 1e-4 as for `exact` itself, at spacings of 2
+ * and 0.7 voxels, for leaves and tiles (tiles take the same path through their pieces), with the
+ * transmittance unchanged (optical depth and alpha equal to `exact`'s exactly). With nine
+ * directional lights and an ambient one the lattice holds eight and the ninth and the ambient one
+ * are evaluated at every node: the sum of the closed forms, plus a E_amb (1 - e^-tau) for the
+ * ambient light, to 1e-4. */
+static void scatter_step_slab_exact(void **state)
+{
+    (void)state;
+    const double sigma = 0.02, a = 0.8, z0 = 10.0, z1 = 110.0, len = z1 - z0;
+    for (int level = 0; level <= 2; level += 2) {
+        haze_tree *t = slab_tree(level, 256);
+        const double xy = level == 2 ? 100.5 : 15.5;
+        const haze_ray ray = {{xy, xy, z0}, {0.0, 0.0, 1.0}};
+        haze_light lights[10];
+        double want_all = 0.0;
+        for (int i = 0; i < 10; ++i) {
+            const double E = 0.5 + 0.25 * i;
+            const bool toward = i % 2 == 1, ambient = i == 4;
+            lights[i] = (haze_light){ambient ? HAZE_LIGHT_AMBIENT : HAZE_LIGHT_DIRECTIONAL,
+                                     {0, 0, toward ? -1 : 1},
+                                     {0, 0, 0},
+                                     {E, E, E},
+                                     0,
+                                     0};
+            want_all += ambient ? a * E * -expm1(-sigma * len)
+                                : slab_closed_form(toward, a, sigma, E, z0, len, 255.0);
+        }
+        haze_volume vol = slab_volume(t, &lights[0], sigma, a);
+        const haze_integrate_options oe = fields_options(HAZE_ESTIMATOR_EXACT);
+        for (int n = 1; n <= 10; n += 9) {
+            vol.lights = lights;
+            vol.light_count = n;
+            const double want =
+                n == 1 ? slab_closed_form(false, a, sigma, 0.5, z0, len, 255.0) : want_all;
+            haze_ray_result ex;
+            haze_integrate_ray(&vol, &oe, &ray, 0.0, len, 0.5, &ex, NULL);
+            const double spacing[2] = {2.0, 0.7};
+            for (int s = 0; s < 2; ++s) {
+                haze_integrate_options o = oe;
+                o.scatter_step_voxels = spacing[s];
+                for (int j = 0; j < 3; ++j) {
+                    const double u = 0.1 + 0.4 * j;
+                    haze_ray_result res;
+                    haze_counters cs, ce;
+                    memset(&cs, 0, sizeof cs);
+                    memset(&ce, 0, sizeof ce);
+                    haze_integrate_ray(&vol, &o, &ray, 0.0, len, u, &res, &cs);
+                    haze_integrate_ray(&vol, &oe, &ray, 0.0, len, u, &ex, &ce);
+                    assert_rel(res.rgb[0], want, 1e-4, 0.0);
+                    assert_true(res.optical_depth[0] == ex.optical_depth[0]);
+                    assert_true(res.alpha == ex.alpha);
+                    /* The lattice traces fewer shadow rays than the nodes would. */
+                    assert_true(cs.shadow_samples < ce.shadow_samples);
+                }
+            }
+        }
+        haze_tree_destroy(t);
+    }
+}
+
+/* On a field whose shadows are not linear along the ray (a Gaussian blob under an oblique light,
+ * oblique rays) the scatter step's error against `reference` falls as the spacing squared (linear
+ * interpolation of the shadow depth; the quadrature pieces end at lattice points, so its kinks
+ * leave no floor): the log-log slope over spacings 4, 2, 1, 0.5 voxels is at least 1.7 (1.86 to
+ * 2.02 measured), every error is below 1% of the radiance and the finest below 2e-4. Alpha is
+ * exact's at every spacing. */
+static void scatter_step_converges(void **state)
+{
+    (void)state;
+    const blob_ctx blob = {{40.0, 40.0, 40.0}, 64.0};
+    const int32_t lo[3] = {0, 0, 0}, hi[3] = {79, 79, 79};
+    haze_tree *t = fields_leaf_tree(lo, hi, blob_fn, &blob, NULL, true);
+    haze_light sun = {HAZE_LIGHT_DIRECTIONAL, {0.3, -0.8, 0.5}, {0, 0, 0}, {2.0, 2.0, 2.0}, 0, 0};
+    fields_unit(sun.direction);
+    haze_volume vol = fields_volume(t, HAZE_MODEL_SINGLE_SCATTER, 0.08);
+    for (int c = 0; c < 3; ++c) {
+        vol.material.emission[c] = 0.0f;
+        vol.material.albedo[c] = 0.9f;
+    }
+    vol.lights = &sun;
+    vol.light_count = 1;
+    const haze_ray rays[3] = {{{-5.0, 3.3, 7.1}, {0.8, 0.5, 0.6}},
+                              {{90.0, 80.0, 3.0}, {-0.7, -0.6, 0.5}},
+                              {{40.3, -10.0, 38.8}, {0.05, 1.0, 0.02}}};
+    haze_integrate_options orf = fields_options(HAZE_ESTIMATOR_REFERENCE);
+    orf.reference_subdivisions = 4;
+    const haze_integrate_options oe = fields_options(HAZE_ESTIMATOR_EXACT);
+    for (int r = 0; r < 3; ++r) {
+        haze_ray ray = rays[r];
+        fields_unit(ray.dir);
+        haze_ray_result ref, ex;
+        haze_integrate_ray(&vol, &orf, &ray, 0.0, 300.0, 0.5, &ref, NULL);
+        haze_integrate_ray(&vol, &oe, &ray, 0.0, 300.0, 0.5, &ex, NULL);
+        assert_true((double)ref.rgb[0] > 0.01);
+        const double steps[4] = {4.0, 2.0, 1.0, 0.5};
+        double err[4];
+        for (int s = 0; s < 4; ++s) {
+            haze_integrate_options o = oe;
+            o.scatter_step_voxels = steps[s];
+            haze_ray_result res;
+            haze_integrate_ray(&vol, &o, &ray, 0.0, 300.0, 0.5, &res, NULL);
+            err[s] = fabs((double)res.rgb[0] - (double)ref.rgb[0]) / (double)ref.rgb[0];
+            assert_true(err[s] < 0.01);
+            assert_true(res.alpha == ex.alpha);
+        }
+        assert_true(err[3] < 2e-4);
+        const double slope = loglog_slope(steps, err);
+        print_message("scatter step, ray %d: relative errors %.2e %.2e %.2e %.2e at 4 2 1 0.5 "
+                      "voxels: slope %.2f\n",
+                      r, err[0], err[1], err[2], err[3], slope);
+        assert_true(slope >= 1.7);
+    }
+    haze_tree_destroy(t);
+}
+
 /* The slab of leaves [0, 32)^2 x [0, 128) lit along its normal, shadows from a light cache built
  * by haze_light_cache_build at factors 1 and 2: within 1e-2 of the closed form (the cached
  * optical depth is linear in z inside the plateau, so trilinear lookups are nearly exact), with no
@@ -982,6 +1100,8 @@ int main(void)
         cmocka_unit_test(linear_ramp_exact),
         cmocka_unit_test(trilinear_cells_exact),
         cmocka_unit_test(single_scatter_slab_exact_reference),
+        cmocka_unit_test(scatter_step_slab_exact),
+        cmocka_unit_test(scatter_step_converges),
         cmocka_unit_test(emission_absorption_slab),
         cmocka_unit_test(color_grid_tints_emission_and_albedo),
         cmocka_unit_test(march_converges_second_order),

@@ -90,7 +90,7 @@ static void lights_parse(void **state)
         "60,"
         " \"inner_deg\": 30},\n"
         "  {\"type\": \"ambient\", \"intensity\": 0.1}],\n"
-        " \"render\": {\"shadow_step_voxels\": 1.5}}");
+        " \"render\": {\"shadow_step_voxels\": 1.5, \"scatter_step_voxels\": 2.5}}");
     haze_scene s;
     haze_error err = {0};
     if (haze_scene_load(p, &s, &err) != HAZE_OK)
@@ -108,6 +108,7 @@ static void lights_parse(void **state)
     assert_close(s.material.albedo[2], 0.7, 1e-7);
     assert_close(s.material.phase_g, -0.25, 0.0);
     assert_close(s.shadow_step_voxels, 1.5, 0.0);
+    assert_close(s.render.integrate.scatter_step_voxels, 2.5, 0.0);
 }
 
 static void minimal_scene_gets_defaults(void **state)
@@ -191,6 +192,9 @@ static void every_error_names_file_path_and_expectation(void **state)
            "render.resolution: expected [width, height], got 640");
     expect("step.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"step_voxels\": 0}}",
            "render.step_voxels: expected a positive number of voxels, got 0");
+    expect("scatter.json",
+           "{\"volume\": {\"file\": \"a\"}, \"render\": {\"scatter_step_voxels\": -1}}",
+           "render.scatter_step_voxels: expected a number of voxels >= 0, got -1");
     expect("est.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"estimator\": \"magic\"}}",
            "render.estimator: expected one of \"march\", \"exact\", \"ratio\", \"reference\", "
            "got \"magic\"");

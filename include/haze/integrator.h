@@ -20,8 +20,14 @@
  * exactly; emission proportional to density then has the closed form E/A T (1 - e^-tau), and
  * in-scattering and fire are integrated per cell by 2-point Gauss-Legendre with the exact in-cell
  * transmittance at the nodes (cells thicker than 1/2 in optical depth are split first). No step
- * size. `reference` is `exact` with every cell split into `reference_subdivisions` pieces for a
- * 3-point rule, and exact shadow rays: the ground truth the benchmarks compare against.
+ * size, unless scatter_step_voxels > 0: then the in-scattered light (the lights through their
+ * shadow rays) is evaluated only on a lattice of that spacing along the ray, t_in + (k + u) ds,
+ * and interpolated linearly to the nodes, while the optical depth, the transmittance and the
+ * density weighting the source stay exact per cell: alpha is unchanged, and the error is that of
+ * interpolating a shadowed light field that is much smoother than the density (O(ds^2)), for
+ * one set of shadow rays per ds instead of per node. `reference` is `exact` with every cell split
+ * into `reference_subdivisions` pieces for a 3-point rule, and exact shadow rays: the ground truth
+ * the benchmarks compare against.
  *
  * `ratio` is unbiased: tentative collisions are drawn per span with the span's majorant (the
  * haze tree's max over the block, times the largest channel's extinction); transmittance is
@@ -81,12 +87,13 @@ typedef struct haze_integrate_options {
     haze_compositing compositing;
     int shadow_estimator; /* 0: shadow rays use the primary's estimator; else 1 + a haze_estimator
                            * (e.g. march primaries with exact shadow transmittance) */
+    double scatter_step_voxels; /* exact: the lights' spacing along the ray (0: every node) */
 } haze_integrate_options;
 
 #define HAZE_INTEGRATE_OPTIONS_DEFAULT                                                             \
     {                                                                                              \
         HAZE_TRAVERSAL_SPARSE, 0.5, HAZE_FILTER_TRILINEAR, 1e-4, 0.5, HAZE_ESTIMATOR_MARCH, 0,     \
-            HAZE_COMPOSITE_FRONT_TO_BACK, 0                                                        \
+            HAZE_COMPOSITE_FRONT_TO_BACK, 0, 0.0                                                   \
     }
 
 /* Parses an estimator name ("march", "exact", "ratio", "reference"); -1 when unknown. */

@@ -33,6 +33,8 @@ static void usage(FILE *out)
           "                         the finest with about one cache voxel per primary ray)\n"
           "  --shadow-step VOXELS   shadow ray march step (default 3)\n"
           "  --shadow-estimator NAME    shadow rays' estimator (default: the primary's)\n"
+          "  --scatter-step VOXELS  exact: light the ray every VOXELS and interpolate\n"
+          "                         (default 0: shadow rays at every quadrature node)\n"
           "  --compositing front_to_back|back_to_front\n"
           "  --pixel-center         with --spp N: all rays through the pixel center (benchmarks)\n"
           "  --threads N            worker threads (default: all cores)\n"
@@ -215,7 +217,7 @@ int haze_cmd_render(int argc, char **argv)
     bool have_step = false, have_traversal = false, have_filter = false, have_tmin = false;
     bool have_zalpha = false, have_estimator = false, have_subdiv = false, have_shadows = false;
     bool have_cache_factor = false, have_compositing = false, have_shadow_est = false;
-    double shadow_step = 0.0;
+    double shadow_step = 0.0, scatter_step = -1.0;
     bool pixel_center = false;
     haze_material mat = HAZE_MATERIAL_DEFAULT;
 
@@ -317,6 +319,11 @@ int haze_cmd_render(int argc, char **argv)
             NEED_VALUE();
             if (!haze_cli_parse_double(v, &shadow_step) || !(shadow_step > 0.0))
                 BAD_VALUE("a positive number of voxels");
+        } else if (strcmp(f, "--scatter-step") == 0) {
+            NEED_VALUE();
+            if (!haze_cli_parse_double(v, &scatter_step) || !(scatter_step >= 0.0) ||
+                !isfinite(scatter_step))
+                BAD_VALUE("a number of voxels >= 0");
         } else if (strcmp(f, "--pixel-center") == 0) {
             pixel_center = true;
         } else if (strcmp(f, "--compositing") == 0) {
@@ -507,6 +514,8 @@ int haze_cmd_render(int argc, char **argv)
         rs.integrate.compositing = ro.integrate.compositing;
     if (shadow_step > 0.0)
         scene.shadow_step_voxels = shadow_step;
+    if (scatter_step >= 0.0)
+        rs.integrate.scatter_step_voxels = scatter_step;
     if (pixel_center)
         rs.pixel_center = 1;
     ro = rs;
@@ -644,7 +653,7 @@ int haze_cmd_render(int argc, char **argv)
     snprintf(buf, sizeof buf,
              "%s step_voxels=%g filter=%s traversal=%s t_min=%g reference_subdivisions=%d "
              "compositing=%s shadows=%s light_cache_factor=%d shadow_step_voxels=%g "
-             "shadow_estimator=%s",
+             "shadow_estimator=%s scatter_step_voxels=%g",
              haze_estimator_name(ro.integrate.estimator), ro.integrate.step_voxels,
              filters[ro.integrate.filter],
              ro.integrate.traversal == HAZE_TRAVERSAL_DENSE ? "dense" : "sparse",
@@ -656,7 +665,8 @@ int haze_cmd_render(int argc, char **argv)
              vol.shadow_step_voxels,
              haze_estimator_name(ro.integrate.shadow_estimator > 0
                                      ? (haze_estimator)(ro.integrate.shadow_estimator - 1)
-                                     : ro.integrate.estimator));
+                                     : ro.integrate.estimator),
+             ro.integrate.scatter_step_voxels);
     attr_string(&attrs[na++], "haze:estimator", buf);
     snprintf(buf, sizeof buf, "spp=%ld seed=%llu", spp, seed);
     attr_string(&attrs[na++], "haze:sampling", buf);
