@@ -232,7 +232,7 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
     double dtau[3], add[3] = {0.0, 0.0, 0.0};
     for (int c = 0; c < 3; ++c)
         dtau[c] = m->k_sigma[c] * D;
-    if (m->emits && !m->tint && D > 0.0)
+    if (m->density_emits && !m->tint && D > 0.0)
         for (int c = 0; c < 3; ++c)
             add[c] += m->k_sigma[c] > 0.0 ? m->T[c] * m->emit_over_absorb[c] * -expm1(-dtau[c])
                                           : m->T[c] * m->emit_sigma[c] * D;

@@ -3,6 +3,7 @@
 #include "haze/integrator.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -708,7 +709,8 @@ static void integrate(const haze_volume *vol, const haze_integrate_options *opts
     out->t_z = -1.0;
     out->transmittance[0] = out->transmittance[1] = out->transmittance[2] = 1.0f;
     rs_with_recorder w; /* the recorder (3 KB) is only initialized for back-to-front */
-    memset(&w.rs, 0, sizeof w.rs);
+    /* All but the scatter lattice's points, which lattice_ok (false here) guards. */
+    memset(&w.rs, 0, offsetof(haze_rs, lattice));
     w.recording = false;
     haze_rs *m = &w.rs;
     m->vol = vol;
@@ -770,6 +772,7 @@ static void integrate(const haze_volume *vol, const haze_integrate_options *opts
         m->emit_over_absorb[c] = a > 0.0 ? (double)mat->emission[c] / a : 0.0;
         m->emit_sigma[c] = mat->sigma * (double)mat->emission[c];
         m->T[c] = 1.0;
+        m->density_emits = m->density_emits || (m->emits && mat->emission[c] > 0.0f);
     }
     m->tau_stop = opts->t_min > 0.0 ? -log(opts->t_min) : HUGE_VAL;
     /* Samples stay inside the clipped data box, which is [min - 1, max + 1]. */
@@ -1061,14 +1064,33 @@ static void lattice_point(haze_rs *m, double t, haze_lattice_point *q)
     }
 }
 
-/* The spacing of the next lattice point: ds where the ray is still clear, growing as its
- * transmittance T falls (ds / sqrt(T), at most 16 ds): what the light adds there is weighted by
- * T and the interpolation's error grows as the spacing squared, so each interval's share of the
- * pixel's error stays about the same. */
+/* The spacing of the next lattice point: ds where the ray is still clear and lit, growing where
+ * what the light adds is weighted down: ds / sqrt(T sqrt(W)), at most 16 ds, with T the ray's
+ * transmittance and W the shadow transmittance of the brightest lattice light at the last point
+ * (1 with an ambient light or lights past the lattice). The interpolation's error grows as the
+ * spacing squared, so T alone would keep each interval's share of the pixel's error about the
+ * same; W enters at half weight, since a point in deep shadow may be next to a lit one (on the
+ * sparse cloud, the full weight traced more shadow rays for the same error). */
 static double lattice_spacing(const haze_rs *m)
 {
     double T = m->T[0] > m->T[1] ? m->T[0] : m->T[1];
     T = T > m->T[2] ? T : m->T[2];
+    if (m->lattice_ok) {
+        const haze_lattice_point *q = &m->lattice[1];
+        double W = m->vol->light_count > HAZE_LATTICE_LIGHTS ? 1.0 : 0.0;
+        for (int i = 0; i < m->vol->light_count && i < HAZE_LATTICE_LIGHTS && W < 1.0; ++i) {
+            if (m->vol->lights[i].type == HAZE_LIGHT_AMBIENT) {
+                W = 1.0;
+                break;
+            }
+            double least = q->tau[i][0];
+            for (int c = 1; c < 3; ++c)
+                least = q->tau[i][c] < least ? q->tau[i][c] : least;
+            const double w = exp(-least);
+            W = w > W ? w : W;
+        }
+        T *= sqrt(W);
+    }
     return T > 1.0 / 256.0 ? m->ds / sqrt(T) : 16.0 * m->ds;
 }
 
@@ -1134,11 +1156,14 @@ static void in_scatter_lattice(haze_rs *m, double t, double L[3])
             add_light(m, i, p, to_eye, L);
             continue;
         }
+        double T = 1.0, tau_prev = 0.0;
         for (int c = 0; c < 3; ++c) {
             const double L0 = a->L0[i][c] + (b->L0[i][c] - a->L0[i][c]) * w;
             const double tau = a->tau[i][c] + (b->tau[i][c] - a->tau[i][c]) * w;
-            if (L0 != 0.0)
-                L[c] += L0 * exp(-tau);
+            if (c == 0 || tau != tau_prev) /* grey media: one exponential */
+                T = exp(-tau);
+            tau_prev = tau;
+            L[c] += L0 * T;
         }
     }
 }

@@ -68,6 +68,7 @@ typedef struct haze_rs {
     double emit_over_absorb[3];
     double emit_sigma[3]; /* sigma * E where A == 0 */
     bool emits;           /* emission proportional to density */
+    bool density_emits;   /* emits, and some channel's emission is > 0 */
     bool scatters;        /* single_scatter with lights */
     bool fire;            /* emission from the temperature grid */
     bool emission_grid;   /* emission from an emission grid */
@@ -86,14 +87,15 @@ typedef struct haze_rs {
     bool z_found;
     double t_z;
     /* exact with a scatter step: the lights' base lattice spacing (world units, 0: none) and the
-     * two lattice points around the last node, at lattice_t (when lattice_ok). */
+     * two lattice points around the last node, at lattice_t (when lattice_ok), their values in
+     * lattice (last, so that set-up need not clear it). */
     double ds;
     bool lattice_ok;
     double lattice_t[2];
-    haze_lattice_point lattice[2];
     uint64_t rng;            /* ratio: the ray's random stream */
     haze_shadow_ctx *shadow; /* traced shadows' set-up, or NULL (a shadow ray itself) */
     haze_counters *c;
+    haze_lattice_point lattice[2];
 } haze_rs;
 
 /* ---- integrator.c, for the estimators ---------------------------------------------------- */

@@ -880,9 +880,9 @@ static void scatter_step_slab_exact(void **state)
 /* On a field whose shadows are not linear along the ray (a Gaussian blob under an oblique light,
  * oblique rays) the scatter step's error against `reference` falls as the spacing squared (linear
  * interpolation of the shadow depth; the quadrature pieces end at lattice points, so its kinks
- * leave no floor): the log-log slope over spacings 4, 2, 1, 0.5 voxels is at least 1.7 (1.86 to
- * 2.02 measured), every error is below 1% of the radiance and the finest below 2e-4. Alpha is
- * exact's at every spacing. */
+ * leave no floor, and the adaptive spacing scales with ds): the log-log slope over spacings 4, 2,
+ * 1, 0.5 voxels is at least 1.7 (1.87 to 1.93 measured), every error is below 2% of the radiance
+ * and the finest below 5e-4. Alpha is exact's at every spacing. */
 static void scatter_step_converges(void **state)
 {
     (void)state;
@@ -919,10 +919,10 @@ static void scatter_step_converges(void **state)
             haze_ray_result res;
             haze_integrate_ray(&vol, &o, &ray, 0.0, 300.0, 0.5, &res, NULL);
             err[s] = fabs((double)res.rgb[0] - (double)ref.rgb[0]) / (double)ref.rgb[0];
-            assert_true(err[s] < 0.01);
+            assert_true(err[s] < 0.02);
             assert_true(res.alpha == ex.alpha);
         }
-        assert_true(err[3] < 2e-4);
+        assert_true(err[3] < 5e-4);
         const double slope = loglog_slope(steps, err);
         print_message("scatter step, ray %d: relative errors %.2e %.2e %.2e %.2e at 4 2 1 0.5 "
                       "voxels: slope %.2f\n",
