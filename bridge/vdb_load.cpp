@@ -6,9 +6,12 @@
 #include <openvdb/io/DelayedLoadMetadata.h>
 #include <openvdb/io/File.h>
 #include <openvdb/io/GridDescriptor.h>
+#include <openvdb/io/Stream.h>
 #include <openvdb/openvdb.h>
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -159,9 +162,11 @@ bool skip_meta_map(BoundedReader &r, int64_t file_size)
 
 struct GridEnd {
     std::string name;
-    std::string type; // the tree type, e.g. "Tree_float_5_4_3"
-    int64_t grid;     // where the grid's description starts
-    int64_t block;    // where the voxel data starts: metadata, transform and topology lie before
+    std::string type;   // the tree type, e.g. "Tree_float_5_4_3"
+    std::string parent; // the grid whose tree this one shares (an instance), or ""
+    int64_t descriptor; // where its entry in the grid table starts
+    int64_t grid;       // where the grid's description starts
+    int64_t block;      // where the voxel data starts: metadata, transform and topology lie before
     int64_t end;
 };
 
@@ -203,6 +208,8 @@ bool check_description(std::istream &is, int64_t file_size, uint32_t version, co
     if (!r.str(&map_type))
         return false;
     const int64_t mb = map_bytes(map_type);
+    if (!g.parent.empty())
+        return mb < 0 || r.skip(mb); // an instance: its topology is its parent's
     int64_t value_bytes = 0;
     if (g.type == "Tree_float_5_4_3")
         value_bytes = 4;
@@ -225,7 +232,7 @@ bool check_description(std::istream &is, int64_t file_size, uint32_t version, co
 // Fills ends with each grid's end offset; returns false when the header or table is cut or
 // malformed. *has_offsets is false for old files that record no offsets (nothing to check).
 bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends, bool *has_offsets,
-                     uint32_t *file_version)
+                     uint32_t *file_version, int64_t *count_pos)
 {
     BoundedReader r(is, size);
     uint32_t version = 0, a = 0, b = 0;
@@ -250,31 +257,46 @@ bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends,
     if (!*has_offsets)
         return true;
     int32_t grid_count = 0;
+    *count_pos = r.pos();
     if (!r.pod(&grid_count) || grid_count < 0)
         return false;
     for (int32_t g = 0; g < grid_count; ++g) {
         std::string unique, type, parent;
         int64_t grid_pos = 0, block_pos = 0, end_pos = 0;
+        const int64_t descriptor = r.pos();
         if (!r.str(&unique) || !r.str(&type))
             return false;
         if (version >= openvdb::OPENVDB_FILE_VERSION_GRID_INSTANCING && !r.str(&parent))
             return false;
         if (!r.pod(&grid_pos) || !r.pod(&block_pos) || !r.pod(&end_pos))
             return false;
+        // An instance grid (sharing its parent's tree) records no voxel data: block_pos is 0 and
+        // its description (metadata and transform) runs to end_pos.
+        if (!parent.empty() && block_pos == 0)
+            block_pos = end_pos;
         if (grid_pos < r.pos() || block_pos < grid_pos || end_pos < block_pos)
             return false;
-        ends->push_back(
-            {openvdb::io::GridDescriptor::stripSuffix(unique), type, grid_pos, block_pos, end_pos});
+        ends->push_back({openvdb::io::GridDescriptor::stripSuffix(unique), type,
+                         parent.empty() ? parent : openvdb::io::GridDescriptor::stripSuffix(parent),
+                         descriptor, grid_pos, block_pos, end_pos});
         if (g + 1 < grid_count && !r.seek(end_pos))
             return false; // the next descriptor would lie past the end
     }
     return true;
 }
 
+// Where a file's grids lie, from its grid table (check_complete).
+struct FileLayout {
+    bool has_offsets = false;
+    int64_t count_pos = 0; // the grid count: the header and file metadata end here
+    std::vector<GridEnd> grids;
+};
+
 // Fails when the grid table is cut, when any grid's description (metadata, transform, topology)
 // lies past the end of the file, or when the voxel data of the named grid (every grid when grid is
-// NULL; none when "") does.
-haze_status check_complete(const char *path, const char *grid, haze_error *err)
+// NULL; none when "") does. The table goes to *layout when it is not NULL.
+haze_status check_complete(const char *path, const char *grid, haze_error *err,
+                           FileLayout *layout = nullptr)
 {
     struct stat st;
     if (stat(path, &st) != 0)
@@ -285,10 +307,17 @@ haze_status check_complete(const char *path, const char *grid, haze_error *err)
     std::vector<GridEnd> ends;
     bool has_offsets = true;
     uint32_t version = 0;
-    if (!read_grid_table(is, static_cast<int64_t>(st.st_size), &ends, &has_offsets, &version))
+    int64_t count_pos = 0;
+    if (!read_grid_table(is, static_cast<int64_t>(st.st_size), &ends, &has_offsets, &version,
+                         &count_pos))
         return haze_fail(err, HAZE_ERR_PARSE,
                          "%s: truncated or corrupt VDB file: its header or grid table is cut",
                          path);
+    if (layout != nullptr) {
+        layout->has_offsets = has_offsets;
+        layout->count_pos = count_pos;
+        layout->grids = ends;
+    }
     if (!has_offsets)
         return HAZE_OK;
     for (const auto &e : ends) {
@@ -301,7 +330,11 @@ haze_status check_complete(const char *path, const char *grid, haze_error *err)
                              "%s: corrupt VDB file: the metadata or topology counts of grid '%s' "
                              "do not fit in the file",
                              path, e.name.c_str());
-        if (grid != nullptr && e.name != grid)
+        // The named grid's voxels, and for an instance its parent's, which hold its tree.
+        bool wanted = grid == nullptr || e.name == grid;
+        for (const auto &o : ends)
+            wanted = wanted || (o.name == grid && o.parent == e.name);
+        if (!wanted)
             continue;
         if (e.end > static_cast<int64_t>(st.st_size))
             return haze_fail(err, HAZE_ERR_PARSE,
@@ -311,6 +344,82 @@ haze_status check_complete(const char *path, const char *grid, haze_error *err)
                              static_cast<long long>(st.st_size));
     }
     return HAZE_OK;
+}
+
+// A read-only stream over bytes in memory, with the seeks and tells OpenVDB uses.
+class MemoryBuffer : public std::streambuf
+{
+  public:
+    MemoryBuffer(char *data, size_t size)
+    {
+        setg(data, data, data + size);
+    }
+
+  protected:
+    pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override
+    {
+        char *base =
+            dir == std::ios_base::beg ? eback() : (dir == std::ios_base::cur ? gptr() : egptr());
+        const off_type at = (base - eback()) + off;
+        if (at < 0 || at > egptr() - eback())
+            return pos_type(off_type(-1));
+        setg(eback(), eback() + at, egptr());
+        return pos_type(at);
+    }
+    pos_type seekpos(pos_type pos, std::ios_base::openmode which) override
+    {
+        return seekoff(off_type(pos), std::ios_base::beg, which);
+    }
+};
+
+// Reads grid `name` through io::Stream from memory: the file's header and metadata, a grid count
+// of 1, then that grid's table entry and data, read with two pread calls. io::File reads through
+// std::ifstream, which makes two lseek calls per leaf (5,700 system calls and half the read time
+// on the 2 MB sparse cloud). The bytes OpenVDB parses are the same; nullptr (io::File then) when
+// the layout does not allow it: no grid offsets, an instance grid, or a name two grids share.
+openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layout,
+                                        const std::string &name)
+{
+    const GridEnd *g = nullptr;
+    for (const auto &e : layout.grids)
+        if (e.name == name) {
+            if (g != nullptr)
+                return nullptr;
+            g = &e;
+        }
+    if (g == nullptr || !layout.has_offsets || !g->parent.empty() || g->end < g->descriptor)
+        return nullptr;
+    const size_t head = static_cast<size_t>(layout.count_pos);
+    const size_t body = static_cast<size_t>(g->end - g->descriptor);
+    std::vector<char> bytes(head + 4 + body);
+    const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
+    if (fd < 0)
+        return nullptr;
+    auto read_all = [fd](char *dst, size_t n, int64_t at) {
+        while (n > 0) {
+            const ssize_t got = ::pread(fd, dst, n, static_cast<off_t>(at));
+            if (got <= 0)
+                return false;
+            dst += got;
+            n -= static_cast<size_t>(got);
+            at += got;
+        }
+        return true;
+    };
+    const bool ok =
+        read_all(bytes.data(), head, 0) && read_all(bytes.data() + head + 4, body, g->descriptor);
+    ::close(fd);
+    if (!ok)
+        return nullptr;
+    const int32_t one = 1;
+    std::memcpy(bytes.data() + head, &one, sizeof one);
+    MemoryBuffer buffer(bytes.data(), bytes.size());
+    std::istream is(&buffer);
+    openvdb::io::Stream stream(is, false);
+    openvdb::GridPtrVecPtr grids = stream.getGrids();
+    if (!grids || grids->size() != 1 || !(*grids)[0])
+        return nullptr;
+    return (*grids)[0];
 }
 
 void init_openvdb()
@@ -500,9 +609,12 @@ haze_status load_grid(const char *path, const char *grid, bool vec3, const haze_
                              path, picked->getName().c_str(),
                              picked->transform().mapType().c_str());
         // Read only the chosen grid's voxels, once they are known to be all there.
-        if ((s = check_complete(path, picked->getName().c_str(), err)) != HAZE_OK)
+        FileLayout layout;
+        if ((s = check_complete(path, picked->getName().c_str(), err, &layout)) != HAZE_OK)
             return s;
-        openvdb::GridBase::Ptr loaded = file.readGrid(picked->getName());
+        openvdb::GridBase::Ptr loaded = read_from_memory(path, layout, picked->getName());
+        if (!loaded)
+            loaded = file.readGrid(picked->getName());
         file.close();
         const double read_s = seconds_since(t0);
         const auto t1 = Clock::now();

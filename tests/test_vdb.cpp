@@ -376,6 +376,42 @@ void only_the_named_grid_is_read(void **)
     std::remove(cut.c_str());
 }
 
+// The bridge reads a grid from memory (its table entry and data behind the file's header), and
+// through io::File where that layout does not fit: an instance grid (sharing another grid's tree),
+// or a name two grids share. Each way gives OpenVDB's own values, for the first grid of a file,
+// one after others, an instance and a shared name (io::File reads the first of those).
+void every_layout_reads_exactly(void **)
+{
+    auto make = [](const char *name, float v, int shift) {
+        auto g = openvdb::FloatGrid::create(0.0f);
+        g->setName(name);
+        auto acc = g->getAccessor();
+        for (int i = 0; i < 40; ++i)
+            acc.setValue(openvdb::Coord(i + shift, (i * 7) % 19, (i * 3) % 23), v + 0.25f * i);
+        return g;
+    };
+    const std::string path = vol("layouts.vdb");
+    {
+        openvdb::GridPtrVec grids;
+        auto first = make("first", 1.0f, 0), second = make("second", 2.0f, 5);
+        auto inst = openvdb::FloatGrid::create(second->treePtr()); // shares second's tree
+        inst->setName("instance");
+        grids.push_back(first);
+        grids.push_back(second);
+        grids.push_back(inst);
+        grids.push_back(make("twice", 3.0f, 9));
+        grids.push_back(make("twice", 4.0f, 13));
+        openvdb::io::File(path).write(grids);
+    }
+    for (const char *name : {"first", "second", "instance", "twice"}) {
+        auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(read_openvdb(path, name));
+        assert_non_null(g.get());
+        assert_true(g->activeVoxelCount() == 40);
+        check_exact(path, *g);
+    }
+    std::remove(path.c_str());
+}
+
 // One bad input: status, message naming the file, and the problem in words.
 void expect_error(const std::string &path, const char *grid, const char *problem)
 {
@@ -507,6 +543,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(half_grids_load_as_their_halves),
         cmocka_unit_test(default_grid_is_density_else_first_scalar),
         cmocka_unit_test(only_the_named_grid_is_read),
+        cmocka_unit_test(every_layout_reads_exactly),
         cmocka_unit_test(bad_inputs_give_one_line_errors),
         cmocka_unit_test(color_grids_load_per_component),
         cmocka_unit_test(truncation_anywhere_is_an_error),
