@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <new>
 #include <sstream>
 #include <string>
@@ -391,7 +392,8 @@ openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layo
         return nullptr;
     const size_t head = static_cast<size_t>(layout.count_pos);
     const size_t body = static_cast<size_t>(g->end - g->descriptor);
-    std::vector<char> bytes(head + 4 + body);
+    std::unique_ptr<char[]> owned(new char[head + 4 + body]); // not cleared: pread fills it
+    char *const bytes = owned.get();
     const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
     if (fd < 0)
         return nullptr;
@@ -406,14 +408,13 @@ openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layo
         }
         return true;
     };
-    const bool ok =
-        read_all(bytes.data(), head, 0) && read_all(bytes.data() + head + 4, body, g->descriptor);
+    const bool ok = read_all(bytes, head, 0) && read_all(bytes + head + 4, body, g->descriptor);
     ::close(fd);
     if (!ok)
         return nullptr;
     const int32_t one = 1;
-    std::memcpy(bytes.data() + head, &one, sizeof one);
-    MemoryBuffer buffer(bytes.data(), bytes.size());
+    std::memcpy(bytes + head, &one, sizeof one);
+    MemoryBuffer buffer(bytes, head + 4 + body);
     std::istream is(&buffer);
     openvdb::io::Stream stream(is, false);
     openvdb::GridPtrVecPtr grids = stream.getGrids();

@@ -724,14 +724,55 @@ static bool zero_block(haze_accessor *acc, const haze_lower *l, int64_t x, int64
     return same_tile(acc, x, y, z, 8, 0.0f);
 }
 
+/* A node's neighbour across its upper faces, edges or corner, for uniform_mask: the slots of the
+ * node of the same kind there, or (no such node) the one value its whole region holds, which
+ * covers every block of the node's slot size. */
+typedef struct neighbour_node {
+    const uint64_t *child_mask; /* NULL: constant */
+    const haze_slot *slots;
+    float value;
+} neighbour_node;
+
+/* The neighbour `code` (bit a set: one node further along axis a) of the node at origin whose
+ * slots are blocks of `size` voxels, 2^log2 per axis: one probe at its origin. */
+static neighbour_node find_neighbour(haze_accessor *acc, const int32_t origin[3], int log2,
+                                     int size, int code)
+{
+    neighbour_node nb = {NULL, NULL, acc->tree->background};
+    const int64_t span = (int64_t)size << log2;
+    int64_t q[3];
+    for (int a = 0; a < 3; ++a) {
+        q[a] = (int64_t)origin[a] + (((code >> a) & 1) ? span : 0);
+        if (q[a] > INT32_MAX)
+            return nb; /* beyond int32: background */
+    }
+    const haze_probe p = haze_accessor_probe(acc, (int32_t)q[0], (int32_t)q[1], (int32_t)q[2]);
+    if (size == 8 && p.lower != NULL && p.lower->origin[0] == q[0] && p.lower->origin[1] == q[1] &&
+        p.lower->origin[2] == q[2]) {
+        nb.child_mask = p.lower->child_mask;
+        nb.slots = p.lower->slots;
+    } else if (size == 128 && p.upper != NULL && p.upper->origin[0] == q[0] &&
+               p.upper->origin[1] == q[1] && p.upper->origin[2] == q[2]) {
+        nb.child_mask = p.upper->child_mask;
+        nb.slots = p.upper->slots;
+    } else {
+        nb.value = p.value; /* a tile of the level above (or the root) covers the region */
+    }
+    return nb;
+}
+
 /* The uniform mask of one internal node with 2^log2 slots per axis, each a block of `size`
  * voxels: a tile whose 7 upper-face neighbour blocks are tiles of its value at that size or
- * coarser. Siblings are read from the node's slots, the rest probed. */
+ * coarser. Siblings are read from the node's slots, blocks across its faces from the slots of
+ * the 7 neighbour nodes (one probe each), or their constant value. */
 static void uniform_mask(haze_accessor *acc, const int32_t origin[3], const uint64_t *child_mask,
                          const haze_slot *slots, int log2, int size, uint64_t *mask)
 {
     const int32_t dim = 1 << log2;
     const uint32_t count = 1u << (3 * log2);
+    neighbour_node nbs[8];
+    bool found[8] = {false};
+    nbs[0] = (neighbour_node){child_mask, slots, 0.0f};
     for (uint32_t n = 0; n < count; ++n) {
         if (haze_mask_on(child_mask, n))
             continue;
@@ -741,14 +782,23 @@ static void uniform_mask(haze_accessor *acc, const int32_t origin[3], const uint
                               (int32_t)(n & (uint32_t)(dim - 1))};
         bool uniform = v == v;
         for (int e = 1; e < 8 && uniform; ++e) {
-            const int32_t c[3] = {b[0] + (e & 1), b[1] + ((e >> 1) & 1), b[2] + (e >> 2)};
-            if (c[0] < dim && c[1] < dim && c[2] < dim) {
-                const uint32_t m = (uint32_t)((c[0] << (2 * log2)) | (c[1] << log2) | c[2]);
-                uniform = !haze_mask_on(child_mask, m) && slots[m].value == v;
+            int32_t c[3] = {b[0] + (e & 1), b[1] + ((e >> 1) & 1), b[2] + (e >> 2)};
+            int code = 0;
+            for (int a = 0; a < 3; ++a)
+                if (c[a] >= dim) {
+                    code |= 1 << a;
+                    c[a] -= dim;
+                }
+            if (code != 0 && !found[code]) {
+                nbs[code] = find_neighbour(acc, origin, log2, size, code);
+                found[code] = true;
+            }
+            const neighbour_node *nb = &nbs[code];
+            if (nb->child_mask == NULL) {
+                uniform = nb->value == v;
             } else {
-                uniform = same_tile(acc, (int64_t)origin[0] + (int64_t)size * c[0],
-                                    (int64_t)origin[1] + (int64_t)size * c[1],
-                                    (int64_t)origin[2] + (int64_t)size * c[2], size, v);
+                const uint32_t m = (uint32_t)((c[0] << (2 * log2)) | (c[1] << log2) | c[2]);
+                uniform = !haze_mask_on(nb->child_mask, m) && nb->slots[m].value == v;
             }
         }
         if (uniform)

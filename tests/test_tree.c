@@ -92,6 +92,120 @@ static void lower_bounds_brute(const haze_tree *t, const haze_lower *l, float *l
             }
 }
 
+/* Whether the block of `size` voxels at (x, y, z) is one tile (no leaf in it, and for 128^3 blocks
+ * no 8^3 tile either: nothing that needs a finer node), with its value; by search of the model. */
+static bool block_constant(const ref_model *m, int64_t x, int64_t y, int64_t z, int size, float *v)
+{
+    if (x > INT32_MAX || y > INT32_MAX || z > INT32_MAX) {
+        *v = m->background;
+        return true;
+    }
+    for (int n = 0; n < m->count; ++n) {
+        const ref_item *it = &m->items[n];
+        if (it->level > (size == 8 ? 0 : 1))
+            continue;
+        if (it->origin[0] >= x && it->origin[0] < x + size && it->origin[1] >= y &&
+            it->origin[1] < y + size && it->origin[2] >= z && it->origin[2] < z + size)
+            return false;
+    }
+    bool on;
+    ref_lookup(m, (int32_t)x, (int32_t)y, (int32_t)z, v, &on);
+    return true;
+}
+
+/* The uniform masks of lower and upper nodes (a tile whose 7 upper-face neighbour blocks are tiles
+ * of its value, what lets the HDDA skip a block without probes) against the model, slot by slot,
+ * on random trees and on one built to have equal tiles across node faces. */
+static void uniform_masks_match_the_model(void **state)
+{
+    (void)state;
+    for (int round = 0; round < 3; ++round) {
+        ref_model m;
+        haze_tree *t = NULL;
+        if (round < 2) {
+            trees_seed(900 + (uint64_t)round);
+            t = random_tree(&m, NULL, 40, 30);
+        } else {
+            /* Upper tiles of 2 around a lower node whose +x, +y, +z faces hold 8^3 tiles of 2 (and
+             * one of 3), and an upper tile of 2 beside an upper node of 2s. */
+            haze_tree_builder *b = NULL;
+            assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
+            m.background = 0.0f;
+            m.count = 0;
+            m.items = calloc(4096, sizeof(ref_item));
+            const int32_t up_tiles[][3] = {{128, 0, 0},    {0, 128, 0},   {0, 0, 128},
+                                           {128, 128, 0},  {128, 0, 128}, {0, 128, 128},
+                                           {128, 128, 128}};
+            for (int i = 0; i < 7; ++i) {
+                assert_int_equal(
+                    haze_tree_builder_add_tile(b, HAZE_LEVEL_UPPER, up_tiles[i], 2.0f, true, NULL),
+                    HAZE_OK);
+                m.items[m.count++] =
+                    (ref_item){.level = 2,
+                               .origin = {up_tiles[i][0], up_tiles[i][1], up_tiles[i][2]},
+                               .value = 2.0f,
+                               .active = true};
+            }
+            for (int32_t x = 0; x < 128; x += 8)
+                for (int32_t y = 0; y < 128; y += 8) {
+                    const int32_t o[3] = {x, y, 120};
+                    const float v = x == 64 && y == 64 ? 3.0f : 2.0f;
+                    assert_int_equal(
+                        haze_tree_builder_add_tile(b, HAZE_LEVEL_LOWER, o, v, true, NULL), HAZE_OK);
+                    m.items[m.count++] = (ref_item){
+                        .level = 1, .origin = {o[0], o[1], o[2]}, .value = v, .active = true};
+                }
+            const int32_t far_tile[3] = {4096, 0, 0};
+            assert_int_equal(
+                haze_tree_builder_add_tile(b, HAZE_LEVEL_ROOT, far_tile, 2.0f, true, NULL),
+                HAZE_OK);
+            m.items[m.count++] =
+                (ref_item){.level = 3, .origin = {4096, 0, 0}, .value = 2.0f, .active = true};
+            assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
+        }
+        long checked = 0, uniform = 0;
+        for (int kind = 0; kind < 2; ++kind) {
+            const uint32_t nodes = kind == 0 ? t->lower_count : t->upper_count;
+            const int log2 = kind == 0 ? HAZE_LOWER_LOG2 : HAZE_UPPER_LOG2,
+                      size = kind == 0 ? 8 : 128;
+            for (uint32_t i = 0; i < nodes; ++i) {
+                const int32_t *o = kind == 0 ? t->lowers[i].origin : t->uppers[i].origin;
+                const uint64_t *cm = kind == 0 ? t->lowers[i].child_mask : t->uppers[i].child_mask;
+                const uint64_t *um =
+                    kind == 0 ? t->lowers[i].uniform_mask : t->uppers[i].uniform_mask;
+                const haze_slot *sl = kind == 0 ? t->lowers[i].slots : t->uppers[i].slots;
+                const uint32_t dim = 1u << log2;
+                for (uint32_t n = 0; n < dim * dim * dim; n += kind == 0 ? 1 : 7) {
+                    if (haze_mask_on(cm, n))
+                        continue;
+                    const int64_t bx = n >> (2 * log2), by = (n >> log2) & (dim - 1),
+                                  bz = n & (dim - 1);
+                    const float v = sl[n].value;
+                    bool want = v == v;
+                    for (int e = 1; e < 8 && want; ++e) {
+                        float w;
+                        want = block_constant(&m, o[0] + size * (bx + (e & 1)),
+                                              o[1] + size * (by + ((e >> 1) & 1)),
+                                              o[2] + size * (bz + (e >> 2)), size, &w) &&
+                               w == v;
+                    }
+                    if (want != haze_mask_on(um, n))
+                        fail_msg("round %d %s node at %d %d %d slot %u: uniform %d, want %d", round,
+                                 kind ? "upper" : "lower", o[0], o[1], o[2], n, haze_mask_on(um, n),
+                                 want);
+                    checked++;
+                    uniform += want;
+                }
+            }
+        }
+        print_message("uniform masks, round %d: %ld slots checked, %ld uniform\n", round, checked,
+                      uniform);
+        assert_true(uniform > 0 && uniform < checked);
+        haze_tree_destroy(t);
+        free(m.items);
+    }
+}
+
 static void node_bounds_match_brute_force(void **state)
 {
     (void)state;
@@ -303,6 +417,7 @@ int main(void)
         cmocka_unit_test(empty_tree_is_background_everywhere),
         cmocka_unit_test(random_trees_match_the_model),
         cmocka_unit_test(node_bounds_match_brute_force),
+        cmocka_unit_test(uniform_masks_match_the_model),
         cmocka_unit_test(statistics_count_tiles_like_openvdb),
         cmocka_unit_test(builder_refuses_overlaps),
         cmocka_unit_test(transforms_invert_and_reject_bad_maps),
