@@ -527,7 +527,6 @@ int haze_cmd_render(int argc, char **argv)
         sm.model = mat.model;
 
     /* Load. */
-    extern double g_main_t0; if (getenv("HT")) fprintf(stderr, "main->load start %.4f\n", now_s()-g_main_t0);
     const double t_load = now_s();
     haze_vdb_load_stats ls = {0};
     if (haze_vdb_load(volume_path, grid, &ex, &tree, &ls, &err) != HAZE_OK)
@@ -716,7 +715,6 @@ int haze_cmd_render(int argc, char **argv)
             write_s, (long long)ru.ru_maxrss * 1024);
     }
     code = 0;
-    if (getenv("HT")) fprintf(stderr, "main->written %.4f\n", now_s()-g_main_t0);
 fail:
     if (code != 0)
         fprintf(stderr, "haze: %s\n", err.message);
@@ -727,6 +725,5 @@ fail:
     for (int c = 0; c < 3; ++c)
         haze_tree_destroy(color[c]);
     free(bb);
-    if (getenv("HT")) fprintf(stderr, "main->freed %.4f\n", now_s()-g_main_t0);
     return code;
 }

@@ -57,13 +57,8 @@ static void heap_huge_pages(void)
     free(probe);
 }
 
-#include <time.h>
-double g_main_t0;
-static double mono(void){struct timespec ts; clock_gettime(CLOCK_MONOTONIC,&ts); return ts.tv_sec+1e-9*ts.tv_nsec;}
-static void at_end(void){ if (getenv("HT")) fprintf(stderr, "main->exit handlers %.4f\n", mono()-g_main_t0);}
 int main(int argc, char **argv)
 {
-    g_main_t0 = mono(); atexit(at_end);
     heap_huge_pages();
     if (argc < 2) {
         usage(stderr);
