@@ -213,6 +213,54 @@ static bool enter_block(haze_hdda *it, int level, const int32_t cell[3], double 
     return done;
 }
 
+/* A leaf's block over [t0, t1]: DATA only where the ray is inside the leaf's field box (its
+ * cells with a non-zero corner), EMPTY before and after. A step hands out one span, so the DATA and
+ * the EMPTY after it wait in the queue. */
+static bool emit_leaf(haze_hdda *it, const haze_leaf *leaf, const haze_lower *lower, double t0,
+                      double t1, haze_span *out)
+{
+    double lo[3], hi[3], a, b;
+    for (int k = 0; k < 3; ++k) {
+        lo[k] = (double)leaf->origin[k] + leaf->field_lo[k];
+        hi[k] = (double)leaf->origin[k] + leaf->field_hi[k];
+    }
+    if (leaf->field_lo[0] > leaf->field_hi[0] || !field_range(it, lo, hi, t0, t1, &a, &b))
+        return emit(it, HAZE_SPAN_EMPTY, t0, t1, 0.0f, 0.0f, out);
+    HAZE_ASSERT(it->queued == 0);
+    haze_span *d = &it->queue[it->queued++];
+    memset(d, 0, sizeof *d);
+    d->t0 = a;
+    d->t1 = b;
+    d->kind = HAZE_SPAN_DATA;
+    d->max = leaf->bound;
+    d->leaf = leaf;
+    d->lower = lower;
+    if (b < t1) {
+        haze_span *e = &it->queue[it->queued++];
+        memset(e, 0, sizeof *e);
+        e->t0 = b;
+        e->t1 = t1;
+        e->kind = HAZE_SPAN_EMPTY;
+    }
+    return a > t0 && emit(it, HAZE_SPAN_EMPTY, t0, a, 0.0f, 0.0f, out);
+}
+
+/* Emits the queued spans in order; true when a finished span was written to *out (the rest
+ * stay queued). */
+static bool drain_queue(haze_hdda *it, haze_span *out)
+{
+    while (it->queued > 0) {
+        const haze_span q = it->queue[0];
+        it->queue[0] = it->queue[1];
+        it->queued--;
+        it->hint_leaf = q.leaf;
+        it->hint_lower = q.lower;
+        if (emit(it, q.kind, q.t0, q.t1, q.value, q.max, out))
+            return true;
+    }
+    return false;
+}
+
 bool haze_hdda_init(haze_hdda *it, const haze_tree *tree, const haze_iray *ray, double t0,
                     double t1, double *t_in, double *t_out)
 {
@@ -402,7 +450,11 @@ static bool emit(haze_hdda *it, haze_span_kind kind, double t0, double t1, float
 
 bool haze_hdda_step(haze_hdda *it, haze_span *out)
 {
-    while (it->depth > 0) {
+    for (;;) {
+        if (drain_queue(it, out))
+            return true;
+        if (it->depth == 0)
+            break;
         haze_hdda_frame *f = &it->frames[it->depth - 1];
         const bool inside = f->cell[0] >= f->lo[0] && f->cell[0] <= f->hi[0] &&
                             f->cell[1] >= f->lo[1] && f->cell[1] <= f->hi[1] &&
@@ -442,10 +494,7 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
             const haze_lower *l = f->lower;
             const uint32_t n = haze_lower_offset((int32_t)q[0], (int32_t)q[1], (int32_t)q[2]);
             if (haze_mask_on(l->child_mask, n)) {
-                const haze_leaf *leaf = &it->tree->leaves[l->slots[n].child];
-                it->hint_leaf = leaf;
-                it->hint_lower = l;
-                if (emit(it, HAZE_SPAN_DATA, t_start, t_leave, 0.0f, leaf->bound, out))
+                if (emit_leaf(it, &it->tree->leaves[l->slots[n].child], l, t_start, t_leave, out))
                     return true;
                 continue;
             }
@@ -499,9 +548,7 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
             if (finer(p.level, level)) {
                 /* Finer nodes inside this block. */
                 if (level == 0) {
-                    it->hint_leaf = p.leaf;
-                    it->hint_lower = p.lower;
-                    if (emit(it, HAZE_SPAN_DATA, t_start, t_leave, 0.0f, p.leaf->bound, out))
+                    if (emit_leaf(it, p.leaf, p.lower, t_start, t_leave, out))
                         return true;
                     continue;
                 }

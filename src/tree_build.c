@@ -676,6 +676,46 @@ static bool link_constant_blocks(haze_tree *t, const uint8_t *is_value)
     return true;
 }
 
+/* Each leaf's field box (haze_leaf.field_lo/hi): the positions 0..8 per axis of the non-zero
+ * voxels among its own and its neighbour blocks' first layers (NaN and negative values count:
+ * the box only has to be large enough), grown by one and clipped to the leaf's cells. Constant
+ * blocks get the whole leaf. */
+static void leaf_fields(void *ctx, int64_t begin, int64_t end)
+{
+    haze_tree *t = ctx;
+    for (int64_t li = begin; li < end; ++li) {
+        haze_leaf *leaf = &t->leaves[li];
+        int lo[3] = {9, 9, 9}, hi[3] = {-1, -1, -1};
+        for (int c = 0; c < 8; ++c) {
+            const haze_leaf *src = c == 0 ? leaf : &t->leaves[leaf->neighbors[c - 1]];
+            /* The block's positions: 0..7 on axes it shares with the leaf, 8 (its first layer)
+             * on the axes it lies beyond. */
+            int from[3], to[3];
+            for (int a = 0; a < 3; ++a) {
+                const bool beyond = (c >> a) & 1;
+                from[a] = beyond ? 8 : 0;
+                to[a] = beyond ? 8 : 7;
+            }
+            for (int x = from[0]; x <= to[0]; ++x)
+                for (int y = from[1]; y <= to[1]; ++y)
+                    for (int z = from[2]; z <= to[2]; ++z) {
+                        if (src->values[((x & 7) << 6) | ((y & 7) << 3) | (z & 7)] == 0.0f)
+                            continue;
+                        const int p[3] = {x, y, z};
+                        for (int a = 0; a < 3; ++a) {
+                            lo[a] = p[a] < lo[a] ? p[a] : lo[a];
+                            hi[a] = p[a] > hi[a] ? p[a] : hi[a];
+                        }
+                    }
+        }
+        for (int a = 0; a < 3; ++a) {
+            const bool none = hi[0] < 0;
+            leaf->field_lo[a] = (int8_t)(none ? 1 : (lo[a] > 0 ? lo[a] - 1 : 0));
+            leaf->field_hi[a] = (int8_t)(none ? 0 : (hi[a] < 8 ? hi[a] + 1 : 8));
+        }
+    }
+}
+
 /* Each leaf's majorant over its footprint (its max and its neighbour blocks'), and the same for
  * lower nodes made only of leaves. */
 static void leaf_bounds(haze_tree *t)
@@ -1122,6 +1162,12 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
     free(nc.is_value);
     if (linked) {
         leaf_bounds(tree);
+        haze_executor_run(ex, tree->leaf_count, 64, leaf_fields, tree);
+        for (uint32_t li = tree->leaf_count; li < tree->block_count; ++li)
+            for (int a = 0; a < 3; ++a) {
+                tree->leaves[li].field_lo[a] = 0;
+                tree->leaves[li].field_hi[a] = 8;
+            }
         haze_executor_run(ex, tree->lower_count, 4, lower_uniform, tree);
         haze_executor_run(ex, tree->upper_count, 1, upper_uniform, tree);
         field_ctx fc = {tree, upper_data};

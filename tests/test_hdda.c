@@ -803,11 +803,13 @@ static void single_voxel_span_tables(void **state)
 {
     (void)state;
     haze_tree *t = one_voxel_tree(0, 0, 0, 1.5f);
-    /* Along x through the support: the block below (x in [-1, 0), in root region -1) and the leaf
-     * are one DATA span of max 1.5. */
+    /* Along x through the support: the block below (x in [-1, 0), in root region -1) and the
+     * leaf's field box (x in [0, 1]: the cells that read the voxel) are one DATA span of max 1.5;
+     * the rest of the leaf is EMPTY. */
     const haze_iray r1 = make_ray(-100.0, 0.5, 0.5, 1.0, 0.0, 0.0);
-    const want_span w1[] = {{99.0, 108.0, HAZE_SPAN_DATA, 0.0f, 1.5f}};
-    expect_spans(t, "x through the voxel's support", &r1, 0.0, HUGE_VAL, w1, 1);
+    const want_span w1[] = {{99.0, 101.0, HAZE_SPAN_DATA, 0.0f, 1.5f},
+                            {101.0, 108.0, HAZE_SPAN_EMPTY, 0.0f, 0.0f}};
+    expect_spans(t, "x through the voxel's support", &r1, 0.0, HUGE_VAL, w1, 2);
     /* The same from +x toward -x. */
     const haze_iray r2 = make_ray(100.0, -0.5, 0.5, -1.0, 0.0, 0.0);
     const want_span w2[] = {{92.0, 101.0, HAZE_SPAN_DATA, 0.0f, 1.5f}};

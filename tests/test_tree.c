@@ -92,6 +92,83 @@ static void lower_bounds_brute(const haze_tree *t, const haze_lower *l, float *l
             }
 }
 
+/* Each leaf's field box is the smallest box holding every cell of the leaf with a non-zero corner
+ * (cells [c, c + 1], corners from the tree itself, across its faces too): sparse leaves beside
+ * each other, beside tiles and beside a 128^3 tile. */
+static void leaf_field_boxes_are_tight(void **state)
+{
+    (void)state;
+    int total_empty = 0, total_partial = 0;
+    for (int round = 0; round < 3; ++round) {
+        /* Leaves on a 4^3 lattice with a few non-zero voxels each (some none), beside 8^3 tiles
+         * of 1 and 0 and a 128^3 tile of 0.5. */
+        trees_seed(950 + (uint64_t)round);
+        haze_tree_builder *b = NULL;
+        assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
+        for (int32_t x = 0; x < 32; x += 8)
+            for (int32_t y = 0; y < 32; y += 8)
+                for (int32_t z = 0; z < 32; z += 8) {
+                    const int32_t o[3] = {x + 96, y + 96, z + 96};
+                    const uint32_t pick = rnd() % 10;
+                    if (pick < 6) {
+                        uint32_t li;
+                        assert_int_equal(haze_tree_builder_add_leaf(b, o, &li, NULL), HAZE_OK);
+                        haze_leaf *leaf = haze_tree_builder_leaf(b, li);
+                        const uint32_t k = rnd() % 5;
+                        for (uint32_t i = 0; i < k; ++i)
+                            leaf->values[rnd() % HAZE_LEAF_SIZE] = 0.25f + (float)(rnd() % 4);
+                    } else if (pick < 8) {
+                        assert_int_equal(haze_tree_builder_add_tile(b, HAZE_LEVEL_LOWER, o,
+                                                                    pick == 6 ? 1.0f : 0.0f, true,
+                                                                    NULL),
+                                         HAZE_OK);
+                    }
+                }
+        const int32_t up[3] = {128, 0, 0};
+        assert_int_equal(haze_tree_builder_add_tile(b, HAZE_LEVEL_UPPER, up, 0.5f, true, NULL),
+                         HAZE_OK);
+        haze_tree *t = NULL;
+        assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
+        int empty = 0, partial = 0;
+        for (uint32_t li = 0; li < t->leaf_count; ++li) {
+            const haze_leaf *leaf = &t->leaves[li];
+            int lo[3] = {9, 9, 9}, hi[3] = {-1, -1, -1};
+            for (int x = 0; x < 8; ++x)
+                for (int y = 0; y < 8; ++y)
+                    for (int z = 0; z < 8; ++z) {
+                        bool any = false;
+                        for (int e = 0; e < 8 && !any; ++e)
+                            any = haze_tree_value(t, leaf->origin[0] + x + (e & 1),
+                                                  leaf->origin[1] + y + ((e >> 1) & 1),
+                                                  leaf->origin[2] + z + (e >> 2)) != 0.0f;
+                        if (!any)
+                            continue;
+                        const int c[3] = {x, y, z};
+                        for (int a = 0; a < 3; ++a) {
+                            lo[a] = c[a] < lo[a] ? c[a] : lo[a];
+                            hi[a] = c[a] + 1 > hi[a] ? c[a] + 1 : hi[a];
+                        }
+                    }
+            if (hi[0] < 0) {
+                assert_true(leaf->field_lo[0] > leaf->field_hi[0]);
+                empty++;
+                continue;
+            }
+            for (int a = 0; a < 3; ++a) {
+                assert_int_equal(leaf->field_lo[a], lo[a]);
+                assert_int_equal(leaf->field_hi[a], hi[a]);
+            }
+            partial += lo[0] > 0 || lo[1] > 0 || lo[2] > 0 || hi[0] < 8 || hi[1] < 8 || hi[2] < 8;
+        }
+        print_message("leaf field boxes, round %d: %u leaves, %d empty, %d smaller than the leaf\n",
+                      round, t->leaf_count, empty, partial);
+        total_empty += empty;
+        total_partial += partial;
+        haze_tree_destroy(t);
+    }
+    assert_true(total_empty > 0 && total_partial > 0);
+}
+
 /* Whether the block of `size` voxels at (x, y, z) is one tile (no leaf in it, and for 128^3 blocks
  * no 8^3 tile either: nothing that needs a finer node), with its value; by search of the model. */
 static bool block_constant(const ref_model *m, int64_t x, int64_t y, int64_t z, int size, float *v)
@@ -418,6 +495,7 @@ int main(void)
         cmocka_unit_test(random_trees_match_the_model),
         cmocka_unit_test(node_bounds_match_brute_force),
         cmocka_unit_test(uniform_masks_match_the_model),
+        cmocka_unit_test(leaf_field_boxes_are_tight),
         cmocka_unit_test(statistics_count_tiles_like_openvdb),
         cmocka_unit_test(builder_refuses_overlaps),
         cmocka_unit_test(transforms_invert_and_reject_bad_maps),

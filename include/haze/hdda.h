@@ -87,6 +87,10 @@ typedef struct haze_hdda {
     const haze_leaf *hint_leaf; /* the leaf (and lower) of the DATA block being emitted */
     const haze_lower *hint_lower;
     haze_span pending;
+    /* Spans a step decided but could not hand out yet (a leaf's DATA inside its field box and the
+     * EMPTY after it), emitted first on the next steps. */
+    haze_span queue[2];
+    int queued;
     double t_end;     /* end of the clipped ray */
     uint64_t visited; /* blocks classified (the nodes_visited counter) */
     uint64_t steps;   /* DDA steps taken, for the step bound */

@@ -82,9 +82,14 @@ typedef struct haze_leaf {
      * at build time, so a trilinear footprint that crosses the leaf's upper faces needs neither a
      * descent nor a branch. */
     uint32_t neighbors[7];
-    float bound;  /* max over this leaf and its 7 neighbour blocks: bounds the trilinear field
-                   * on the leaf's cells (a majorant) */
-    uint32_t pad; /* keeps value_mask 8-byte aligned */
+    float bound; /* max over this leaf and its 7 neighbour blocks: bounds the trilinear field
+                  * on the leaf's cells (a majorant) */
+    /* Where the trilinear field can be non-zero on the leaf's cells: the box [origin + field_lo,
+     * origin + field_hi] (in 0..8), the non-zero voxels of the leaf and of its neighbours' first
+     * layers, each grown by the voxel its footprint reaches. field_lo > field_hi: 0 everywhere.
+     * The HDDA's DATA spans of a leaf cover only this box. */
+    int8_t field_lo[3], field_hi[3];
+    uint8_t pad[6];                           /* keeps value_mask 8-byte aligned */
     uint64_t value_mask[HAZE_LEAF_SIZE / 64]; /* active voxels */
     float values[HAZE_LEAF_SIZE];             /* offset (x&7)<<6 | (y&7)<<3 | (z&7) */
 } haze_leaf;
