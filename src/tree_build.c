@@ -676,42 +676,118 @@ static bool link_constant_blocks(haze_tree *t, const uint8_t *is_value)
     return true;
 }
 
+/* Each block's non-zero voxels as 512 bits (word x holds bit y << 3 | z), for leaf_fields. */
+typedef struct field_bits_ctx {
+    haze_tree *tree;
+    uint64_t (*bits)[8];
+} field_bits_ctx;
+
+static void nonzero_bits(void *ctx, int64_t begin, int64_t end)
+{
+    field_bits_ctx *f = ctx;
+    for (int64_t li = begin; li < end; ++li) {
+        const float *v = f->tree->leaves[li].values;
+        for (int w = 0; w < 8; ++w) {
+            uint64_t m = 0;
+            for (int i = 0; i < 64; ++i)
+                m |= (uint64_t)(v[w * 64 + i] != 0.0f) << i;
+            f->bits[li][w] = m;
+        }
+    }
+}
+
+/* Positions 0..7 of the set bits of a byte, and of bit 8y of a word (its z = 0 column). */
+static uint32_t column_y(uint64_t m)
+{
+    uint32_t o = 0;
+    for (int y = 0; y < 8; ++y)
+        o |= (uint32_t)((m >> (8 * y)) & 1u) << y;
+    return o;
+}
+
+static uint32_t bytes_or(uint64_t m)
+{
+    uint64_t r = m | (m >> 32);
+    r |= r >> 16;
+    r |= r >> 8;
+    return (uint32_t)(r & 0xffu);
+}
+
+static uint32_t bytes_set(uint64_t m)
+{
+    uint32_t o = 0;
+    for (int y = 0; y < 8; ++y)
+        o |= (uint32_t)(((m >> (8 * y)) & 0xffu) != 0) << y;
+    return o;
+}
+
 /* Each leaf's field box (haze_leaf.field_lo/hi): the positions 0..8 per axis of the non-zero
  * voxels among its own and its neighbour blocks' first layers (NaN and negative values count:
- * the box only has to be large enough), grown by one and clipped to the leaf's cells. Constant
- * blocks get the whole leaf. */
+ * the box only has to be large enough), grown by one and clipped to the leaf's cells. From the
+ * blocks' non-zero bits: per axis, the positions any of those voxels occupy (the box of a union is
+ * the union of the per-axis extents). */
 static void leaf_fields(void *ctx, int64_t begin, int64_t end)
 {
-    haze_tree *t = ctx;
+    field_bits_ctx *f = ctx;
+    const haze_tree *t = f->tree;
+    const uint64_t col = UINT64_C(0x0101010101010101); /* z = 0 of every y */
     for (int64_t li = begin; li < end; ++li) {
         haze_leaf *leaf = &t->leaves[li];
-        int lo[3] = {9, 9, 9}, hi[3] = {-1, -1, -1};
-        for (int c = 0; c < 8; ++c) {
-            const haze_leaf *src = c == 0 ? leaf : &t->leaves[leaf->neighbors[c - 1]];
-            /* The block's positions: 0..7 on axes it shares with the leaf, 8 (its first layer)
-             * on the axes it lies beyond. */
-            int from[3], to[3];
-            for (int a = 0; a < 3; ++a) {
-                const bool beyond = (c >> a) & 1;
-                from[a] = beyond ? 8 : 0;
-                to[a] = beyond ? 8 : 7;
-            }
-            for (int x = from[0]; x <= to[0]; ++x)
-                for (int y = from[1]; y <= to[1]; ++y)
-                    for (int z = from[2]; z <= to[2]; ++z) {
-                        if (src->values[((x & 7) << 6) | ((y & 7) << 3) | (z & 7)] == 0.0f)
-                            continue;
-                        const int p[3] = {x, y, z};
-                        for (int a = 0; a < 3; ++a) {
-                            lo[a] = p[a] < lo[a] ? p[a] : lo[a];
-                            hi[a] = p[a] > hi[a] ? p[a] : hi[a];
-                        }
-                    }
+        const uint64_t *own = f->bits[li];
+        const uint64_t *n[8];
+        for (int c = 1; c < 8; ++c)
+            n[c] = f->bits[leaf->neighbors[c - 1]];
+        uint32_t o[3] = {0, 0, 0}; /* occupied positions per axis, bits 0..8 */
+        uint64_t plane = 0;
+        for (int x = 0; x < 8; ++x) {
+            if (own[x] != 0)
+                o[0] |= 1u << x;
+            plane |= own[x];
         }
+        o[1] |= bytes_set(plane);
+        o[2] |= bytes_or(plane);
+        if (n[1][0] != 0) { /* +x: its x = 0 plane */
+            o[0] |= 1u << 8;
+            o[1] |= bytes_set(n[1][0]);
+            o[2] |= bytes_or(n[1][0]);
+        }
+        for (int x = 0; x < 8; ++x) {
+            const uint64_t ry = n[2][x] & 0xffu; /* +y: its y = 0 rows */
+            if (ry != 0) {
+                o[0] |= 1u << x;
+                o[1] |= 1u << 8;
+                o[2] |= (uint32_t)ry;
+            }
+            const uint64_t rz = n[4][x] & col; /* +z: its z = 0 columns */
+            if (rz != 0) {
+                o[0] |= 1u << x;
+                o[1] |= column_y(rz);
+                o[2] |= 1u << 8;
+            }
+            if (n[6][x] & 1u) { /* +y+z: its (x, 0, 0) line */
+                o[0] |= 1u << x;
+                o[1] |= 1u << 8;
+                o[2] |= 1u << 8;
+            }
+        }
+        if (n[3][0] & 0xffu) { /* +x+y: its (0, 0, z) line */
+            o[0] |= 1u << 8;
+            o[1] |= 1u << 8;
+            o[2] |= (uint32_t)(n[3][0] & 0xffu);
+        }
+        if (n[5][0] & col) { /* +x+z: its (0, y, 0) line */
+            o[0] |= 1u << 8;
+            o[1] |= column_y(n[5][0] & col);
+            o[2] |= 1u << 8;
+        }
+        if (n[7][0] & 1u) /* +x+y+z: its first voxel */
+            for (int a = 0; a < 3; ++a)
+                o[a] |= 1u << 8;
         for (int a = 0; a < 3; ++a) {
-            const bool none = hi[0] < 0;
-            leaf->field_lo[a] = (int8_t)(none ? 1 : (lo[a] > 0 ? lo[a] - 1 : 0));
-            leaf->field_hi[a] = (int8_t)(none ? 0 : (hi[a] < 8 ? hi[a] + 1 : 8));
+            const bool none = o[0] == 0;
+            const int lo = none ? 0 : __builtin_ctz(o[a]), hi = none ? 0 : 31 - __builtin_clz(o[a]);
+            leaf->field_lo[a] = (int8_t)(none ? 1 : (lo > 0 ? lo - 1 : 0));
+            leaf->field_hi[a] = (int8_t)(none ? 0 : (hi < 8 ? hi + 1 : 8));
         }
     }
 }
@@ -813,6 +889,15 @@ static void uniform_mask(haze_accessor *acc, const int32_t origin[3], const uint
     neighbour_node nbs[8];
     bool found[8] = {false};
     nbs[0] = (neighbour_node){child_mask, slots, 0.0f};
+    /* Zero tiles as bits (most slots of a sparse volume): inside the node, a zero tile is uniform
+     * when the 7 slots above it are zero tiles too, seven bit tests. */
+    uint64_t zero[HAZE_UPPER_SIZE / 64];
+    memset(zero, 0, (count + 63) / 64 * sizeof zero[0]);
+    for (uint32_t n = 0; n < count; ++n)
+        if (!haze_mask_on(child_mask, n) && slots[n].value == 0.0f)
+            zero[n >> 6] |= UINT64_C(1) << (n & 63);
+    const uint32_t dy = (uint32_t)dim, dx = (uint32_t)dim * (uint32_t)dim;
+    const uint32_t above[7] = {1, dy, dy + 1, dx, dx + 1, dx + dy, dx + dy + 1};
     for (uint32_t n = 0; n < count; ++n) {
         if (haze_mask_on(child_mask, n))
             continue;
@@ -820,6 +905,14 @@ static void uniform_mask(haze_accessor *acc, const int32_t origin[3], const uint
         const int32_t b[3] = {(int32_t)(n >> (2 * log2)),
                               (int32_t)((n >> log2) & (uint32_t)(dim - 1)),
                               (int32_t)(n & (uint32_t)(dim - 1))};
+        if (haze_mask_on(zero, n) && b[0] < dim - 1 && b[1] < dim - 1 && b[2] < dim - 1) {
+            bool all = true;
+            for (int e = 0; e < 7 && all; ++e)
+                all = haze_mask_on(zero, n + above[e]);
+            if (all)
+                mask[n >> 6] |= UINT64_C(1) << (n & 63);
+            continue;
+        }
         bool uniform = v == v;
         for (int e = 1; e < 8 && uniform; ++e) {
             int32_t c[3] = {b[0] + (e & 1), b[1] + ((e >> 1) & 1), b[2] + (e >> 2)};
@@ -1162,7 +1255,16 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
     free(nc.is_value);
     if (linked) {
         leaf_bounds(tree);
-        haze_executor_run(ex, tree->leaf_count, 64, leaf_fields, tree);
+        field_bits_ctx fb = {tree, malloc(((size_t)tree->block_count + 1) * sizeof *fb.bits)};
+        if (fb.bits == NULL) {
+            haze_tree_destroy(tree);
+            tree = NULL;
+            status = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "tree builder: out of memory");
+            goto fail;
+        }
+        haze_executor_run(ex, tree->block_count, 64, nonzero_bits, &fb);
+        haze_executor_run(ex, tree->leaf_count, 64, leaf_fields, &fb);
+        free(fb.bits);
         for (uint32_t li = tree->leaf_count; li < tree->block_count; ++li)
             for (int a = 0; a < 3; ++a) {
                 tree->leaves[li].field_lo[a] = 0;

@@ -167,6 +167,32 @@ static void leaf_field_boxes_are_tight(void **state)
         haze_tree_destroy(t);
     }
     assert_true(total_empty > 0 && total_partial > 0);
+    /* One empty leaf at the origin and, in each of its 7 upper neighbour blocks in turn, a leaf
+     * whose only non-zero voxel is its first: the field reaches the origin leaf's last cell only
+     * on the axes that neighbour lies beyond, [7, 8] there and [0, 1] on the others. */
+    for (int c = 1; c < 8; ++c) {
+        haze_tree_builder *b = NULL;
+        assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
+        const int32_t o0[3] = {0, 0, 0}, o1[3] = {8 * (c & 1), 8 * ((c >> 1) & 1), 8 * (c >> 2)};
+        uint32_t l0, l1;
+        assert_int_equal(haze_tree_builder_add_leaf(b, o0, &l0, NULL), HAZE_OK);
+        assert_int_equal(haze_tree_builder_add_leaf(b, o1, &l1, NULL), HAZE_OK);
+        haze_tree_builder_leaf(b, l1)->values[0] = 2.0f;
+        haze_tree *t = NULL;
+        assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
+        const haze_leaf *leaf = NULL;
+        for (uint32_t li = 0; li < t->leaf_count; ++li)
+            if (t->leaves[li].origin[0] == 0 && t->leaves[li].origin[1] == 0 &&
+                t->leaves[li].origin[2] == 0)
+                leaf = &t->leaves[li];
+        assert_non_null(leaf);
+        for (int a = 0; a < 3; ++a) {
+            const bool beyond = (c >> a) & 1;
+            assert_int_equal(leaf->field_lo[a], beyond ? 7 : 0);
+            assert_int_equal(leaf->field_hi[a], beyond ? 8 : 1);
+        }
+        haze_tree_destroy(t);
+    }
 }
 
 /* Whether the block of `size` voxels at (x, y, z) is one tile (no leaf in it, and for 128^3 blocks
