@@ -18,6 +18,7 @@ void haze_counters_add(haze_counters *sum, const haze_counters *c)
     sum->rays += c->rays;
     sum->samples += c->samples;
     sum->shadow_samples += c->shadow_samples;
+    sum->shadow_rays += c->shadow_rays;
     sum->nodes_visited += c->nodes_visited;
     sum->tile_intervals += c->tile_intervals;
     sum->bad_samples += c->bad_samples;
@@ -976,6 +977,7 @@ void haze_rs_shadow(haze_rs *m, int light, const double p[3], const double dir[3
     haze_ray_result r;
     haze_integrate_shadow_ray(&sh->vol, &sh->opts, &ray, 0.0, dist, reach, su, &r, &sc);
     m->c->shadow_samples += sc.samples;
+    m->c->shadow_rays += sc.rays;
     m->c->nodes_visited += sc.nodes_visited;
     m->c->tentative += sc.tentative;
     for (int c = 0; c < 3; ++c) {

@@ -127,7 +127,7 @@ typedef struct fill_job {
     const haze_shadow_extent *extent; /* the light's, or NULL */
     haze_tree_builder *b;
     double f;
-    atomic_uint_fast64_t samples, nodes;
+    atomic_uint_fast64_t samples, nodes, rays;
 } fill_job;
 
 static void fill_leaves(void *ctx, int64_t begin, int64_t end)
@@ -170,6 +170,7 @@ static void fill_leaves(void *ctx, int64_t begin, int64_t end)
     }
     atomic_fetch_add(&job->samples, c.samples);
     atomic_fetch_add(&job->nodes, c.nodes_visited);
+    atomic_fetch_add(&job->rays, c.rays);
 }
 
 haze_status haze_light_cache_build(const haze_volume *vol, int light,
@@ -246,6 +247,7 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
         job.so.estimator = HAZE_ESTIMATOR_EXACT; /* a cache wants no noise */
     atomic_init(&job.samples, 0);
     atomic_init(&job.nodes, 0);
+    atomic_init(&job.rays, 0);
     haze_executor_run(ex, leaves, 16, fill_leaves, &job);
     haze_tree_builder_set_meta(b, "light_cache", "float", HAZE_GRID_FOG_VOLUME);
     s = haze_tree_builder_finish(b, ex, out, err);
@@ -254,6 +256,7 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
     if (counters) {
         counters->shadow_samples += atomic_load(&job.samples);
         counters->nodes_visited += atomic_load(&job.nodes);
+        counters->shadow_rays += atomic_load(&job.rays);
     }
     if (info) {
         info->factor = (int)f;

@@ -508,6 +508,7 @@ static void unused_work_is_zero(void **state)
     const char *none[] = {"--res", "48x48", NULL};
     cJSON *st = render_stats(path_of("cloud.vdb"), none);
     assert_true(num(st, "shadow_samples") == 0.0);
+    assert_true(num(st, "shadow_rays") == 0.0);
     assert_true(num(st, "temperature_lookups") == 0.0);
     assert_true(num(st, "light_cache_lookups") == 0.0);
     cJSON_Delete(st);
@@ -604,11 +605,12 @@ static void unused_work_is_zero(void **state)
     const char *exact_step[] = {"--res",          "48x48", "--estimator", "exact",
                                 "--scatter-step", "2",     NULL};
     st = render_stats(scene, exact_nodes);
-    const double nodes_shadow = num(st, "shadow_samples");
+    const double nodes_shadow = num(st, "shadow_samples"), nodes_rays = num(st, "shadow_rays");
     cJSON_Delete(st);
     haze_image *at_nodes = read_exr(path_of("cli_work.exr"));
     st = render_stats(scene, exact_step);
     assert_true(num(st, "shadow_samples") > 0.0 && num(st, "shadow_samples") < 0.8 * nodes_shadow);
+    assert_true(num(st, "shadow_rays") > 0.0 && num(st, "shadow_rays") < 0.8 * nodes_rays);
     cJSON_Delete(st);
     haze_image *on_lattice = read_exr(path_of("cli_work.exr"));
     assert_memory_equal(haze_image_channel(at_nodes, "A"), haze_image_channel(on_lattice, "A"),

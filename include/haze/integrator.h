@@ -144,6 +144,7 @@ typedef struct haze_counters {
     uint64_t culled_rays;   /* of rays: primary rays render's screen coverage showed to miss every
                              * field box, so they were not traced (they see nothing) */
     uint64_t color_lookups; /* color grid reconstructions, all three channels (0 without one) */
+    uint64_t shadow_rays;   /* shadow rays traced (also those that build a light cache) */
 } haze_counters;
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c);

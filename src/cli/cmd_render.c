@@ -697,7 +697,8 @@ int haze_cmd_render(int argc, char **argv)
         getrusage(RUSAGE_SELF, &ru);
         fprintf(
             stderr,
-            "{\"rays\":%llu,\"samples\":%llu,\"shadow_samples\":%llu,\"nodes_visited\":%llu,"
+            "{\"rays\":%llu,\"samples\":%llu,\"shadow_samples\":%llu,\"shadow_rays\":%llu,"
+            "\"nodes_visited\":%llu,"
             "\"tile_intervals\":%llu,\"bad_samples\":%llu,\"temperature_lookups\":%llu,"
             "\"light_cache_lookups\":%llu,\"tentative_collisions\":%llu,"
             "\"emission_lookups\":%llu,\"color_lookups\":%llu,\"culled_rays\":%llu,"
@@ -705,8 +706,9 @@ int haze_cmd_render(int argc, char **argv)
             "\"load_s\":%.6f,\"read_s\":%.6f,"
             "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld}\n",
             (unsigned long long)counters.rays, (unsigned long long)counters.samples,
-            (unsigned long long)counters.shadow_samples, (unsigned long long)counters.nodes_visited,
-            (unsigned long long)counters.tile_intervals, (unsigned long long)counters.bad_samples,
+            (unsigned long long)counters.shadow_samples, (unsigned long long)counters.shadow_rays,
+            (unsigned long long)counters.nodes_visited, (unsigned long long)counters.tile_intervals,
+            (unsigned long long)counters.bad_samples,
             (unsigned long long)counters.temperature_lookups,
             (unsigned long long)counters.light_cache_lookups,
             (unsigned long long)counters.tentative, (unsigned long long)counters.emission_lookups,
