@@ -14,11 +14,13 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <new>
 #include <sstream>
@@ -286,8 +288,259 @@ bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends,
     return true;
 }
 
+// ---- Voxel data ------------------------------------------------------------------------------
+// OpenVDB 10 trusts the size fields of its compressed chunks: unzipFromStream and bloscFromStream
+// read a chunk stored uncompressed (a negative size) into the node's buffer before comparing the
+// size with the buffer's, so a file that claims a longer chunk than its leaf holds writes past the
+// leaf (a heap overflow, found by tests/fuzz), and a garbage positive size asks for that much
+// memory. check_voxel_data walks a grid's topology and buffers the way Tree::readTopology and
+// Tree::readBuffers read them (RootNode, InternalNode<5>, InternalNode<4>, LeafNode<3>, and
+// io::readCompressedValues) and checks every chunk against the node it fills, before OpenVDB
+// reads a byte. Files from OpenVDB 2.0 on (format 222) with the standard 5-4-3 trees of fixed-size
+// values are checked; others are left to OpenVDB.
+
+// A cursor over bytes in memory; every read is bounds-checked and a failed one sticks.
+class Cursor
+{
+  public:
+    Cursor(const unsigned char *data, size_t size) : p_(data), n_(size)
+    {
+    }
+    bool ok() const
+    {
+        return ok_;
+    }
+    size_t pos() const
+    {
+        return pos_;
+    }
+    bool skip(uint64_t k)
+    {
+        if (!ok_ || k > n_ - pos_)
+            return ok_ = false;
+        pos_ += static_cast<size_t>(k);
+        return true;
+    }
+    template <typename T> bool pod(T *v)
+    {
+        if (!ok_ || sizeof(T) > n_ - pos_)
+            return ok_ = false;
+        std::memcpy(v, p_ + pos_, sizeof(T));
+        pos_ += sizeof(T);
+        return true;
+    }
+    bool str(std::string *out)
+    {
+        uint32_t k = 0;
+        if (!pod(&k) || k > n_ - pos_)
+            return ok_ = false;
+        out->assign(reinterpret_cast<const char *>(p_ + pos_), k);
+        pos_ += k;
+        return true;
+    }
+    // A node mask of `bytes` bytes: its set bits counted, the words kept when words != NULL.
+    bool mask(size_t bytes, uint64_t *on, std::vector<uint64_t> *words = nullptr)
+    {
+        if (!ok_ || bytes > n_ - pos_)
+            return ok_ = false;
+        *on = 0;
+        if (words != nullptr)
+            words->resize(bytes / 8);
+        for (size_t w = 0; w < bytes / 8; ++w) {
+            uint64_t x;
+            std::memcpy(&x, p_ + pos_ + 8 * w, 8);
+            *on += static_cast<uint64_t>(__builtin_popcountll(x));
+            if (words != nullptr)
+                (*words)[w] = x;
+        }
+        pos_ += bytes;
+        return true;
+    }
+
+  private:
+    const unsigned char *p_;
+    size_t n_;
+    size_t pos_ = 0;
+    bool ok_ = true;
+};
+
+struct VoxelLayout {
+    uint32_t compression;  // the grid's COMPRESS_* flags
+    uint32_t value_bytes;  // sizeof(ValueType)
+    uint32_t stored_bytes; // bytes per value in the buffers (half floats: 2 per component)
+    bool bool_leaves;      // LeafNode<bool>: masks, no compressed values
+};
+
+// One chunk of io::readData: `count` values into a buffer of that many.
+bool check_chunk(Cursor &c, const VoxelLayout &v, uint64_t count)
+{
+    const uint64_t bytes = count * v.stored_bytes;
+    const bool half = v.stored_bytes != v.value_bytes;
+    if (half && count < 1)
+        return true; // HalfReader reads nothing for no values
+    if (v.compression & (openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ZIP)) {
+        int64_t size = 0;
+        if (!c.pod(&size))
+            return false;
+        if (size <= 0) // stored uncompressed: exactly the buffer
+            return static_cast<uint64_t>(-(size + 1)) + 1 == bytes && c.skip(bytes);
+        if (v.compression & openvdb::io::COMPRESS_BLOSC) {
+            // A Blosc frame states its uncompressed size (bytes 4-7 of its 16-byte header), which
+            // OpenVDB allocates before comparing it with the buffer's: it must be the buffer's.
+            uint32_t head[4] = {0, 0, 0, 0};
+            const size_t at = c.pos();
+            if (size < 16 || !c.pod(&head))
+                return false;
+            if (head[1] != bytes)
+                return false;
+            return c.skip(static_cast<uint64_t>(size) - (c.pos() - at));
+        }
+        return c.skip(static_cast<uint64_t>(size)); // zip: no more than the file holds
+    }
+    return c.skip(bytes);
+}
+
+// io::readCompressedValues for a node of `values` values whose value mask has `active` bits on.
+bool check_values(Cursor &c, const VoxelLayout &v, uint64_t values, uint64_t active,
+                  size_t mask_bytes)
+{
+    int8_t meta = 6; // NO_MASK_AND_ALL_VALS
+    if (!c.pod(&meta))
+        return false;
+    if (meta == 2 || meta == 4 || meta == 5) // one or two inactive values
+        if (!c.skip(static_cast<uint64_t>(v.value_bytes) * (meta == 5 ? 2 : 1)))
+            return false;
+    if (meta == 3 || meta == 4 || meta == 5) // a selection mask
+        if (!c.skip(mask_bytes))
+            return false;
+    const bool active_only = (v.compression & openvdb::io::COMPRESS_ACTIVE_MASK) && meta != 6;
+    return check_chunk(c, v, active_only ? active : values);
+}
+
+// A lower (log2 4) or upper (log2 5) internal node's topology; the masks of its leaves (upper:
+// of its lower nodes' leaves) are appended to leaf_masks, in reading order.
+bool check_internal(Cursor &c, const VoxelLayout &v, int log2,
+                    std::vector<std::vector<uint64_t>> *leaf_masks)
+{
+    const uint64_t values = uint64_t(1) << (3 * log2);
+    const size_t mask_bytes = static_cast<size_t>(values / 8);
+    uint64_t children = 0, active = 0;
+    std::vector<uint64_t> child_words;
+    if (!c.mask(mask_bytes, &children, &child_words) || !c.mask(mask_bytes, &active) ||
+        !check_values(c, v, values, active, mask_bytes))
+        return false;
+    for (uint64_t i = 0; i < children; ++i) {
+        if (log2 == 5) {
+            if (!check_internal(c, v, 4, leaf_masks))
+                return false;
+        } else {
+            std::vector<uint64_t> words;
+            uint64_t on = 0;
+            if (!c.mask(64, &on, &words))
+                return false;
+            leaf_masks->push_back(std::move(words));
+        }
+    }
+    return true;
+}
+
+// The tree type's value sizes; false for trees this check does not know.
+bool voxel_layout(const std::string &tree_type, bool half, VoxelLayout *v)
+{
+    static const struct {
+        const char *type;
+        uint32_t bytes, half_bytes; // half_bytes 0: not a real type
+    } known[] = {{"Tree_float_5_4_3", 4, 2},  {"Tree_double_5_4_3", 8, 2},
+                 {"Tree_int32_5_4_3", 4, 0},  {"Tree_int64_5_4_3", 8, 0},
+                 {"Tree_vec3s_5_4_3", 12, 6}, {"Tree_vec3d_5_4_3", 24, 6},
+                 {"Tree_vec3i_5_4_3", 12, 0}, {"Tree_bool_5_4_3", 1, 0}};
+    for (const auto &k : known)
+        if (tree_type == k.type) {
+            v->value_bytes = k.bytes;
+            v->stored_bytes = half && k.half_bytes ? k.half_bytes : k.bytes;
+            v->bool_leaves = tree_type == "Tree_bool_5_4_3";
+            return true;
+        }
+    return false;
+}
+
+// Checks a grid's bytes [g.grid, g.end) (data, relative to g.grid) as described above. half is
+// the grid's saveFloatAsHalf() as OpenVDB reads it. True when the layout is consistent or not one
+// this check knows.
+bool check_voxel_data(const unsigned char *data, size_t size, uint32_t version, const GridEnd &g,
+                      bool half)
+{
+    // The table names a grid saved as half floats with a suffix on its tree type; whether OpenVDB
+    // reads it as half is `half` (its metadata can say otherwise, and wins).
+    std::string tree_type = g.type;
+    const std::string suffix = "_HalfFloat";
+    if (tree_type.size() > suffix.size() &&
+        tree_type.compare(tree_type.size() - suffix.size(), suffix.size(), suffix) == 0)
+        tree_type.resize(tree_type.size() - suffix.size());
+    VoxelLayout v{};
+    if (version < openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION || !g.parent.empty() ||
+        !voxel_layout(tree_type, half, &v))
+        return true;
+    Cursor c(data, size);
+    std::string name, type;
+    uint32_t meta_count = 0, bytes = 0;
+    if (!c.pod(&v.compression) || !c.pod(&meta_count))
+        return false;
+    for (uint32_t m = 0; m < meta_count; ++m)
+        if (!c.str(&name) || !c.str(&type) || !c.pod(&bytes) || !c.skip(bytes))
+            return false;
+    std::string map_type;
+    if (!c.str(&map_type))
+        return false;
+    const int64_t mb = map_bytes(map_type);
+    if (mb < 0)
+        return true; // an unknown map: OpenVDB reports it
+    int32_t buffer_count = 0;
+    uint32_t tiles = 0, children = 0;
+    if (!c.skip(static_cast<uint64_t>(mb)) || !c.pod(&buffer_count) || !c.skip(v.value_bytes) ||
+        !c.pod(&tiles) || !c.pod(&children) || !c.skip(uint64_t(tiles) * (12 + v.value_bytes + 1)))
+        return false;
+    // Root children: their topology in file order; their buffers come in the order of the root's
+    // map (by origin; a later child at the same origin replaces an earlier one).
+    std::map<std::array<int32_t, 3>, std::vector<std::vector<uint64_t>>> roots;
+    for (uint32_t i = 0; i < children; ++i) {
+        std::array<int32_t, 3> origin;
+        if (!c.pod(&origin))
+            return false;
+        std::vector<std::vector<uint64_t>> leaves;
+        if (!check_internal(c, v, 5, &leaves))
+            return false;
+        roots[origin] = std::move(leaves);
+    }
+    const size_t block = static_cast<size_t>(g.block - g.grid);
+    if (c.pos() != block)
+        return false; // io::File seeks to the voxel data, io::Stream reads on: no gap allowed
+    Cursor b(data, size);
+    if (!b.skip(block))
+        return false;
+    for (const auto &root : roots)
+        for (const auto &topology_mask : root.second) {
+            uint64_t active = 0;
+            std::vector<uint64_t> words;
+            if (!b.mask(64, &active, &words))
+                return false;
+            // io::File seeks over this copy and keeps the topology's, io::Stream reads it: they
+            // must agree for both to size the leaf alike.
+            if (words != topology_mask)
+                return false;
+            if (v.bool_leaves) {
+                if (!b.skip(12 + 64)) // origin and the value bits
+                    return false;
+            } else if (!check_values(b, v, 512, active, 64)) {
+                return false;
+            }
+        }
+    return true;
+}
+
 // Where a file's grids lie, from its grid table (check_complete).
 struct FileLayout {
+    uint32_t version = 0;
     bool has_offsets = false;
     int64_t count_pos = 0; // the grid count: the header and file metadata end here
     std::vector<GridEnd> grids;
@@ -315,6 +568,7 @@ haze_status check_complete(const char *path, const char *grid, haze_error *err,
                          "%s: truncated or corrupt VDB file: its header or grid table is cut",
                          path);
     if (layout != nullptr) {
+        layout->version = version;
         layout->has_offsets = has_offsets;
         layout->count_pos = count_pos;
         layout->grids = ends;
@@ -379,8 +633,10 @@ class MemoryBuffer : public std::streambuf
 // on the 2 MB sparse cloud). The bytes OpenVDB parses are the same; nullptr (io::File then) when
 // the layout does not allow it: no grid offsets, an instance grid, or a name two grids share.
 openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layout,
-                                        const std::string &name)
+                                        const std::string &name, uint32_t version, bool half,
+                                        bool *corrupt)
 {
+    *corrupt = false;
     const GridEnd *g = nullptr;
     for (const auto &e : layout.grids)
         if (e.name == name) {
@@ -412,6 +668,12 @@ openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layo
     ::close(fd);
     if (!ok)
         return nullptr;
+    const size_t grid_at = head + 4 + static_cast<size_t>(g->grid - g->descriptor);
+    if (!check_voxel_data(reinterpret_cast<const unsigned char *>(bytes) + grid_at,
+                          head + 4 + body - grid_at, version, *g, half)) {
+        *corrupt = true;
+        return nullptr;
+    }
     const int32_t one = 1;
     std::memcpy(bytes + head, &one, sizeof one);
     MemoryBuffer buffer(bytes, head + 4 + body);
@@ -421,6 +683,57 @@ openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layo
     if (!grids || grids->size() != 1 || !(*grids)[0])
         return nullptr;
     return (*grids)[0];
+}
+
+haze_status corrupt_voxels(const char *path, const std::string &grid, haze_error *err)
+{
+    return haze_fail(err, HAZE_ERR_PARSE,
+                     "%s: corrupt VDB file: a chunk of grid '%s' does not fit the node it fills",
+                     path, grid.c_str());
+}
+
+// The voxel data io::File will read for grid `name`: every grid of that name, or the grid an
+// instance shares its tree with, each checked by check_voxel_data (half from the metadata OpenVDB
+// read). HAZE_OK when consistent.
+haze_status check_grids_voxels(const char *path, const FileLayout &layout, const std::string &name,
+                               const openvdb::GridPtrVec &meta, haze_error *err)
+{
+    if (!layout.has_offsets)
+        return HAZE_OK;
+    std::vector<const GridEnd *> read;
+    for (const auto &e : layout.grids)
+        if (e.name == name)
+            read.push_back(&e);
+    for (size_t i = 0, n = read.size(); i < n; ++i)
+        if (!read[i]->parent.empty())
+            for (const auto &e : layout.grids)
+                if (e.name == read[i]->parent && e.parent.empty())
+                    read.push_back(&e);
+    for (const GridEnd *g : read) {
+        if (!g->parent.empty())
+            continue;
+        bool half = false;
+        for (const auto &m : meta)
+            if (m && m->getName() == g->name)
+                half = m->saveFloatAsHalf();
+        const size_t size = static_cast<size_t>(g->end - g->grid);
+        std::unique_ptr<unsigned char[]> bytes(new unsigned char[size > 0 ? size : 1]);
+        const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
+        if (fd < 0)
+            return haze_fail(err, HAZE_ERR_IO, "%s: %s", path, std::strerror(errno));
+        size_t got = 0;
+        while (got < size) {
+            const ssize_t r = ::pread(fd, bytes.get() + got, size - got,
+                                      static_cast<off_t>(g->grid + static_cast<int64_t>(got)));
+            if (r <= 0)
+                break;
+            got += static_cast<size_t>(r);
+        }
+        ::close(fd);
+        if (got < size || !check_voxel_data(bytes.get(), size, layout.version, *g, half))
+            return corrupt_voxels(path, g->name, err);
+    }
+    return HAZE_OK;
 }
 
 void init_openvdb()
@@ -613,9 +926,16 @@ haze_status load_grid(const char *path, const char *grid, bool vec3, const haze_
         FileLayout layout;
         if ((s = check_complete(path, picked->getName().c_str(), err, &layout)) != HAZE_OK)
             return s;
-        openvdb::GridBase::Ptr loaded = read_from_memory(path, layout, picked->getName());
-        if (!loaded)
+        bool corrupt = false;
+        openvdb::GridBase::Ptr loaded = read_from_memory(
+            path, layout, picked->getName(), layout.version, picked->saveFloatAsHalf(), &corrupt);
+        if (corrupt)
+            return corrupt_voxels(path, picked->getName(), err);
+        if (!loaded) {
+            if ((s = check_grids_voxels(path, layout, picked->getName(), *meta, err)) != HAZE_OK)
+                return s;
             loaded = file.readGrid(picked->getName());
+        }
         file.close();
         const double read_s = seconds_since(t0);
         const auto t1 = Clock::now();
@@ -669,15 +989,17 @@ extern "C" haze_status haze_vdb_count(const char *path, const char *grid, haze_v
         return s;
     try {
         init_openvdb();
-        if ((s = check_complete(path, grid ? grid : "", err)) != HAZE_OK)
+        FileLayout layout;
+        if ((s = check_complete(path, grid ? grid : "", err, &layout)) != HAZE_OK)
             return s;
         openvdb::io::File file(path);
         file.open(false);
-        if (grid == nullptr || !file.hasGrid(grid)) {
-            openvdb::GridPtrVecPtr meta = file.readAllGridMetadata();
+        openvdb::GridPtrVecPtr meta = file.readAllGridMetadata();
+        if (grid == nullptr || !file.hasGrid(grid))
             return haze_fail(err, HAZE_ERR_NOT_FOUND, "%s: no grid named '%s' (the file has: %s)",
                              path, grid ? grid : "", list_names(*meta).c_str());
-        }
+        if ((s = check_grids_voxels(path, layout, grid, *meta, err)) != HAZE_OK)
+            return s;
         openvdb::GridBase::Ptr g = file.readGrid(grid);
         file.close();
         const openvdb::TreeBase &tree = g->baseTree();

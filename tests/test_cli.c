@@ -481,6 +481,30 @@ static void corrupt_counts_fail_with_one_line(void **state)
     }
 }
 
+/* Files whose voxel data claims chunks larger than the nodes they fill (OpenVDB 10 reads such an
+ * uncompressed chunk into the node's buffer before checking its size: heap corruption, an abort
+ * in the release build; or a Blosc frame stating a 28 GB size it allocates), found by
+ * tests/fuzz: one line, exit 1, for info and render alike, no image. */
+static void corrupt_chunks_fail_with_one_line(void **state)
+{
+    (void)state;
+    if (g_crashes == NULL)
+        skip();
+    const char *files[] = {"overflow-raw-zip-chunk.vdb", "overflow-raw-blosc-half-chunk.vdb",
+                           "overflow-raw-zip-half-chunk.vdb", "oom-blosc-frame-size.vdb"};
+    for (int i = 0; i < 4; ++i) {
+        char path[1200];
+        snprintf(path, sizeof path, "%s/%s", g_crashes, files[i]);
+        expect_cli_error(path, NULL, "corrupt VDB file: a chunk of grid 'density' does not fit");
+        static run_result r;
+        const char *a[] = {"render", path, "-o", "/tmp/haze_corrupt.exr", "--quiet", NULL};
+        run_argv(&r, a);
+        assert_int_equal(r.code, 1);
+        assert_non_null(strstr(r.err, "does not fit the node it fills"));
+        assert_int_not_equal(access("/tmp/haze_corrupt.exr", F_OK), 0);
+    }
+}
+
 /* Renders args (NULL-terminated, after "render" ... "-o" out) and returns the --stats object. */
 static cJSON *render_stats(const char *input, const char *const *extra)
 {
@@ -687,6 +711,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(render_rotated_far_grid),
         cmocka_unit_test(unused_work_is_zero),
         cmocka_unit_test(corrupt_counts_fail_with_one_line),
+        cmocka_unit_test(corrupt_chunks_fail_with_one_line),
         cmocka_unit_test(estimators_and_header),
     };
     return cmocka_run_group_tests_name("cli", tests, NULL, NULL);
