@@ -141,6 +141,47 @@ class BoundedReader
 // before reading anything else (a garbage count made it zero 3 GB for a 18 KB file, found by
 // tests/fuzz): every leaf stores at least its 64-byte value mask, so the count cannot exceed
 // file_size / 64.
+// A DelayedLoadMetadata value as its readValue reads it, whatever its size field says: a leaf
+// count, then a mask and a table of sizes, each either a Blosc frame or raw. Its reads must end
+// within `bytes` (then OpenVDB skips the rest, as this walk does), and a frame must state about the
+// size its table needs (OpenVDB reserves what the frame states).
+bool skip_delayed_load(BoundedReader &r, uint32_t bytes, int64_t file_size)
+{
+    if (bytes == 0)
+        return true;
+    const int64_t start = r.pos();
+    uint32_t count = 0, size = 0;
+    if (!r.pod(&count) || static_cast<int64_t>(count) > file_size / 64)
+        return false;
+    for (int table = 0; table < 2; ++table) {
+        const uint64_t want = uint64_t(count) * (table == 0 ? 1 : 8); // int8 masks, int64 sizes
+        if (!r.pod(&size))
+            return false;
+        if (table == 1 && size == UINT32_MAX)
+            break; // no size table
+        if (size == 0) {
+            if (!r.skip(static_cast<int64_t>(want)))
+                return false;
+            continue;
+        }
+        // The writer compresses its padded table: the frame may state more than the table needs,
+        // not arbitrarily more.
+        uint32_t head[4] = {0, 0, 0, 0};
+        if (size < 16 || !r.pod(&head) || head[1] < want || head[1] > 2 * want + 1024 ||
+            !r.skip(size - 16))
+            return false;
+    }
+    const int64_t used = r.pos() - start;
+    return used <= static_cast<int64_t>(bytes) && r.skip(bytes - used);
+}
+
+// Skips a MetaMap (MetaMap::readMeta: a count, then name, type name and sized value per entry),
+// reading each value as OpenVDB does. A registered fixed-size type is read at its own size,
+// whatever the entry's size field says, so the two must agree or OpenVDB would go on from a
+// different byte than this walk (found by tests/fuzz: it then read a 1.7 GB name). Strings and
+// unregistered types are read at the size field; delayed-load metadata by skip_delayed_load (a
+// garbage leaf count made OpenVDB zero 3 GB for an 18 KB file: every leaf stores at least its
+// 64-byte value mask, so the count cannot exceed file_size / 64).
 bool skip_meta_map(BoundedReader &r, int64_t file_size)
 {
     uint32_t meta_count = 0;
@@ -151,14 +192,19 @@ bool skip_meta_map(BoundedReader &r, int64_t file_size)
         uint32_t bytes = 0;
         if (!r.str(&name) || !r.str(&type) || !r.pod(&bytes))
             return false;
-        if (type == openvdb::io::DelayedLoadMetadata::staticTypeName() && bytes >= 4) {
-            uint32_t leaves = 0;
-            if (!r.pod(&leaves) || static_cast<int64_t>(leaves) > file_size / 64 ||
-                !r.skip(bytes - 4))
+        if (type == openvdb::io::DelayedLoadMetadata::staticTypeName()) {
+            if (!skip_delayed_load(r, bytes, file_size))
                 return false;
-        } else if (!r.skip(bytes)) {
-            return false;
+            continue;
         }
+        if (type != openvdb::StringMetadata::staticTypeName() &&
+            openvdb::Metadata::isRegisteredType(type)) {
+            const openvdb::Metadata::Ptr value = openvdb::Metadata::createMetadata(type);
+            if (value && value->size() != bytes)
+                return false;
+        }
+        if (!r.skip(bytes))
+            return false;
     }
     return true;
 }
