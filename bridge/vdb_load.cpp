@@ -619,8 +619,13 @@ haze_status check_complete(const char *path, const char *grid, haze_error *err,
         layout->count_pos = count_pos;
         layout->grids = ends;
     }
+    // Without grid offsets (a stream archive) io::File reads every grid whole while opening the
+    // file, before anything here could check it; io::File itself writes offsets.
     if (!has_offsets)
-        return HAZE_OK;
+        return haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                         "%s: VDB stream archive without grid offsets; haze reads .vdb files "
+                         "written by openvdb::io::File",
+                         path);
     for (const auto &e : ends) {
         if (e.block > static_cast<int64_t>(st.st_size))
             return haze_fail(err, HAZE_ERR_PARSE,

@@ -458,17 +458,18 @@ static void render_scene_files(void **state)
     unlink(bad);
 }
 
-/* Files whose grid metadata, root tile or delayed-load leaf counts are garbage (they made
- * OpenVDB 10 loop for minutes, or zero 3 GB for an 18 KB file): one line, exit 1, at once, for
- * info and render alike. */
+/* Files whose grid metadata, root tile or delayed-load leaf counts are garbage, or whose typed
+ * metadata's size field disagrees with its type (they made OpenVDB 10 loop for minutes, zero 3 GB
+ * for an 18 KB file, or read a 1.7 GB name): one line, exit 1, at once, for info and render
+ * alike. A stream archive without grid offsets (here a flipped flag byte) is refused by name. */
 static void corrupt_counts_fail_with_one_line(void **state)
 {
     (void)state;
     if (g_crashes == NULL)
         skip();
     const char *files[] = {"timeout-grid-metadata-count.vdb", "timeout-root-tile-count.vdb",
-                           "slow-delayedload-count.vdb"};
-    for (int i = 0; i < 3; ++i) {
+                           "slow-delayedload-count.vdb", "slow-metadata-size-mismatch.vdb"};
+    for (int i = 0; i < 4; ++i) {
         char path[1200];
         snprintf(path, sizeof path, "%s/%s", g_crashes, files[i]);
         expect_cli_error(path, NULL, "corrupt VDB file: the metadata or topology counts of grid");
@@ -479,6 +480,9 @@ static void corrupt_counts_fail_with_one_line(void **state)
         assert_non_null(strstr(r.err, "corrupt VDB file: the metadata or topology counts"));
         assert_int_not_equal(access("/tmp/haze_corrupt.exr", F_OK), 0);
     }
+    char path[1200];
+    snprintf(path, sizeof path, "%s/slow-no-grid-offsets.vdb", g_crashes);
+    expect_cli_error(path, NULL, "VDB stream archive without grid offsets");
 }
 
 /* Files whose voxel data claims chunks larger than the nodes they fill (OpenVDB 10 reads such an
