@@ -1244,24 +1244,16 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
     tree->grid_class = b->grid_class;
     tree->block_count = tree->leaf_count;
     neighbor_ctx nc = {tree, malloc((size_t)tree->leaf_count + 1)};
-    if (nc.is_value == NULL) {
-        haze_tree_destroy(tree);
-        tree = NULL;
-        status = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "tree builder: out of memory");
-        goto fail;
-    }
+    if (nc.is_value == NULL)
+        goto out_of_memory;
     haze_executor_run(ex, tree->leaf_count, 256, finish_neighbors, &nc);
     const bool linked = link_constant_blocks(tree, nc.is_value);
     free(nc.is_value);
     if (linked) {
         leaf_bounds(tree);
         field_bits_ctx fb = {tree, malloc(((size_t)tree->block_count + 1) * sizeof *fb.bits)};
-        if (fb.bits == NULL) {
-            haze_tree_destroy(tree);
-            tree = NULL;
-            status = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "tree builder: out of memory");
-            goto fail;
-        }
+        if (fb.bits == NULL)
+            goto out_of_memory;
         haze_executor_run(ex, tree->block_count, 64, nonzero_bits, &fb);
         haze_executor_run(ex, tree->leaf_count, 64, leaf_fields, &fb);
         free(fb.bits);
@@ -1276,15 +1268,16 @@ haze_status haze_tree_builder_finish(haze_tree_builder *b, const haze_executor *
         haze_executor_run(ex, tree->lower_count, 4, lower_fields, &fc);
         upper_fields(&fc);
     }
-    if (!linked) {
-        haze_tree_destroy(tree);
-        tree = NULL;
-        status = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "tree builder: out of memory");
-        goto fail;
-    }
+    if (!linked)
+        goto out_of_memory;
     *out = tree;
     tree = NULL;
+    goto fail; /* the shared clean-up */
 
+out_of_memory: /* after the arrays moved into the tree */
+    haze_tree_destroy(tree);
+    tree = NULL;
+    status = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "tree builder: out of memory");
 fail:
     free(f.leaf_stats);
     free(f.lower_stats);
