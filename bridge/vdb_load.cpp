@@ -136,11 +136,6 @@ class BoundedReader
     bool ok_ = true;
 };
 
-// Skips a MetaMap (MetaMap::readMeta: a count, then name, type name and sized value per entry).
-// A delayed-load entry starts with its leaf count, which OpenVDB allocates per-leaf tables for
-// before reading anything else (a garbage count made it zero 3 GB for a 18 KB file, found by
-// tests/fuzz): every leaf stores at least its 64-byte value mask, so the count cannot exceed
-// file_size / 64.
 // A DelayedLoadMetadata value as its readValue reads it, whatever its size field says: a leaf
 // count, then a mask and a table of sizes, each either a Blosc frame or raw. Its reads must end
 // within `bytes` (then OpenVDB skips the rest, as this walk does), and a frame must state about the
@@ -279,7 +274,8 @@ bool check_description(std::istream &is, int64_t file_size, uint32_t version, co
 }
 
 // Fills ends with each grid's end offset; returns false when the header or table is cut or
-// malformed. *has_offsets is false for old files that record no offsets (nothing to check).
+// malformed. *has_offsets is false for stream archives that record no offsets (check_complete
+// refuses them).
 bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends, bool *has_offsets,
                      uint32_t *file_version, int64_t *count_pos)
 {
@@ -351,10 +347,6 @@ class Cursor
   public:
     Cursor(const unsigned char *data, size_t size) : p_(data), n_(size)
     {
-    }
-    bool ok() const
-    {
-        return ok_;
     }
     size_t pos() const
     {
@@ -587,14 +579,33 @@ bool check_voxel_data(const unsigned char *data, size_t size, uint32_t version, 
 // Where a file's grids lie, from its grid table (check_complete).
 struct FileLayout {
     uint32_t version = 0;
-    bool has_offsets = false;
+    int64_t file_size = 0;
     int64_t count_pos = 0; // the grid count: the header and file metadata end here
     std::vector<GridEnd> grids;
 };
 
+// Fails when the voxel data of grid `grid` (every grid when NULL; none when "") lies past the end
+// of the file: its own, and for an instance its parent's, which hold its tree.
+haze_status check_voxels_present(const char *path, const FileLayout &layout, const char *grid,
+                                 haze_error *err)
+{
+    for (const auto &e : layout.grids) {
+        bool wanted = grid == nullptr || e.name == grid;
+        for (const auto &o : layout.grids)
+            wanted = wanted || (o.name == grid && o.parent == e.name);
+        if (wanted && e.end > layout.file_size)
+            return haze_fail(err, HAZE_ERR_PARSE,
+                             "%s: truncated VDB file: grid '%s' ends at byte %lld but the file "
+                             "has %lld bytes",
+                             path, e.name.c_str(), static_cast<long long>(e.end),
+                             static_cast<long long>(layout.file_size));
+    }
+    return HAZE_OK;
+}
+
 // Fails when the grid table is cut, when any grid's description (metadata, transform, topology)
 // lies past the end of the file, or when the voxel data of the named grid (every grid when grid is
-// NULL; none when "") does. The table goes to *layout when it is not NULL.
+// NULL; none when "") does (check_voxels_present). The table goes to *layout when it is not NULL.
 haze_status check_complete(const char *path, const char *grid, haze_error *err,
                            FileLayout *layout = nullptr)
 {
@@ -613,12 +624,12 @@ haze_status check_complete(const char *path, const char *grid, haze_error *err,
         return haze_fail(err, HAZE_ERR_PARSE,
                          "%s: truncated or corrupt VDB file: its header or grid table is cut",
                          path);
-    if (layout != nullptr) {
-        layout->version = version;
-        layout->has_offsets = has_offsets;
-        layout->count_pos = count_pos;
-        layout->grids = ends;
-    }
+    FileLayout local;
+    FileLayout &lay = layout != nullptr ? *layout : local;
+    lay.version = version;
+    lay.file_size = static_cast<int64_t>(st.st_size);
+    lay.count_pos = count_pos;
+    lay.grids = std::move(ends);
     // Without grid offsets (a stream archive) io::File reads every grid whole while opening the
     // file, before anything here could check it; io::File itself writes offsets.
     if (!has_offsets)
@@ -626,30 +637,18 @@ haze_status check_complete(const char *path, const char *grid, haze_error *err,
                          "%s: VDB stream archive without grid offsets; haze reads .vdb files "
                          "written by openvdb::io::File",
                          path);
-    for (const auto &e : ends) {
-        if (e.block > static_cast<int64_t>(st.st_size))
+    for (const auto &e : lay.grids) {
+        if (e.block > lay.file_size)
             return haze_fail(err, HAZE_ERR_PARSE,
                              "%s: truncated VDB file: the description of grid '%s' is cut", path,
                              e.name.c_str());
-        if (!check_description(is, static_cast<int64_t>(st.st_size), version, e))
+        if (!check_description(is, lay.file_size, version, e))
             return haze_fail(err, HAZE_ERR_PARSE,
                              "%s: corrupt VDB file: the metadata or topology counts of grid '%s' "
                              "do not fit in the file",
                              path, e.name.c_str());
-        // The named grid's voxels, and for an instance its parent's, which hold its tree.
-        bool wanted = grid == nullptr || e.name == grid;
-        for (const auto &o : ends)
-            wanted = wanted || (o.name == grid && o.parent == e.name);
-        if (!wanted)
-            continue;
-        if (e.end > static_cast<int64_t>(st.st_size))
-            return haze_fail(err, HAZE_ERR_PARSE,
-                             "%s: truncated VDB file: grid '%s' ends at byte %lld but the file "
-                             "has %lld bytes",
-                             path, e.name.c_str(), static_cast<long long>(e.end),
-                             static_cast<long long>(st.st_size));
     }
-    return HAZE_OK;
+    return check_voxels_present(path, lay, grid, err);
 }
 
 // A read-only stream over bytes in memory, with the seeks and tells OpenVDB uses.
@@ -678,14 +677,29 @@ class MemoryBuffer : public std::streambuf
     }
 };
 
+// Reads n bytes at offset `at` of fd into dst; false when the file ends first or a read fails.
+bool pread_all(int fd, void *dst, size_t n, int64_t at)
+{
+    char *p = static_cast<char *>(dst);
+    while (n > 0) {
+        const ssize_t got = ::pread(fd, p, n, static_cast<off_t>(at));
+        if (got <= 0)
+            return false;
+        p += got;
+        n -= static_cast<size_t>(got);
+        at += got;
+    }
+    return true;
+}
+
 // Reads grid `name` through io::Stream from memory: the file's header and metadata, a grid count
 // of 1, then that grid's table entry and data, read with two pread calls. io::File reads through
 // std::ifstream, which makes two lseek calls per leaf (5,700 system calls and half the read time
 // on the 2 MB sparse cloud). The bytes OpenVDB parses are the same; nullptr (io::File then) when
-// the layout does not allow it: no grid offsets, an instance grid, or a name two grids share.
+// the layout does not allow it: an instance grid, or a name two grids share (check_complete has
+// refused files without grid offsets).
 openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layout,
-                                        const std::string &name, uint32_t version, bool half,
-                                        bool *corrupt)
+                                        const std::string &name, bool half, bool *corrupt)
 {
     *corrupt = false;
     const GridEnd *g = nullptr;
@@ -695,7 +709,7 @@ openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layo
                 return nullptr;
             g = &e;
         }
-    if (g == nullptr || !layout.has_offsets || !g->parent.empty() || g->end < g->descriptor)
+    if (g == nullptr || !g->parent.empty() || g->end < g->descriptor)
         return nullptr;
     const size_t head = static_cast<size_t>(layout.count_pos);
     const size_t body = static_cast<size_t>(g->end - g->descriptor);
@@ -704,24 +718,14 @@ openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layo
     const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
     if (fd < 0)
         return nullptr;
-    auto read_all = [fd](char *dst, size_t n, int64_t at) {
-        while (n > 0) {
-            const ssize_t got = ::pread(fd, dst, n, static_cast<off_t>(at));
-            if (got <= 0)
-                return false;
-            dst += got;
-            n -= static_cast<size_t>(got);
-            at += got;
-        }
-        return true;
-    };
-    const bool ok = read_all(bytes, head, 0) && read_all(bytes + head + 4, body, g->descriptor);
+    const bool ok =
+        pread_all(fd, bytes, head, 0) && pread_all(fd, bytes + head + 4, body, g->descriptor);
     ::close(fd);
     if (!ok)
         return nullptr;
     const size_t grid_at = head + 4 + static_cast<size_t>(g->grid - g->descriptor);
     if (!check_voxel_data(reinterpret_cast<const unsigned char *>(bytes) + grid_at,
-                          head + 4 + body - grid_at, version, *g, half)) {
+                          head + 4 + body - grid_at, layout.version, *g, half)) {
         *corrupt = true;
         return nullptr;
     }
@@ -749,8 +753,6 @@ haze_status corrupt_voxels(const char *path, const std::string &grid, haze_error
 haze_status check_grids_voxels(const char *path, const FileLayout &layout, const std::string &name,
                                const openvdb::GridPtrVec &meta, haze_error *err)
 {
-    if (!layout.has_offsets)
-        return HAZE_OK;
     std::vector<const GridEnd *> read;
     for (const auto &e : layout.grids)
         if (e.name == name)
@@ -772,16 +774,9 @@ haze_status check_grids_voxels(const char *path, const FileLayout &layout, const
         const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
         if (fd < 0)
             return haze_fail(err, HAZE_ERR_IO, "%s: %s", path, std::strerror(errno));
-        size_t got = 0;
-        while (got < size) {
-            const ssize_t r = ::pread(fd, bytes.get() + got, size - got,
-                                      static_cast<off_t>(g->grid + static_cast<int64_t>(got)));
-            if (r <= 0)
-                break;
-            got += static_cast<size_t>(r);
-        }
+        const bool got = pread_all(fd, bytes.get(), size, g->grid);
         ::close(fd);
-        if (got < size || !check_voxel_data(bytes.get(), size, layout.version, *g, half))
+        if (!got || !check_voxel_data(bytes.get(), size, layout.version, *g, half))
             return corrupt_voxels(path, g->name, err);
     }
     return HAZE_OK;
@@ -958,7 +953,8 @@ haze_status load_grid(const char *path, const char *grid, bool vec3, const haze_
         return s;
     try {
         init_openvdb();
-        if ((s = check_complete(path, "", err)) != HAZE_OK)
+        FileLayout layout;
+        if ((s = check_complete(path, "", err, &layout)) != HAZE_OK)
             return s;
         const auto t0 = Clock::now();
         openvdb::io::File file(path);
@@ -974,12 +970,11 @@ haze_status load_grid(const char *path, const char *grid, bool vec3, const haze_
                              path, picked->getName().c_str(),
                              picked->transform().mapType().c_str());
         // Read only the chosen grid's voxels, once they are known to be all there.
-        FileLayout layout;
-        if ((s = check_complete(path, picked->getName().c_str(), err, &layout)) != HAZE_OK)
+        if ((s = check_voxels_present(path, layout, picked->getName().c_str(), err)) != HAZE_OK)
             return s;
         bool corrupt = false;
-        openvdb::GridBase::Ptr loaded = read_from_memory(
-            path, layout, picked->getName(), layout.version, picked->saveFloatAsHalf(), &corrupt);
+        openvdb::GridBase::Ptr loaded =
+            read_from_memory(path, layout, picked->getName(), picked->saveFloatAsHalf(), &corrupt);
         if (corrupt)
             return corrupt_voxels(path, picked->getName(), err);
         if (!loaded) {
