@@ -132,6 +132,14 @@ static void classify_cell(haze_rs *m, const cell *k, double ta, double tb, int s
     }
 }
 
+/* Pieces a cell of optical depth k_max D is cut into for its quadrature: each at most PIECE_TAU
+ * deep, 1 to 64. */
+static int tau_pieces(const haze_rs *m, double D)
+{
+    const double n = ceil(m->k_max * D / PIECE_TAU);
+    return n < 1.0 ? 1 : (n > 64.0 ? 64 : (int)n);
+}
+
 /* What a cell hands the next one along the ray: the field's value where it ends (the field is
  * continuous, so it is the next cell's value where it starts) and, under the scatter lattice,
  * the in-scattered light there. Valid at t only. */
@@ -163,15 +171,14 @@ static void lattice_q(haze_rs *m, carry *cy, double t, double q[3])
 static void lattice_cell(haze_rs *m, const cell *k, double ta, double tb, double fa, double fm,
                          double fb, double D, carry *cy, double add[3])
 {
-    double n = ceil(m->k_max * D / PIECE_TAU);
-    const int pieces = n < 1.0 ? 1 : (n > 64.0 ? 64 : (int)n);
+    const int pieces = tau_pieces(m, D);
     double Ta[3], qa[3], f0 = fa;
     memcpy(Ta, m->T, sizeof Ta);
     lattice_q(m, cy, ta, qa);
     for (int i = 0; i < pieces; ++i) {
-        const double pa = pieces == 1 ? ta : ta + (tb - ta) * i / pieces,
+        const double pa = ta + (tb - ta) * i / pieces,
                      pb = i + 1 == pieces ? tb : ta + (tb - ta) * (i + 1) / pieces;
-        const double f_end = pieces == 1 ? fb : (i + 1 == pieces ? fb : cell_value(k, pb));
+        const double f_end = i + 1 == pieces ? fb : cell_value(k, pb);
         double a = pa;
         for (int cuts = 0; a < pb && cuts < 64; ++cuts) {
             const double next = haze_rs_lattice_next(m, a);
@@ -240,9 +247,7 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
         if (D > 0.0)
             lattice_cell(m, &k, ta, tb, fa, fm, fb, D, cy, add);
     } else if (((m->scatters || m->tint) && D > 0.0) || m->grid_emits) {
-        double n = ceil(m->k_max * D / PIECE_TAU);
-        n = n < 1.0 ? 1.0 : (n > 64.0 ? 64.0 : n);
-        const int pieces = (int)n * sub;
+        const int pieces = tau_pieces(m, D) * sub;
         for (int i = 0; i < pieces; ++i) {
             const double pa = ta + (tb - ta) * i / pieces,
                          pb = i + 1 == pieces ? tb : ta + (tb - ta) * (i + 1) / pieces;
