@@ -458,6 +458,22 @@ static void render_scene_files(void **state)
     unlink(bad);
 }
 
+/* A corrupt file from tests/fuzz/crashes: `haze info` gives one line with `problem`, exit 1, and
+ * `haze render` fails the same way without writing an image. */
+static void expect_corrupt_file(const char *name, const char *problem)
+{
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s", g_crashes, name);
+    expect_cli_error(path, NULL, problem);
+    static run_result r;
+    const char *a[] = {"render", path, "-o", "/tmp/haze_corrupt.exr", "--quiet", NULL};
+    run_argv(&r, a);
+    assert_int_equal(r.code, 1);
+    if (strstr(r.err, problem) == NULL)
+        fail_msg("render %s: stderr '%s' does not say '%s'", name, r.err, problem);
+    assert_int_not_equal(access("/tmp/haze_corrupt.exr", F_OK), 0);
+}
+
 /* Files whose grid metadata, root tile or delayed-load leaf counts are garbage, or whose typed
  * metadata's size field disagrees with its type (they made OpenVDB 10 loop for minutes, zero 3 GB
  * for an 18 KB file, or read a 1.7 GB name): one line, exit 1, at once, for info and render
@@ -469,20 +485,9 @@ static void corrupt_counts_fail_with_one_line(void **state)
         skip();
     const char *files[] = {"timeout-grid-metadata-count.vdb", "timeout-root-tile-count.vdb",
                            "slow-delayedload-count.vdb", "slow-metadata-size-mismatch.vdb"};
-    for (int i = 0; i < 4; ++i) {
-        char path[1200];
-        snprintf(path, sizeof path, "%s/%s", g_crashes, files[i]);
-        expect_cli_error(path, NULL, "corrupt VDB file: the metadata or topology counts of grid");
-        static run_result r;
-        const char *a[] = {"render", path, "-o", "/tmp/haze_corrupt.exr", "--quiet", NULL};
-        run_argv(&r, a);
-        assert_int_equal(r.code, 1);
-        assert_non_null(strstr(r.err, "corrupt VDB file: the metadata or topology counts"));
-        assert_int_not_equal(access("/tmp/haze_corrupt.exr", F_OK), 0);
-    }
-    char path[1200];
-    snprintf(path, sizeof path, "%s/slow-no-grid-offsets.vdb", g_crashes);
-    expect_cli_error(path, NULL, "VDB stream archive without grid offsets");
+    for (int i = 0; i < 4; ++i)
+        expect_corrupt_file(files[i], "corrupt VDB file: the metadata or topology counts of grid");
+    expect_corrupt_file("slow-no-grid-offsets.vdb", "VDB stream archive without grid offsets");
 }
 
 /* Files whose voxel data claims chunks larger than the nodes they fill (OpenVDB 10 reads such an
@@ -496,17 +501,10 @@ static void corrupt_chunks_fail_with_one_line(void **state)
         skip();
     const char *files[] = {"overflow-raw-zip-chunk.vdb", "overflow-raw-blosc-half-chunk.vdb",
                            "overflow-raw-zip-half-chunk.vdb", "oom-blosc-frame-size.vdb"};
-    for (int i = 0; i < 4; ++i) {
-        char path[1200];
-        snprintf(path, sizeof path, "%s/%s", g_crashes, files[i]);
-        expect_cli_error(path, NULL, "corrupt VDB file: a chunk of grid 'density' does not fit");
-        static run_result r;
-        const char *a[] = {"render", path, "-o", "/tmp/haze_corrupt.exr", "--quiet", NULL};
-        run_argv(&r, a);
-        assert_int_equal(r.code, 1);
-        assert_non_null(strstr(r.err, "does not fit the node it fills"));
-        assert_int_not_equal(access("/tmp/haze_corrupt.exr", F_OK), 0);
-    }
+    for (int i = 0; i < 4; ++i)
+        expect_corrupt_file(files[i],
+                            "corrupt VDB file: a chunk of grid 'density' does not fit the node it "
+                            "fills");
 }
 
 /* Renders args (NULL-terminated, after "render" ... "-o" out) and returns the --stats object. */
