@@ -696,7 +696,7 @@ static void nonzero_bits(void *ctx, int64_t begin, int64_t end)
     }
 }
 
-/* Positions 0..7 of the set bits of a byte, and of bit 8y of a word (its z = 0 column). */
+/* Of a word of 8 rows of 8 bits (row y, bit z): the rows whose z = 0 bit is set. */
 static uint32_t column_y(uint64_t m)
 {
     uint32_t o = 0;
@@ -705,6 +705,7 @@ static uint32_t column_y(uint64_t m)
     return o;
 }
 
+/* The z positions set in any row. */
 static uint32_t bytes_or(uint64_t m)
 {
     uint64_t r = m | (m >> 32);
@@ -713,6 +714,7 @@ static uint32_t bytes_or(uint64_t m)
     return (uint32_t)(r & 0xffu);
 }
 
+/* The rows with any bit set. */
 static uint32_t bytes_set(uint64_t m)
 {
     uint32_t o = 0;
