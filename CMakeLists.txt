@@ -12,12 +12,19 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(HAZE_WERROR "Warnings are errors (CI)" OFF)
+# Test volumes and real files from public projects, beside the checkout; tests that need them skip
+# when the folder is absent.
+set(HAZE_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Shared test volumes (skipped when absent)")
 set(HAZE_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined or thread")
 
 # ---- Dependencies (Debian packages) --------------------------------------------------------
-# FindOpenVDB.cmake ships with libopenvdb-dev in its own cmake folder.
-list(APPEND CMAKE_MODULE_PATH "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB"
-     "/usr/lib/cmake/OpenVDB" "/usr/local/lib/cmake/OpenVDB")
+# FindOpenVDB.cmake ships with libopenvdb-dev in its own cmake folder; HAZE_OPENVDB_MODULE_DIR
+# points elsewhere for another install.
+set(HAZE_OPENVDB_MODULE_DIR "/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB" CACHE PATH
+    "Folder holding FindOpenVDB.cmake")
+list(APPEND CMAKE_MODULE_PATH "${HAZE_OPENVDB_MODULE_DIR}" "/usr/lib/cmake/OpenVDB"
+     "/usr/local/lib/cmake/OpenVDB")
 find_package(TBB CONFIG REQUIRED)
 find_package(OpenVDB REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
@@ -43,20 +50,34 @@ set(HAZE_C_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wmiss
 set(HAZE_CXX_WARNINGS -Wall -Wextra -Wshadow $<$<BOOL:${HAZE_WERROR}>:-Werror>)
 
 # ---- C core ------------------------------------------------------------------------------
+# Every source is listed: a deleted or renamed file breaks the build.
 add_library(haze_core STATIC
+  # support
   src/status.c
   src/parallel.c
+  # the tree and its traversal
   src/tree.c
   src/tree_build.c
   src/sampler.c
+  src/hdda.c
+  src/shadow_extent.c
+  src/light_cache.c
+  # what is seen: camera, lights, materials
+  src/camera.c
+  src/light.c
+  src/material.c
+  src/blackbody.c
+  src/transfer.c
+  # the integrator and its estimators
+  src/integrator.c
+  src/estimator_exact.c
+  src/estimator_ratio.c
+  # rendering, images, scenes
+  src/render.c
+  src/image.c
+  src/exr.c
+  src/scene.c
 )
-# Modules that are being written land here as their files appear.
-foreach(module camera image exr hdda light material integrator estimator_exact estimator_ratio
-               light_cache shadow_extent render scene blackbody transfer)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}.c)
-    target_sources(haze_core PRIVATE src/${module}.c)
-  endif()
-endforeach()
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_options(haze_core PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze_core PUBLIC m PRIVATE OpenEXR::OpenEXRCore PNG::PNG cjson)
@@ -99,11 +120,9 @@ add_custom_command(
 add_custom_target(volumes ALL DEPENDS ${HAZE_VOLUME_DIR}/stamp)
 
 # ---- Benchmarks ---------------------------------------------------------------------------
-if(EXISTS ${PROJECT_SOURCE_DIR}/bench/bench_tree.cpp)
 add_executable(bench_tree bench/bench_tree.cpp)
 target_compile_options(bench_tree PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(bench_tree PRIVATE haze_core haze_bridge OpenVDB::openvdb TBB::tbb)
-endif()
 
 # ---- Tests --------------------------------------------------------------------------------
 enable_testing()

@@ -15,11 +15,12 @@ haze_c_test(blackbody)
 haze_c_test(shading)
 haze_c_test(estimators)
 haze_c_test(stability)
-foreach(concept camera image hdda integrator render scene shadow_extent)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${concept}.c)
-    haze_c_test(${concept})
-  endif()
-endforeach()
+haze_c_test(camera)
+haze_c_test(image)
+haze_c_test(hdda)
+haze_c_test(render)
+haze_c_test(scene)
+haze_c_test(shadow_extent)
 # The EXR writer's parallel chunk encoding is tested with real threads.
 find_package(Threads REQUIRED)
 target_link_libraries(test_image PRIVATE Threads::Threads)
@@ -31,7 +32,7 @@ target_compile_options(test_vdb PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(test_vdb PRIVATE haze_bridge haze_core OpenVDB::openvdb TBB::tbb
                       ${CMOCKA_LIBRARY})
 add_dependencies(test_vdb volumes)
-add_test(NAME vdb COMMAND test_vdb ${HAZE_VOLUME_DIR} ${PROJECT_SOURCE_DIR}/../shared/data)
+add_test(NAME vdb COMMAND test_vdb ${HAZE_VOLUME_DIR} ${HAZE_SHARED_DATA})
 
 # The command line contract.
 haze_c_test(cli ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/crashes)
@@ -50,6 +51,4 @@ add_test(NAME scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scenes.sh $<T
                              ${PROJECT_SOURCE_DIR}/scenes)
 
 # Corpus replays of the fuzz targets; the libFuzzer binaries themselves with -DHAZE_FUZZ=ON.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
-  add_subdirectory(fuzz)
-endif()
+add_subdirectory(fuzz)
