@@ -30,19 +30,47 @@ void haze_counters_add(haze_counters *sum, const haze_counters *c)
     sum->color_lookups += c->color_lookups;
 }
 
-static const char *const estimator_names[] = {"march", "exact", "ratio", "reference"};
+/* Looks name up in a NULL-terminated table; its index, or -1 when absent (or name is NULL). */
+static int name_index(const char *const *names, const char *name)
+{
+    for (int i = 0; name != NULL && names[i] != NULL; ++i)
+        if (strcmp(name, names[i]) == 0)
+            return i;
+    return -1;
+}
+
+static const char *const traversal_names[] = {"sparse", "dense", NULL};
+static const char *const estimator_names[] = {"march", "exact", "ratio", "reference", NULL};
+static const char *const compositing_names[] = {"front_to_back", "back_to_front", NULL};
+
+int haze_traversal_parse(const char *name)
+{
+    return name_index(traversal_names, name);
+}
+
+const char *haze_traversal_name(haze_traversal t)
+{
+    return (int)t >= 0 && (int)t < 2 ? traversal_names[t] : "unknown";
+}
 
 int haze_estimator_parse(const char *name)
 {
-    for (int e = 0; e < 4; ++e)
-        if (name != NULL && strcmp(name, estimator_names[e]) == 0)
-            return e;
-    return -1;
+    return name_index(estimator_names, name);
 }
 
 const char *haze_estimator_name(haze_estimator e)
 {
     return (int)e >= 0 && (int)e < 4 ? estimator_names[e] : "unknown";
+}
+
+int haze_compositing_parse(const char *name)
+{
+    return name_index(compositing_names, name);
+}
+
+const char *haze_compositing_name(haze_compositing c)
+{
+    return (int)c >= 0 && (int)c < 2 ? compositing_names[c] : "unknown";
 }
 
 /* ---- Back-to-front records ----------------------------------------------------------------- */

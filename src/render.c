@@ -29,6 +29,21 @@ double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
     return (double)(h >> 11) * (1.0 / 9007199254740992.0);
 }
 
+static const char *const shadows_names[] = {"marched", "cached"};
+
+int haze_shadows_parse(const char *name)
+{
+    for (int i = 0; name != NULL && i < 2; ++i)
+        if (strcmp(name, shadows_names[i]) == 0)
+            return i;
+    return -1;
+}
+
+const char *haze_shadows_name(haze_shadows s)
+{
+    return (int)s >= 0 && (int)s < 2 ? shadows_names[s] : "unknown";
+}
+
 /* ---- Screen coverage ------------------------------------------------------------------------
  * A primary ray that misses the reach of every stored value sees a field of 0 all along: sparse
  * traversal would walk it to emit only EMPTY spans. Before the image, every lower node's

@@ -96,9 +96,14 @@ typedef struct haze_integrate_options {
             HAZE_COMPOSITE_FRONT_TO_BACK, 0, 0.0                                                   \
     }
 
-/* Parses an estimator name ("march", "exact", "ratio", "reference"); -1 when unknown. */
-int haze_estimator_parse(const char *name);
+/* Name <-> value: parse returns the enum value, or -1 when name is unknown (or NULL); name returns
+ * a static string ("unknown" for a value out of range). */
+int haze_traversal_parse(const char *name); /* "sparse", "dense" */
+const char *haze_traversal_name(haze_traversal t);
+int haze_estimator_parse(const char *name); /* "march", "exact", "ratio", "reference" */
 const char *haze_estimator_name(haze_estimator e);
+int haze_compositing_parse(const char *name); /* "front_to_back", "back_to_front" */
+const char *haze_compositing_name(haze_compositing c);
 
 struct haze_transfer;
 struct haze_blackbody_table;

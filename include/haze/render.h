@@ -27,6 +27,10 @@ typedef enum haze_shadows {
     HAZE_SHADOWS_CACHED,      /* a light_cache.h volume per light, built before the image */
 } haze_shadows;
 
+/* "marched", "cached": the value, or -1 when unknown (or NULL); the name, or "unknown". */
+int haze_shadows_parse(const char *name);
+const char *haze_shadows_name(haze_shadows s);
+
 typedef struct haze_render_options {
     int spp;       /* rays per pixel, >= 1 */
     uint64_t seed; /* jitter seed */
