@@ -75,7 +75,9 @@ add_library(haze_core STATIC
   # rendering, images, scenes
   src/render.c
   src/image.c
-  src/exr.c
+  src/exr_stream.c
+  src/exr_write.c
+  src/exr_read.c
   src/scene.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include)

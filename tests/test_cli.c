@@ -11,6 +11,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "haze/exr.h"
 #include "haze/image.h"
 #include "haze/tree.h"
 #include "haze_bridge.h"

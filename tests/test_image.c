@@ -18,6 +18,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "haze/exr.h"
 #include "haze/image.h"
 
 /* ---- Scratch directories ------------------------------------------------------------------ */

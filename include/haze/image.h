@@ -1,12 +1,11 @@
-/* haze/image.h: float images with named channels, and the files they become.
+/* haze/image.h: float images with named channels, their PNG preview, and files written whole.
  *
  *   haze_image
  *   +-- width, height, channel_count
  *   +-- channel_names[c]   "R" "G" "B" "A" "Z" "emission.R" ...
  *   +-- channels[c]        width*height floats, index y*width + x, row 0 is the TOP row
  *
- * Each channel is its own allocation, owned by the image. Outputs:
- *   - haze_exr_write: OpenEXR, one scanline part, ZIP, FLOAT (or HALF) channels, header attributes.
+ * Each channel is its own allocation, owned by the image. Outputs (OpenEXR files: exr.h):
  *   - haze_png_write: an 8-bit sRGB preview of R,G,B(,A) composited over a background.
  * Writers never emit NaN or inf (such samples become 0) and never modify the image. They write
  * to a temporary file beside the target and rename it over the target only when everything
@@ -20,7 +19,6 @@
 #include <stdbool.h>
 #include <stddef.h>
 
-#include "haze/parallel.h"
 #include "haze/status.h"
 
 #ifdef __cplusplus
@@ -57,74 +55,12 @@ float *haze_image_channel(const haze_image *img, const char *name);
  * while another thread uses the image. */
 size_t haze_image_sanitize(haze_image *img);
 
-/* ---- OpenEXR ----------------------------------------------------------------------------- */
-
-typedef enum haze_attr_type {
-    HAZE_ATTR_STRING, /* OpenEXR "string" */
-    HAZE_ATTR_FLOAT,  /* "float" */
-    HAZE_ATTR_INT,    /* "int" */
-    HAZE_ATTR_V2F,    /* "v2f" */
-    HAZE_ATTR_M44F,   /* "m44f" */
-} haze_attr_type;
-
-/* One header attribute, held by value. */
-typedef struct haze_attr {
-    char name[64]; /* e.g. "worldToCamera", "screenWindowWidth", "haze:scene" */
-    haze_attr_type type;
-    union {
-        char s[256]; /* NUL-terminated */
-        float f;
-        int i;
-        float v2[2];
-        float m44[16]; /* row-major, as OpenEXR stores m44f (Imath M44f x[row][col]) */
-    } v;
-} haze_attr;
-
-typedef struct haze_exr_options {
-    /* HALF channels instead of FLOAT. Depth ("Z" or a name ending in ".Z") stays FLOAT because half
-     * keeps only 11 bits; other finite samples beyond the half range are clamped to +-65504. */
-    bool half;
-    const haze_attr *attrs; /* attr_count header attributes, written with their OpenEXR types */
-    int attr_count;
-    /* Compresses chunks in parallel through this (NULL: on the calling thread); the file is the
-     * same byte for byte either way. */
-    const haze_executor *executor;
-    /* Raw bytes of the chunks compressed at once before they are written (0: 64 MiB); bounds the
-     * memory the compressed copies take. */
-    size_t batch_bytes;
-} haze_exr_options;
-
-#define HAZE_EXR_OPTIONS_DEFAULT                                                                   \
-    {                                                                                              \
-        false, NULL, 0, NULL, 0                                                                    \
-    }
-
-/* Writes img to path as a single-part scanline OpenEXR: ZIP compression, data and display window
- * (0,0)-(w-1,h-1), INCREASING_Y (file y 0 is image row 0, the top), channels added in the image's
- * order (the header lists them sorted by name, as OpenEXR requires). opts NULL means defaults.
- * Non-finite samples are written as 0; img is not modified. Atomic: temp file, then rename. The
- * caller keeps img and opts. Thread-safe for distinct paths. */
-haze_status haze_exr_write(const haze_image *img, const char *path, const haze_exr_options *opts,
-                           haze_error *err);
-
-/* Reads the first part of a scanline or tiled (level 0) OpenEXR file into a new float image: the
- * data window becomes the image, its top row row 0; channels come in header (sorted) order; HALF,
- * FLOAT and UINT samples are converted to float, values unchanged (NaN stays NaN; see
- * haze_image_sanitize). Deep, subsampled and over-16-channel files are HAZE_ERR_UNSUPPORTED. Caller
- * owns *out (haze_image_destroy). Thread-safe. */
-haze_status haze_exr_read(const char *path, haze_image **out, haze_error *err);
-
-/* Reads header attribute name of the first part into *out. HAZE_ERR_NOT_FOUND when absent,
- * HAZE_ERR_UNSUPPORTED when its type is none of haze_attr_type or its string does not fit in
- * 255 bytes. Thread-safe. */
-haze_status haze_exr_read_attr(const char *path, const char *name, haze_attr *out, haze_error *err);
-
 /* ---- PNG preview --------------------------------------------------------------------------- */
 
 /* Writes an 8-bit RGB sRGB PNG of the image's premultiplied R, G, B composited over background
  * (linear RGB; NULL is black): out = rgb + (1 - A) * bg, A = 1 when there is no A channel, clamped
  * to [0,1], encoded with the exact sRGB curve and rounded. Non-finite samples count as 0. Fails
- * with HAZE_ERR_INVALID_ARG when R, G or B is missing. Atomic like haze_exr_write. Thread-safe for
+ * with HAZE_ERR_INVALID_ARG when R, G or B is missing. Atomic (haze_output). Thread-safe for
  * distinct paths. */
 haze_status haze_png_write(const haze_image *img, const char *path, const float background[3],
                            haze_error *err);

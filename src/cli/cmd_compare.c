@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "haze/exr.h"
 #include "haze/image.h"
 
 #define MAX_COMPARED HAZE_IMAGE_MAX_CHANNELS

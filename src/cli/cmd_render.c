@@ -12,6 +12,7 @@
 #include "cli.h"
 #include "haze/blackbody.h"
 #include "haze/camera.h"
+#include "haze/exr.h"
 #include "haze/image.h"
 #include "haze/render.h"
 #include "haze/scene.h"

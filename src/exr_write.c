@@ -1,0 +1,333 @@
+/* Writing haze images as OpenEXR through its C core: one scanline part, ZIP, FLOAT or HALF
+ * channels, header attributes; chunks compressed in parallel batches. */
+#define _POSIX_C_SOURCE 200809L
+
+#include "exr_stream.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* The largest finite half; finite floats beyond it are clamped so half mode never writes inf. */
+#define HALF_MAX 65504.0f
+
+/* Depth keeps FLOAT in half mode. */
+static bool is_depth(const char *name)
+{
+    const size_t n = strlen(name);
+    return strcmp(name, "Z") == 0 || (n >= 2 && strcmp(name + n - 2, ".Z") == 0);
+}
+
+static haze_status check_attrs(const char *path, const haze_exr_options *opts, haze_error *err)
+{
+    if (opts->attr_count < 0 || (opts->attr_count > 0 && opts->attrs == NULL))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: %d attributes but no array", path,
+                         opts->attr_count);
+    for (int n = 0; n < opts->attr_count; ++n) {
+        const haze_attr *a = &opts->attrs[n];
+        const size_t len = strnlen(a->name, sizeof a->name);
+        if (len == 0 || len == sizeof a->name)
+            return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                             "%s: attribute %d has an empty or unterminated name", path, n);
+        int floats = 0;
+        const float *f = NULL;
+        switch (a->type) {
+        case HAZE_ATTR_STRING:
+            if (strnlen(a->v.s, sizeof a->v.s) == sizeof a->v.s)
+                return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                                 "%s: attribute '%s': string is not NUL-terminated", path, a->name);
+            break;
+        case HAZE_ATTR_INT:
+            break;
+        case HAZE_ATTR_FLOAT:
+            f = &a->v.f;
+            floats = 1;
+            break;
+        case HAZE_ATTR_V2F:
+            f = a->v.v2;
+            floats = 2;
+            break;
+        case HAZE_ATTR_M44F:
+            f = a->v.m44;
+            floats = 16;
+            break;
+        default:
+            return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: attribute '%s': unknown type %d", path,
+                             a->name, (int)a->type);
+        }
+        /* Same rule as for samples: nothing non-finite goes into a file. */
+        for (int k = 0; k < floats; ++k)
+            if (!isfinite(f[k]))
+                return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: attribute '%s' is not finite",
+                                 path, a->name);
+    }
+    return HAZE_OK;
+}
+
+static exr_result_t set_attr(exr_context_t ctxt, int part, const haze_attr *a)
+{
+    switch (a->type) {
+    case HAZE_ATTR_STRING:
+        return exr_attr_set_string(ctxt, part, a->name, a->v.s);
+    case HAZE_ATTR_FLOAT:
+        return exr_attr_set_float(ctxt, part, a->name, a->v.f);
+    case HAZE_ATTR_INT:
+        return exr_attr_set_int(ctxt, part, a->name, a->v.i);
+    case HAZE_ATTR_V2F: {
+        exr_attr_v2f_t v;
+        v.x = a->v.v2[0];
+        v.y = a->v.v2[1];
+        return exr_attr_set_v2f(ctxt, part, a->name, &v);
+    }
+    case HAZE_ATTR_M44F: {
+        exr_attr_m44f_t m;
+        memcpy(m.m, a->v.m44, sizeof m.m);
+        return exr_attr_set_m44f(ctxt, part, a->name, &m);
+    }
+    }
+    return EXR_ERR_INVALID_ARGUMENT; /* check_attrs rules this out */
+}
+
+/* Copies rows [y0, y0+lines) of channel c into dst, non-finite samples as 0 and, for half
+ * channels, finite samples clamped to the half range. */
+static void copy_rows(const haze_image *img, int c, int y0, int lines, bool half, float *dst)
+{
+    const size_t count = (size_t)lines * (size_t)img->width;
+    const float *src = img->channels[c] + (size_t)y0 * (size_t)img->width;
+    for (size_t n = 0; n < count; ++n) {
+        float v = src[n];
+        if (!isfinite(v))
+            v = 0.0f;
+        else if (half)
+            v = v > HALF_MAX ? HALF_MAX : (v < -HALF_MAX ? -HALF_MAX : v);
+        dst[n] = v;
+    }
+}
+
+/* Header: one scanline part, required attributes, channels, caller attributes. */
+static exr_result_t define_header(exr_context_t ctxt, const haze_image *img,
+                                  const haze_exr_options *opts, const char **what)
+{
+    int part = 0;
+    exr_result_t rv = exr_add_part(ctxt, NULL, EXR_STORAGE_SCANLINE, &part);
+    *what = "cannot define header";
+    if (rv != EXR_ERR_SUCCESS)
+        return rv;
+    /* Display and data window (0,0)-(w-1,h-1), pixel aspect 1, INCREASING_Y, ZIP. */
+    rv = exr_initialize_required_attr_simple(ctxt, part, img->width, img->height,
+                                             EXR_COMPRESSION_ZIP);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_set_compression(ctxt, part, EXR_COMPRESSION_ZIP);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_set_lineorder(ctxt, part, EXR_LINEORDER_INCREASING_Y);
+    for (int c = 0; c < img->channel_count && rv == EXR_ERR_SUCCESS; ++c) {
+        const char *name = img->channel_names[c];
+        const bool depth = is_depth(name);
+        const exr_pixel_type_t type = opts->half && !depth ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT;
+        *what = "cannot add channel";
+        rv = exr_add_channel(ctxt, part, name, type,
+                             depth ? EXR_PERCEPTUALLY_LINEAR : EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
+    }
+    /* Names over 31 characters need the long-name flag; set it only then, so files stay
+     * readable by old readers whenever they can. */
+    bool long_names = false;
+    for (int n = 0; n < opts->attr_count; ++n)
+        if (strlen(opts->attrs[n].name) > 31)
+            long_names = true;
+    if (long_names && rv == EXR_ERR_SUCCESS)
+        rv = exr_set_longname_support(ctxt, 1);
+    for (int n = 0; n < opts->attr_count && rv == EXR_ERR_SUCCESS; ++n) {
+        *what = "cannot set attribute";
+        rv = set_attr(ctxt, part, &opts->attrs[n]);
+    }
+    if (rv == EXR_ERR_SUCCESS) {
+        *what = "cannot write header";
+        rv = exr_write_header(ctxt);
+    }
+    return rv;
+}
+
+/* One scanline chunk, encoded (packed and compressed) apart from the others. */
+typedef struct encoded_chunk {
+    exr_chunk_info_t info;
+    void *data; /* what the file stores for the chunk, malloc'd */
+    size_t size;
+    exr_result_t rv;
+} encoded_chunk;
+
+typedef struct encode_job {
+    exr_const_context_t ctxt;
+    const haze_image *img;
+    bool half;
+    int32_t lines;
+    encoded_chunk *chunks;
+} encode_job;
+
+/* The pipeline's last stage: keeps the bytes instead of writing them, so chunks encoded on many
+ * threads are written afterwards, in file order. */
+static exr_result_t keep_chunk(exr_encode_pipeline_t *enc)
+{
+    encoded_chunk *ch = enc->encoding_user_data;
+    ch->size = (size_t)enc->compressed_bytes;
+    ch->data = malloc(ch->size > 0 ? ch->size : 1);
+    if (ch->data == NULL)
+        return EXR_ERR_OUT_OF_MEMORY;
+    if (ch->size > 0)
+        memcpy(ch->data, enc->compressed_buffer, ch->size);
+    return EXR_ERR_SUCCESS;
+}
+
+/* Encodes chunks [begin, end) from sanitized copies of their rows; one pipeline per range. */
+static void encode_range(void *ctx, int64_t begin, int64_t end)
+{
+    const encode_job *job = ctx;
+    const haze_image *img = job->img;
+    const size_t plane = (size_t)job->lines * (size_t)img->width;
+    float *scratch = malloc(plane * (size_t)img->channel_count * sizeof(float));
+    exr_encode_pipeline_t enc = EXR_ENCODE_PIPELINE_INITIALIZER;
+    bool enc_ready = false;
+    for (int64_t i = begin; i < end; ++i) {
+        encoded_chunk *ch = &job->chunks[i];
+        if (scratch == NULL) {
+            ch->rv = EXR_ERR_OUT_OF_MEMORY;
+            continue;
+        }
+        exr_result_t rv = enc_ready ? exr_encoding_update(job->ctxt, 0, &ch->info, &enc)
+                                    : exr_encoding_initialize(job->ctxt, 0, &ch->info, &enc);
+        const bool first = !enc_ready;
+        if (rv == EXR_ERR_SUCCESS)
+            enc_ready = true;
+        /* The pipeline lists channels in header (sorted) order; match them by name. */
+        for (int k = 0; k < enc.channel_count && rv == EXR_ERR_SUCCESS; ++k) {
+            exr_coding_channel_info_t *cc = &enc.channels[k];
+            const int c = haze_exr_channel_index(img, cc->channel_name);
+            if (c < 0) {
+                rv = EXR_ERR_INCORRECT_CHUNK;
+                break;
+            }
+            float *dst = scratch + plane * (size_t)c;
+            copy_rows(img, c, ch->info.start_y, ch->info.height,
+                      job->half && !is_depth(img->channel_names[c]), dst);
+            cc->encode_from_ptr = (const uint8_t *)dst;
+            cc->user_pixel_stride = (int32_t)sizeof(float);
+            cc->user_line_stride = (int32_t)(sizeof(float) * (size_t)img->width);
+            cc->user_data_type = EXR_PIXEL_FLOAT;
+            cc->user_bytes_per_element = (int16_t)sizeof(float);
+        }
+        if (rv == EXR_ERR_SUCCESS && first) {
+            rv = exr_encoding_choose_default_routines(job->ctxt, 0, &enc);
+            enc.yield_until_ready_fn = NULL; /* nothing is written from here */
+            enc.write_fn = keep_chunk;
+        }
+        if (rv == EXR_ERR_SUCCESS) {
+            enc.encoding_user_data = ch;
+            rv = exr_encoding_run(job->ctxt, 0, &enc);
+        }
+        ch->rv = rv;
+    }
+    if (enc_ready)
+        exr_encoding_destroy(job->ctxt, &enc);
+    free(scratch);
+}
+
+/* Raw bytes of the chunks encoded in one batch, unless the options say otherwise. */
+#define BATCH_BYTES ((size_t)64 << 20)
+
+/* Encodes the scanline chunks in batches, in parallel through ex (compression is most of a
+ * write), and writes each batch in file order. */
+static exr_result_t write_chunks(exr_context_t ctxt, const haze_image *img, bool half,
+                                 const haze_executor *ex, size_t batch_bytes, const char **what)
+{
+    int32_t lines = 0;
+    *what = "cannot write pixels";
+    exr_result_t rv = exr_get_scanlines_per_chunk(ctxt, 0, &lines);
+    if (rv != EXR_ERR_SUCCESS)
+        return rv;
+    if (lines < 1)
+        return EXR_ERR_INVALID_ARGUMENT;
+    const int64_t total = ((int64_t)img->height + lines - 1) / lines;
+    const size_t chunk_bytes =
+        (size_t)lines * (size_t)img->width * (size_t)img->channel_count * sizeof(float);
+    int64_t batch = (int64_t)((batch_bytes > 0 ? batch_bytes : BATCH_BYTES) /
+                              (chunk_bytes > 0 ? chunk_bytes : 1));
+    if (batch < 1)
+        batch = 1;
+    if (batch > total)
+        batch = total;
+    encoded_chunk *chunks = calloc((size_t)batch, sizeof *chunks);
+    if (chunks == NULL)
+        return EXR_ERR_OUT_OF_MEMORY;
+    encode_job job = {ctxt, img, half, lines, chunks};
+    for (int64_t first = 0; first < total && rv == EXR_ERR_SUCCESS; first += batch) {
+        const int64_t n = total - first < batch ? total - first : batch;
+        for (int64_t i = 0; i < n && rv == EXR_ERR_SUCCESS; ++i) {
+            memset(&chunks[i], 0, sizeof chunks[i]);
+            rv =
+                exr_write_scanline_chunk_info(ctxt, 0, (int)((first + i) * lines), &chunks[i].info);
+        }
+        if (rv != EXR_ERR_SUCCESS)
+            break;
+        haze_executor_run(ex, n, 1, encode_range, &job);
+        for (int64_t i = 0; i < n; ++i) {
+            if (rv == EXR_ERR_SUCCESS)
+                rv = chunks[i].rv;
+            if (rv == EXR_ERR_SUCCESS)
+                rv = exr_write_scanline_chunk(ctxt, 0, chunks[i].info.start_y, chunks[i].data,
+                                              chunks[i].size);
+            free(chunks[i].data);
+            chunks[i].data = NULL;
+        }
+    }
+    free(chunks);
+    return rv;
+}
+
+haze_status haze_exr_write(const haze_image *img, const char *path, const haze_exr_options *opts,
+                           haze_error *err)
+{
+    if (path == NULL)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "exr: path is NULL");
+    if (img == NULL || img->channel_count <= 0)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: no image or no channels to write", path);
+    const haze_exr_options defaults = HAZE_EXR_OPTIONS_DEFAULT;
+    if (opts == NULL)
+        opts = &defaults;
+    haze_status s = check_attrs(path, opts, err);
+    if (s != HAZE_OK)
+        return s;
+
+    haze_output out;
+    s = haze_output_open(&out, path, err);
+    if (s != HAZE_OK)
+        return s;
+
+    haze_exr_stream stream = {.path = path, .fd = -1, .out = &out};
+    atomic_flag_clear(&stream.message_taken);
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = haze_exr_stream_on_error;
+    init.user_data = &stream;
+    init.write_fn = haze_exr_stream_on_write;
+    exr_context_t ctxt = NULL;
+    const char *what = "cannot start writing";
+    /* With our write_fn the mode is ignored: haze_output does the temporary and the rename. */
+    exr_result_t rv = exr_start_write(&ctxt, path, EXR_WRITE_FILE_DIRECTLY, &init);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = define_header(ctxt, img, opts, &what);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = write_chunks(ctxt, img, opts->half, opts->executor, opts->batch_bytes, &what);
+    if (rv == EXR_ERR_SUCCESS) {
+        /* finish writes the chunk offset table; its failure means a broken file. */
+        what = "cannot finish file";
+        rv = exr_finish(&ctxt);
+    } else if (ctxt != NULL) {
+        exr_finish(&ctxt);
+    }
+    if (rv != EXR_ERR_SUCCESS) {
+        s = haze_exr_stream_fail(err, &stream, rv, what);
+        haze_output_discard(&out);
+        return s;
+    }
+    return haze_output_commit(&out, err);
+}
