@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -182,8 +183,20 @@ Row bench_file(const std::string &path)
 
 int main(int argc, char **argv)
 {
+    static const char usage[] = "usage: bench_tree OUT.csv FILE.vdb...\n"
+                                "Times haze's tree against OpenVDB on each file; writes OUT.csv.\n";
+    for (int i = 1; i < argc; ++i) {
+        if (std::strcmp(argv[i], "-h") == 0 || std::strcmp(argv[i], "--help") == 0) {
+            std::fputs(usage, stdout);
+            return 0;
+        }
+        if (argv[i][0] == '-') {
+            std::fprintf(stderr, "bench_tree: unknown option %s\n%s", argv[i], usage);
+            return 2;
+        }
+    }
     if (argc < 3) {
-        std::fprintf(stderr, "usage: bench_tree OUT.csv FILE.vdb...\n");
+        std::fputs(usage, stderr);
         return 2;
     }
     openvdb::initialize();

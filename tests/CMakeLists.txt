@@ -50,5 +50,21 @@ add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $
 add_test(NAME scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scenes.sh $<TARGET_FILE:haze>
                              ${PROJECT_SOURCE_DIR}/scenes)
 
+# Every tool answers -h and --help with usage on stdout and exit 0, writing nothing (haze_gen once
+# took -h for its output folder), and refuses an unknown option with exit 2.
+add_test(NAME tools_help COMMAND bash -c [=[
+d=$(mktemp -d) && cd "$d" || exit 1
+for tool in "$@"; do
+  for flag in -h --help; do
+    out=$("$tool" $flag) && [[ $out == usage:* ]] || { echo "$tool $flag: no usage, exit 0"; exit 1; }
+  done
+  "$tool" -x 2>/dev/null; rc=$?
+  [ $rc -eq 2 ] || { echo "$tool -x: exit $rc, not 2"; exit 1; }
+done
+[ -z "$(ls -A)" ] || { echo "tools wrote into $d:"; ls -A; exit 1; }
+rm -rf "$d"
+]=] tools_help $<TARGET_FILE:haze_gen> $<TARGET_FILE:bench_tree> $<TARGET_FILE:fuzz_vdb_replay>
+  $<TARGET_FILE:fuzz_scene_replay>)
+
 # Corpus replays of the fuzz targets; the libFuzzer binaries themselves with -DHAZE_FUZZ=ON.
 add_subdirectory(fuzz)

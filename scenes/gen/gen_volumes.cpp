@@ -39,6 +39,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -582,8 +583,16 @@ openvdb::GridPtrVec make_multi_big()
 
 int main(int argc, char **argv)
 {
-    if (argc != 2) {
-        std::fprintf(stderr, "usage: haze_gen OUTDIR\n");
+    static const char usage[] = "usage: haze_gen OUTDIR\n"
+                                "Writes the procedural test volumes (*.vdb) into OUTDIR.\n";
+    if (argc == 2 && (std::strcmp(argv[1], "-h") == 0 || std::strcmp(argv[1], "--help") == 0)) {
+        std::fputs(usage, stdout);
+        return 0;
+    }
+    if (argc != 2 || argv[1][0] == '-') {
+        if (argc == 2)
+            std::fprintf(stderr, "haze_gen: unknown option %s\n", argv[1]);
+        std::fputs(usage, stderr);
         return 2;
     }
     const std::string dir = argv[1];

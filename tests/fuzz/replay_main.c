@@ -1,7 +1,7 @@
 /* Corpus replay without libFuzzer: runs LLVMFuzzerTestOneInput on every regular file named on the
  * command line or found (not recursively) in a directory named there, so the normal build checks
- * the committed corpus under CTest. Exits 1 when an argument cannot be read or no input was found;
- * a bug in the target crashes or aborts as it would under the fuzzer. */
+ * the committed corpus under CTest. Exits 1 when an argument cannot be read or no input was found,
+ * 2 on an unknown option; a bug in the target crashes or aborts as it would under the fuzzer. */
 #include <dirent.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -101,6 +101,19 @@ static long replay_dir(const char *dir)
 
 int main(int argc, char **argv)
 {
+    for (int i = 1; i < argc; ++i) {
+        if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) {
+            printf("usage: %s DIR|FILE...\nReplays each file (or each file of each DIR) through "
+                   "the fuzz target.\n",
+                   argv[0]);
+            return 0;
+        }
+        if (argv[i][0] == '-') {
+            fprintf(stderr, "replay: unknown option %s (usage: %s DIR|FILE...)\n", argv[i],
+                    argv[0]);
+            return 2;
+        }
+    }
     long total = 0;
     for (int i = 1; i < argc; ++i) {
         struct stat st;
