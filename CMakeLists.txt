@@ -78,7 +78,12 @@ add_library(haze_core STATIC
   src/exr_stream.c
   src/exr_write.c
   src/exr_read.c
-  src/scene.c
+  src/scene/json.c
+  src/scene/volume.c
+  src/scene/material.c
+  src/scene/lights.c
+  src/scene/render.c
+  src/scene/load.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_compile_options(haze_core PRIVATE ${HAZE_C_WARNINGS})

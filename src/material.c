@@ -24,3 +24,8 @@ const char *haze_model_name(haze_model m)
     }
     return "unknown";
 }
+
+bool haze_model_emits(haze_model m)
+{
+    return m == HAZE_MODEL_EMISSION_ABSORPTION || m == HAZE_MODEL_SINGLE_SCATTER;
+}

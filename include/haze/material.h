@@ -22,6 +22,8 @@
 #ifndef HAZE_MATERIAL_H
 #define HAZE_MATERIAL_H
 
+#include <stdbool.h>
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -70,6 +72,10 @@ int haze_model_parse(const char *name);
 
 /* The name haze_model_parse reads. */
 const char *haze_model_name(haze_model m);
+
+/* Whether the model emits light, so that the emission, temperature and color grids matter:
+ * emission_absorption and single_scatter. */
+bool haze_model_emits(haze_model m);
 
 #ifdef __cplusplus
 }

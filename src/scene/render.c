@@ -1,0 +1,111 @@
+/* The scene's render section: resolution, sampling, the estimator and its options. */
+#include "scene_parse.h"
+
+#include <math.h>
+#include <stdio.h>
+
+haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene)
+{
+    static const char *const keys[] = {"resolution",
+                                       "spp",
+                                       "step_voxels",
+                                       "estimator",
+                                       "traversal",
+                                       "filter",
+                                       "seed",
+                                       "t_min",
+                                       "z_alpha",
+                                       "half",
+                                       "shadow_step_voxels",
+                                       "shadows",
+                                       "light_cache_factor",
+                                       "compositing",
+                                       "reference_subdivisions",
+                                       "shadow_estimator",
+                                       "scatter_step_voxels",
+                                       NULL};
+    static const char *const estimators[] = {"march", "exact", "ratio", "reference", NULL};
+    static const char *const traversals[] = {"sparse", "dense", NULL};
+    static const char *const filters[] = {"nearest", "trilinear", "tricubic", NULL};
+    static const char *const shadows[] = {"marched", "cached", NULL};
+    static const char *const compositing[] = {"front_to_back", "back_to_front", NULL};
+    haze_render_options *o = &scene->render;
+    haze_status s = scene_known_keys(c, "render", r, keys);
+    const cJSON *res = cJSON_GetObjectItemCaseSensitive(r, "resolution");
+    if (s == HAZE_OK && res != NULL) {
+        if (!cJSON_IsArray(res) || cJSON_GetArraySize(res) != 2)
+            return scene_bad(c, "render.resolution", "[width, height]", res);
+        int *dims[2] = {&scene->camera.width, &scene->camera.height};
+        for (int i = 0; i < 2; ++i) {
+            const cJSON *e = cJSON_GetArrayItem(res, i);
+            char p[64];
+            snprintf(p, sizeof p, "render.resolution[%d]", i);
+            if (!cJSON_IsNumber(e) || e->valuedouble != floor(e->valuedouble) ||
+                e->valuedouble < 1 || e->valuedouble > HAZE_IMAGE_MAX_SIDE)
+                return scene_bad(c, p, "a whole number from 1 to 65536", e);
+            *dims[i] = (int)e->valuedouble;
+        }
+    }
+    double spp = o->spp, seed = (double)o->seed;
+    if (s == HAZE_OK)
+        s = scene_get_int(c, r, "render", "spp", 1, 1 << 20, "a whole number from 1 to 1048576",
+                          &spp);
+    if (s == HAZE_OK)
+        s = scene_get_int(c, r, "render", "seed", 0, 9007199254740992.0, "a whole number >= 0",
+                          &seed);
+    o->spp = (int)spp;
+    o->seed = (uint64_t)seed;
+    if (s == HAZE_OK)
+        s = scene_get_number(c, r, "render", "step_voxels", 0.0, true, HUGE_VAL, true,
+                             "a positive number of voxels", &o->integrate.step_voxels);
+    if (s == HAZE_OK)
+        s = scene_get_number(c, r, "render", "shadow_step_voxels", 0.0, true, HUGE_VAL, true,
+                             "a positive number of voxels", &scene->shadow_step_voxels);
+    if (s == HAZE_OK)
+        s = scene_get_number(c, r, "render", "scatter_step_voxels", 0.0, false, HUGE_VAL, true,
+                             "a number of voxels >= 0", &o->integrate.scatter_step_voxels);
+    if (s == HAZE_OK)
+        s = scene_get_number(c, r, "render", "t_min", 0.0, false, 1.0, true,
+                             "a transmittance in [0, 1)", &o->integrate.t_min);
+    if (s == HAZE_OK)
+        s = scene_get_number(c, r, "render", "z_alpha", 0.0, true, 1.0, false, "an alpha in (0, 1]",
+                             &o->integrate.z_alpha);
+    int est = (int)o->integrate.estimator, trav = (int)o->integrate.traversal,
+        filt = (int)o->integrate.filter, shad = (int)o->shadows,
+        comp = (int)o->integrate.compositing;
+    double factor = o->light_cache_factor, subdiv = o->integrate.reference_subdivisions;
+    if (s == HAZE_OK)
+        s = scene_get_choice(c, r, "render", "estimator", estimators, &est);
+    if (s == HAZE_OK)
+        s = scene_get_choice(c, r, "render", "shadows", shadows, &shad);
+    int shadow_est = o->integrate.shadow_estimator - 1;
+    if (s == HAZE_OK)
+        s = scene_get_choice(c, r, "render", "shadow_estimator", estimators, &shadow_est);
+    o->integrate.shadow_estimator = shadow_est + 1;
+    if (s == HAZE_OK)
+        s = scene_get_choice(c, r, "render", "compositing", compositing, &comp);
+    if (s == HAZE_OK)
+        s = scene_get_int(c, r, "render", "light_cache_factor", 0, 64,
+                          "a whole number from 0 to 64", &factor);
+    if (s == HAZE_OK)
+        s = scene_get_int(c, r, "render", "reference_subdivisions", 1, 256,
+                          "a whole number from 1 to 256", &subdiv);
+    o->integrate.estimator = (haze_estimator)est;
+    o->shadows = (haze_shadows)shad;
+    o->integrate.compositing = (haze_compositing)comp;
+    o->light_cache_factor = (int)factor;
+    o->integrate.reference_subdivisions = (int)subdiv;
+    if (s == HAZE_OK)
+        s = scene_get_choice(c, r, "render", "traversal", traversals, &trav);
+    if (s == HAZE_OK)
+        s = scene_get_choice(c, r, "render", "filter", filters, &filt);
+    o->integrate.traversal = (haze_traversal)trav;
+    o->integrate.filter = (haze_filter)filt;
+    const cJSON *half = cJSON_GetObjectItemCaseSensitive(r, "half");
+    if (s == HAZE_OK && half != NULL) {
+        if (!cJSON_IsBool(half))
+            return scene_bad(c, "render.half", "true or false", half);
+        scene->half = cJSON_IsTrue(half);
+    }
+    return s;
+}
