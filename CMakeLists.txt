@@ -69,9 +69,9 @@ add_library(haze_core STATIC
   src/blackbody.c
   src/transfer.c
   # the integrator and its estimators
-  src/integrator.c
-  src/estimator_exact.c
-  src/estimator_ratio.c
+  src/integrator/integrate.c
+  src/integrator/exact.c
+  src/integrator/ratio.c
   # rendering, images, scenes
   src/render.c
   src/image.c

@@ -5,7 +5,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "integrator_impl.h"
+#include "ray_state.h"
 
 /* Gauss-Legendre on [-1, 1]: 2 points (exact for cubics) for `exact`, 3 (quintics) for
  * `reference`, each point costing one evaluation of the lights (a shadow ray). */

@@ -4,7 +4,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "integrator_impl.h"
+#include "ray_state.h"
 
 /* Russian roulette once every channel's weight is below this (keeps the estimate unbiased). */
 #define ROULETTE_BELOW 1e-3

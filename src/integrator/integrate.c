@@ -11,7 +11,7 @@
 #include "haze/hdda.h"
 #include "haze/shadow_extent.h"
 #include "haze/transfer.h"
-#include "integrator_impl.h"
+#include "ray_state.h"
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c)
 {
