@@ -58,6 +58,11 @@ add_library(haze_core STATIC
   # the tree and its traversal
   src/tree.c
   src/tree_build.c
+  src/tree_finish.c
+  src/tree_neighbors.c
+  src/tree_fields.c
+  src/tree_uniform.c
+  src/tree_transform.c
   src/sampler.c
   src/hdda.c
   src/shadow_extent.c
