@@ -51,7 +51,27 @@ static void single_leaf_reach(void **state)
     haze_tree_destroy(t);
 }
 
-/* No map where it cannot help: an empty tree, a zero direction, a non-zero background. */
+/* One leaf [0, 8)^3 of density 1, all active, over the given background, from the builder. */
+static haze_tree *leaf_over(float background)
+{
+    haze_tree_builder *b = NULL;
+    assert_int_equal(haze_tree_builder_create(background, &b, NULL), HAZE_OK);
+    const int32_t origin[3] = {0, 0, 0};
+    uint32_t li = 0;
+    assert_int_equal(haze_tree_builder_add_leaf(b, origin, &li, NULL), HAZE_OK);
+    haze_leaf *leaf = haze_tree_builder_leaf(b, li);
+    for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
+        leaf->values[v] = 1.0f;
+    memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+    haze_tree *t = NULL;
+    assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
+    return t;
+}
+
+/* No map where it cannot help: an empty tree; a zero, infinite or NaN direction; a background
+ * that is not 0 or below (positive or NaN: unstored space would have density). Each case
+ * succeeds and clears *out; the same leaf over a 0 background toward the same light gets a map,
+ * so each refusal comes from its own condition. */
 static void no_map_when_useless(void **state)
 {
     (void)state;
@@ -59,24 +79,32 @@ static void no_map_when_useless(void **state)
     haze_tree *empty = NULL;
     assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
     assert_int_equal(haze_tree_builder_finish(b, NULL, &empty, NULL), HAZE_OK);
-    const double d[3] = {1.0, -1.0, 0.0}, zero[3] = {0.0, 0.0, 0.0};
-    haze_shadow_extent *e = (haze_shadow_extent *)&e;
-    assert_int_equal(haze_shadow_extent_build(empty, d, &e, NULL), HAZE_OK);
-    assert_null(e);
+    haze_tree *leaf = leaf_over(0.0f), *positive = leaf_over(0.5f), *nan = leaf_over(NAN);
+    const double d[3] = {1.0, -1.0, 0.0}, zero[3] = {0.0, 0.0, 0.0}, inf[3] = {HUGE_VAL, 0.0, 0.0},
+                 not_a_number[3] = {0.0, (double)NAN, 1.0};
+    const struct {
+        const haze_tree *tree;
+        const double *dir;
+        bool map;
+    } cases[] = {
+        {leaf, d, true},    {empty, d, false},           {leaf, zero, false},
+        {leaf, inf, false}, {leaf, not_a_number, false}, {positive, d, false},
+        {nan, d, false},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; ++c) {
+        haze_shadow_extent *e = (haze_shadow_extent *)&e; /* must be overwritten */
+        assert_int_equal(haze_shadow_extent_build(cases[c].tree, cases[c].dir, &e, NULL), HAZE_OK);
+        if (cases[c].map) {
+            assert_non_null(e);
+            haze_shadow_extent_destroy(e);
+        } else {
+            assert_null(e);
+        }
+    }
+    haze_tree_destroy(nan);
+    haze_tree_destroy(positive);
+    haze_tree_destroy(leaf);
     haze_tree_destroy(empty);
-    const int32_t lo[3] = {0, 0, 0}, hi[3] = {8, 8, 8};
-    haze_tree *t = fields_box_tree(lo, hi, 1.0f, 0, NULL);
-    assert_int_equal(haze_shadow_extent_build(t, zero, &e, NULL), HAZE_OK);
-    assert_null(e);
-    haze_tree_destroy(t);
-    assert_int_equal(haze_tree_builder_create(0.5f, &b, NULL), HAZE_OK);
-    uint32_t li = 0;
-    assert_int_equal(haze_tree_builder_add_leaf(b, lo, &li, NULL), HAZE_OK);
-    haze_tree *bg = NULL;
-    assert_int_equal(haze_tree_builder_finish(b, NULL, &bg, NULL), HAZE_OK);
-    assert_int_equal(haze_shadow_extent_build(bg, d, &e, NULL), HAZE_OK);
-    assert_null(e);
-    haze_tree_destroy(bg);
 }
 
 /* A world point inside the data box of t. */
