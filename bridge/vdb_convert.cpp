@@ -45,20 +45,6 @@ template <typename LeafT> void fill_leaves(void *ctx, int64_t begin, int64_t end
     }
 }
 
-haze_grid_class grid_class_of(const openvdb::GridBase &grid)
-{
-    switch (grid.getGridClass()) {
-    case openvdb::GRID_FOG_VOLUME:
-        return HAZE_GRID_FOG_VOLUME;
-    case openvdb::GRID_LEVEL_SET:
-        return HAZE_GRID_LEVEL_SET;
-    case openvdb::GRID_STAGGERED:
-        return HAZE_GRID_STAGGERED;
-    default:
-        return HAZE_GRID_UNKNOWN;
-    }
-}
-
 // Converts the grid (component c of a vec3 grid) into a haze tree.
 template <typename GridT>
 haze_status convert_typed(const GridT &grid, const char *path, const haze_executor *ex, int comp,
@@ -155,6 +141,20 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
 }
 
 } // namespace
+
+haze_grid_class grid_class_of(const openvdb::GridBase &grid)
+{
+    switch (grid.getGridClass()) {
+    case openvdb::GRID_FOG_VOLUME:
+        return HAZE_GRID_FOG_VOLUME;
+    case openvdb::GRID_LEVEL_SET:
+        return HAZE_GRID_LEVEL_SET;
+    case openvdb::GRID_STAGGERED:
+        return HAZE_GRID_STAGGERED;
+    default:
+        return HAZE_GRID_UNKNOWN;
+    }
+}
 
 bool affine_matrix(const openvdb::math::Transform &xform, double m[4][4])
 {

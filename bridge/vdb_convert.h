@@ -19,6 +19,9 @@ haze_status convert_grid(const openvdb::GridBase &grid, const char *path, const 
 haze_status convert_vec3_grid(const openvdb::GridBase &grid, const char *path,
                               const haze_executor *ex, haze_tree *out[3], haze_error *err);
 
+// The grid's class as haze names it (haze_grid_class_name).
+haze_grid_class grid_class_of(const openvdb::GridBase &grid);
+
 // Copies the grid's affine index-to-world map into m (column-vector convention). Returns false
 // when the map is not linear.
 bool affine_matrix(const openvdb::math::Transform &xform, double m[4][4]);

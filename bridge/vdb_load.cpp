@@ -132,20 +132,6 @@ void copy_str(char *dst, size_t n, const std::string &src)
     std::snprintf(dst, n, "%s", src.c_str());
 }
 
-std::string grid_class_string(const openvdb::GridBase &g)
-{
-    switch (g.getGridClass()) {
-    case openvdb::GRID_FOG_VOLUME:
-        return "fog volume";
-    case openvdb::GRID_LEVEL_SET:
-        return "level set";
-    case openvdb::GRID_STAGGERED:
-        return "staggered";
-    default:
-        return "unknown";
-    }
-}
-
 std::string list_names(const openvdb::GridPtrVec &grids)
 {
     std::string names;
@@ -243,7 +229,8 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
         const openvdb::GridBase &g = *(*meta)[i];
         copy_str(out[i].name, sizeof out[i].name, g.getName());
         copy_str(out[i].value_type, sizeof out[i].value_type, g.valueType());
-        copy_str(out[i].grid_class, sizeof out[i].grid_class, grid_class_string(g));
+        copy_str(out[i].grid_class, sizeof out[i].grid_class,
+                 haze_grid_class_name(haze_bridge::grid_class_of(g)));
         copy_str(out[i].transform, sizeof out[i].transform, g.transform().mapType());
         out[i].is_scalar = is_scalar_type(g.valueType());
         out[i].is_affine = g.transform().isLinear();

@@ -14,16 +14,12 @@ namespace haze_bridge
 {
 
 // Reads a stream no further than `size` bytes: every read and seek is checked against that limit,
-// and a failed one sticks (ok() is false from then on, except after a seek back).
+// and a failed one sticks: every later call fails too, except a seek back.
 class BoundedReader
 {
   public:
     BoundedReader(std::istream &is, int64_t size) : is_(is), size_(size)
     {
-    }
-    bool ok() const
-    {
-        return ok_;
     }
     int64_t pos() const
     {
