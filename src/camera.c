@@ -3,6 +3,7 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <string.h>
 
 #define PI 3.14159265358979323846
 
@@ -371,4 +372,23 @@ haze_status haze_camera_frame_bbox(haze_camera_desc *desc, const double bbox_min
         return s;
     *desc = d;
     return HAZE_OK;
+}
+
+int haze_projection_parse(const char *name)
+{
+    for (int p = HAZE_PROJECTION_PERSPECTIVE; p <= HAZE_PROJECTION_ORTHOGRAPHIC; ++p)
+        if (name != NULL && strcmp(name, haze_projection_name((haze_projection)p)) == 0)
+            return p;
+    return -1;
+}
+
+const char *haze_projection_name(haze_projection p)
+{
+    switch (p) {
+    case HAZE_PROJECTION_PERSPECTIVE:
+        return "perspective";
+    case HAZE_PROJECTION_ORTHOGRAPHIC:
+        return "orthographic";
+    }
+    return "unknown";
 }

@@ -1,5 +1,28 @@
 #include "haze/sampler.h"
 
+#include <string.h>
+
+int haze_filter_parse(const char *name)
+{
+    for (int f = HAZE_FILTER_NEAREST; f <= HAZE_FILTER_TRICUBIC; ++f)
+        if (name != NULL && strcmp(name, haze_filter_name((haze_filter)f)) == 0)
+            return f;
+    return -1;
+}
+
+const char *haze_filter_name(haze_filter f)
+{
+    switch (f) {
+    case HAZE_FILTER_NEAREST:
+        return "nearest";
+    case HAZE_FILTER_TRILINEAR:
+        return "trilinear";
+    case HAZE_FILTER_TRICUBIC:
+        return "tricubic";
+    }
+    return "unknown";
+}
+
 void haze_sample_cell_slow(haze_accessor *acc, int32_t i, int32_t j, int32_t k, float c[8])
 {
     const haze_leaf *leaf = haze_accessor_leaf(acc, i, j, k);

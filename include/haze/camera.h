@@ -39,6 +39,11 @@ typedef enum haze_projection {
     HAZE_PROJECTION_ORTHOGRAPHIC,
 } haze_projection;
 
+/* "perspective", "orthographic": the value, or -1 when unknown (or NULL); the name, or
+ * "unknown". */
+int haze_projection_parse(const char *name);
+const char *haze_projection_name(haze_projection p);
+
 /* OpenVDB's default film width (Houdini's default camera), used when focal_mm > 0 and aperture_mm
  * is 0. */
 #define HAZE_CAMERA_DEFAULT_APERTURE_MM 41.2136

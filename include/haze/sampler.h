@@ -26,6 +26,11 @@ typedef enum haze_filter {
     HAZE_FILTER_TRICUBIC,
 } haze_filter;
 
+/* "nearest", "trilinear", "tricubic": the value, or -1 when unknown (or NULL); the name, or
+ * "unknown". */
+int haze_filter_parse(const char *name);
+const char *haze_filter_name(haze_filter f);
+
 /* Beyond this, float coordinates no longer resolve voxels and int32 conversion could overflow. */
 #define HAZE_SAMPLE_COORD_LIMIT 1073741824.0f
 

@@ -141,6 +141,27 @@ haze_status scene_get_choice(const scene_ctx *c, const cJSON *obj, const char *p
     return scene_bad(c, p, expected, item);
 }
 
+haze_status scene_get_enum(const scene_ctx *c, const cJSON *obj, const char *path, const char *key,
+                           const scene_enum *e, int *value)
+{
+    const cJSON *item = cJSON_GetObjectItemCaseSensitive(obj, key);
+    if (item == NULL)
+        return HAZE_OK;
+    const int v = cJSON_IsString(item) ? e->parse(item->valuestring) : -1;
+    if (v >= 0) {
+        *value = v;
+        return HAZE_OK;
+    }
+    char p[256], expected[256] = "one of";
+    join(p, sizeof p, path, key);
+    for (int i = 0; strcmp(e->name(i), "unknown") != 0; ++i) {
+        strncat(expected, i ? ", \"" : " \"", sizeof expected - strlen(expected) - 1);
+        strncat(expected, e->name(i), sizeof expected - strlen(expected) - 1);
+        strncat(expected, "\"", sizeof expected - strlen(expected) - 1);
+    }
+    return scene_bad(c, p, expected, item);
+}
+
 haze_status scene_get_object(const scene_ctx *c, const cJSON *root, const char *key,
                              const cJSON **out)
 {

@@ -108,6 +108,11 @@ static haze_status parse_transfer(const scene_ctx *c, const cJSON *arr, haze_tra
     return HAZE_OK;
 }
 
+static const char *model_name(int v)
+{
+    return haze_model_name((haze_model)v);
+}
+
 haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene *scene)
 {
     static const char *const keys[] = {"model",
@@ -123,13 +128,12 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
                                        "opacity_step_voxels",
                                        "emission_scale",
                                        NULL};
-    static const char *const models[] = {"absorption", "emission_absorption", "single_scatter",
-                                         "transfer_function", NULL};
+    static const scene_enum models = {haze_model_parse, model_name};
     haze_material *mat = &scene->material;
     haze_status s = scene_known_keys(c, "material", m, keys);
     int model = (int)mat->model;
     if (s == HAZE_OK)
-        s = scene_get_choice(c, m, "material", "model", models, &model);
+        s = scene_get_enum(c, m, "material", "model", &models, &model);
     mat->model = (haze_model)model;
     const bool both = cJSON_HasObjectItem(m, "sigma") && cJSON_HasObjectItem(m, "sigma_per_voxel");
     if (s == HAZE_OK && both)

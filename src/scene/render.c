@@ -4,6 +4,31 @@
 #include <math.h>
 #include <stdio.h>
 
+static const char *estimator_name(int v)
+{
+    return haze_estimator_name((haze_estimator)v);
+}
+
+static const char *traversal_name(int v)
+{
+    return haze_traversal_name((haze_traversal)v);
+}
+
+static const char *filter_name(int v)
+{
+    return haze_filter_name((haze_filter)v);
+}
+
+static const char *shadows_name(int v)
+{
+    return haze_shadows_name((haze_shadows)v);
+}
+
+static const char *compositing_name(int v)
+{
+    return haze_compositing_name((haze_compositing)v);
+}
+
 haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene)
 {
     static const char *const keys[] = {"resolution",
@@ -24,11 +49,11 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
                                        "shadow_estimator",
                                        "scatter_step_voxels",
                                        NULL};
-    static const char *const estimators[] = {"march", "exact", "ratio", "reference", NULL};
-    static const char *const traversals[] = {"sparse", "dense", NULL};
-    static const char *const filters[] = {"nearest", "trilinear", "tricubic", NULL};
-    static const char *const shadows[] = {"marched", "cached", NULL};
-    static const char *const compositing[] = {"front_to_back", "back_to_front", NULL};
+    static const scene_enum estimators = {haze_estimator_parse, estimator_name};
+    static const scene_enum traversals = {haze_traversal_parse, traversal_name};
+    static const scene_enum filters = {haze_filter_parse, filter_name};
+    static const scene_enum shadows = {haze_shadows_parse, shadows_name};
+    static const scene_enum compositing = {haze_compositing_parse, compositing_name};
     haze_render_options *o = &scene->render;
     haze_status s = scene_known_keys(c, "render", r, keys);
     const cJSON *res = cJSON_GetObjectItemCaseSensitive(r, "resolution");
@@ -75,15 +100,15 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
         comp = (int)o->integrate.compositing;
     double factor = o->light_cache_factor, subdiv = o->integrate.reference_subdivisions;
     if (s == HAZE_OK)
-        s = scene_get_choice(c, r, "render", "estimator", estimators, &est);
+        s = scene_get_enum(c, r, "render", "estimator", &estimators, &est);
     if (s == HAZE_OK)
-        s = scene_get_choice(c, r, "render", "shadows", shadows, &shad);
+        s = scene_get_enum(c, r, "render", "shadows", &shadows, &shad);
     int shadow_est = o->integrate.shadow_estimator - 1;
     if (s == HAZE_OK)
-        s = scene_get_choice(c, r, "render", "shadow_estimator", estimators, &shadow_est);
+        s = scene_get_enum(c, r, "render", "shadow_estimator", &estimators, &shadow_est);
     o->integrate.shadow_estimator = shadow_est + 1;
     if (s == HAZE_OK)
-        s = scene_get_choice(c, r, "render", "compositing", compositing, &comp);
+        s = scene_get_enum(c, r, "render", "compositing", &compositing, &comp);
     if (s == HAZE_OK)
         s = scene_get_int(c, r, "render", "light_cache_factor", 0, 64,
                           "a whole number from 0 to 64", &factor);
@@ -96,9 +121,9 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
     o->light_cache_factor = (int)factor;
     o->integrate.reference_subdivisions = (int)subdiv;
     if (s == HAZE_OK)
-        s = scene_get_choice(c, r, "render", "traversal", traversals, &trav);
+        s = scene_get_enum(c, r, "render", "traversal", &traversals, &trav);
     if (s == HAZE_OK)
-        s = scene_get_choice(c, r, "render", "filter", filters, &filt);
+        s = scene_get_enum(c, r, "render", "filter", &filters, &filt);
     o->integrate.traversal = (haze_traversal)trav;
     o->integrate.filter = (haze_filter)filt;
     const cJSON *half = cJSON_GetObjectItemCaseSensitive(r, "half");

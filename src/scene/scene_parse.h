@@ -41,6 +41,17 @@ haze_status scene_get_vec3(const scene_ctx *c, const cJSON *obj, const char *pat
 haze_status scene_get_choice(const scene_ctx *c, const cJSON *obj, const char *path,
                              const char *key, const char *const *choices, int *index);
 
+/* An enum's parse/name pair (name takes the value as an int; it returns "unknown" past the last
+ * value, which ends the list of choices in the error message). */
+typedef struct scene_enum {
+    int (*parse)(const char *name);
+    const char *(*name)(int value);
+} scene_enum;
+
+/* One of an enum's names; *value gets the enum value. */
+haze_status scene_get_enum(const scene_ctx *c, const cJSON *obj, const char *path, const char *key,
+                           const scene_enum *e, int *value);
+
 /* root.key, which must be an object when present (*out NULL when absent). */
 haze_status scene_get_object(const scene_ctx *c, const cJSON *root, const char *key,
                              const cJSON **out);

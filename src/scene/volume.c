@@ -114,16 +114,21 @@ haze_status scene_parse_volume(const scene_ctx *c, const cJSON *v, haze_scene *s
     return HAZE_OK;
 }
 
+static const char *projection_name(int v)
+{
+    return haze_projection_name((haze_projection)v);
+}
+
 haze_status scene_parse_camera(const scene_ctx *c, const cJSON *cam, haze_scene *scene)
 {
     static const char *const keys[] = {"projection", "eye",         "lookat",      "up", "fov_deg",
                                        "focal_mm",   "aperture_mm", "ortho_width", NULL};
-    static const char *const projections[] = {"perspective", "orthographic", NULL};
+    static const scene_enum projections = {haze_projection_parse, projection_name};
     haze_camera_desc *d = &scene->camera;
     haze_status s = scene_known_keys(c, "camera", cam, keys);
     int proj = (int)d->projection;
     if (s == HAZE_OK)
-        s = scene_get_choice(c, cam, "camera", "projection", projections, &proj);
+        s = scene_get_enum(c, cam, "camera", "projection", &projections, &proj);
     d->projection = (haze_projection)proj;
     if (s == HAZE_OK)
         s = scene_get_vec3(c, cam, "camera", "eye", -HUGE_VAL, "an array of 3 numbers", d->eye);
