@@ -109,8 +109,12 @@ target_link_libraries(haze_bridge PUBLIC haze_core PRIVATE OpenVDB::openvdb TBB:
 # ---- The haze command ---------------------------------------------------------------------
 add_executable(haze
   src/cli/main.c
+  src/cli/args.c
   src/cli/cmd_info.c
   src/cli/cmd_render.c
+  src/cli/render_flags.c
+  src/cli/render_load.c
+  src/cli/render_output.c
   src/cli/cmd_compare.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})

@@ -2,14 +2,8 @@
 #ifndef HAZE_CLI_H
 #define HAZE_CLI_H
 
-#include <stdbool.h>
-
 int haze_cmd_info(int argc, char **argv);
 int haze_cmd_render(int argc, char **argv);
-
 int haze_cmd_compare(int argc, char **argv);
-
-/* A whole string as a finite number; false otherwise (main.c). */
-bool haze_cli_parse_double(const char *s, double *out);
 
 #endif

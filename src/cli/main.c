@@ -1,7 +1,6 @@
 /* The haze command: dispatches to subcommands. */
 #define _DEFAULT_SOURCE /* madvise, sbrk */
 #include <malloc.h>
-#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -10,16 +9,6 @@
 #include <unistd.h>
 
 #include "cli.h"
-
-bool haze_cli_parse_double(const char *s, double *out)
-{
-    char *end = NULL;
-    const double v = strtod(s, &end);
-    if (end == s || *end != '\0' || !isfinite(v))
-        return false;
-    *out = v;
-    return true;
-}
 
 static void usage(FILE *out)
 {

@@ -1,0 +1,33 @@
+/* Private to haze render: its command line. Flags that change what is rendered are checked while
+ * parsing and written into the scene only after the scene (or the defaults around a .vdb) is
+ * loaded, so a flag always wins over the scene file. */
+#ifndef HAZE_CLI_RENDER_FLAGS_H
+#define HAZE_CLI_RENDER_FLAGS_H
+
+#include <stdbool.h>
+
+#include "haze/scene.h"
+
+#define HAZE_CLI_SCENE_FLAG_COUNT 30
+
+typedef struct haze_cli_render_args {
+    const char *input, *output; /* both required */
+    const char *grid;           /* --grid, or NULL: the scene's, else the loader's default */
+    const char *png;            /* --png, or NULL */
+    int threads;                /* --threads, or 0: all cores */
+    bool stats, quiet;
+    /* The value of each scene flag's last use ("" for a flag without a value), NULL when not
+     * given; indexed like the flag table in render_flags.c. */
+    const char *scene_flags[HAZE_CLI_SCENE_FLAG_COUNT];
+} haze_cli_render_args;
+
+/* Reads argv (argv[0] is "render") into *args, checking every scene flag's value by writing it
+ * into *scratch. Returns -1 to go on, else the exit code: 0 after --help (usage on stdout), 2 on
+ * a usage error (one line, or the usage, on stderr). */
+int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_render_args *args);
+
+/* Writes the given scene flags into scene, in the table's order (--fov before --focal, which
+ * wins), whatever their order on the command line. */
+void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene);
+
+#endif

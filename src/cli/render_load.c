@@ -1,0 +1,205 @@
+/* Loading a render: the scene and the flags on top of it, then its grids and the camera. */
+#define _POSIX_C_SOURCE 200809L
+#include "render_load.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* A scene's relative volume path: beside the scene file, else in the folder `volumes` beside the
+ * haze executable (where the build writes the generated volumes). */
+static haze_status resolve_volume(const haze_scene *scene, char *out, size_t n, haze_error *err)
+{
+    const char *file = scene->volume.file;
+    if (file[0] == '/') {
+        snprintf(out, n, "%s", file);
+        return HAZE_OK;
+    }
+    if (snprintf(out, n, "%s/%s", scene->dir, file) < (int)n && access(out, F_OK) == 0)
+        return HAZE_OK;
+    char exe[HAZE_SCENE_PATH_SIZE];
+    const ssize_t len = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    if (len > 0) {
+        exe[len] = '\0';
+        char *slash = strrchr(exe, '/');
+        if (slash != NULL) {
+            *slash = '\0';
+            char alt[2 * HAZE_SCENE_PATH_SIZE + 16];
+            snprintf(alt, sizeof alt, "%s/volumes/%s", exe, file);
+            if (strlen(alt) < n && access(alt, F_OK) == 0) {
+                snprintf(out, n, "%s", alt);
+                return HAZE_OK;
+            }
+        }
+    }
+    return haze_fail(err, HAZE_ERR_IO,
+                     "%s: volume.file: '%s' is neither beside the scene nor among the generated "
+                     "volumes (build/volumes)",
+                     scene->path, file);
+}
+
+haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *scene,
+                                char *volume_path, size_t size, haze_error *err)
+{
+    const char *input = args->input;
+    const size_t len = strlen(input);
+    if (len >= 5 && strcmp(input + len - 5, ".json") == 0) {
+        haze_status s = haze_scene_load(input, scene, err);
+        if (s == HAZE_OK)
+            s = resolve_volume(scene, volume_path, size, err);
+        if (s != HAZE_OK)
+            return s;
+    } else {
+        haze_scene_defaults(scene);
+        snprintf(volume_path, size, "%s", input);
+    }
+    haze_cli_render_apply(args, scene);
+    return HAZE_OK;
+}
+
+/* Loads a grid of the volume file (with color, the vec3 color grid into out[0..2]) under the
+ * scene's placement, adding its times to grids. */
+static haze_status load_grid(const char *path, const char *grid, bool color,
+                             const haze_scene *scene, const haze_executor *ex, haze_tree **out,
+                             haze_cli_grids *grids, haze_error *err)
+{
+    const double t0 = now_s();
+    haze_vdb_load_stats gs = {0};
+    haze_status s = color ? haze_vdb_load_color(path, grid, ex, out, &gs, err)
+                          : haze_vdb_load(path, grid, ex, out, &gs, err);
+    for (int c = 0; c < (color ? 3 : 1) && s == HAZE_OK; ++c)
+        s = haze_tree_place(out[c], (const double(*)[4])scene->volume.placement, err);
+    grids->stats.read_s += gs.read_s;
+    grids->stats.convert_s += gs.convert_s;
+    grids->load_s += now_s() - t0;
+    return s;
+}
+
+haze_status haze_cli_load_density(const haze_cli_render_args *args, const haze_scene *scene,
+                                  const char *volume_path, const haze_executor *ex,
+                                  haze_cli_grids *grids, haze_error *err)
+{
+    const char *grid = args->grid;
+    if (grid == NULL && scene->volume.density_grid[0] != '\0')
+        grid = scene->volume.density_grid;
+    const double t0 = now_s();
+    haze_status s = haze_vdb_load(volume_path, grid, ex, &grids->density, &grids->stats, err);
+    if (s != HAZE_OK)
+        return s;
+    s = haze_tree_place(grids->density, (const double(*)[4])scene->volume.placement, err);
+    if (s != HAZE_OK) {
+        char msg[HAZE_ERROR_MESSAGE_SIZE];
+        snprintf(msg, sizeof msg, "%s", err->message);
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: volume.placement: %s", args->input, msg);
+    }
+    grids->load_s += now_s() - t0;
+    return HAZE_OK;
+}
+
+haze_status haze_cli_make_camera(const haze_scene *scene, const haze_tree *density,
+                                 haze_camera *cam, haze_error *err)
+{
+    /* World bounds of the active index box (voxel centers), else of the data box. */
+    double lo[3], hi[3];
+    if (!haze_ibox_world_bounds(density->index_to_world, &density->active_bbox, lo, hi) &&
+        !haze_ibox_world_bounds(density->index_to_world, &density->data_bbox, lo, hi)) {
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = -1.0;
+            hi[a] = 1.0;
+        }
+    }
+    haze_camera_desc cd = scene->camera;
+    const haze_status s = haze_camera_frame_bbox(&cd, lo, hi, err);
+    return s != HAZE_OK ? s : haze_camera_init(cam, &cd, err);
+}
+
+static double mean_voxel_size(const haze_tree *t)
+{
+    double sum = 0.0;
+    for (int c = 0; c < 3; ++c)
+        sum += sqrt(t->index_to_world[0][c] * t->index_to_world[0][c] +
+                    t->index_to_world[1][c] * t->index_to_world[1][c] +
+                    t->index_to_world[2][c] * t->index_to_world[2][c]);
+    return sum / 3.0;
+}
+
+haze_status haze_cli_load_material(const haze_cli_render_args *args, haze_scene *scene,
+                                   const char *volume_path, const haze_executor *ex,
+                                   haze_cli_grids *grids, haze_error *err)
+{
+    haze_material *mat = &scene->material;
+    if (scene->sigma_per_voxel) {
+        mat->sigma /= mean_voxel_size(grids->density);
+        scene->sigma_per_voxel = false;
+    }
+    /* A scene file already refuses these; only --model can still ask for them. */
+    if (mat->model == HAZE_MODEL_SINGLE_SCATTER && scene->light_count == 0)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "%s: --model single_scatter needs lights: give them in a scene file",
+                         args->input);
+    if (mat->model == HAZE_MODEL_TRANSFER_FUNCTION && !scene->has_transfer)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "%s: --model transfer_function needs a transfer function: give it in a "
+                         "scene file",
+                         args->input);
+    const haze_scene_volume *v = &scene->volume;
+    const bool emits = haze_model_emits(mat->model);
+    /* Fire: the temperature grid, only when the scene names it and the model emits. */
+    if (emits && v->temperature_grid[0] != '\0' && mat->fire.intensity > 0.0) {
+        haze_status s = load_grid(volume_path, v->temperature_grid, false, scene, ex,
+                                  &grids->temperature, grids, err);
+        if (s != HAZE_OK)
+            return s;
+        grids->blackbody = malloc(sizeof *grids->blackbody);
+        if (grids->blackbody == NULL)
+            return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "out of memory");
+        haze_blackbody_table_init(grids->blackbody);
+    }
+    /* The emission grid, likewise. */
+    if (emits && v->emission_grid[0] != '\0' && mat->emission_scale > 0.0) {
+        haze_status s = load_grid(volume_path, v->emission_grid, false, scene, ex, &grids->emission,
+                                  grids, err);
+        if (s != HAZE_OK)
+            return s;
+    }
+    /* The color grid: only where it tints something, with an emitting model. */
+    if (emits && v->color_grid[0] != '\0')
+        return load_grid(volume_path, v->color_grid, true, scene, ex, grids->color, grids, err);
+    return HAZE_OK;
+}
+
+haze_volume haze_cli_volume(const haze_cli_grids *grids, const haze_scene *scene)
+{
+    const haze_volume vol = {.density = grids->density,
+                             .temperature = grids->temperature,
+                             .emission = grids->emission,
+                             .blackbody = grids->blackbody,
+                             .transfer = scene->has_transfer ? &scene->transfer : NULL,
+                             .material = scene->material,
+                             .lights = scene->lights,
+                             .light_count = scene->light_count,
+                             .shadow_step_voxels = scene->shadow_step_voxels,
+                             .color = {grids->color[0], grids->color[1], grids->color[2]}};
+    return vol;
+}
+
+void haze_cli_grids_destroy(haze_cli_grids *grids)
+{
+    haze_tree_destroy(grids->density);
+    haze_tree_destroy(grids->temperature);
+    haze_tree_destroy(grids->emission);
+    for (int c = 0; c < 3; ++c)
+        haze_tree_destroy(grids->color[c]);
+    free(grids->blackbody);
+    memset(grids, 0, sizeof *grids);
+}

@@ -1,0 +1,51 @@
+/* Private to haze render: loading what the command line names. The scene file (or the defaults
+ * around a .vdb) with the flags on top, and the grids that scene reads. */
+#ifndef HAZE_CLI_RENDER_LOAD_H
+#define HAZE_CLI_RENDER_LOAD_H
+
+#include <stddef.h>
+
+#include "haze/blackbody.h"
+#include "haze/camera.h"
+#include "haze/integrator.h"
+#include "haze/scene.h"
+#include "haze_bridge.h"
+#include "render_flags.h"
+
+/* The grids of one render; owned, freed with haze_cli_grids_destroy. */
+typedef struct haze_cli_grids {
+    haze_tree *density;
+    haze_tree *temperature, *emission; /* NULL unless the scene's material reads them */
+    haze_tree *color[3];               /* all three or none */
+    haze_blackbody_table *blackbody;   /* with the temperature grid */
+    haze_vdb_load_stats stats;         /* read and conversion times, summed over the grids */
+    double load_s;                     /* wall time of all loads */
+} haze_cli_grids;
+
+/* Loads args->input (a .json scene, else a .vdb with the defaults) into *scene, applies the
+ * flags, and writes the density volume's path to volume_path. */
+haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *scene,
+                                char *volume_path, size_t size, haze_error *err);
+
+/* Loads the density grid (args' --grid, else the scene's) under the scene's placement. */
+haze_status haze_cli_load_density(const haze_cli_render_args *args, const haze_scene *scene,
+                                  const char *volume_path, const haze_executor *ex,
+                                  haze_cli_grids *grids, haze_error *err);
+
+/* The camera: the scene's, framing the density's active box where it leaves that to us. */
+haze_status haze_cli_make_camera(const haze_scene *scene, const haze_tree *density,
+                                 haze_camera *cam, haze_error *err);
+
+/* Turns a per-voxel sigma into per world unit, checks that the model has what it needs, and
+ * loads the temperature, emission and color grids the material reads. */
+haze_status haze_cli_load_material(const haze_cli_render_args *args, haze_scene *scene,
+                                   const char *volume_path, const haze_executor *ex,
+                                   haze_cli_grids *grids, haze_error *err);
+
+/* The volume to render: borrows the grids and the scene, which must outlive it. */
+haze_volume haze_cli_volume(const haze_cli_grids *grids, const haze_scene *scene);
+
+/* Frees every grid. */
+void haze_cli_grids_destroy(haze_cli_grids *grids);
+
+#endif
