@@ -23,9 +23,6 @@ extern "C" {
  * re-run serially: if TBB itself fails (out of memory), the whole range is run on this thread. */
 haze_executor haze_tbb_executor(int threads);
 
-/* Number of hardware threads TBB would use by default. */
-int haze_tbb_default_threads(void);
-
 /* ---- OpenVDB files ----------------------------------------------------------------------- */
 
 typedef struct haze_vdb_grid_info {

@@ -2,7 +2,6 @@
 #include "haze_bridge.h"
 
 #include <tbb/blocked_range.h>
-#include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -43,9 +42,4 @@ extern "C" haze_executor haze_tbb_executor(int threads)
     ex.parallel_for = run_tbb;
     ex.self = reinterpret_cast<void *>(static_cast<intptr_t>(threads < 0 ? 0 : threads));
     return ex;
-}
-
-extern "C" int haze_tbb_default_threads(void)
-{
-    return tbb::info::default_concurrency();
 }
