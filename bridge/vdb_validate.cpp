@@ -2,7 +2,7 @@
 // table, and each grid's description, read with every length checked against the file size to
 // learn where each grid's data ends. OpenVDB itself trusts these fields: a file cut short inside
 // its last grid loads without complaint (the missing bytes come back as garbage), and a cut inside
-// the metadata can make it loop over a garbage entry count for a minute. The layout is OpenVDB's
+// the metadata can make it loop over a garbage entry count. The layout is OpenVDB's
 // Archive::readHeader, MetaMap::readMeta and GridDescriptor::read.
 #include "vdb_validate.h"
 #include "vdb_readers.h"
@@ -65,10 +65,10 @@ bool skip_delayed_load(BoundedReader &r, uint32_t bytes, int64_t file_size)
 // Skips a MetaMap (MetaMap::readMeta: a count, then name, type name and sized value per entry),
 // reading each value as OpenVDB does. A registered fixed-size type is read at its own size,
 // whatever the entry's size field says, so the two must agree or OpenVDB would go on from a
-// different byte than this walk (found by tests/fuzz: it then read a 1.7 GB name). Strings and
+// different byte than this walk and read garbage as lengths (found by tests/fuzz). Strings and
 // unregistered types are read at the size field; delayed-load metadata by skip_delayed_load (a
-// garbage leaf count made OpenVDB zero 3 GB for an 18 KB file: every leaf stores at least its
-// 64-byte value mask, so the count cannot exceed file_size / 64).
+// garbage leaf count makes OpenVDB allocate and clear that many entries: every leaf stores at least
+// its 64-byte value mask, so the count cannot exceed file_size / 64).
 bool skip_meta_map(BoundedReader &r, int64_t file_size)
 {
     uint32_t meta_count = 0;
