@@ -74,9 +74,17 @@ add_library(haze_core STATIC
   src/blackbody.c
   src/transfer.c
   # the integrator and its estimators
-  src/integrator/integrate.c
+  src/integrator/options.c
+  src/integrator/sample.c
+  src/integrator/lights.c
+  src/integrator/medium.c
+  src/integrator/composite.c
+  src/integrator/spans.c
+  src/integrator/march.c
   src/integrator/exact.c
+  src/integrator/reference.c
   src/integrator/ratio.c
+  src/integrator/integrate.c
   # rendering, images, scenes
   src/render.c
   src/image.c

@@ -121,8 +121,7 @@ static int64_t count_leaves(const regions *r, int64_t f, int64_t limit)
 
 typedef struct fill_job {
     const haze_volume *vol;
-    haze_volume shadow;
-    haze_integrate_options so;
+    haze_medium shadow; /* the shadow rays', per unit absorption */
     const haze_light *light;
     const haze_shadow_extent *extent; /* the light's, or NULL */
     haze_tree_builder *b;
@@ -160,8 +159,7 @@ static void fill_leaves(void *ctx, int64_t begin, int64_t end)
                 }
             }
             haze_ray_result res;
-            haze_integrate_shadow_ray(&job->shadow, &job->so, &ray, 0.0, dist, reach, 0.5, &res,
-                                      &c);
+            haze_medium_shadow_ray(&job->shadow, &ray, 0.0, dist, reach, 0.5, &res, &c);
             const double tau = res.optical_depth[0];
             leaf->values[n] = isfinite(tau) && tau < 3.0e38 ? (float)tau : 3.0e38f;
         }
@@ -240,11 +238,14 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
     job.extent = vol->shadow_extent != NULL ? vol->shadow_extent[light] : NULL;
     job.b = b;
     job.f = (double)f;
-    haze_shadow_setup(vol, opts, &job.shadow, &job.so);
-    job.shadow.material.absorption[0] = job.shadow.material.absorption[1] =
-        job.shadow.material.absorption[2] = 1.0f; /* tau per unit absorption */
-    if (job.so.estimator == HAZE_ESTIMATOR_RATIO)
-        job.so.estimator = HAZE_ESTIMATOR_EXACT; /* a cache wants no noise */
+    haze_volume sv;
+    haze_integrate_options so;
+    haze_shadow_setup(vol, opts, &sv, &so);
+    sv.material.absorption[0] = sv.material.absorption[1] = sv.material.absorption[2] =
+        1.0f; /* tau per unit absorption */
+    if (so.estimator == HAZE_ESTIMATOR_RATIO)
+        so.estimator = HAZE_ESTIMATOR_EXACT; /* a cache wants no noise */
+    haze_medium_init(&job.shadow, &sv, &so, true);
     atomic_init(&job.samples, 0);
     atomic_init(&job.nodes, 0);
     atomic_init(&job.rays, 0);

@@ -9,24 +9,15 @@
 #include <stdlib.h>
 #include <string.h>
 
-static uint64_t mix64(uint64_t x)
-{
-    /* splitmix64's finalizer: a bijection with good avalanche. */
-    x ^= x >> 30;
-    x *= 0xbf58476d1ce4e5b9ull;
-    x ^= x >> 27;
-    x *= 0x94d049bb133111ebull;
-    x ^= x >> 31;
-    return x;
-}
+#include "splitmix64.h"
 
 double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
 {
-    uint64_t h = mix64(seed + 0x9e3779b97f4a7c15ull);
-    h = mix64(h ^ (a + 0x632be59bd9b4e019ull));
-    h = mix64(h ^ (b + 0x85ebca77c2b2ae63ull));
-    h = mix64(h ^ (c + 0x27d4eb2f165667c5ull));
-    return (double)(h >> 11) * (1.0 / 9007199254740992.0);
+    uint64_t h = haze_splitmix64_next(&seed);
+    h = haze_splitmix64_mix(h ^ (a + 0x632be59bd9b4e019ull));
+    h = haze_splitmix64_mix(h ^ (b + 0x85ebca77c2b2ae63ull));
+    h = haze_splitmix64_mix(h ^ (c + 0x27d4eb2f165667c5ull));
+    return haze_unit_double(h);
 }
 
 static const char *const shadows_names[] = {"marched", "cached"};
@@ -183,7 +174,7 @@ static uint8_t *coverage_mask(const haze_volume *vol, const haze_camera *cam,
 }
 
 typedef struct render_job {
-    const haze_volume *vol;
+    haze_integrator integrator; /* prepared once, read by every tile */
     const haze_camera *cam;
     const haze_render_options *opts;
     float *r, *g, *b, *a, *z;
@@ -214,7 +205,7 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         haze_ray ray;
         haze_camera_ray(job->cam, px, py, &ray);
         haze_ray_result res;
-        haze_integrate_ray(job->vol, &o->integrate, &ray, 0.0, HUGE_VAL, u, &res, c);
+        haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
         for (int ch = 0; ch < 3; ++ch)
             rgb[ch] += (double)res.rgb[ch];
         alpha += (double)res.alpha;
@@ -285,7 +276,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                          img->width, img->height, cam->width, cam->height);
     render_job job;
     memset(&job, 0, sizeof job);
-    job.vol = vol;
+    const haze_volume *render_vol = vol; /* with the extent maps and caches made below */
     job.cam = cam;
     job.opts = opts;
     job.r = haze_image_channel(img, "R");
@@ -329,7 +320,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
             return s;
         }
         cached.shadow_extent = (const haze_shadow_extent *const *)extents;
-        job.vol = &cached;
+        render_vol = &cached;
     }
     if (opts->shadows == HAZE_SHADOWS_CACHED && vol->light_cache == NULL && lit) {
         caches = calloc((size_t)vol->light_count, sizeof *caches);
@@ -360,9 +351,10 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
             }
         }
         cached.light_cache = (const haze_tree *const *)caches;
-        job.vol = &cached;
+        render_vol = &cached;
     }
-    uint8_t *trace = coverage_mask(job.vol, cam, opts);
+    haze_integrator_init(&job.integrator, render_vol, &opts->integrate);
+    uint8_t *trace = coverage_mask(render_vol, cam, opts);
     job.trace = trace;
     haze_executor_run(ex, tiles, 1, render_tiles, &job);
     free(trace);

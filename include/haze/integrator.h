@@ -1,51 +1,13 @@
 /* haze/integrator.h: integrating one ray through a volume.
  *
- * The ray is world space (unit direction, t in world units); it is moved into the grid's index
- * space through the full affine map, so t stays a world distance and a step of s voxels is
- * s / |M^-1 d| in t: the same number of voxels in every direction. Every estimator walks the same
- * hierarchical DDA spans (sparse traversal): EMPTY spans are skipped, TILE spans (one constant
- * value) are integrated analytically, DATA spans are where the estimators differ.
+ * A volume (a density grid, its material and what the model reads besides) and integration options
+ * are prepared once per render into a haze_integrator; each ray then gets a haze_ray_result: its
+ * premultiplied radiance, alpha, transmittance, optical depth and the t of its Z. The estimators
+ * (march, exact, reference, ratio), the traversals and the shadow rays are described, with their
+ * mathematics, in docs/estimators.md.
  *
- * `march` cuts the clipped ray [t_in, t_out] into a lattice of intervals of one step,
- * [t_in + k dt, t_in + (k+1) dt) (the last one clipped to t_out), and gives each interval a
- * constant density: the sample at t_in + (k + u) dt, u the per-ray jitter in [0, 1) (inside the
- * clipped last interval, at the same fraction of it). Each interval is composited exactly for
- * its constant properties: T *= exp(-tau), emission E/A * T (1 - exp(-tau)) with expm1. An
- * interval inside TILE spans of one value uses that value without sampling; dense traversal
- * samples every interval. The two see the same densities, so their images agree to float
- * rounding. Midpoint-like quadrature: the error of the optical depth falls as step^2 (README).
- *
- * `exact` walks the voxel cells the ray crosses inside DATA spans: the trilinear field along the
- * ray is a cubic in t there, so Simpson's rule on the cell segment gives its optical depth
- * exactly; emission proportional to density then has the closed form E/A T (1 - e^-tau), and
- * in-scattering and fire are integrated per cell by 2-point Gauss-Legendre with the exact in-cell
- * transmittance at the nodes (cells thicker than 1/2 in optical depth are split first). No step
- * size, unless scatter_step_voxels > 0: then the in-scattered light (the lights through their
- * shadow rays) is evaluated only on a lattice of that spacing along the ray, t_in + (k + u) ds,
- * and interpolated linearly to the nodes, while the optical depth, the transmittance and the
- * density weighting the source stay exact per cell: alpha is unchanged, and the error is that of
- * interpolating a shadowed light field that is much smoother than the density (O(ds^2)), for
- * one set of shadow rays per ds instead of per node. `reference` is `exact` with every cell split
- * into `reference_subdivisions` pieces for a 3-point rule, and exact shadow rays: the ground truth
- * the benchmarks compare against.
- *
- * `ratio` is unbiased: tentative collisions are drawn per span with the span's majorant (the
- * haze tree's max over the block, times the largest channel's extinction); transmittance is
- * estimated by ratio tracking, emission by the ratio-weighted sum at every tentative point,
- * in-scattering by delta tracking (one real collision per ray, spectral weights for colored
- * media) with a ratio-tracked shadow ray; constant tiles are exact. Unbiased for any jitter;
- * samples per pixel are the cost knob. u seeds its random stream.
- *
- * Optical depth is summed per channel in double; the ray stops once every channel's transmittance
- * is below t_min (ratio: Russian roulette instead, so it stays unbiased).
- *
- * single_scatter adds albedo * L_in per unit extinction, with L_in the lights' radiance at the
- * point through a shadow ray (the same traversal, absorption only, the same estimator (march at
- * its own step, ending where a directional light's extent map says the data ends,
- * shadow_extent.h), or a lookup in a cached per-light optical depth volume, light_cache.h) times
- * the Henyey-Greenstein phase.
- *
- * Thread-safe: all state is on the caller's stack. */
+ * Thread-safe: a prepared integrator is read-only, and each ray's state is on the caller's stack.
+ */
 #ifndef HAZE_INTEGRATOR_H
 #define HAZE_INTEGRATOR_H
 
@@ -95,6 +57,10 @@ typedef struct haze_integrate_options {
         HAZE_TRAVERSAL_SPARSE, 0.5, HAZE_FILTER_TRILINEAR, 1e-4, 0.5, HAZE_ESTIMATOR_MARCH, 0,     \
             HAZE_COMPOSITE_FRONT_TO_BACK, 0, 0.0                                                   \
     }
+
+/* Fills o's zero-means-default fields with what they mean: reference_subdivisions 0 -> 8,
+ * shadow_estimator 0 -> 1 + o->estimator. The one place those defaults are decided. */
+void haze_integrate_options_resolve(haze_integrate_options *o);
 
 /* Name <-> value: parse returns the enum value, or -1 when name is unknown (or NULL); name returns
  * a static string ("unknown" for a value out of range). */
@@ -162,19 +128,71 @@ typedef struct haze_ray_result {
     double t_z;              /* t where alpha first reached z_alpha; < 0 when it never did */
 } haze_ray_result;
 
-/* Integrates the world-space ray (origin, unit dir) over t in [t0, t1] with lattice jitter u in
- * [0, 1) (which also seeds the ratio estimator's random numbers). Never produces NaN or infinity.
- * counters may be NULL. */
+/* A volume as one kind of ray integrates it: the volume (copied; the grids it points to stay
+ * borrowed), the options with their defaults resolved, and the constants derived from both, so that
+ * no ray re-derives them. Made by haze_medium_init or haze_integrator_init; read-only after. */
+typedef struct haze_medium {
+    haze_volume vol;
+    haze_integrate_options opts; /* resolved (haze_integrate_options_resolve) */
+    int subdivisions;            /* quadrature pieces per cell: reference's, else 1 */
+    double k_sigma[3];           /* sigma * absorption[c]: extinction per unit density */
+    double k_max;                /* max over channels of k_sigma */
+    double emit_over_absorb[3];  /* emission[c] / absorption[c] (0 where absorption is 0) */
+    double emit_sigma[3];        /* sigma * emission[c]: emission per unit density, A == 0 */
+    double tau_stop;             /* -ln(t_min): optical depth at which a ray stops */
+    double scatter_step_voxels;  /* exact with lights: the light lattice's spacing (0: none) */
+    bool emits;                  /* emission proportional to density */
+    bool density_emits;          /* emits, and some channel's emission is > 0 */
+    bool scatters;               /* single_scatter with lights */
+    bool fire;                   /* emission from the temperature grid */
+    bool emission_grid;          /* emission from an emission grid */
+    bool grid_emits;             /* fire or emission_grid: emission where density may be 0 */
+    bool tint;                   /* a color grid multiplies the density's emission and albedo */
+    bool classify;               /* transfer function model */
+    bool shade;                  /* classify with Blinn-Phong shading */
+    bool varying;                /* properties vary inside a constant-density tile */
+    bool tau_only;               /* a shadow ray that sums tau alone (T = exp(-tau) at the end) */
+    bool in_range;               /* samples within +-2^30: skip the sampler's range check */
+    bool back_to_front;          /* march composited back to front */
+} haze_medium;
+
+/* Prepares the medium of primary rays (shadow false) or of shadow rays (shadow true: vol and opts
+ * as haze_shadow_setup makes them). vol is copied; its grids stay the caller's. */
+void haze_medium_init(haze_medium *m, const haze_volume *vol, const haze_integrate_options *opts,
+                      bool shadow);
+
+/* What a render integrates with: the primary rays' medium and that of their shadow rays. */
+typedef struct haze_integrator {
+    haze_medium primary;
+    haze_medium shadow;
+} haze_integrator;
+
+/* Prepares the integrator of vol with opts, once per render. vol's grids are borrowed. */
+void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
+                          const haze_integrate_options *opts);
+
+/* Integrates the world-space ray (origin, unit dir) over t in [t0, t1] with march step jitter u
+ * in [0, 1) (which also seeds the ratio estimator's random numbers). Never produces NaN or
+ * infinity. counters may be NULL. */
+void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                         double u, haze_ray_result *out, haze_counters *counters);
+
+/* haze_integrator_ray for a single ray: prepares vol and opts, then integrates. */
 void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,
                         const haze_ray *ray, double t0, double t1, double u, haze_ray_result *out,
                         haze_counters *counters);
 
-/* A shadow ray through a volume and options from haze_shadow_setup: the same transmittance and
- * optical depth as haze_integrate_ray gives (rgb 0), but with the march and exact estimators
- * only the optical depth is summed along the way (no per-step exponentials, no Z: t_z < 0).
+/* A shadow ray through a shadow medium (haze_medium_init with shadow true): the same transmittance
+ * and optical depth as a primary ray gives (rgb 0), but with the march and exact estimators only
+ * the optical depth is summed along the way (no per-step exponentials, no Z: t_z < 0).
  * t_field_end (HUGE_VAL: unknown) is where the caller knows the field is 0 from on; the ray ends
- * there, moved out to the next lattice point of the march so its lattice and samples are those
- * of the whole ray: the result is the same, without the walk through the empty tail. */
+ * there, moved out to the march's next step boundary so that its steps and samples are those of
+ * the whole ray: the result is the same, without the walk through the empty tail. */
+void haze_medium_shadow_ray(const haze_medium *shadow, const haze_ray *ray, double t0, double t1,
+                            double t_field_end, double u, haze_ray_result *out,
+                            haze_counters *counters);
+
+/* haze_medium_shadow_ray for a single ray, from a volume and options from haze_shadow_setup. */
 void haze_integrate_shadow_ray(const haze_volume *shadow, const haze_integrate_options *so,
                                const haze_ray *ray, double t0, double t1, double t_field_end,
                                double u, haze_ray_result *out, haze_counters *counters);

@@ -4,10 +4,11 @@
  * only its own pixels and its own counters, and every random number comes from a hash of (seed,
  * pixel, sample), so the image is bit-identical for any number of threads. With spp 1 each pixel
  * gets one ray through its center; with more, rays are spread over the pixel (jittered). The
- * march lattice offset is jittered per ray. Channels written: R, G, B (premultiplied), A, Z. */
+ * march step offset is jittered per ray. Channels written: R, G, B (premultiplied), A, Z. */
 #ifndef HAZE_RENDER_H
 #define HAZE_RENDER_H
 
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "haze/camera.h"
@@ -40,13 +41,13 @@ typedef struct haze_render_options {
     int light_cache_factor; /* cached: density voxels per cache voxel (a power of two, >= 1), or
                              * 0: automatic, the finest with about one cache voxel per primary ray
                              */
-    int pixel_center;       /* spp > 1: every ray through the pixel center (no antialiasing), so
+    bool pixel_center;      /* spp > 1: every ray through the pixel center (no antialiasing), so
                              * only the estimator's own randomness differs between rays */
 } haze_render_options;
 
 #define HAZE_RENDER_OPTIONS_DEFAULT                                                                \
     {                                                                                              \
-        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, 0                       \
+        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false                   \
     }
 
 /* Called from worker threads after each tile with the number of pixels done so far (atomic).

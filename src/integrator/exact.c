@@ -1,11 +1,11 @@
 /* The exact and reference estimators: per voxel cell, the optical depth of the trilinear field
  * by Simpson's rule (exact for the cubic it is along a ray), closed-form emission, and 2-point
  * (reference: 3-point) Gauss-Legendre for in-scattering and fire with the exact in-cell
- * transmittance. See integrator.h. */
+ * transmittance. See docs/estimators.md. */
 #include <math.h>
 #include <string.h>
 
-#include "ray_state.h"
+#include "estimators.h"
 
 /* Gauss-Legendre on [-1, 1]: 2 points (exact for cubics) for `exact`, 3 (quintics) for
  * `reference`, each point costing one evaluation of the lights (a shadow ray). */
@@ -32,35 +32,36 @@ static const rule *rule_for(int sub)
 /* The sources that vary along the ray at t: in-scattered (per unit extinction) and grid-emitted
  * (per unit length); with a color grid also the density's own emission, tinted (then the closed
  * forms below leave it out). */
-static void varying_sources(haze_rs *m, double t, double d, double qs[3], double jf[3])
+static void varying_sources(haze_ray_state *rs, double t, double d, double qs[3], double jf[3])
 {
-    if (m->tint && d > 0.0) {
-        /* Tinted, every source varies: all of haze_rs_props but the extinction. */
+    if (rs->medium->tint && d > 0.0) {
+        /* Tinted, every source varies: all of haze_ray_props but the extinction. */
         haze_props p;
-        haze_rs_props(m, t, d, &p);
+        haze_ray_props(rs, t, d, &p);
         memcpy(qs, p.q, sizeof p.q);
         memcpy(jf, p.j0, sizeof p.j0);
         return;
     }
-    haze_rs_scatter(m, t, d, qs);
-    haze_rs_grid_emission(m, t, jf);
+    haze_ray_scatter(rs, t, d, qs);
+    haze_ray_grid_emission(rs, t, jf);
 }
 
 /* ---- Constant density (tiles) -------------------------------------------------------------- */
 
-static void exact_constant(haze_rs *m, double d, double ta, double tb, int sub)
+static void exact_constant(haze_ray_state *rs, double d, double ta, double tb, int sub)
 {
-    m->c->tile_intervals++;
-    if (!m->varying && !m->grid_emits) {
+    const haze_medium *md = rs->medium;
+    rs->c->tile_intervals++;
+    if (!md->varying && !md->grid_emits) {
         haze_props p;
-        haze_rs_props(m, 0.5 * (ta + tb), d, &p);
-        haze_rs_composite(m, &p, ta, tb);
+        haze_ray_props(rs, 0.5 * (ta + tb), d, &p);
+        haze_ray_composite(rs, &p, ta, tb);
         return;
     }
     /* In-scattering varies along the tile: pieces of at most a voxel (and PIECE_TAU). */
     const double len = tb - ta;
-    double n = ceil(len * m->voxels_per_t);
-    const double nt = ceil(m->k_max * d * len / PIECE_TAU);
+    double n = ceil(len * rs->voxels_per_t);
+    const double nt = ceil(md->k_max * d * len / PIECE_TAU);
     if (nt > n)
         n = nt;
     n *= (double)sub;
@@ -69,7 +70,7 @@ static void exact_constant(haze_rs *m, double d, double ta, double tb, int sub)
     if (n > MAX_PIECES)
         n = MAX_PIECES;
     const int pieces = (int)n;
-    for (int i = 0; i < pieces && !m->done; ++i) {
+    for (int i = 0; i < pieces && !rs->sum.done; ++i) {
         const double pa = ta + len * i / pieces,
                      pb = i + 1 == pieces ? tb : ta + len * (i + 1) / pieces;
         const double half = 0.5 * (pb - pa), mid = 0.5 * (pa + pb);
@@ -78,22 +79,22 @@ static void exact_constant(haze_rs *m, double d, double ta, double tb, int sub)
         for (int g = 0; g < gl->n; ++g) {
             const double s = mid + half * gl->x[g];
             double qs[3], jf[3];
-            varying_sources(m, s, d, qs, jf);
+            varying_sources(rs, s, d, qs, jf);
             for (int c = 0; c < 3; ++c) {
-                const double k = m->k_sigma[c] * d;
-                const double Tn = m->T[c] * exp(-k * (s - pa));
+                const double k = md->k_sigma[c] * d;
+                const double Tn = rs->sum.T[c] * exp(-k * (s - pa));
                 add[c] += gl->w[g] * half * Tn * (k * qs[c] + jf[c]);
             }
         }
-        haze_rs_add(m, add);
+        haze_ray_add(rs, add);
         /* The constant part (emission, unless tinted above) and the attenuation, exactly. */
         haze_props p;
-        haze_rs_constant(m, d, &p);
-        if (m->tint) {
+        haze_medium_constant(md, d, &p);
+        if (md->tint) {
             memset(p.q, 0, sizeof p.q);
             memset(p.j0, 0, sizeof p.j0);
         }
-        haze_rs_composite(m, &p, pa, pb);
+        haze_ray_composite(rs, &p, pa, pb);
     }
 }
 
@@ -119,47 +120,47 @@ static double cell_integral(const cell *k, double a, double b, double fa, double
 
 /* A classification (transfer function) cell: the properties are not polynomial in the density,
  * so the segment is cut into 4 * sub pieces composited at their midpoints. */
-static void classify_cell(haze_rs *m, const cell *k, double ta, double tb, int sub)
+static void classify_cell(haze_ray_state *rs, const cell *k, double ta, double tb, int sub)
 {
     const int pieces = 4 * sub;
-    for (int i = 0; i < pieces && !m->done; ++i) {
+    for (int i = 0; i < pieces && !rs->sum.done; ++i) {
         const double pa = ta + (tb - ta) * i / pieces,
                      pb = i + 1 == pieces ? tb : ta + (tb - ta) * (i + 1) / pieces;
         const double mid = 0.5 * (pa + pb), d = cell_value(k, mid);
         haze_props p;
-        haze_rs_props(m, mid, d > 0.0 ? d : 0.0, &p);
-        haze_rs_composite(m, &p, pa, pb);
+        haze_ray_props(rs, mid, d > 0.0 ? d : 0.0, &p);
+        haze_ray_composite(rs, &p, pa, pb);
     }
 }
 
 /* Pieces a cell of optical depth k_max D is cut into for its quadrature: each at most PIECE_TAU
  * deep, 1 to 64. */
-static int tau_pieces(const haze_rs *m, double D)
+static int tau_pieces(const haze_ray_state *rs, double D)
 {
-    const double n = ceil(m->k_max * D / PIECE_TAU);
+    const double n = ceil(rs->medium->k_max * D / PIECE_TAU);
     return n < 1.0 ? 1 : (n > 64.0 ? 64 : (int)n);
 }
 
 /* What a cell hands the next one along the ray: the field's value where it ends (the field is
- * continuous, so it is the next cell's value where it starts) and, under the scatter lattice,
+ * continuous, so it is the next cell's value where it starts) and, under the light lattice,
  * the in-scattered light there. Valid at t only. */
 typedef struct carry {
     double t_f, f;
     double t_q, q[3];
 } carry;
 
-/* The in-scattered light per unit extinction at t under the scatter lattice, whatever the
+/* The in-scattered light per unit extinction at t under the light lattice, whatever the
  * density there, reusing the carried value at the same t. */
-static void lattice_q(haze_rs *m, carry *cy, double t, double q[3])
+static void light_q(haze_ray_state *rs, carry *cy, double t, double q[3])
 {
     if (cy->t_q != t) {
-        haze_rs_scatter_field(m, t, cy->q);
+        haze_ray_scatter_field(rs, t, cy->q);
         cy->t_q = t;
     }
     memcpy(q, cy->q, sizeof cy->q);
 }
 
-/* In-scattering of a cell under the scatter lattice (exact with a scatter step, no tint or grid
+/* In-scattering of a cell under the light lattice (exact with a scatter step, no tint or grid
  * emission), added to add[]. The cell is cut into pieces of at most PIECE_TAU, and those at the
  * lattice's points, where the interpolated light has its kinks. On each piece [a, b] the light q
  * per unit extinction is taken quadratic through its values at a, the middle m and b; with
@@ -168,20 +169,21 @@ static void lattice_q(haze_rs *m, carry *cy, double t, double q[3])
  * exact for constant q, with the last integral by Simpson from T and q' at a, m and b (T is
  * smooth across a piece). Three field values and two of the light per piece, the first of each
  * carried from the piece before. */
-static void lattice_cell(haze_rs *m, const cell *k, double ta, double tb, double fa, double fm,
-                         double fb, double D, carry *cy, double add[3])
+static void light_lattice_cell(haze_ray_state *rs, const cell *k, double ta, double tb, double fa,
+                               double fm, double fb, double D, carry *cy, double add[3])
 {
-    const int pieces = tau_pieces(m, D);
+    const haze_medium *md = rs->medium;
+    const int pieces = tau_pieces(rs, D);
     double Ta[3], qa[3], f0 = fa;
-    memcpy(Ta, m->T, sizeof Ta);
-    lattice_q(m, cy, ta, qa);
+    memcpy(Ta, rs->sum.T, sizeof Ta);
+    light_q(rs, cy, ta, qa);
     for (int i = 0; i < pieces; ++i) {
         const double pa = ta + (tb - ta) * i / pieces,
                      pb = i + 1 == pieces ? tb : ta + (tb - ta) * (i + 1) / pieces;
         const double f_end = i + 1 == pieces ? fb : cell_value(k, pb);
         double a = pa;
         for (int cuts = 0; a < pb && cuts < 64; ++cuts) {
-            const double next = haze_rs_lattice_next(m, a);
+            const double next = haze_light_lattice_next(rs, a);
             const double b = next < pb && cuts < 63 ? next : pb;
             const double h = b - a, mid = 0.5 * (a + b);
             const double f1 = b == pb ? f_end : cell_value(k, b);
@@ -189,12 +191,13 @@ static void lattice_cell(haze_rs *m, const cell *k, double ta, double tb, double
             const double Dp = h / 6.0 * (f0 + 4.0 * fmid + f1);
             const double Dh = cell_integral(k, a, mid, f0, fmid);
             double qm[3], qb[3], Tm[3], Tb[3];
-            haze_rs_scatter_field(m, mid, qm);
-            lattice_q(m, cy, b, qb);
+            haze_ray_scatter_field(rs, mid, qm);
+            light_q(rs, cy, b, qb);
             for (int c = 0; c < 3; ++c) {
-                const bool same = c > 0 && m->k_sigma[c] == m->k_sigma[c - 1] && Ta[c] == Ta[c - 1];
-                Tm[c] = same ? Tm[c - 1] : Ta[c] * exp(-m->k_sigma[c] * Dh);
-                Tb[c] = same ? Tb[c - 1] : Ta[c] * exp(-m->k_sigma[c] * Dp);
+                const bool same =
+                    c > 0 && md->k_sigma[c] == md->k_sigma[c - 1] && Ta[c] == Ta[c - 1];
+                Tm[c] = same ? Tm[c - 1] : Ta[c] * exp(-md->k_sigma[c] * Dh);
+                Tb[c] = same ? Tb[c - 1] : Ta[c] * exp(-md->k_sigma[c] * Dp);
                 /* h q' of the quadratic at a, m and b. */
                 const double da = -3.0 * qa[c] + 4.0 * qm[c] - qb[c], dm = qb[c] - qa[c],
                              db = qa[c] - 4.0 * qm[c] + 3.0 * qb[c];
@@ -209,26 +212,28 @@ static void lattice_cell(haze_rs *m, const cell *k, double ta, double tb, double
     }
 }
 
-static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, int sub, carry *cy)
+static void exact_cell(haze_ray_state *rs, const int32_t ijk[3], double ta, double tb, int sub,
+                       carry *cy)
 {
+    const haze_medium *md = rs->medium;
     cell k;
-    haze_sample_cell(&m->acc, ijk[0], ijk[1], ijk[2], k.c);
-    m->c->samples++;
+    haze_sample_cell(&rs->grid.density.acc, ijk[0], ijk[1], ijk[2], k.c);
+    rs->c->samples++;
     if (haze_clean_corners(k.c))
-        m->c->bad_samples++;
+        rs->c->bad_samples++;
     bool any = false;
     for (int n = 0; n < 8; ++n)
         any = any || k.c[n] > 0.0f;
-    if (!any && !m->grid_emits) {
+    if (!any && !md->grid_emits) {
         cy->t_f = tb; /* every corner 0: so is the field on the far face */
         cy->f = 0.0;
         return;
     }
     for (int a = 0; a < 3; ++a)
-        k.base[a] = m->ray.origin[a] - (double)ijk[a];
-    k.dir = m->ray.dir;
-    if (m->classify) {
-        classify_cell(m, &k, ta, tb, sub);
+        k.base[a] = rs->grid.density.ray.origin[a] - (double)ijk[a];
+    k.dir = rs->grid.density.ray.dir;
+    if (md->classify) {
+        classify_cell(rs, &k, ta, tb, sub);
         return;
     }
     const double fa = cy->t_f == ta ? cy->f : cell_value(&k, ta), fb = cell_value(&k, tb);
@@ -238,16 +243,17 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
     const double D = any ? (tb - ta) / 6.0 * (fa + 4.0 * fm + fb) : 0.0;
     double dtau[3], add[3] = {0.0, 0.0, 0.0};
     for (int c = 0; c < 3; ++c)
-        dtau[c] = m->k_sigma[c] * D;
-    if (m->density_emits && !m->tint && D > 0.0)
+        dtau[c] = md->k_sigma[c] * D;
+    if (md->density_emits && !md->tint && D > 0.0)
         for (int c = 0; c < 3; ++c)
-            add[c] += m->k_sigma[c] > 0.0 ? m->T[c] * m->emit_over_absorb[c] * -expm1(-dtau[c])
-                                          : m->T[c] * m->emit_sigma[c] * D;
-    if (m->ds > 0.0 && !m->tint && !m->grid_emits) {
+            add[c] += md->k_sigma[c] > 0.0
+                          ? rs->sum.T[c] * md->emit_over_absorb[c] * -expm1(-dtau[c])
+                          : rs->sum.T[c] * md->emit_sigma[c] * D;
+    if (rs->light_lattice.ds > 0.0 && !md->tint && !md->grid_emits) {
         if (D > 0.0)
-            lattice_cell(m, &k, ta, tb, fa, fm, fb, D, cy, add);
-    } else if (((m->scatters || m->tint) && D > 0.0) || m->grid_emits) {
-        const int pieces = tau_pieces(m, D) * sub;
+            light_lattice_cell(rs, &k, ta, tb, fa, fm, fb, D, cy, add);
+    } else if (((md->scatters || md->tint) && D > 0.0) || md->grid_emits) {
+        const int pieces = tau_pieces(rs, D) * sub;
         for (int i = 0; i < pieces; ++i) {
             const double pa = ta + (tb - ta) * i / pieces,
                          pb = i + 1 == pieces ? tb : ta + (tb - ta) * (i + 1) / pieces;
@@ -257,23 +263,23 @@ static void exact_cell(haze_rs *m, const int32_t ijk[3], double ta, double tb, i
                 const double s = mid + half * gl->x[g], fs = cell_value(&k, s);
                 const double Ds = any ? cell_integral(&k, ta, s, fa, fs) : 0.0;
                 double qs[3], jf[3];
-                varying_sources(m, s, fs > 0.0 ? fs : 0.0, qs, jf);
+                varying_sources(rs, s, fs > 0.0 ? fs : 0.0, qs, jf);
                 for (int c = 0; c < 3; ++c) {
-                    const double Tn = m->T[c] * exp(-m->k_sigma[c] * Ds);
-                    add[c] += gl->w[g] * half * Tn * (m->k_sigma[c] * fs * qs[c] + jf[c]);
+                    const double Tn = rs->sum.T[c] * exp(-md->k_sigma[c] * Ds);
+                    add[c] += gl->w[g] * half * Tn * (md->k_sigma[c] * fs * qs[c] + jf[c]);
                 }
             }
         }
     }
-    haze_rs_add(m, add);
-    haze_rs_attenuate(m, dtau, ta, tb);
+    haze_ray_add(rs, add);
+    haze_ray_attenuate(rs, dtau, ta, tb);
 }
 
-/* Walks the voxel cells the ray crosses over [ta, tb] (3D DDA on the integer lattice, the cell
+/* Walks the voxel cells the ray crosses over [ta, tb] (3D DDA on the integer grid, the cell
  * kept as integer state; crossing times recomputed from it, never accumulated). */
-static void exact_cells(haze_rs *m, double ta, double tb, int sub)
+static void exact_cells(haze_ray_state *rs, double ta, double tb, int sub)
 {
-    const double *o = m->ray.origin, *d = m->ray.dir;
+    const double *o = rs->grid.density.ray.origin, *d = rs->grid.density.ray.dir;
     int32_t ijk[3];
     int step[3];
     double t_next[3];
@@ -288,10 +294,10 @@ static void exact_cells(haze_rs *m, double ta, double tb, int sub)
         step[a] = d[a] > 0.0 ? 1 : (d[a] < 0.0 ? -1 : 0);
         t_next[a] = step[a] == 0 ? HUGE_VAL : ((double)ijk[a] + (step[a] > 0) - o[a]) / d[a];
     }
-    const double bound = 3.0 * ((tb - ta) * m->voxels_per_t + 4.0);
+    const double bound = 3.0 * ((tb - ta) * rs->voxels_per_t + 4.0);
     carry cy = {NAN, 0.0, NAN, {0.0, 0.0, 0.0}};
     double t = ta;
-    for (double n = 0.0; t < tb && !m->done && n < bound; n += 1.0) {
+    for (double n = 0.0; t < tb && !rs->sum.done && n < bound; n += 1.0) {
         int axis = 0;
         if (t_next[1] < t_next[axis])
             axis = 1;
@@ -299,7 +305,7 @@ static void exact_cells(haze_rs *m, double ta, double tb, int sub)
             axis = 2;
         const double te = t_next[axis] < tb ? t_next[axis] : tb;
         if (te > t) {
-            exact_cell(m, ijk, t, te, sub, &cy);
+            exact_cell(rs, ijk, t, te, sub, &cy);
             t = te;
         }
         if (t_next[axis] >= tb)
@@ -309,25 +315,30 @@ static void exact_cells(haze_rs *m, double ta, double tb, int sub)
     }
 }
 
-void haze_exact_span(haze_rs *m, double ta, double tb)
+void haze_exact_span(haze_ray_state *rs, double ta, double tb)
 {
-    exact_cells(m, ta, tb, 1);
+    exact_cells(rs, ta, tb, 1);
 }
 
-void haze_estimate_exact(haze_rs *m, haze_span_stream *s, int sub)
+void haze_exact_walk(haze_ray_state *rs, haze_span_stream *s, int sub)
 {
     if (s == NULL) {
-        exact_cells(m, m->t_in, m->t_out, sub); /* dense traversal: every cell */
+        exact_cells(rs, rs->t_in, rs->t_out, sub); /* dense traversal: every cell */
         return;
     }
     haze_span sp;
-    while (!m->done && haze_span_next(s, &sp)) {
-        haze_rs_hint(m, &sp);
+    while (!rs->sum.done && haze_span_next(s, &sp)) {
+        haze_ray_hint(rs, &sp);
         if (sp.kind == HAZE_SPAN_EMPTY)
             continue;
         if (sp.kind == HAZE_SPAN_TILE)
-            exact_constant(m, haze_clean(sp.value), sp.t0, sp.t1, sub);
+            exact_constant(rs, haze_clean(sp.value), sp.t0, sp.t1, sub);
         else
-            exact_cells(m, sp.t0, sp.t1, sub);
+            exact_cells(rs, sp.t0, sp.t1, sub);
     }
+}
+
+void haze_estimate_exact(haze_ray_state *rs, haze_span_stream *spans)
+{
+    haze_exact_walk(rs, spans, 1);
 }

@@ -1,0 +1,203 @@
+/* The medium's optical properties and shading. See medium.h. */
+#include "medium.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "haze/blackbody.h"
+#include "haze/transfer.h"
+
+/* Blinn-Phong factor (per channel) for the classification color at t. */
+static void shade(haze_ray_state *rs, double t, double f[3])
+{
+    const haze_medium *md = rs->medium;
+    const haze_shading *sh = &md->vol.material.shading;
+    const haze_iray *r = &rs->grid.density.ray;
+    const float x = (float)(r->origin[0] + t * r->dir[0]);
+    const float y = (float)(r->origin[1] + t * r->dir[1]);
+    const float z = (float)(r->origin[2] + t * r->dir[2]);
+    float gi[3];
+    haze_sample_gradient(&rs->grid.density.acc, md->opts.filter, x, y, z, gi);
+    rs->c->samples += 6;
+    /* World gradient: the transpose of world_to_index applied to the index gradient. */
+    const double(*w)[4] = md->vol.density->world_to_index;
+    double n[3], len2 = 0.0;
+    for (int a = 0; a < 3; ++a) {
+        n[a] = -(w[0][a] * (double)gi[0] + w[1][a] * (double)gi[1] + w[2][a] * (double)gi[2]);
+        len2 += n[a] * n[a];
+    }
+    const double *v = rs->ray_ws.dir; /* toward the eye is -v */
+    for (int c = 0; c < 3; ++c)
+        f[c] = (double)sh->ambient;
+    if (!(len2 > 1e-24) || !isfinite(len2)) {
+        /* No gradient (a flat region): lit as if facing the light. */
+        for (int c = 0; c < 3; ++c)
+            f[c] += (double)sh->diffuse;
+        return;
+    }
+    const double inv = 1.0 / sqrt(len2);
+    for (int a = 0; a < 3; ++a)
+        n[a] *= inv;
+    int lit = 0;
+    for (int i = 0; i <= md->vol.light_count; ++i) {
+        double l[3], col[3] = {1.0, 1.0, 1.0};
+        if (i < md->vol.light_count) {
+            const haze_light *li = &md->vol.lights[i];
+            if (li->type != HAZE_LIGHT_DIRECTIONAL)
+                continue;
+            for (int a = 0; a < 3; ++a) {
+                l[a] = -li->direction[a];
+                col[a] = li->color[a];
+            }
+        } else {
+            if (lit > 0)
+                break;
+            for (int a = 0; a < 3; ++a)
+                l[a] = -v[a]; /* headlight */
+        }
+        ++lit;
+        double h[3], hl = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            h[a] = l[a] - v[a];
+            hl += h[a] * h[a];
+        }
+        const double nl = fabs(n[0] * l[0] + n[1] * l[1] + n[2] * l[2]);
+        double nh = hl > 0.0 ? fabs(n[0] * h[0] + n[1] * h[1] + n[2] * h[2]) / sqrt(hl) : 0.0;
+        const double spec = pow(nh, (double)sh->shininess);
+        for (int c = 0; c < 3; ++c)
+            f[c] += col[c] * ((double)sh->diffuse * nl + (double)sh->specular * spec);
+    }
+}
+
+void haze_medium_constant(const haze_medium *md, double d, haze_props *p)
+{
+    memset(p, 0, sizeof *p);
+    for (int c = 0; c < 3; ++c)
+        p->k[c] = md->k_sigma[c] * d;
+    if (md->emits && d > 0.0)
+        for (int c = 0; c < 3; ++c) {
+            if (md->k_sigma[c] > 0.0)
+                p->q[c] = md->emit_over_absorb[c];
+            else
+                p->j0[c] = md->emit_sigma[c] * d;
+        }
+}
+
+void haze_ray_tint(haze_ray_state *rs, double t, double d, haze_props *p)
+{
+    if (!rs->medium->tint || !(d > 0.0))
+        return;
+    double col[3];
+    haze_ray_color(rs, t, col);
+    for (int c = 0; c < 3; ++c) {
+        p->q[c] *= col[c];
+        p->j0[c] *= col[c];
+    }
+}
+
+void haze_ray_grid_emission(haze_ray_state *rs, double t, double jf[3])
+{
+    const haze_medium *md = rs->medium;
+    jf[0] = jf[1] = jf[2] = 0.0;
+    const haze_material *mat = &md->vol.material;
+    bool bad = false;
+    if (md->emission_grid) {
+        const double e = haze_grid_sample(&rs->grid.emission, t, md->opts.filter, false, &bad);
+        rs->c->emission_lookups++;
+        for (int c = 0; c < 3; ++c)
+            jf[c] += mat->emission_scale * e * (double)mat->emission[c];
+    }
+    if (md->fire) {
+        const double raw = haze_grid_sample(&rs->grid.temperature, t, md->opts.filter, false, &bad);
+        rs->c->temperature_lookups++;
+        const double kelvin = raw * mat->fire.temperature_scale + mat->fire.temperature_offset;
+        if (raw > 0.0 && kelvin > 0.0) {
+            float bb[3];
+            haze_blackbody_lookup(md->vol.blackbody, kelvin, bb);
+            const double r = kelvin / mat->fire.reference_kelvin, power = r * r * r * r;
+            for (int c = 0; c < 3; ++c)
+                jf[c] += mat->fire.intensity * power * (double)bb[c];
+        }
+    }
+}
+
+void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p)
+{
+    const haze_medium *md = rs->medium;
+    if (md->classify) {
+        memset(p, 0, sizeof *p);
+        float col[3], opacity;
+        haze_transfer_eval(md->vol.transfer, d, col, &opacity);
+        if (!(opacity > 0.0f))
+            return;
+        const double ref = md->vol.material.opacity_step_voxels / rs->voxels_per_t;
+        const double k = haze_opacity_to_extinction(opacity, ref);
+        double f[3] = {1.0, 1.0, 1.0};
+        if (md->shade)
+            shade(rs, t, f);
+        for (int c = 0; c < 3; ++c) {
+            p->k[c] = k;
+            p->q[c] = (double)col[c] * f[c];
+        }
+        return;
+    }
+    haze_medium_constant(rs->medium, d, p);
+    double qs[3], jf[3];
+    haze_ray_scatter(rs, t, d, qs);
+    for (int c = 0; c < 3; ++c)
+        p->q[c] += qs[c];
+    haze_ray_tint(rs, t, d, p); /* the density's own sources, not the grids' */
+    haze_ray_grid_emission(rs, t, jf);
+    for (int c = 0; c < 3; ++c)
+        p->j0[c] += jf[c];
+}
+
+/* ---- The medium's constants, once per render ------------------------------------------------ */
+
+void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integrate_options *opts,
+                      bool shadow)
+{
+    memset(md, 0, sizeof *md);
+    md->vol = *vol;
+    md->opts = *opts;
+    haze_integrate_options_resolve(&md->opts);
+    const haze_integrate_options *o = &md->opts;
+    const haze_material *mat = &vol->material;
+    md->subdivisions = o->estimator == HAZE_ESTIMATOR_REFERENCE ? o->reference_subdivisions : 1;
+    md->classify = mat->model == HAZE_MODEL_TRANSFER_FUNCTION && vol->transfer != NULL;
+    md->shade = md->classify && mat->shading.enabled;
+    md->emits =
+        mat->model == HAZE_MODEL_EMISSION_ABSORPTION || mat->model == HAZE_MODEL_SINGLE_SCATTER;
+    md->scatters = mat->model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
+    md->fire = vol->temperature != NULL && vol->blackbody != NULL && md->emits &&
+               mat->fire.intensity > 0.0 && mat->fire.reference_kelvin > 0.0;
+    md->emission_grid = vol->emission != NULL && md->emits && mat->emission_scale > 0.0;
+    md->grid_emits = md->fire || md->emission_grid;
+    md->tint = md->emits && vol->color[0] != NULL && vol->color[1] != NULL && vol->color[2] != NULL;
+    md->varying = md->scatters || md->tint;
+    md->tau_only = shadow && mat->model == HAZE_MODEL_ABSORPTION && !md->classify &&
+                   (o->estimator == HAZE_ESTIMATOR_MARCH || o->estimator == HAZE_ESTIMATOR_EXACT) &&
+                   o->compositing == HAZE_COMPOSITE_FRONT_TO_BACK;
+    md->back_to_front =
+        o->compositing == HAZE_COMPOSITE_BACK_TO_FRONT && o->estimator == HAZE_ESTIMATOR_MARCH;
+    if (o->estimator == HAZE_ESTIMATOR_EXACT && md->scatters && o->scatter_step_voxels > 0.0 &&
+        isfinite(o->scatter_step_voxels))
+        md->scatter_step_voxels = o->scatter_step_voxels;
+    md->k_max = 0.0;
+    for (int c = 0; c < 3; ++c) {
+        const double a = mat->absorption[c] > 0.0f ? (double)mat->absorption[c] : 0.0;
+        md->k_sigma[c] = mat->sigma * a;
+        if (md->k_sigma[c] > md->k_max)
+            md->k_max = md->k_sigma[c];
+        md->emit_over_absorb[c] = a > 0.0 ? (double)mat->emission[c] / a : 0.0;
+        md->emit_sigma[c] = mat->sigma * (double)mat->emission[c];
+        md->density_emits = md->density_emits || (md->emits && mat->emission[c] > 0.0f);
+    }
+    md->tau_stop = o->t_min > 0.0 ? -log(o->t_min) : HUGE_VAL;
+    /* Samples stay inside the clipped data box, which is [min - 1, max + 1]. */
+    const haze_tree *tree = vol->density;
+    const int32_t limit = (1 << 30) - 8;
+    md->in_range = tree != NULL && o->filter != HAZE_FILTER_TRICUBIC;
+    for (int a = 0; a < 3 && md->in_range; ++a)
+        md->in_range = tree->data_bbox.min[a] > -limit && tree->data_bbox.max[a] < limit;
+}

@@ -1,0 +1,82 @@
+/* Reconstructing the grids along a ray. See sample.h. */
+#include "sample.h"
+
+#include <math.h>
+
+double haze_sample_clean(haze_accessor *acc, const double p[3], bool in_range, bool *bad)
+{
+    const double lim = (double)HAZE_SAMPLE_COORD_LIMIT;
+    if (!in_range && !(fabs(p[0]) < lim && fabs(p[1]) < lim && fabs(p[2]) < lim))
+        return haze_clean(acc->tree->background);
+    /* floor without libm: truncate, then step down where truncation rounded up. */
+    int32_t ijk[3];
+    double f[3];
+    for (int a = 0; a < 3; ++a) {
+        const int32_t t = (int32_t)p[a];
+        ijk[a] = t - (p[a] < (double)t);
+        f[a] = p[a] - (double)ijk[a];
+    }
+    float c[8];
+    haze_sample_cell(acc, ijk[0], ijk[1], ijk[2], c);
+    if (haze_clean_corners(c))
+        *bad = true;
+    return haze_trilerp_d(c, f[0], f[1], f[2]);
+}
+
+static double sample_tree(haze_accessor *acc, haze_filter filter, const double p[3], bool in_range,
+                          bool *bad)
+{
+    if (filter == HAZE_FILTER_TRILINEAR)
+        return haze_sample_clean(acc, p, in_range, bad);
+    const float d = filter == HAZE_FILTER_NEAREST
+                        ? haze_sample_nearest(acc, (float)p[0], (float)p[1], (float)p[2])
+                        : haze_sample_tricubic(acc, (float)p[0], (float)p[1], (float)p[2]);
+    const double v = haze_clean(d);
+    if (v == 0.0 && d != 0.0f)
+        *bad = true;
+    return v;
+}
+
+double haze_grid_sample(haze_grid_ray *g, double t, haze_filter filter, bool in_range, bool *bad)
+{
+    const haze_iray *r = &g->ray;
+    const double p[3] = {r->origin[0] + t * r->dir[0], r->origin[1] + t * r->dir[1],
+                         r->origin[2] + t * r->dir[2]};
+    return sample_tree(&g->acc, filter, p, in_range, bad);
+}
+
+double haze_ray_density(haze_ray_state *rs, double t)
+{
+    bool bad = false;
+    const haze_medium *md = rs->medium;
+    const double v = haze_grid_sample(&rs->grid.density, t, md->opts.filter, md->in_range, &bad);
+    rs->c->samples++;
+    if (bad)
+        rs->c->bad_samples++;
+    return v;
+}
+
+void haze_ray_color(haze_ray_state *rs, double t, double col[3])
+{
+    bool bad = false;
+    for (int c = 0; c < 3; ++c)
+        col[c] = haze_grid_sample(&rs->grid.color[c], t, rs->medium->opts.filter, false, &bad);
+    rs->c->color_lookups++;
+}
+
+void haze_ray_hint(haze_ray_state *rs, const haze_span *s)
+{
+    /* The DDA found the leaf this DATA span starts in: the density accessor starts there, so the
+     * first sample needs no descent from the root. */
+    if (s->leaf == NULL)
+        return;
+    haze_accessor *acc = &rs->grid.density.acc;
+    acc->leaf = s->leaf;
+    for (int a = 0; a < 3; ++a)
+        acc->leaf_key[a] = s->leaf->origin[a];
+    if (s->lower != NULL) {
+        acc->lower = s->lower;
+        for (int a = 0; a < 3; ++a)
+            acc->lower_key[a] = s->lower->origin[a];
+    }
+}
