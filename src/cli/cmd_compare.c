@@ -237,14 +237,21 @@ static haze_status write_diff(const char *path, const haze_image *a, const haze_
     return s;
 }
 
-int haze_cmd_compare(int argc, char **argv)
+typedef struct compare_args {
+    const char *path[2];
+    const char *diff; /* --diff PNG, or NULL */
+    bool json, have_list, have_scale;
+    double scale;
+    char names[MAX_COMPARED][HAZE_IMAGE_NAME_SIZE]; /* --channels */
+    int count;
+} compare_args;
+
+/* Reads argv into *a. Returns -1 to go on, else the exit code (0 after --help, 2 on a usage
+ * error, with its message on stderr). */
+static int parse_args(int argc, char **argv, compare_args *a)
 {
-    const char *path[2] = {NULL, NULL};
-    const char *diff = NULL;
-    bool json = false, have_list = false, have_scale = false;
-    double scale = 1.0;
-    char names[MAX_COMPARED][HAZE_IMAGE_NAME_SIZE];
-    int count = 0;
+    memset(a, 0, sizeof *a);
+    a->scale = 1.0;
     for (int i = 1; i < argc; ++i) {
         const char *f = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
@@ -255,46 +262,79 @@ int haze_cmd_compare(int argc, char **argv)
             return 2;
         }
         if (strcmp(f, "--channels") == 0) {
-            if (!parse_channels(v, names, &count)) {
+            if (!parse_channels(v, a->names, &a->count)) {
                 fprintf(stderr,
                         "haze compare: --channels '%s': expected distinct names separated by "
                         "commas, at most %d\n",
                         v, MAX_COMPARED);
                 return 2;
             }
-            have_list = true;
+            a->have_list = true;
             ++i;
         } else if (strcmp(f, "--diff") == 0) {
-            diff = v;
+            a->diff = v;
             ++i;
         } else if (strcmp(f, "--scale") == 0) {
-            if (!haze_cli_parse_double(v, &scale) || !(scale > 0.0)) {
+            if (!haze_cli_parse_double(v, &a->scale) || !(a->scale > 0.0)) {
                 fprintf(stderr, "haze compare: --scale '%s': expected a positive number\n", v);
                 return 2;
             }
-            have_scale = true;
+            a->have_scale = true;
             ++i;
         } else if (strcmp(f, "--json") == 0) {
-            json = true;
+            a->json = true;
         } else if (strcmp(f, "--help") == 0 || strcmp(f, "-h") == 0) {
             usage(stdout);
             return 0;
         } else if (f[0] == '-' && f[1] != '\0') {
             fprintf(stderr, "haze compare: unknown option '%s'\n", f);
             return 2;
-        } else if (path[0] == NULL) {
-            path[0] = f;
-        } else if (path[1] == NULL) {
-            path[1] = f;
+        } else if (a->path[0] == NULL) {
+            a->path[0] = f;
+        } else if (a->path[1] == NULL) {
+            a->path[1] = f;
         } else {
             fprintf(stderr, "haze compare: more than two images given ('%s')\n", f);
             return 2;
         }
     }
-    if (path[1] == NULL) {
+    if (a->path[1] == NULL) {
         usage(stderr);
         return 2;
     }
+    return -1;
+}
+
+/* The channels: as listed (each must be in both files), else R,G,B,A where both have them. */
+static haze_status pick_channels(compare_args *a, haze_image *const img[2], haze_error *err)
+{
+    if (a->have_list) {
+        for (int i = 0; i < a->count; ++i)
+            for (int k = 0; k < 2; ++k)
+                if (haze_image_channel(img[k], a->names[i]) == NULL)
+                    return haze_fail(err, HAZE_ERR_NOT_FOUND, "%s: no channel '%s'", a->path[k],
+                                     a->names[i]);
+        return HAZE_OK;
+    }
+    static const char *const rgba[4] = {"R", "G", "B", "A"};
+    for (int j = 0; j < 4; ++j)
+        if (haze_image_channel(img[0], rgba[j]) != NULL &&
+            haze_image_channel(img[1], rgba[j]) != NULL)
+            snprintf(a->names[a->count++], HAZE_IMAGE_NAME_SIZE, "%s", rgba[j]);
+    if (a->count == 0)
+        return haze_fail(err, HAZE_ERR_NOT_FOUND,
+                         "%s: shares none of R, G, B, A with %s (name channels with --channels)",
+                         a->path[1], a->path[0]);
+    return HAZE_OK;
+}
+
+int haze_cmd_compare(int argc, char **argv)
+{
+    static compare_args a;
+    const int usage_code = parse_args(argc, argv, &a);
+    if (usage_code >= 0)
+        return usage_code;
+    const char *const *path = a.path;
 
     haze_error err = {0};
     haze_image *img[2] = {NULL, NULL};
@@ -307,52 +347,32 @@ int haze_cmd_compare(int argc, char **argv)
                   img[1]->width, img[1]->height, img[0]->width, img[0]->height, path[0]);
         goto fail;
     }
-
-    /* The channels: as listed (each must be in both files), else R,G,B,A where both have them. */
-    if (have_list) {
-        for (int i = 0; i < count; ++i)
-            for (int k = 0; k < 2; ++k)
-                if (haze_image_channel(img[k], names[i]) == NULL) {
-                    haze_fail(&err, HAZE_ERR_NOT_FOUND, "%s: no channel '%s'", path[k], names[i]);
-                    goto fail;
-                }
-    } else {
-        static const char *const rgba[4] = {"R", "G", "B", "A"};
-        for (int j = 0; j < 4; ++j)
-            if (haze_image_channel(img[0], rgba[j]) != NULL &&
-                haze_image_channel(img[1], rgba[j]) != NULL)
-                snprintf(names[count++], HAZE_IMAGE_NAME_SIZE, "%s", rgba[j]);
-        if (count == 0) {
-            haze_fail(&err, HAZE_ERR_NOT_FOUND,
-                      "%s: shares none of R, G, B, A with %s (name channels with --channels)",
-                      path[1], path[0]);
-            goto fail;
-        }
-    }
+    if (pick_channels(&a, img, &err) != HAZE_OK)
+        goto fail;
 
     channel_stats stats[MAX_COMPARED];
     memset(stats, 0, sizeof stats);
     const size_t n = (size_t)img[0]->width * (size_t)img[0]->height;
-    for (int i = 0; i < count; ++i) {
-        memcpy(stats[i].name, names[i], sizeof stats[i].name);
-        accumulate(&stats[i], haze_image_channel(img[0], names[i]),
-                   haze_image_channel(img[1], names[i]), n);
+    for (int i = 0; i < a.count; ++i) {
+        memcpy(stats[i].name, a.names[i], sizeof stats[i].name);
+        accumulate(&stats[i], haze_image_channel(img[0], a.names[i]),
+                   haze_image_channel(img[1], a.names[i]), n);
     }
     static const char *const rgb[3] = {"R", "G", "B"};
     static const char *const alpha[1] = {"A"};
-    const double rgb_rmse = pooled_rmse(stats, count, rgb, 3);
-    const double alpha_rmse = pooled_rmse(stats, count, alpha, 1);
+    const double rgb_rmse = pooled_rmse(stats, a.count, rgb, 3);
+    const double alpha_rmse = pooled_rmse(stats, a.count, alpha, 1);
 
-    if (diff != NULL &&
-        write_diff(diff, img[0], img[1], names, count, have_scale, scale, &err) != HAZE_OK)
+    if (a.diff != NULL && write_diff(a.diff, img[0], img[1], a.names, a.count, a.have_scale,
+                                     a.scale, &err) != HAZE_OK)
         goto fail;
-    if (json) {
-        if (!print_json(path[0], path[1], img[0], stats, count, rgb_rmse, alpha_rmse)) {
+    if (a.json) {
+        if (!print_json(path[0], path[1], img[0], stats, a.count, rgb_rmse, alpha_rmse)) {
             haze_fail(&err, HAZE_ERR_OUT_OF_MEMORY, "compare: out of memory printing JSON");
             goto fail;
         }
     } else {
-        print_table(path[0], path[1], img[0], stats, count, rgb_rmse, alpha_rmse);
+        print_table(path[0], path[1], img[0], stats, a.count, rgb_rmse, alpha_rmse);
     }
     code = 0;
 fail:

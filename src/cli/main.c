@@ -20,11 +20,10 @@ static void usage(FILE *out)
           out);
 }
 
-/* OpenVDB reads a grid into many small heap blocks, and on a VM with a slow page-fault path the
- * first touch of each 4 KiB page was a quarter of a small render's time (5,900 faults for the
- * 2 MB sparse cloud). So the main heap grows in one 64 MiB step and that range asks for
- * transparent huge pages (THP is "madvise" on Debian): 1,350 faults, loading 0.09 s -> 0.045 s,
- * peak RSS +5 MB. Nothing else changes; without THP the advice is ignored. */
+/* OpenVDB reads a grid into many small heap blocks, and the first touch of each 4 KiB page is a
+ * page fault. So the main heap grows in one 64 MiB step and that range asks for transparent huge
+ * pages (THP is "madvise" on Debian): far fewer faults while loading, a few MB more peak RSS.
+ * Nothing else changes; without THP the advice is ignored. */
 static void heap_huge_pages(void)
 {
     const size_t pad = (size_t)64 << 20;
