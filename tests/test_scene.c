@@ -319,6 +319,38 @@ static void every_error_names_file_path_and_expectation(void **state)
     assert_true(strncmp(err.message, g_dir, strlen(g_dir)) == 0);
 }
 
+/* Every enum a scene names reads back through its one parse/name pair: parse(name(v)) == v for
+ * each value, -1 for an unknown name or NULL, and "unknown" past the last value (which ends the
+ * choices a parse error lists). */
+static void enum_names_round_trip(void **state)
+{
+    (void)state;
+    for (int v = 0; v < 3; ++v)
+        assert_int_equal(haze_filter_parse(haze_filter_name((haze_filter)v)), v);
+    assert_string_equal(haze_filter_name((haze_filter)3), "unknown");
+    for (int v = 0; v < 2; ++v)
+        assert_int_equal(haze_projection_parse(haze_projection_name((haze_projection)v)), v);
+    assert_string_equal(haze_projection_name((haze_projection)2), "unknown");
+    for (int v = 0; v < 4; ++v)
+        assert_int_equal(haze_model_parse(haze_model_name((haze_model)v)), v);
+    assert_string_equal(haze_model_name((haze_model)4), "unknown");
+    for (int v = 0; v < 4; ++v)
+        assert_int_equal(haze_estimator_parse(haze_estimator_name((haze_estimator)v)), v);
+    for (int v = 0; v < 2; ++v) {
+        assert_int_equal(haze_traversal_parse(haze_traversal_name((haze_traversal)v)), v);
+        assert_int_equal(haze_shadows_parse(haze_shadows_name((haze_shadows)v)), v);
+        assert_int_equal(haze_compositing_parse(haze_compositing_name((haze_compositing)v)), v);
+    }
+    assert_int_equal(haze_filter_parse("sinc"), -1);
+    assert_int_equal(haze_filter_parse(NULL), -1);
+    assert_int_equal(haze_projection_parse("fisheye"), -1);
+    /* The grids that only light-emitting models read: emission, temperature, color. */
+    assert_true(haze_model_emits(HAZE_MODEL_EMISSION_ABSORPTION));
+    assert_true(haze_model_emits(HAZE_MODEL_SINGLE_SCATTER));
+    assert_false(haze_model_emits(HAZE_MODEL_ABSORPTION));
+    assert_false(haze_model_emits(HAZE_MODEL_TRANSFER_FUNCTION));
+}
+
 int main(void)
 {
     snprintf(g_dir, sizeof g_dir, "/tmp/haze_scene_XXXXXX");
@@ -329,6 +361,7 @@ int main(void)
         cmocka_unit_test(minimal_scene_gets_defaults),
         cmocka_unit_test(lights_parse),
         cmocka_unit_test(every_error_names_file_path_and_expectation),
+        cmocka_unit_test(enum_names_round_trip),
     };
     const int failed = cmocka_run_group_tests_name("scene", tests, NULL, NULL);
     char cmd[128];

@@ -42,7 +42,7 @@ typedef struct haze_fire {
 } haze_fire;
 
 typedef struct haze_shading {
-    int enabled;
+    bool enabled;
     float ambient, diffuse, specular, shininess;
 } haze_shading;
 

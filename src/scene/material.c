@@ -47,7 +47,7 @@ static haze_status parse_shading(const scene_ctx *c, const cJSON *o, haze_shadin
     if (s == HAZE_OK)
         s = scene_get_number(c, o, path, "shininess", 0.0, true, 10000.0, false,
                              "a positive exponent up to 10000", &v[3]);
-    sh->enabled = 1;
+    sh->enabled = true;
     sh->ambient = (float)v[0];
     sh->diffuse = (float)v[1];
     sh->specular = (float)v[2];
