@@ -6,7 +6,7 @@
  * (factor a power of two, raised until the cache fits in max_voxels), and it is stored as a haze
  * tree over every density leaf and non-zero tile (grown by the trilinear footprint), so the same
  * sampler reads it: a shadow becomes one trilinear lookup, exp(-absorption[c] * tau), instead of a
- * ray. The error this trades for speed is measured by bench/speed_vs_error. */
+ * ray, traded for the error of interpolating the cached depth. */
 #ifndef HAZE_LIGHT_CACHE_H
 #define HAZE_LIGHT_CACHE_H
 

@@ -4,10 +4,9 @@
  * it stays in one column of the plane perpendicular to w. The extent map holds, per cell of that
  * plane, the largest w-coordinate of any point whose trilinear field may be non-zero (the boxes
  * haze_tree_field_regions gives, projected). Beyond that the ray sees no density, so a shadow ray
- * from p needs only [0, reach(p)] instead of walking on to the data box's face: the tail it skips
- * was 40% of the block visits of the sparse cloud's shadow rays. Conservative by construction: a
- * box marks every cell its projection's bounding rectangle touches, with a margin. Built once per
- * render and light; read-only afterwards, so thread-safe. */
+ * from p needs only [0, reach(p)] instead of walking on to the data box's face. Conservative by
+ * construction: a box marks every cell its projection's bounding rectangle touches, with a
+ * margin. Built once per render and light; read-only afterwards, so thread-safe. */
 #ifndef HAZE_SHADOW_EXTENT_H
 #define HAZE_SHADOW_EXTENT_H
 

@@ -25,8 +25,10 @@ static void trace_shadow_ray(haze_ray_state *rs, const double p[3], const double
     rs->c->tentative += sc.tentative;
 }
 
-void haze_ray_shadow(haze_ray_state *rs, int light, const double p[3], const double dir[3],
-                     double dist, double T[3], double tau[3])
+/* Shadow transmittance T from world point p toward the light along unit dir over [0, dist], and
+ * its optical depth tau when tau is not NULL. */
+static void shadow_transmittance(haze_ray_state *rs, int light, const double p[3],
+                                 const double dir[3], double dist, double T[3], double tau[3])
 {
     const haze_volume *vol = &rs->medium->vol;
     if (vol->light_cache != NULL && vol->light_cache[light] != NULL) {
@@ -99,7 +101,7 @@ static bool light_parts(haze_ray_state *rs, int i, const double p[3], const doub
     const double phase = haze_phase_hg(cos_theta, (double)md->vol.material.phase_g);
     for (int c = 0; c < 3; ++c)
         L0[c] = l->color[c] * scale * phase;
-    haze_ray_shadow(rs, i, p, dir, dist, T, tau);
+    shadow_transmittance(rs, i, p, dir, dist, T, tau);
     return true;
 }
 
@@ -155,13 +157,9 @@ static void light_point(haze_ray_state *rs, double t, haze_light_point *q)
     }
 }
 
-/* The spacing of the next lattice point: ds where the ray is still clear and lit, growing where
- * what the light adds is weighted down: ds / sqrt(T sqrt(W)), at most 16 ds, with T the ray's
- * transmittance and W the shadow transmittance of the brightest lattice light at the last point
- * (1 with an ambient light or lights past the lattice). The interpolation's error grows as the
- * spacing squared, so T alone would keep each interval's share of the pixel's error about the
- * same; W enters at half weight, since a point in deep shadow may be next to a lit one (on the
- * sparse cloud, the full weight traced more shadow rays for the same error). */
+/* The spacing of the next light lattice point: ds / sqrt(T sqrt(W)), at most 16 ds, with T the
+ * ray's transmittance and W the shadow transmittance of the brightest lattice light at the last
+ * point (1 with an ambient light or lights past the lattice). docs/estimators.md says why. */
 static double light_lattice_spacing(const haze_ray_state *rs)
 {
     const haze_medium *md = rs->medium;
@@ -186,9 +184,9 @@ static double light_lattice_spacing(const haze_ray_state *rs)
     return T > 1.0 / 256.0 ? rs->light_lattice.ds / sqrt(T) : 16.0 * rs->light_lattice.ds;
 }
 
-/* Moves the lattice window so that it covers t: lattice_t[0] <= t <= lattice_t[1], or with
- * `ahead`, lattice_t[0] <= t < lattice_t[1] (the interval that starts at t). The lattice starts
- * on the base lattice t_in + (k + u) ds and spaces its points by lattice_spacing; points come in
+/* Moves the light lattice's window so that it covers t: t[0] <= t <= t[1], or with `ahead`,
+ * t[0] <= t < t[1] (the interval that starts at t). The lattice starts on the base lattice
+ * t_in + (k + u) ds and spaces its points by light_lattice_spacing; points come in
  * increasing t, so the window mostly moves by one point. False when t is outside the lattice's
  * range (not a finite time past t_in). */
 static bool light_lattice_cover(haze_ray_state *rs, double t, bool ahead)

@@ -5,11 +5,6 @@
 
 #include "sample.h"
 
-/* Shadow transmittance T from world point p toward the light along unit dir over [0, dist], and
- * its optical depth tau when tau is not NULL. */
-void haze_ray_shadow(haze_ray_state *rs, int light, const double p[3], const double dir[3],
-                     double dist, double T[3], double tau[3]);
-
 /* In-scattered radiance per unit extinction at t whatever the density there (albedo times the
  * lights through shadow rays; 0 unless the medium scatters): through the light lattice when the
  * ray has one. */

@@ -83,7 +83,9 @@ void haze_medium_constant(const haze_medium *md, double d, haze_props *p)
         }
 }
 
-void haze_ray_tint(haze_ray_state *rs, double t, double d, haze_props *p)
+/* Multiplies the density's own sources in p (q and j0, before the grids' emission is added) by
+ * the color at t, when the medium has a color grid and d > 0. */
+static void tint(haze_ray_state *rs, double t, double d, haze_props *p)
 {
     if (!rs->medium->tint || !(d > 0.0))
         return;
@@ -146,7 +148,7 @@ void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p)
     haze_ray_scatter(rs, t, d, qs);
     for (int c = 0; c < 3; ++c)
         p->q[c] += qs[c];
-    haze_ray_tint(rs, t, d, p); /* the density's own sources, not the grids' */
+    tint(rs, t, d, p); /* the density's own sources, not the grids' */
     haze_ray_grid_emission(rs, t, jf);
     for (int c = 0; c < 3; ++c)
         p->j0[c] += jf[c];

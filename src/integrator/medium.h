@@ -14,10 +14,6 @@ void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p);
  * emission proportional to density. */
 void haze_medium_constant(const haze_medium *md, double d, haze_props *p);
 
-/* Multiplies the density's own sources in p (q and j0, before the grids' emission is added) by
- * the color at t, when the medium has a color grid and d > 0. */
-void haze_ray_tint(haze_ray_state *rs, double t, double d, haze_props *p);
-
 /* Radiance per unit length from the emission and temperature grids at t; 0 without them. */
 void haze_ray_grid_emission(haze_ray_state *rs, double t, double jf[3]);
 
