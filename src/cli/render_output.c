@@ -22,22 +22,13 @@ static void attr_float(haze_attr *a, const char *name, float value)
     attr(a, name, HAZE_ATTR_FLOAT)->v.f = value;
 }
 
-/* What the integrator makes of its zero-means-default options. */
-static int reference_subdivisions(const haze_integrate_options *o)
-{
-    return o->reference_subdivisions > 0 ? o->reference_subdivisions : 8;
-}
-
-static haze_estimator shadow_estimator(const haze_integrate_options *o)
-{
-    return o->shadow_estimator > 0 ? (haze_estimator)(o->shadow_estimator - 1) : o->estimator;
-}
-
 int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *volume_path,
                           const char *grid_name, haze_attr attrs[HAZE_CLI_RENDER_ATTRS])
 {
     const haze_render_options *ro = &scene->render;
-    const haze_integrate_options *io = &ro->integrate;
+    haze_integrate_options resolved = ro->integrate; /* zero-means-default fields as rendered */
+    haze_integrate_options_resolve(&resolved);
+    const haze_integrate_options *io = &resolved;
     int na = 0;
     haze_camera_world_to_camera(cam, attr(&attrs[na++], "worldToCamera", HAZE_ATTR_M44F)->v.m44);
     float swc[2], sww;
@@ -54,10 +45,11 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
              "compositing=%s shadows=%s light_cache_factor=%d shadow_step_voxels=%g "
              "shadow_estimator=%s scatter_step_voxels=%g",
              haze_estimator_name(io->estimator), io->step_voxels, haze_filter_name(io->filter),
-             haze_traversal_name(io->traversal), io->t_min, reference_subdivisions(io),
+             haze_traversal_name(io->traversal), io->t_min, io->reference_subdivisions,
              haze_compositing_name(io->compositing), haze_shadows_name(ro->shadows),
              ro->light_cache_factor, scene->shadow_step_voxels,
-             haze_estimator_name(shadow_estimator(io)), io->scatter_step_voxels);
+             haze_estimator_name((haze_estimator)(io->shadow_estimator - 1)),
+             io->scatter_step_voxels);
     attr_string(&attrs[na++], "haze:estimator", buf);
     snprintf(buf, sizeof buf, "spp=%d seed=%llu", ro->spp, (unsigned long long)ro->seed);
     attr_string(&attrs[na++], "haze:sampling", buf);
