@@ -249,13 +249,83 @@ static void render_tiles(void *ctx, int64_t begin, int64_t end)
     }
 }
 
-static void free_extents(haze_shadow_extent **e, int n)
+/* What shadow rays use besides the density, made before the image and freed after: directional
+ * lights' extent maps (shadow rays end where their column's data ends) and, for cached shadows,
+ * one optical depth volume per shadow-casting light. vol is the render's volume with them. */
+typedef struct shadow_aids {
+    haze_volume vol;
+    haze_shadow_extent **extents; /* per light, or NULL */
+    haze_tree **caches;           /* per light, or NULL */
+    int light_count;
+    haze_counters counters; /* the caches' shadow rays */
+} shadow_aids;
+
+static void shadow_aids_free(shadow_aids *a)
 {
-    if (e == NULL)
-        return;
-    for (int i = 0; i < n; ++i)
-        haze_shadow_extent_destroy(e[i]);
-    free(e);
+    for (int i = 0; i < a->light_count; ++i) {
+        if (a->extents != NULL)
+            haze_shadow_extent_destroy(a->extents[i]);
+        if (a->caches != NULL)
+            haze_tree_destroy(a->caches[i]);
+    }
+    free(a->extents);
+    free(a->caches);
+}
+
+/* The light cache's factor and voxel budget: light_cache_factor 0 means automatic, the finest
+ * factor from 2 that keeps the cache within max(2^18, width * height * spp) voxels. The cache
+ * costs one shadow ray per voxel, so building it never dominates the image. */
+static void cache_size(const haze_camera *cam, const haze_render_options *opts, int *factor,
+                       uint64_t *max_voxels)
+{
+    uint64_t budget = (uint64_t)cam->width * (uint64_t)cam->height * (uint64_t)opts->spp;
+    if (budget < (1u << 18))
+        budget = 1u << 18;
+    const bool automatic = opts->light_cache_factor <= 0;
+    *factor = automatic ? 2 : opts->light_cache_factor;
+    *max_voxels = automatic ? budget : (uint64_t)1 << 26;
+}
+
+static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, const haze_camera *cam,
+                                     const haze_render_options *opts, const haze_executor *ex,
+                                     haze_error *err)
+{
+    memset(a, 0, sizeof *a);
+    a->vol = *vol;
+    a->light_count = vol->light_count;
+    const bool lit = vol->material.model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
+    if (lit && vol->shadow_extent == NULL) {
+        a->extents = calloc((size_t)vol->light_count, sizeof *a->extents);
+        if (a->extents == NULL)
+            return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
+        for (int i = 0; i < vol->light_count; ++i)
+            if (vol->lights[i].type == HAZE_LIGHT_DIRECTIONAL) {
+                const haze_status s = haze_shadow_extent_build(
+                    vol->density, vol->lights[i].direction, &a->extents[i], err);
+                if (s != HAZE_OK)
+                    return s;
+            }
+        a->vol.shadow_extent = (const haze_shadow_extent *const *)a->extents;
+    }
+    if (opts->shadows == HAZE_SHADOWS_CACHED && vol->light_cache == NULL && lit) {
+        a->caches = calloc((size_t)vol->light_count, sizeof *a->caches);
+        if (a->caches == NULL)
+            return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
+        int factor;
+        uint64_t max_voxels;
+        cache_size(cam, opts, &factor, &max_voxels);
+        for (int i = 0; i < vol->light_count; ++i) {
+            if (vol->lights[i].type == HAZE_LIGHT_AMBIENT)
+                continue;
+            const haze_status s =
+                haze_light_cache_build(&a->vol, i, &opts->integrate, factor, max_voxels, ex,
+                                       &a->caches[i], &a->counters, NULL, err);
+            if (s != HAZE_OK)
+                return s;
+        }
+        a->vol.light_cache = (const haze_tree *const *)a->caches;
+    }
+    return HAZE_OK;
 }
 
 haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
@@ -276,7 +346,6 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                          img->width, img->height, cam->width, cam->height);
     render_job job;
     memset(&job, 0, sizeof job);
-    const haze_volume *render_vol = vol; /* with the extent maps and caches made below */
     job.cam = cam;
     job.opts = opts;
     job.r = haze_image_channel(img, "R");
@@ -298,77 +367,25 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     job.pixels_total = (int64_t)cam->width * cam->height;
     job.progress = progress;
     job.progress_ctx = progress_ctx;
-    /* Directional lights' extent maps (shadow rays end where their column's data ends), then
-     * for cached shadows one optical depth volume per shadow-casting light, built up front. */
-    haze_counters cache_counters;
-    memset(&cache_counters, 0, sizeof cache_counters);
-    haze_volume cached = *vol;
-    haze_tree **caches = NULL;
-    haze_shadow_extent **extents = NULL;
-    const bool lit = vol->material.model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
-    if (lit && vol->shadow_extent == NULL) {
-        extents = calloc((size_t)vol->light_count, sizeof *extents);
-        haze_status s =
-            extents ? HAZE_OK : haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
-        for (int i = 0; i < vol->light_count && s == HAZE_OK; ++i)
-            if (vol->lights[i].type == HAZE_LIGHT_DIRECTIONAL)
-                s = haze_shadow_extent_build(vol->density, vol->lights[i].direction, &extents[i],
-                                             err);
-        if (s != HAZE_OK) {
-            free_extents(extents, vol->light_count);
-            free(job.tile_counters);
-            return s;
-        }
-        cached.shadow_extent = (const haze_shadow_extent *const *)extents;
-        render_vol = &cached;
+
+    shadow_aids aids;
+    const haze_status s = shadow_aids_build(&aids, vol, cam, opts, ex, err);
+    if (s != HAZE_OK) {
+        shadow_aids_free(&aids);
+        free(job.tile_counters);
+        return s;
     }
-    if (opts->shadows == HAZE_SHADOWS_CACHED && vol->light_cache == NULL && lit) {
-        caches = calloc((size_t)vol->light_count, sizeof *caches);
-        if (caches == NULL) {
-            free_extents(extents, vol->light_count);
-            free(job.tile_counters);
-            return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
-        }
-        for (int i = 0; i < vol->light_count; ++i) {
-            if (vol->lights[i].type == HAZE_LIGHT_AMBIENT)
-                continue;
-            /* The cache costs one shadow ray per voxel: keep it at most about one per primary
-             * ray (the factor grows until it fits), so building it never dominates the image. */
-            uint64_t budget = (uint64_t)cam->width * (uint64_t)cam->height * (uint64_t)opts->spp;
-            if (budget < (1u << 18))
-                budget = 1u << 18;
-            const bool automatic = opts->light_cache_factor <= 0;
-            const haze_status s = haze_light_cache_build(
-                &cached, i, &opts->integrate, automatic ? 2 : opts->light_cache_factor,
-                automatic ? budget : (uint64_t)1 << 26, ex, &caches[i], &cache_counters, NULL, err);
-            if (s != HAZE_OK) {
-                for (int j = 0; j < vol->light_count; ++j)
-                    haze_tree_destroy(caches[j]);
-                free(caches);
-                free_extents(extents, vol->light_count);
-                free(job.tile_counters);
-                return s;
-            }
-        }
-        cached.light_cache = (const haze_tree *const *)caches;
-        render_vol = &cached;
-    }
-    haze_integrator_init(&job.integrator, render_vol, &opts->integrate);
-    uint8_t *trace = coverage_mask(render_vol, cam, opts);
+    haze_integrator_init(&job.integrator, &aids.vol, &opts->integrate);
+    uint8_t *trace = coverage_mask(&aids.vol, cam, opts);
     job.trace = trace;
     haze_executor_run(ex, tiles, 1, render_tiles, &job);
     free(trace);
     if (counters) {
-        *counters = cache_counters;
+        *counters = aids.counters;
         for (int64_t t = 0; t < tiles; ++t)
             haze_counters_add(counters, &job.tile_counters[t]);
     }
-    if (caches) {
-        for (int j = 0; j < vol->light_count; ++j)
-            haze_tree_destroy(caches[j]);
-        free(caches);
-    }
-    free_extents(extents, vol->light_count);
+    shadow_aids_free(&aids);
     free(job.tile_counters);
     return HAZE_OK;
 }
