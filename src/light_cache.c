@@ -171,6 +171,45 @@ static void fill_leaves(void *ctx, int64_t begin, int64_t end)
     atomic_fetch_add(&job->rays, c.rays);
 }
 
+/* The cache factor: the power of two from factor on, doubled until the cache's leaves fit in
+ * max_voxels (0: 2^26) or it reaches 4096; -1 when out of memory. */
+static int64_t cache_factor(const regions *r, int factor, uint64_t max_voxels)
+{
+    int64_t f = 1;
+    while (f < factor)
+        f *= 2;
+    const int64_t limit = (int64_t)((max_voxels ? max_voxels : (uint64_t)1 << 26) / HAZE_LEAF_SIZE);
+    for (;;) {
+        const int64_t n = count_leaves(r, f, limit);
+        if (n < 0)
+            return -1;
+        if (n <= limit || f >= 4096)
+            return f;
+        f *= 2;
+    }
+}
+
+/* Adds a leaf for every cache block the regions cover at factor f; *leaves is their count. */
+static haze_status add_leaves(haze_tree_builder *b, const regions *r, int64_t f, uint32_t *leaves,
+                              haze_error *err)
+{
+    haze_status s = HAZE_OK;
+    for (size_t i = 0; s == HAZE_OK && i < r->count; ++i) {
+        int64_t lo[3], hi[3];
+        coarse_range(&r->items[i], f, lo, hi);
+        for (int64_t x = floor_div(lo[0], 8) * 8; s == HAZE_OK && x <= hi[0]; x += 8)
+            for (int64_t y = floor_div(lo[1], 8) * 8; s == HAZE_OK && y <= hi[1]; y += 8)
+                for (int64_t z = floor_div(lo[2], 8) * 8; s == HAZE_OK && z <= hi[2]; z += 8) {
+                    const int32_t o[3] = {(int32_t)x, (int32_t)y, (int32_t)z};
+                    uint32_t index = 0;
+                    s = haze_tree_builder_add_leaf(b, o, &index, err);
+                    if (s == HAZE_OK && index + 1 > *leaves)
+                        *leaves = index + 1;
+                }
+    }
+    return s;
+}
+
 haze_status haze_light_cache_build(const haze_volume *vol, int light,
                                    const haze_integrate_options *opts, int factor,
                                    uint64_t max_voxels, const haze_executor *ex, haze_tree **out,
@@ -187,37 +226,16 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
         free(r.items);
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "light cache: out of memory");
     }
-    int64_t f = 1;
-    while (f < factor)
-        f *= 2;
-    const int64_t limit = (int64_t)((max_voxels ? max_voxels : (uint64_t)1 << 26) / HAZE_LEAF_SIZE);
-    for (;;) {
-        const int64_t n = count_leaves(&r, f, limit);
-        if (n < 0) {
-            free(r.items);
-            return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "light cache: out of memory");
-        }
-        if (n <= limit || f >= 4096)
-            break;
-        f *= 2;
+    const int64_t f = cache_factor(&r, factor, max_voxels);
+    if (f < 0) {
+        free(r.items);
+        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "light cache: out of memory");
     }
-
     haze_tree_builder *b = NULL;
     haze_status s = haze_tree_builder_create(0.0f, &b, err);
     uint32_t leaves = 0;
-    for (size_t i = 0; s == HAZE_OK && i < r.count; ++i) {
-        int64_t lo[3], hi[3];
-        coarse_range(&r.items[i], f, lo, hi);
-        for (int64_t x = floor_div(lo[0], 8) * 8; s == HAZE_OK && x <= hi[0]; x += 8)
-            for (int64_t y = floor_div(lo[1], 8) * 8; s == HAZE_OK && y <= hi[1]; y += 8)
-                for (int64_t z = floor_div(lo[2], 8) * 8; s == HAZE_OK && z <= hi[2]; z += 8) {
-                    const int32_t o[3] = {(int32_t)x, (int32_t)y, (int32_t)z};
-                    uint32_t index = 0;
-                    s = haze_tree_builder_add_leaf(b, o, &index, err);
-                    if (s == HAZE_OK && index + 1 > leaves)
-                        leaves = index + 1;
-                }
-    }
+    if (s == HAZE_OK)
+        s = add_leaves(b, &r, f, &leaves, err);
     free(r.items);
     if (s == HAZE_OK) {
         double m[4][4];
