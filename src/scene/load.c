@@ -34,18 +34,9 @@ static int line_of(const char *text, size_t at)
     return line;
 }
 
-haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err)
+/* The whole file as a NUL-terminated string (caller frees *out), refusing more than 16 MiB. */
+static haze_status read_text(const char *path, char **out, size_t *size, haze_error *err)
 {
-    haze_scene_defaults(scene);
-    if (strlen(path) >= sizeof scene->path)
-        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%.200s...: path too long", path);
-    strcpy(scene->path, path);
-    const char *slash = strrchr(path, '/');
-    if (slash != NULL) {
-        const size_t n = (size_t)(slash - path);
-        memcpy(scene->dir, path, n ? n : 1);
-        scene->dir[n ? n : 1] = '\0';
-    }
     FILE *f = fopen(path, "rb");
     if (f == NULL)
         return haze_fail(err, HAZE_ERR_IO, "%s: %s", path, strerror(errno));
@@ -71,9 +62,63 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
                                     : "larger than 16 MiB, not a scene file");
     }
     text[n] = '\0';
+    *out = text;
+    *size = n;
+    return HAZE_OK;
+}
+
+/* The rules that span sections: what the model needs, and grids it would not read. */
+static haze_status check_across_sections(const haze_scene *scene, haze_error *err)
+{
+    if (scene->material.model == HAZE_MODEL_SINGLE_SCATTER && scene->light_count == 0)
+        return haze_fail(err, HAZE_ERR_PARSE,
+                         "%s: material.model: single_scatter needs at least one entry in lights",
+                         scene->path);
+    if (scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION && !scene->has_transfer)
+        return haze_fail(err, HAZE_ERR_PARSE,
+                         "%s: material.transfer_function: missing (the transfer_function model "
+                         "needs control points)",
+                         scene->path);
+    if (scene->volume.temperature_grid[0] != '\0' &&
+        (!(scene->material.fire.intensity > 0.0) || !haze_model_emits(scene->material.model)))
+        return haze_fail(
+            err, HAZE_ERR_PARSE,
+            "%s: volume.temperature_grid: unused (it needs material.fire.intensity > 0 "
+            "and an emitting model: emission_absorption or single_scatter)",
+            scene->path);
+    if (scene->volume.emission_grid[0] != '\0' && !haze_model_emits(scene->material.model))
+        return haze_fail(err, HAZE_ERR_PARSE,
+                         "%s: volume.emission_grid: unused (it needs an emitting model: "
+                         "emission_absorption or single_scatter)",
+                         scene->path);
+    if (scene->volume.color_grid[0] != '\0' && !haze_model_emits(scene->material.model))
+        return haze_fail(
+            err, HAZE_ERR_PARSE,
+            "%s: volume.color_grid: unused (it tints emission and scattering: it needs "
+            "emission_absorption or single_scatter)",
+            scene->path);
+    return HAZE_OK;
+}
+
+haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err)
+{
+    haze_scene_defaults(scene);
+    if (strlen(path) >= sizeof scene->path)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%.200s...: path too long", path);
+    strcpy(scene->path, path);
+    const char *slash = strrchr(path, '/');
+    if (slash != NULL) {
+        const size_t n = (size_t)(slash - path);
+        memcpy(scene->dir, path, n ? n : 1);
+        scene->dir[n ? n : 1] = '\0';
+    }
+    char *text = NULL;
+    size_t n = 0;
+    haze_status s = read_text(path, &text, &n, err);
+    if (s != HAZE_OK)
+        return s;
     const char *end = NULL;
     cJSON *root = cJSON_ParseWithOpts(text, &end, true);
-    haze_status s = HAZE_OK;
     scene_ctx c = {path, err};
     if (root == NULL) {
         const size_t at = end ? (size_t)(end - text) : 0;
@@ -116,31 +161,7 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
     if ((s = scene_get_object(&c, root, "render", &obj)) != HAZE_OK ||
         (obj && (s = scene_parse_render(&c, obj, scene)) != HAZE_OK))
         goto done;
-    if (scene->material.model == HAZE_MODEL_SINGLE_SCATTER && scene->light_count == 0)
-        s = haze_fail(err, HAZE_ERR_PARSE,
-                      "%s: material.model: single_scatter needs at least one entry in lights",
-                      path);
-    else if (scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION && !scene->has_transfer)
-        s = haze_fail(err, HAZE_ERR_PARSE,
-                      "%s: material.transfer_function: missing (the transfer_function model "
-                      "needs control points)",
-                      path);
-    else if (scene->volume.temperature_grid[0] != '\0' &&
-             (!(scene->material.fire.intensity > 0.0) || !haze_model_emits(scene->material.model)))
-        s = haze_fail(err, HAZE_ERR_PARSE,
-                      "%s: volume.temperature_grid: unused (it needs material.fire.intensity > 0 "
-                      "and an emitting model: emission_absorption or single_scatter)",
-                      path);
-    else if (scene->volume.emission_grid[0] != '\0' && !haze_model_emits(scene->material.model))
-        s = haze_fail(err, HAZE_ERR_PARSE,
-                      "%s: volume.emission_grid: unused (it needs an emitting model: "
-                      "emission_absorption or single_scatter)",
-                      path);
-    else if (scene->volume.color_grid[0] != '\0' && !haze_model_emits(scene->material.model))
-        s = haze_fail(err, HAZE_ERR_PARSE,
-                      "%s: volume.color_grid: unused (it tints emission and scattering: it needs "
-                      "emission_absorption or single_scatter)",
-                      path);
+    s = check_across_sections(scene, err);
 done:
     cJSON_Delete(root);
     free(text);

@@ -29,6 +29,27 @@ static const char *compositing_name(int v)
     return haze_compositing_name((haze_compositing)v);
 }
 
+/* render.resolution: [width, height], into the camera. */
+static haze_status parse_resolution(const scene_ctx *c, const cJSON *r, haze_scene *scene)
+{
+    const cJSON *res = cJSON_GetObjectItemCaseSensitive(r, "resolution");
+    if (res == NULL)
+        return HAZE_OK;
+    if (!cJSON_IsArray(res) || cJSON_GetArraySize(res) != 2)
+        return scene_bad(c, "render.resolution", "[width, height]", res);
+    int *dims[2] = {&scene->camera.width, &scene->camera.height};
+    for (int i = 0; i < 2; ++i) {
+        const cJSON *e = cJSON_GetArrayItem(res, i);
+        char p[64];
+        snprintf(p, sizeof p, "render.resolution[%d]", i);
+        if (!cJSON_IsNumber(e) || e->valuedouble != floor(e->valuedouble) || e->valuedouble < 1 ||
+            e->valuedouble > HAZE_IMAGE_MAX_SIDE)
+            return scene_bad(c, p, "a whole number from 1 to 65536", e);
+        *dims[i] = (int)e->valuedouble;
+    }
+    return HAZE_OK;
+}
+
 haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene)
 {
     static const char *const keys[] = {"resolution",
@@ -56,21 +77,8 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
     static const scene_enum compositing = {haze_compositing_parse, compositing_name};
     haze_render_options *o = &scene->render;
     haze_status s = scene_known_keys(c, "render", r, keys);
-    const cJSON *res = cJSON_GetObjectItemCaseSensitive(r, "resolution");
-    if (s == HAZE_OK && res != NULL) {
-        if (!cJSON_IsArray(res) || cJSON_GetArraySize(res) != 2)
-            return scene_bad(c, "render.resolution", "[width, height]", res);
-        int *dims[2] = {&scene->camera.width, &scene->camera.height};
-        for (int i = 0; i < 2; ++i) {
-            const cJSON *e = cJSON_GetArrayItem(res, i);
-            char p[64];
-            snprintf(p, sizeof p, "render.resolution[%d]", i);
-            if (!cJSON_IsNumber(e) || e->valuedouble != floor(e->valuedouble) ||
-                e->valuedouble < 1 || e->valuedouble > HAZE_IMAGE_MAX_SIDE)
-                return scene_bad(c, p, "a whole number from 1 to 65536", e);
-            *dims[i] = (int)e->valuedouble;
-        }
-    }
+    if (s == HAZE_OK && (s = parse_resolution(c, r, scene)) != HAZE_OK)
+        return s;
     double spp = o->spp, seed = (double)o->seed;
     if (s == HAZE_OK)
         s = scene_get_int(c, r, "render", "spp", 1, 1 << 20, "a whole number from 1 to 1048576",
