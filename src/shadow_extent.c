@@ -92,8 +92,8 @@ haze_status haze_shadow_extent_build(const haze_tree *tree, const double directi
     const haze_ibox *db = &tree->data_bbox;
     if (db->min[0] > db->max[0] || db->min[1] > db->max[1] || db->min[2] > db->max[2])
         return HAZE_OK;
-    if (tree->background > 0.0f || !(tree->background <= 0.0f))
-        return HAZE_OK; /* unstored space has density too (NaN counts as 0, but keep it simple) */
+    if (!(tree->background <= 0.0f))
+        return HAZE_OK; /* a positive (or NaN) background: unstored space has density too */
     const double len = sqrt(direction[0] * direction[0] + direction[1] * direction[1] +
                             direction[2] * direction[2]);
     if (!(len > 0.0) || !isfinite(len))
