@@ -21,6 +21,8 @@ haze_c_test(hdda)
 haze_c_test(render)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
+# haze/haze.h includes every public header, and alone is enough to call the API.
+haze_c_test(api ARGS ${PROJECT_SOURCE_DIR}/include)
 # The EXR writer's parallel chunk encoding is tested with real threads.
 find_package(Threads REQUIRED)
 target_link_libraries(test_image PRIVATE Threads::Threads)

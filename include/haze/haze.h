@@ -1,17 +1,23 @@
-/* haze/haze.h: the whole public C API in one include (umbrella only: no declarations here). */
+/* haze/haze.h: the whole public C API in one include (umbrella only: no declarations here).
+ * Every header in include/haze/ is public and listed here (the api test checks it); private
+ * headers live beside their sources in src/. */
 #ifndef HAZE_HAZE_H
 #define HAZE_HAZE_H
 
 #include "haze/blackbody.h"
 #include "haze/camera.h"
+#include "haze/exr.h"
 #include "haze/hdda.h"
 #include "haze/image.h"
 #include "haze/integrator.h"
+#include "haze/light.h"
+#include "haze/light_cache.h"
 #include "haze/material.h"
 #include "haze/parallel.h"
 #include "haze/render.h"
 #include "haze/sampler.h"
 #include "haze/scene.h"
+#include "haze/shadow_extent.h"
 #include "haze/status.h"
 #include "haze/transfer.h"
 #include "haze/tree.h"
