@@ -98,7 +98,8 @@ add_library(haze_core STATIC
   src/scene/render.c
   src/scene/load.c
 )
-target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
+                           PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
 target_compile_options(haze_core PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze_core PUBLIC m PRIVATE OpenEXR::OpenEXRCore PNG::PNG cjson)
 

@@ -74,6 +74,9 @@ const char *haze_compositing_name(haze_compositing c);
 struct haze_transfer;
 struct haze_blackbody_table;
 
+/* The shadow rays' march step when none is given: vdb_render's default. */
+#define HAZE_SHADOW_STEP_VOXELS 3.0
+
 /* A density grid with its material and what the model uses besides. All borrowed. */
 typedef struct haze_volume {
     const haze_tree *density;
@@ -85,7 +88,7 @@ typedef struct haze_volume {
     haze_material material;
     const haze_light *lights; /* single_scatter; transfer_function shading directions */
     int light_count;
-    double shadow_step_voxels; /* march step of shadow rays (0: 3 voxels, vdb_render's default) */
+    double shadow_step_voxels; /* march step of shadow rays (0: HAZE_SHADOW_STEP_VOXELS) */
     /* Per light, a cached optical depth volume (light_cache.h) or NULL to trace shadow rays. The
      * array has light_count entries, or is NULL. */
     const haze_tree *const *light_cache;

@@ -298,7 +298,8 @@ void haze_shadow_setup(const haze_volume *vol, const haze_integrate_options *opt
     shadow->light_cache = NULL;
     shadow->shadow_extent = NULL;
     *so = *opts;
-    so->step_voxels = vol->shadow_step_voxels > 0.0 ? vol->shadow_step_voxels : 3.0;
+    so->step_voxels =
+        vol->shadow_step_voxels > 0.0 ? vol->shadow_step_voxels : HAZE_SHADOW_STEP_VOXELS;
     so->t_min = 1e-9; /* the shadow is multiplied in: stop only once it is negligible */
     so->compositing = HAZE_COMPOSITE_FRONT_TO_BACK;
     if (so->shadow_estimator > 0)

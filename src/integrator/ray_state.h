@@ -8,9 +8,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "../splitmix64.h"
 #include "haze/hdda.h"
 #include "haze/integrator.h"
+#include "splitmix64.h"
 
 /* What the medium does over a short stretch where it is taken as constant: extinction k per world
  * unit, a source q per unit extinction (emission over absorption, albedo times in-scattered light,

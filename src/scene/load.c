@@ -21,7 +21,7 @@ void haze_scene_defaults(haze_scene *scene)
     scene->sigma_per_voxel = true;
     const haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
     scene->render = ro;
-    scene->shadow_step_voxels = 3.0;
+    scene->shadow_step_voxels = HAZE_SHADOW_STEP_VOXELS;
     strcpy(scene->dir, ".");
 }
 
