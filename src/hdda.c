@@ -322,8 +322,8 @@ static float max_ignoring_nan(float a, float b)
 
 /* The 8^3 block at (x, y, z) in lower node l, for uniform_block: a leaf is not uniform (its max
  * bounds it), a tile is uniform with v when it equals v. */
-static void lower_slot_neighbour(const haze_hdda *it, const haze_lower *l, int64_t x, int64_t y,
-                                 int64_t z, float v, bool *uniform, float *hi)
+static void lower_slot_neighbor(const haze_hdda *it, const haze_lower *l, int64_t x, int64_t y,
+                                int64_t z, float v, bool *uniform, float *hi)
 {
     const uint32_t n = haze_lower_offset((int32_t)x, (int32_t)y, (int32_t)z);
     if (haze_mask_on(l->child_mask, n)) {
@@ -338,7 +338,7 @@ static void lower_slot_neighbour(const haze_hdda *it, const haze_lower *l, int64
 
 /* For a constant block of value v at level L and origin q: whether the field is v over its whole
  * cell region, i.e. the seven blocks across its upper faces are constant v at level >= L too.
- * *bound gets the largest value those blocks hold; above level 0 the first differing neighbour
+ * *bound gets the largest value those blocks hold; above level 0 the first differing neighbor
  * ends the check, since such a block is subdivided and its bound is not needed. */
 static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
                           const haze_lower *lower, const haze_upper *upper,
@@ -357,7 +357,7 @@ static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
         if (lower != NULL && (x & ~127) == lower->origin[0] && (y & ~127) == lower->origin[1] &&
             (z & ~127) == lower->origin[2]) {
             /* A sibling 8^3 block in the same lower node: its slot, without a probe. */
-            lower_slot_neighbour(it, lower, x, y, z, v, &uniform, &hi);
+            lower_slot_neighbor(it, lower, x, y, z, v, &uniform, &hi);
             continue;
         }
         if (upper != NULL && (x & ~4095) == upper->origin[0] && (y & ~4095) == upper->origin[1] &&
@@ -383,13 +383,13 @@ static bool uniform_block(haze_hdda *it, int level, const int64_t q[3], float v,
         const haze_lower *nl = it->nb_lower;
         if (level <= 1 && nl != NULL && (x & ~127) == nl->origin[0] &&
             (y & ~127) == nl->origin[1] && (z & ~127) == nl->origin[2]) {
-            /* In the lower node the last neighbour probe found (the same face of a constant
+            /* In the lower node the last neighbor probe found (the same face of a constant
              * parent is checked block after block): its slots, without a probe. */
             if (level == 0) {
-                lower_slot_neighbour(it, nl, x, y, z, v, &uniform, &hi);
+                lower_slot_neighbor(it, nl, x, y, z, v, &uniform, &hi);
                 continue;
             }
-            /* A 32^3 neighbour: uniform only where the node's mask says it is all 0. */
+            /* A 32^3 neighbor: uniform only where the node's mask says it is all 0. */
             const uint32_t sb = haze_super_offset(x, y, z);
             if (!(v == 0.0f && ((nl->super_empty >> sb) & 1u))) {
                 uniform = false;
@@ -500,7 +500,7 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
             }
             value = l->slots[n].value;
             if (haze_mask_on(l->uniform_mask, n)) {
-                /* Constant over its cells (precomputed): EMPTY or TILE without neighbour probes. */
+                /* Constant over its cells (precomputed): EMPTY or TILE without neighbor probes. */
                 if (emit(it, value == 0.0f ? HAZE_SPAN_EMPTY : HAZE_SPAN_TILE, t_start, t_leave,
                          value, value, out))
                     return true;
@@ -591,7 +591,7 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                 return true;
             continue;
         }
-        /* A constant 128^3 block's children keep the upper node for their neighbour checks. */
+        /* A constant 128^3 block's children keep the upper node for their neighbor checks. */
         descend(it, level, cell, t_start, t_leave, true, value, NULL, level == 2 ? f->upper : NULL);
     }
     if (it->has_pending) {

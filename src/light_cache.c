@@ -83,7 +83,7 @@ static int64_t count_leaves(const regions *r, int64_t f, int64_t limit)
             for (int64_t y = floor_div(lo[1], 8); y <= floor_div(hi[1], 8); ++y)
                 for (int64_t z = floor_div(lo[2], 8); z <= floor_div(hi[2], 8); ++z) {
                     if (n == cap) {
-                        /* Compact before growing: most keys repeat across neighbouring leaves. */
+                        /* Compact before growing: most keys repeat across neighboring leaves. */
                         qsort(keys, n, sizeof *keys, key_cmp);
                         size_t u = 0;
                         for (size_t k = 0; k < n; ++k)

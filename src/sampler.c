@@ -30,7 +30,7 @@ void haze_sample_cell_slow(haze_accessor *acc, int32_t i, int32_t j, int32_t k, 
         haze_leaf_cell(acc->tree, leaf, i, j, k, c);
         return;
     }
-    /* A tile or unstored region holds the corner; neighbours across the block may be leaves. */
+    /* A tile or unstored region holds the corner; neighbors across the block may be leaves. */
     if ((i & 7) != 7 && (j & 7) != 7 && (k & 7) != 7) {
         const float t = haze_accessor_value(acc, i, j, k);
         for (int n = 0; n < 8; ++n)
@@ -102,7 +102,7 @@ float haze_sample_tricubic(haze_accessor *acc, float x, float y, float z)
     }
     float v[64];
     if (leaf != NULL) {
-        /* The corner's leaf and the 7 blocks of its neighbour table (leaves or constant blocks,
+        /* The corner's leaf and the 7 blocks of its neighbor table (leaves or constant blocks,
          * all full 8^3 arrays) hold the whole footprint. */
         const haze_leaf *blocks = acc->tree->leaves;
         const float *block[8];

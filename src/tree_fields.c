@@ -54,7 +54,7 @@ static uint32_t bytes_set(uint64_t m)
 }
 
 /* Each leaf's field box (haze_leaf.field_lo/hi): the positions 0..8 per axis of the non-zero
- * voxels among its own and its neighbour blocks' first layers (NaN and negative values count:
+ * voxels among its own and its neighbor blocks' first layers (NaN and negative values count:
  * the box only has to be large enough), grown by one and clipped to the leaf's cells. From the
  * blocks' non-zero bits: per axis, the positions any of those voxels occupy (the box of a union is
  * the union of the per-axis extents). */

@@ -273,7 +273,7 @@ static const struct {
 } passes[] = {
     {"min/max, statistics and data boxes", tree_pass_bounds},
     {"hand-over of the arrays to the tree", tree_builder_hand_over},
-    {"neighbour blocks of each leaf", tree_pass_neighbor_blocks},
+    {"neighbor blocks of each leaf", tree_pass_neighbor_blocks},
     {"majorants of leaves and lower nodes", tree_pass_majorants},
     {"field boxes of leaves", tree_pass_leaf_fields},
     {"uniform masks of internal nodes", tree_pass_uniform_masks},

@@ -1,4 +1,4 @@
-/* The neighbour blocks of each leaf: the 7 blocks its trilinear footprint reaches, as indices of
+/* The neighbor blocks of each leaf: the 7 blocks its trilinear footprint reaches, as indices of
  * leaves or of constant blocks appended after them, and the majorants read through them. */
 #include "tree_build.h"
 
@@ -46,7 +46,7 @@ static int compare_u32(const void *a, const void *b)
     return x < y ? -1 : x > y;
 }
 
-/* Appends one constant block per distinct neighbour value and points the neighbours at them. */
+/* Appends one constant block per distinct neighbor value and points the neighbors at them. */
 static bool link_constant_blocks(haze_tree *t, const uint8_t *is_value)
 {
     size_t count = 0;
@@ -103,7 +103,7 @@ static bool link_constant_blocks(haze_tree *t, const uint8_t *is_value)
     return true;
 }
 
-/* Each leaf's majorant over its footprint (its max and its neighbour blocks'), and the same for
+/* Each leaf's majorant over its footprint (its max and its neighbor blocks'), and the same for
  * lower nodes made only of leaves. */
 static void leaf_bounds(haze_tree *t)
 {

@@ -2,21 +2,21 @@
  * everywhere, because the 7 blocks across their upper faces hold the same value. */
 #include "tree_build.h"
 
-/* A node's neighbour across its upper faces, edges or corner, for uniform_mask: the slots of the
+/* A node's neighbor across its upper faces, edges or corner, for uniform_mask: the slots of the
  * node of the same kind there, or (no such node) the one value its whole region holds, which
  * covers every block of the node's slot size. */
-typedef struct neighbour_node {
+typedef struct neighbor_node {
     const uint64_t *child_mask; /* NULL: constant */
     const haze_slot *slots;
     float value;
-} neighbour_node;
+} neighbor_node;
 
-/* The neighbour `code` (bit a set: one node further along axis a) of the node at origin whose
+/* The neighbor `code` (bit a set: one node further along axis a) of the node at origin whose
  * slots are blocks of `size` voxels, 2^log2 per axis: one probe at its origin. */
-static neighbour_node find_neighbour(haze_accessor *acc, const int32_t origin[3], int log2,
-                                     int size, int code)
+static neighbor_node find_neighbor(haze_accessor *acc, const int32_t origin[3], int log2, int size,
+                                   int code)
 {
-    neighbour_node nb = {NULL, NULL, acc->tree->background};
+    neighbor_node nb = {NULL, NULL, acc->tree->background};
     const int64_t span = (int64_t)size << log2;
     int64_t q[3];
     for (int a = 0; a < 3; ++a) {
@@ -40,17 +40,17 @@ static neighbour_node find_neighbour(haze_accessor *acc, const int32_t origin[3]
 }
 
 /* The uniform mask of one internal node with 2^log2 slots per axis, each a block of `size`
- * voxels: a tile whose 7 upper-face neighbour blocks are tiles of its value at that size or
+ * voxels: a tile whose 7 upper-face neighbor blocks are tiles of its value at that size or
  * coarser. Siblings are read from the node's slots, blocks across its faces from the slots of
- * the 7 neighbour nodes (one probe each), or their constant value. */
+ * the 7 neighbor nodes (one probe each), or their constant value. */
 static void uniform_mask(haze_accessor *acc, const int32_t origin[3], const uint64_t *child_mask,
                          const haze_slot *slots, int log2, int size, uint64_t *mask)
 {
     const int32_t dim = 1 << log2;
     const uint32_t count = 1u << (3 * log2);
-    neighbour_node nbs[8];
+    neighbor_node nbs[8];
     bool found[8] = {false};
-    nbs[0] = (neighbour_node){child_mask, slots, 0.0f};
+    nbs[0] = (neighbor_node){child_mask, slots, 0.0f};
     /* Zero tiles as bits (most slots of a sparse volume): inside the node, a zero tile is uniform
      * when the 7 slots above it are zero tiles too, seven bit tests. */
     uint64_t zero[HAZE_UPPER_SIZE / 64];
@@ -85,10 +85,10 @@ static void uniform_mask(haze_accessor *acc, const int32_t origin[3], const uint
                     c[a] -= dim;
                 }
             if (code != 0 && !found[code]) {
-                nbs[code] = find_neighbour(acc, origin, log2, size, code);
+                nbs[code] = find_neighbor(acc, origin, log2, size, code);
                 found[code] = true;
             }
-            const neighbour_node *nb = &nbs[code];
+            const neighbor_node *nb = &nbs[code];
             if (nb->child_mask == NULL) {
                 uniform = nb->value == v;
             } else {

@@ -579,7 +579,7 @@ static void random_ray(haze_iray *r, double *t0, double *t1, int32_t range)
 /* A clustered random tree with sparse leaves (1 voxel in 12 non-zero, some leaves all zero or
  * constant), 8^3 and 128^3 tiles among them (some active zeros, some equal to leaf values), and a
  * root tile beside the cluster: many EMPTY/DATA/TILE transitions, and many voxels on the faces of
- * their leaves whose footprint reaches the lower neighbouring block. */
+ * their leaves whose footprint reaches the lower neighboring block. */
 static haze_tree *sparse_tree(int leaves, int tiles)
 {
     static const float values[] = {-1.0f, 0.5f, 1.0f, 2.5f, 0.0f};
@@ -728,7 +728,7 @@ static void random_rays_are_sound_against_brute_force(void **state)
 }
 
 /* 3. One non-zero voxel: the field is non-zero only in the open 2x2x2-voxel cube around it,
- * including the cells below it, which belong to the lower neighbouring blocks (across a leaf, a
+ * including the cells below it, which belong to the lower neighboring blocks (across a leaf, a
  * lower node, a root region, or zero). Rays through that cube from every direction must put the
  * point in a DATA span whose max is the voxel value. */
 static void single_voxel_is_found_from_every_side(void **state)
@@ -926,10 +926,10 @@ static void tiles_at_every_level_beside_leaves_and_background(void **state)
 }
 
 /* 4b. A leaf's DATA bound covers all seven blocks across its upper faces: for each offset c, a
- * leaf of 1 whose seven upper neighbours are 8^3 tiles of 1 except the one at c, of 5, and a short
+ * leaf of 1 whose seven upper neighbors are 8^3 tiles of 1 except the one at c, of 5, and a short
  * ray that stays inside the leaf's cells that read that tile (so no other span merges in): the
  * field there is 1 + 4 / 2^|c| and the single span's max must be 5. */
-static void leaf_bound_covers_all_seven_upper_neighbours(void **state)
+static void leaf_bound_covers_all_seven_upper_neighbors(void **state)
 {
     (void)state;
     for (int c = 1; c < 8; ++c) {
@@ -1364,7 +1364,7 @@ static void empty_space_is_skipped_hierarchically(void **state)
     /* A flat DDA would classify 376 8^3 blocks. The hierarchy classifies 68: 2 root regions; 1 +
      * 24 128^3 blocks (x from -1, and 0 to 3008); 8^3 blocks in the three 128^3 blocks that are
      * not uniform: 1 below the first leaf, 16 in the first leaf's block, 16 in block 22 (its +x
-     * neighbour holds the second leaf) and 8 in block 23 up to the box end. */
+     * neighbor holds the second leaf) and 8 in block 23 up to the box end. */
     assert_true(it.visited <= 70);
     /* Oblique, from one leaf to the other and beyond. */
     const haze_iray o = make_ray(3.5, 3.5, 3.5, 3000.0, 2.0, 1.5);
@@ -1782,7 +1782,7 @@ int main(void)
         cmocka_unit_test(single_voxel_is_found_from_every_side),
         cmocka_unit_test(single_voxel_span_tables),
         cmocka_unit_test(tiles_at_every_level_beside_leaves_and_background),
-        cmocka_unit_test(leaf_bound_covers_all_seven_upper_neighbours),
+        cmocka_unit_test(leaf_bound_covers_all_seven_upper_neighbors),
         cmocka_unit_test(adjacent_tiles_of_different_values),
         cmocka_unit_test(active_zero_tiles_are_empty),
         cmocka_unit_test(hard_rays_table),

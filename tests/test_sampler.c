@@ -1,5 +1,5 @@
 /* Reconstruction: trilinear, nearest and tricubic against a brute-force evaluation through plain
- * lookups. The fast paths (inside a leaf, across its faces through the neighbour table, tiles)
+ * lookups. The fast paths (inside a leaf, across its faces through the neighbor table, tiles)
  * must give the same float as the slow definition (tricubic: to the rounding of a double sum). */
 #include "support/unit.h"
 
@@ -99,7 +99,7 @@ static void nearest_reads_the_rounded_voxel(void **state)
     free(m.items);
 }
 
-/* A leaf next to constant tiles: the neighbour table points at constant blocks with the tile's
+/* A leaf next to constant tiles: the neighbor table points at constant blocks with the tile's
  * value, and a linear ramp is reproduced exactly where the cell is inside the leaf. */
 static void leaf_beside_tiles_and_background(void **state)
 {
@@ -116,7 +116,7 @@ static void leaf_beside_tiles_and_background(void **state)
         leaf->values[v] = (float)(v >> 6); /* value = x */
     haze_tree *t = NULL;
     assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
-    /* Two distinct constant neighbours (5 from the tile, -1 background): two constant blocks. */
+    /* Two distinct constant neighbors (5 from the tile, -1 background): two constant blocks. */
     assert_int_equal(t->block_count, t->leaf_count + 2);
     haze_accessor acc;
     haze_accessor_init(&acc, t);
@@ -175,7 +175,7 @@ static void tricubic_matches_the_definition_everywhere(void **state)
     long checked = 0;
     double worst = 0.0;
     /* Around every item: inside, within two voxels of its faces on both sides (where the 4^3
-     * footprint crosses into neighbours, tiles and background), and anywhere in it. */
+     * footprint crosses into neighbors, tiles and background), and anywhere in it. */
     for (int n = 0; n < m.count; ++n) {
         const ref_item *it = &m.items[n];
         const int32_t d = ref_dim_of(it->level) > 128 ? 128 : ref_dim_of(it->level);

@@ -235,7 +235,7 @@ static void million_voxel_ray(void **state)
             /* The first leaf's DATA spans are clipped by the data box; every later one sees the
              * same 9-voxel DATA span (the leaf and the voxel below it, where its values reach)
              * at the same phase: 18 intervals, plus one at either end where rounding puts the
-             * span's boundary a hair inside the neighbouring interval (that interval is then
+             * span's boundary a hair inside the neighboring interval (that interval is then
              * sampled too). Dense: one sample per interval of the clipped range. */
             if (count == 1) {
                 single = c[0].samples;
@@ -655,7 +655,7 @@ static void start_inside_and_tiles_only(void **state)
             const haze_ray *ray = k ? &inside : &through;
             const double want = 0.01 * (k ? 100.5 : 256.0);
             if (o.estimator == HAZE_ESTIMATOR_RATIO) {
-                /* Tiles exactly; the border blocks (sampled: their neighbours differ) by tracking,
+                /* Tiles exactly; the border blocks (sampled: their neighbors differ) by tracking,
                  * where a tentative collision is a 1-in-100 event: 4000 seeds. */
                 stats T = {0, 0, 0}, L = {0, 0, 0};
                 ratio_means(&tv, ray, 0.0, 1000.0, 4000, 70 + k, &T, &L);

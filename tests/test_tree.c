@@ -43,7 +43,7 @@ static void random_trees_match_the_model(void **state)
         haze_tree *t = random_tree(&m, NULL, 300, 200);
         haze_accessor acc;
         haze_accessor_init(&acc, t);
-        /* Every voxel of every stored item, then its 26 neighbours' corners, then random points. */
+        /* Every voxel of every stored item, then its 26 neighbors' corners, then random points. */
         for (int n = 0; n < m.count; ++n) {
             const ref_item *it = &m.items[n];
             const int32_t d = ref_dim_of(it->level), step = it->level >= 2 ? d / 8 : 1;
@@ -167,9 +167,9 @@ static void leaf_field_boxes_are_tight(void **state)
         haze_tree_destroy(t);
     }
     assert_true(total_empty > 0 && total_partial > 0);
-    /* One empty leaf at the origin and, in each of its 7 upper neighbour blocks in turn, a leaf
+    /* One empty leaf at the origin and, in each of its 7 upper neighbor blocks in turn, a leaf
      * whose only non-zero voxel is its first: the field reaches the origin leaf's last cell only
-     * on the axes that neighbour lies beyond, [7, 8] there and [0, 1] on the others. */
+     * on the axes that neighbor lies beyond, [7, 8] there and [0, 1] on the others. */
     for (int c = 1; c < 8; ++c) {
         haze_tree_builder *b = NULL;
         assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
@@ -216,7 +216,7 @@ static bool block_constant(const ref_model *m, int64_t x, int64_t y, int64_t z, 
     return true;
 }
 
-/* The uniform masks of lower and upper nodes (a tile whose 7 upper-face neighbour blocks are tiles
+/* The uniform masks of lower and upper nodes (a tile whose 7 upper-face neighbor blocks are tiles
  * of its value, what lets the HDDA skip a block without probes) against the model, slot by slot,
  * on random trees and on one built to have equal tiles across node faces. */
 static void uniform_masks_match_the_model(void **state)

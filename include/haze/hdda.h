@@ -83,7 +83,7 @@ typedef struct haze_hdda {
     int depth;   /* frames in use */
     haze_hdda_frame frames[HAZE_HDDA_LEVELS];
     bool has_pending;           /* a span waiting to be merged with its successor */
-    const haze_lower *nb_lower; /* the last lower node a neighbour probe landed in */
+    const haze_lower *nb_lower; /* the last lower node a neighbor probe landed in */
     const haze_leaf *hint_leaf; /* the leaf (and lower) of the DATA block being emitted */
     const haze_lower *hint_lower;
     haze_span pending;

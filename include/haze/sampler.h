@@ -8,7 +8,7 @@
  * (and NaN) return the background. Thread-safe with one accessor per thread.
  *
  * The common cases are inline: a cell inside the cached leaf, or one that crosses its upper faces
- * (read through the leaf's neighbour table, with no descent). */
+ * (read through the leaf's neighbor table, with no descent). */
 #ifndef HAZE_SAMPLER_H
 #define HAZE_SAMPLER_H
 
@@ -65,7 +65,7 @@ static inline void haze_leaf_cell(const haze_tree *tree, const haze_leaf *leaf, 
     const uint32_t base = (lx << 6) | (ly << 3) | lz;
     const uint32_t cross = (lx == 7u) | ((uint32_t)(ly == 7u) << 1) | ((uint32_t)(lz == 7u) << 2);
     if (cross == 4u || cross == 2u || cross == 1u) {
-        /* One face crossed (the common case): four corners from one neighbour, which begins
+        /* One face crossed (the common case): four corners from one neighbor, which begins
          * 8 steps back along that axis. */
         const uint32_t stride = cross == 1u ? 64u : (cross == 2u ? 8u : 1u);
         const uint32_t bit = cross == 1u ? 4u : (cross == 2u ? 2u : 1u); /* the corner index bit */
@@ -147,10 +147,10 @@ static inline float haze_sample_nearest(haze_accessor *acc, float x, float y, fl
  * floor(p)-1 .. floor(p)+2 of the separable uniform cubic B-spline weights times their values,
  * weights and sum in double, rounded once to float (so a constant field comes back exactly).
  * Reads the values straight from the leaf when the footprint is inside one, else gathers them from
- * at most 8 blocks (through the leaf's neighbour table when floor(p)-1 lies in a leaf). Costs
+ * at most 8 blocks (through the leaf's neighbor table when floor(p)-1 lies in a leaf). Costs
  * about 7x a trilinear sample on coherent rays (80 ns against 12 on the project machine).
  * The footprint reaches one voxel below floor(p) and two above, wider than trilinear's: the
- * HDDA's constant-block test (and the leaves' neighbour bounds) assume trilinear's, so a marcher
+ * HDDA's constant-block test (and the leaves' neighbor bounds) assume trilinear's, so a marcher
  * sampling tricubic must not skip or integrate spans in closed form on that test. */
 float haze_sample_tricubic(haze_accessor *acc, float x, float y, float z);
 

@@ -82,10 +82,10 @@ typedef struct haze_leaf {
      * at build time, so a trilinear footprint that crosses the leaf's upper faces needs neither a
      * descent nor a branch. */
     uint32_t neighbors[7];
-    float bound; /* max over this leaf and its 7 neighbour blocks: bounds the trilinear field
+    float bound; /* max over this leaf and its 7 neighbor blocks: bounds the trilinear field
                   * on the leaf's cells (a majorant) */
     /* Where the trilinear field can be non-zero on the leaf's cells: the box [origin + field_lo,
-     * origin + field_hi] (in 0..8), the non-zero voxels of the leaf and of its neighbours' first
+     * origin + field_hi] (in 0..8), the non-zero voxels of the leaf and of its neighbors' first
      * layers, each grown by the voxel its footprint reaches. field_lo > field_hi: 0 everywhere.
      * The HDDA's DATA spans of a leaf cover only this box. */
     int8_t field_lo[3], field_hi[3];
@@ -150,7 +150,7 @@ typedef struct haze_tree {
     float background;
     uint32_t root_count, upper_count, lower_count, leaf_count;
     uint32_t block_count; /* leaf_count real leaves, then constant blocks (one per distinct value a
-                           * leaf's neighbour block holds); they are in no internal node */
+                           * leaf's neighbor block holds); they are in no internal node */
     haze_root_entry *roots;
     haze_upper *uppers;
     haze_lower *lowers;
