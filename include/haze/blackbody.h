@@ -25,12 +25,12 @@ extern "C" {
 #define HAZE_BLACKBODY_MAX_K 40000.0
 
 /* CIE 1931 xy chromaticity of a blackbody at kelvin (clamped to [500, 40000] K). T <= 0 or
- * non-finite gives xy = (0, 0). About 1.5 us a call. */
+ * non-finite gives xy = (0, 0). Integrates the spectrum: too slow to call per sample. */
 void haze_blackbody_xy(double kelvin, double xy[2]);
 
 /* Linear sRGB colour of a blackbody at kelvin (clamped to [500, 40000] K): negative components
- * clipped to 0, then luminance 1. T <= 0 or non-finite gives 0, 0, 0. About 1.5 us a call: per
- * sample, use haze_blackbody_lookup. */
+ * clipped to 0, then luminance 1. T <= 0 or non-finite gives 0, 0, 0. Integrates the
+ * spectrum: per sample, use haze_blackbody_lookup. */
 void haze_blackbody_rgb(double kelvin, float rgb[3]);
 
 /* ---- Lookup table ---------------------------------------------------------------------------
@@ -51,7 +51,7 @@ typedef struct haze_blackbody_table {
     float rgb[HAZE_BLACKBODY_TABLE_SIZE][3]; /* entry n at 25 + n * (1975 / 1023) mired */
 } haze_blackbody_table;
 
-/* Fills t (caller owns it; 12 KB) with haze_blackbody_rgb at every entry, in about 1.5 ms. Then
+/* Fills t (caller owns it; 12 KB) with haze_blackbody_rgb at every entry, once per render. Then
  * any number of threads may look up in t. */
 void haze_blackbody_table_init(haze_blackbody_table *t);
 

@@ -147,8 +147,8 @@ static inline float haze_sample_nearest(haze_accessor *acc, float x, float y, fl
  * floor(p)-1 .. floor(p)+2 of the separable uniform cubic B-spline weights times their values,
  * weights and sum in double, rounded once to float (so a constant field comes back exactly).
  * Reads the values straight from the leaf when the footprint is inside one, else gathers them from
- * at most 8 blocks (through the leaf's neighbor table when floor(p)-1 lies in a leaf). Costs
- * about 7x a trilinear sample on coherent rays (80 ns against 12 on the project machine).
+ * at most 8 blocks (through the leaf's neighbor table when floor(p)-1 lies in a leaf). Several
+ * times the cost of a trilinear sample (64 voxels instead of 8).
  * The footprint reaches one voxel below floor(p) and two above, wider than trilinear's: the
  * HDDA's constant-block test (and the leaves' neighbor bounds) assume trilinear's, so a marcher
  * sampling tricubic must not skip or integrate spans in closed form on that test. */
