@@ -168,8 +168,7 @@ void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integr
     md->subdivisions = o->estimator == HAZE_ESTIMATOR_REFERENCE ? o->reference_subdivisions : 1;
     md->classify = mat->model == HAZE_MODEL_TRANSFER_FUNCTION && vol->transfer != NULL;
     md->shade = md->classify && mat->shading.enabled;
-    md->emits =
-        mat->model == HAZE_MODEL_EMISSION_ABSORPTION || mat->model == HAZE_MODEL_SINGLE_SCATTER;
+    md->emits = haze_model_emits(mat->model);
     md->scatters = mat->model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
     md->fire = vol->temperature != NULL && vol->blackbody != NULL && md->emits &&
                mat->fire.intensity > 0.0 && mat->fire.reference_kelvin > 0.0;
