@@ -1,5 +1,6 @@
 /* Cameras: validating a description, making rays, and framing a bounding box. */
 #include "haze/camera.h"
+#include "enum_names.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -374,21 +375,14 @@ haze_status haze_camera_frame_bbox(haze_camera_desc *desc, const double bbox_min
     return HAZE_OK;
 }
 
+static const char *const projection_names[] = {"perspective", "orthographic"};
+
 int haze_projection_parse(const char *name)
 {
-    for (int p = HAZE_PROJECTION_PERSPECTIVE; p <= HAZE_PROJECTION_ORTHOGRAPHIC; ++p)
-        if (name != NULL && strcmp(name, haze_projection_name((haze_projection)p)) == 0)
-            return p;
-    return -1;
+    return haze_enum_parse(projection_names, HAZE_ENUM_COUNT(projection_names), name);
 }
 
-const char *haze_projection_name(haze_projection p)
+const char *haze_projection_name(haze_projection v)
 {
-    switch (p) {
-    case HAZE_PROJECTION_PERSPECTIVE:
-        return "perspective";
-    case HAZE_PROJECTION_ORTHOGRAPHIC:
-        return "orthographic";
-    }
-    return "unknown";
+    return haze_enum_name(projection_names, HAZE_ENUM_COUNT(projection_names), (int)v);
 }

@@ -1,28 +1,19 @@
 #include "haze/material.h"
+#include "enum_names.h"
 
 #include <string.h>
 
+static const char *const model_names[] = {"absorption", "emission_absorption", "single_scatter",
+                                          "transfer_function"};
+
 int haze_model_parse(const char *name)
 {
-    for (int m = HAZE_MODEL_ABSORPTION; m <= HAZE_MODEL_TRANSFER_FUNCTION; ++m)
-        if (name != NULL && strcmp(name, haze_model_name((haze_model)m)) == 0)
-            return m;
-    return -1;
+    return haze_enum_parse(model_names, HAZE_ENUM_COUNT(model_names), name);
 }
 
-const char *haze_model_name(haze_model m)
+const char *haze_model_name(haze_model v)
 {
-    switch (m) {
-    case HAZE_MODEL_ABSORPTION:
-        return "absorption";
-    case HAZE_MODEL_EMISSION_ABSORPTION:
-        return "emission_absorption";
-    case HAZE_MODEL_SINGLE_SCATTER:
-        return "single_scatter";
-    case HAZE_MODEL_TRANSFER_FUNCTION:
-        return "transfer_function";
-    }
-    return "unknown";
+    return haze_enum_name(model_names, HAZE_ENUM_COUNT(model_names), (int)v);
 }
 
 bool haze_model_emits(haze_model m)

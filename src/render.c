@@ -1,5 +1,6 @@
 /* Image rendering: tiles in parallel through the caller's executor. */
 #include "haze/render.h"
+#include "enum_names.h"
 
 #include "haze/light_cache.h"
 #include "haze/shadow_extent.h"
@@ -24,15 +25,12 @@ static const char *const shadows_names[] = {"marched", "cached"};
 
 int haze_shadows_parse(const char *name)
 {
-    for (int i = 0; name != NULL && i < 2; ++i)
-        if (strcmp(name, shadows_names[i]) == 0)
-            return i;
-    return -1;
+    return haze_enum_parse(shadows_names, HAZE_ENUM_COUNT(shadows_names), name);
 }
 
-const char *haze_shadows_name(haze_shadows s)
+const char *haze_shadows_name(haze_shadows v)
 {
-    return (int)s >= 0 && (int)s < 2 ? shadows_names[s] : "unknown";
+    return haze_enum_name(shadows_names, HAZE_ENUM_COUNT(shadows_names), (int)v);
 }
 
 /* ---- Screen coverage ------------------------------------------------------------------------

@@ -1,26 +1,18 @@
 #include "haze/sampler.h"
+#include "enum_names.h"
 
 #include <string.h>
 
+static const char *const filter_names[] = {"nearest", "trilinear", "tricubic"};
+
 int haze_filter_parse(const char *name)
 {
-    for (int f = HAZE_FILTER_NEAREST; f <= HAZE_FILTER_TRICUBIC; ++f)
-        if (name != NULL && strcmp(name, haze_filter_name((haze_filter)f)) == 0)
-            return f;
-    return -1;
+    return haze_enum_parse(filter_names, HAZE_ENUM_COUNT(filter_names), name);
 }
 
-const char *haze_filter_name(haze_filter f)
+const char *haze_filter_name(haze_filter v)
 {
-    switch (f) {
-    case HAZE_FILTER_NEAREST:
-        return "nearest";
-    case HAZE_FILTER_TRILINEAR:
-        return "trilinear";
-    case HAZE_FILTER_TRICUBIC:
-        return "tricubic";
-    }
-    return "unknown";
+    return haze_enum_name(filter_names, HAZE_ENUM_COUNT(filter_names), (int)v);
 }
 
 void haze_sample_cell_slow(haze_accessor *acc, int32_t i, int32_t j, int32_t k, float c[8])

@@ -1,6 +1,5 @@
 /* The integrator's options and counters: enum names, defaults, sums. See integrator.h. */
-#include <string.h>
-
+#include "enum_names.h"
 #include "haze/integrator.h"
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c)
@@ -20,47 +19,38 @@ void haze_counters_add(haze_counters *sum, const haze_counters *c)
     sum->color_lookups += c->color_lookups;
 }
 
-/* Looks name up in a NULL-terminated table; its index, or -1 when absent (or name is NULL). */
-static int name_index(const char *const *names, const char *name)
-{
-    for (int i = 0; name != NULL && names[i] != NULL; ++i)
-        if (strcmp(name, names[i]) == 0)
-            return i;
-    return -1;
-}
-
-static const char *const traversal_names[] = {"sparse", "dense", NULL};
-static const char *const estimator_names[] = {"march", "exact", "ratio", "reference", NULL};
-static const char *const compositing_names[] = {"front_to_back", "back_to_front", NULL};
+static const char *const traversal_names[] = {"sparse", "dense"};
+static const char *const estimator_names[] = {"march", "exact", "ratio", "reference"};
+static const char *const compositing_names[] = {"front_to_back", "back_to_front"};
 
 int haze_traversal_parse(const char *name)
 {
-    return name_index(traversal_names, name);
+    return haze_enum_parse(traversal_names, HAZE_ENUM_COUNT(traversal_names), name);
 }
 
 const char *haze_traversal_name(haze_traversal t)
 {
-    return (int)t >= 0 && (int)t < 2 ? traversal_names[t] : "unknown";
+    return haze_enum_name(traversal_names, HAZE_ENUM_COUNT(traversal_names), (int)t);
 }
 
 int haze_estimator_parse(const char *name)
 {
-    return name_index(estimator_names, name);
+    return haze_enum_parse(estimator_names, HAZE_ENUM_COUNT(estimator_names), name);
 }
 
 const char *haze_estimator_name(haze_estimator e)
 {
-    return (int)e >= 0 && (int)e < 4 ? estimator_names[e] : "unknown";
+    return haze_enum_name(estimator_names, HAZE_ENUM_COUNT(estimator_names), (int)e);
 }
 
 int haze_compositing_parse(const char *name)
 {
-    return name_index(compositing_names, name);
+    return haze_enum_parse(compositing_names, HAZE_ENUM_COUNT(compositing_names), name);
 }
 
 const char *haze_compositing_name(haze_compositing c)
 {
-    return (int)c >= 0 && (int)c < 2 ? compositing_names[c] : "unknown";
+    return haze_enum_name(compositing_names, HAZE_ENUM_COUNT(compositing_names), (int)c);
 }
 
 void haze_integrate_options_resolve(haze_integrate_options *o)
