@@ -9,6 +9,7 @@ packages=(cmake make g++ pkg-config
           libcjson-dev                                        # scene files and --json output
           libpng-dev                                          # --png previews
           libcmocka-dev                                       # unit tests under CTest
+          python3 binutils                                    # tests/layering.py reads the objects with nm
           libclang-rt-14-dev                                  # clang's sanitizer and libFuzzer runtimes
           "$@")
 missing=()

@@ -21,6 +21,10 @@ haze_c_test(hdda)
 haze_c_test(render)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
+# The core, the bridge and the CLI depend on each other one way, with no cycle (nm on the objects).
+add_test(NAME layering COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering.py
+                               "$<TARGET_OBJECTS:haze_core>" "$<TARGET_OBJECTS:haze_bridge>"
+                               "$<TARGET_OBJECTS:haze>")
 # haze/haze.h includes every public header, and alone is enough to call the API.
 haze_c_test(api ARGS ${PROJECT_SOURCE_DIR}/include)
 # The EXR writer's parallel chunk encoding is tested with real threads.
