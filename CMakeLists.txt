@@ -107,6 +107,7 @@ target_link_libraries(haze_core PUBLIC m PRIVATE OpenEXR::OpenEXRCore PNG::PNG c
 add_library(haze_bridge STATIC
   bridge/parallel.cpp
   bridge/vdb_load.cpp
+  bridge/vdb_names.cpp
   bridge/vdb_validate.cpp
   bridge/vdb_validate_voxels.cpp
   bridge/vdb_convert.cpp

@@ -33,12 +33,18 @@ typedef struct haze_vdb_grid_info {
     bool is_scalar;      /* float or double: haze can load it */
     bool is_affine;      /* the map is linear (affine); frustum maps are not */
     bool saved_as_half;  /* float values stored as 16-bit halves in the file */
+    int name_index;      /* among the grids of this name, in file order: "name[name_index]" */
+    int name_count;      /* grids of this name (1 unless shared) */
 } haze_vdb_grid_info;
 
 /* Lists the grids of a .vdb file from its metadata, without reading any voxel data.
  * *grids is malloc'ed (free() it) and holds *count entries. */
 haze_status haze_vdb_list(const char *path, haze_vdb_grid_info **grids, int *count,
                           haze_error *err);
+
+/* The position in grids (from haze_vdb_list) of the grid name names, as haze_vdb_load reads a
+ * name ("density", "density[2]", "[0]"), or -1 when none. */
+int haze_vdb_find(const haze_vdb_grid_info *grids, int count, const char *name);
 
 typedef struct haze_vdb_load_stats {
     double read_s;                 /* reading the grid from disk into OpenVDB */
@@ -49,8 +55,10 @@ typedef struct haze_vdb_load_stats {
 
 /* Reads one scalar grid and converts it into a haze tree (values as float; double grids are
  * rounded to float; half-saved grids are expanded by OpenVDB). grid NULL or "" picks "density"
- * when the file has a scalar grid of that name, else the first scalar grid. Only the named grid is
- * read. ex runs the conversion in parallel (NULL: serial). stats may be NULL.
+ * when the file has a scalar grid of that name, else the first scalar grid. Otherwise grid is a
+ * name as OpenVDB's io::File reads it: a grid called exactly that, else "name[N]" for the N-th
+ * (0-based) of the grids called name, "[0]" for the first with the empty name. Only the chosen
+ * grid is read. ex runs the conversion in parallel (NULL: serial). stats may be NULL.
  * The tree is the caller's; free it with haze_tree_destroy. */
 haze_status haze_vdb_load(const char *path, const char *grid, const haze_executor *ex,
                           haze_tree **out, haze_vdb_load_stats *stats, haze_error *err);
@@ -73,7 +81,7 @@ typedef struct haze_vdb_counts {
     double index_to_world[4][4]; /* when is_affine */
 } haze_vdb_counts;
 
-/* Reads the named grid (required) with OpenVDB and fills out. */
+/* Reads the named grid (required; named as for haze_vdb_load) with OpenVDB and fills out. */
 haze_status haze_vdb_count(const char *path, const char *grid, haze_vdb_counts *out,
                            haze_error *err);
 

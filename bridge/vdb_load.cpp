@@ -2,6 +2,7 @@
 // checks that run before OpenVDB reads a file are in vdb_validate.h.
 #include "haze_bridge.h"
 #include "vdb_convert.h"
+#include "vdb_names.h"
 #include "vdb_validate.h"
 
 #include <openvdb/io/File.h>
@@ -28,7 +29,10 @@ using haze_bridge::check_file;
 using haze_bridge::check_grids_voxels;
 using haze_bridge::check_voxel_data;
 using haze_bridge::FileLayout;
+using haze_bridge::find_grid;
 using haze_bridge::GridEnd;
+using haze_bridge::init_openvdb;
+using haze_bridge::list_names;
 using haze_bridge::pread_all;
 
 using Clock = std::chrono::steady_clock;
@@ -64,23 +68,16 @@ class MemoryBuffer : public std::streambuf
     }
 };
 
-// Reads grid `name` through io::Stream from memory: the file's header and metadata, a grid count
-// of 1, then that grid's table entry and data, read with two pread calls (io::File reads through
+// Reads grid g through io::Stream from memory: the file's header and metadata, a grid count of 1,
+// then that grid's table entry and data, read with two pread calls (io::File reads through
 // std::ifstream, which makes two lseek calls per leaf). The bytes OpenVDB parses are the same;
-// nullptr (io::File then) when the layout does not allow it: an instance grid, or a name two grids
-// share (check_complete has refused files without grid offsets).
+// nullptr (io::File then) when the layout does not allow it: an instance grid (check_complete has
+// refused files without grid offsets).
 openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layout,
-                                        const std::string &name, bool half, bool *corrupt)
+                                        const GridEnd *g, bool half, bool *corrupt)
 {
     *corrupt = false;
-    const GridEnd *g = nullptr;
-    for (const auto &e : layout.grids)
-        if (e.name == name) {
-            if (g != nullptr)
-                return nullptr;
-            g = &e;
-        }
-    if (g == nullptr || !g->parent.empty() || g->end < g->descriptor)
+    if (!g->parent.empty() || g->end < g->descriptor)
         return nullptr;
     const size_t head = static_cast<size_t>(layout.count_pos);
     const size_t body = static_cast<size_t>(g->end - g->descriptor);
@@ -111,12 +108,6 @@ openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layo
     return (*grids)[0];
 }
 
-void init_openvdb()
-{
-    // Idempotent and internally locked in OpenVDB.
-    openvdb::initialize();
-}
-
 bool is_scalar_type(const std::string &t)
 {
     return t == "float" || t == "double";
@@ -132,55 +123,38 @@ void copy_str(char *dst, size_t n, const std::string &src)
     std::snprintf(dst, n, "%s", src.c_str());
 }
 
-std::string list_names(const openvdb::GridPtrVec &grids)
-{
-    std::string names;
-    for (const auto &g : grids) {
-        if (!names.empty())
-            names += ", ";
-        names += g->getName() + " (" + g->valueType() + ")";
-    }
-    return names.empty() ? std::string("none") : names;
-}
-
-// Picks the grid to read from the metadata (a scalar one, or a named vec3 one for color); fails
-// with a message naming what the file has.
+// Picks the grid to read from the metadata (a scalar one, or a named vec3 one for color) as its
+// position in grids; fails with a message naming what the file has.
 haze_status pick_grid(const char *path, const openvdb::GridPtrVec &grids, const char *want,
-                      bool vec3, openvdb::GridBase::Ptr *picked, haze_error *err)
+                      bool vec3, size_t *picked, haze_error *err)
 {
     if (vec3 && (want == nullptr || want[0] == '\0'))
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: a color grid must be named", path);
     if (want != nullptr && want[0] != '\0') {
-        for (const auto &g : grids) {
-            if (g->getName() != want)
-                continue;
-            if (vec3 && !is_vec3_type(g->valueType()))
-                return haze_fail(err, HAZE_ERR_UNSUPPORTED,
-                                 "%s: grid '%s' has type %s; a color grid must be vec3s or vec3d",
-                                 path, want, g->valueType().c_str());
-            if (!vec3 && !is_scalar_type(g->valueType()))
-                return haze_fail(err, HAZE_ERR_UNSUPPORTED,
-                                 "%s: grid '%s' has type %s; haze needs a scalar float or double "
-                                 "grid",
-                                 path, want, g->valueType().c_str());
-            *picked = g;
+        haze_status s = find_grid(path, grids, want, picked, err);
+        if (s != HAZE_OK)
+            return s;
+        const std::string &type = grids[*picked]->valueType();
+        if (vec3 && !is_vec3_type(type))
+            return haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                             "%s: grid '%s' has type %s; a color grid must be vec3s or vec3d", path,
+                             want, type.c_str());
+        if (!vec3 && !is_scalar_type(type))
+            return haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                             "%s: grid '%s' has type %s; haze needs a scalar float or double grid",
+                             path, want, type.c_str());
+        return HAZE_OK;
+    }
+    for (size_t i = 0; i < grids.size(); ++i)
+        if (grids[i]->getName() == "density" && is_scalar_type(grids[i]->valueType())) {
+            *picked = i;
             return HAZE_OK;
         }
-        return haze_fail(err, HAZE_ERR_NOT_FOUND, "%s: no grid named '%s' (the file has: %s)", path,
-                         want, list_names(grids).c_str());
-    }
-    for (const auto &g : grids) {
-        if (g->getName() == "density" && is_scalar_type(g->valueType())) {
-            *picked = g;
+    for (size_t i = 0; i < grids.size(); ++i)
+        if (is_scalar_type(grids[i]->valueType())) {
+            *picked = i;
             return HAZE_OK;
         }
-    }
-    for (const auto &g : grids) {
-        if (is_scalar_type(g->valueType())) {
-            *picked = g;
-            return HAZE_OK;
-        }
-    }
     return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                      "%s: no scalar (float or double) grid in the file (the file has: %s)", path,
                      list_names(grids).c_str());
@@ -235,9 +209,46 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
         out[i].is_scalar = is_scalar_type(g.valueType());
         out[i].is_affine = g.transform().isLinear();
         out[i].saved_as_half = g.saveFloatAsHalf();
+        size_t name_count = 1;
+        out[i].name_index = static_cast<int>(haze_bridge::name_index(*meta, i, &name_count));
+        out[i].name_count = static_cast<int>(name_count);
     }
     *grids = out;
     *count = static_cast<int>(n);
+    return HAZE_OK;
+}
+
+// Reads meta[at] (of file, open, with its layout): the n-th grid of its name is the n-th entry of
+// that name in the grid table, as both keep the file's order.
+haze_status read_grid(const char *path, const FileLayout &layout, openvdb::io::File &file,
+                      const openvdb::GridPtrVec &meta, size_t at, openvdb::GridBase::Ptr *out,
+                      haze_error *err)
+{
+    const std::string &name = meta[at]->getName();
+    size_t nth = haze_bridge::name_index(meta, at);
+    const GridEnd *entry = nullptr;
+    for (const auto &e : layout.grids)
+        if (e.name == name && nth-- == 0) {
+            entry = &e;
+            break;
+        }
+    if (entry == nullptr)
+        return haze_fail(err, HAZE_ERR_PARSE, "%s: grid '%s' is missing from the grid table", path,
+                         name.c_str());
+    // Read only the chosen grid's voxels, once they are known to be all there.
+    haze_status s = haze_bridge::check_voxels_present(path, layout, name.c_str(), err);
+    if (s != HAZE_OK)
+        return s;
+    bool corrupt = false;
+    *out = read_from_memory(path, layout, entry, meta[at]->saveFloatAsHalf(), &corrupt);
+    if (corrupt)
+        return haze_bridge::corrupt_voxels(path, name, err);
+    if (!*out) {
+        if ((s = check_grids_voxels(path, layout, name, meta, err)) != HAZE_OK)
+            return s;
+        // io::File finds a grid by the name it was stored under: "name[N]" for the N-th.
+        *out = file.readGrid(openvdb::io::GridDescriptor::nameAsString(entry->unique_name));
+    }
     return HAZE_OK;
 }
 
@@ -255,28 +266,19 @@ haze_status load_grid(const char *path, const char *grid, bool vec3, const haze_
     openvdb::io::File file(path);
     file.open(false);
     openvdb::GridPtrVecPtr meta = file.readAllGridMetadata();
-    openvdb::GridBase::Ptr picked;
-    if ((s = pick_grid(path, *meta, grid, vec3, &picked, err)) != HAZE_OK)
+    size_t at = 0;
+    if ((s = pick_grid(path, *meta, grid, vec3, &at, err)) != HAZE_OK)
         return s;
-    if (!picked->transform().isLinear())
+    const openvdb::GridBase &picked = *(*meta)[at];
+    if (!picked.transform().isLinear())
         return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                          "%s: grid '%s' has a non-affine transform (%s); haze supports "
                          "affine maps only",
-                         path, picked->getName().c_str(), picked->transform().mapType().c_str());
-    // Read only the chosen grid's voxels, once they are known to be all there.
-    if ((s = haze_bridge::check_voxels_present(path, layout, picked->getName().c_str(), err)) !=
-        HAZE_OK)
+                         path, haze_bridge::display_name(*meta, at).c_str(),
+                         picked.transform().mapType().c_str());
+    openvdb::GridBase::Ptr loaded;
+    if ((s = read_grid(path, layout, file, *meta, at, &loaded, err)) != HAZE_OK)
         return s;
-    bool corrupt = false;
-    openvdb::GridBase::Ptr loaded =
-        read_from_memory(path, layout, picked->getName(), picked->saveFloatAsHalf(), &corrupt);
-    if (corrupt)
-        return haze_bridge::corrupt_voxels(path, picked->getName(), err);
-    if (!loaded) {
-        if ((s = check_grids_voxels(path, layout, picked->getName(), *meta, err)) != HAZE_OK)
-            return s;
-        loaded = file.readGrid(picked->getName());
-    }
     file.close();
     const double read_s = seconds_since(t0);
     const auto t1 = Clock::now();
@@ -315,18 +317,20 @@ haze_status count_grid(const char *path, const char *grid, haze_vdb_counts *out,
 {
     init_openvdb();
     FileLayout layout;
-    haze_status s = check_complete(path, grid ? grid : "", err, &layout);
+    haze_status s = check_complete(path, "", err, &layout);
     if (s != HAZE_OK)
         return s;
     openvdb::io::File file(path);
     file.open(false);
     openvdb::GridPtrVecPtr meta = file.readAllGridMetadata();
-    if (grid == nullptr || !file.hasGrid(grid))
-        return haze_fail(err, HAZE_ERR_NOT_FOUND, "%s: no grid named '%s' (the file has: %s)", path,
-                         grid ? grid : "", list_names(*meta).c_str());
-    if ((s = check_grids_voxels(path, layout, grid, *meta, err)) != HAZE_OK)
+    size_t at = 0;
+    if (grid == nullptr)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: a grid must be named", path);
+    if ((s = find_grid(path, *meta, grid, &at, err)) != HAZE_OK)
         return s;
-    openvdb::GridBase::Ptr g = file.readGrid(grid);
+    openvdb::GridBase::Ptr g;
+    if ((s = read_grid(path, layout, file, *meta, at, &g, err)) != HAZE_OK)
+        return s;
     file.close();
     const openvdb::TreeBase &tree = g->baseTree();
     out->active_voxels = tree.activeVoxelCount();

@@ -187,7 +187,7 @@ bool read_grid_table(std::istream &is, int64_t size, std::vector<GridEnd> *ends,
             block_pos = end_pos;
         if (grid_pos < r.pos() || block_pos < grid_pos || end_pos < block_pos)
             return false;
-        ends->push_back({openvdb::io::GridDescriptor::stripSuffix(unique), type,
+        ends->push_back({openvdb::io::GridDescriptor::stripSuffix(unique), unique, type,
                          parent.empty() ? parent : openvdb::io::GridDescriptor::stripSuffix(parent),
                          descriptor, grid_pos, block_pos, end_pos});
         if (g + 1 < grid_count && !r.seek(end_pos))

@@ -20,12 +20,13 @@ namespace haze_bridge
 
 // One entry of a file's grid table: where the grid's parts lie.
 struct GridEnd {
-    std::string name;
-    std::string type;   // the tree type, e.g. "Tree_float_5_4_3"
-    std::string parent; // the grid whose tree this one shares (an instance), or ""
-    int64_t descriptor; // where its entry in the grid table starts
-    int64_t grid;       // where the grid's description starts
-    int64_t block;      // where the voxel data starts: metadata, transform and topology lie before
+    std::string name;        // as OpenVDB names the grid: shared by grids of the same name
+    std::string unique_name; // as the table stores it: "name\x1eN" for the N-th of a shared name
+    std::string type;        // the tree type, e.g. "Tree_float_5_4_3"
+    std::string parent;      // the grid whose tree this one shares (an instance), or ""
+    int64_t descriptor;      // where its entry in the grid table starts
+    int64_t grid;            // where the grid's description starts
+    int64_t block; // where the voxel data starts: metadata, transform and topology lie before
     int64_t end;
 };
 

@@ -125,6 +125,22 @@ static void minimal_scene_gets_defaults(void **state)
     assert_string_equal(s.volume.density_grid, "");
 }
 
+/* OpenVDB allows the empty grid name; the scene keeps it as "[0]", which the loader reads as the
+ * first unnamed grid, since an empty field means "not given". */
+static void empty_grid_name_is_the_unnamed_grid(void **state)
+{
+    (void)state;
+    const char *p =
+        write_scene("unnamed.json", "{\"volume\": {\"file\": \"a.vdb\", \"grid\": \"\", "
+                                    "\"emission_grid\": \"\"}}");
+    haze_scene s;
+    haze_error err = {0};
+    assert_int_equal(haze_scene_load(p, &s, &err), HAZE_OK);
+    assert_string_equal(s.volume.density_grid, "[0]");
+    assert_string_equal(s.volume.emission_grid, "[0]");
+    assert_string_equal(s.volume.temperature_grid, "");
+}
+
 /* The error for text, which must start with the path and contain `want`. */
 static void expect(const char *name, const char *text, const char *want)
 {
@@ -211,8 +227,8 @@ static void every_error_names_file_path_and_expectation(void **state)
            "render.filter: expected one of \"nearest\", \"trilinear\", \"tricubic\"");
     expect("tgrid.json", "{\"volume\": {\"file\": \"a\", \"temperature_grid\": 3}}",
            "volume.temperature_grid: expected a grid name, got 3");
-    expect("egrid.json", "{\"volume\": {\"file\": \"a\", \"emission_grid\": \"\"}}",
-           "volume.emission_grid: expected a grid name");
+    expect("egrid.json", "{\"volume\": {\"file\": \"a\", \"emission_grid\": null}}",
+           "volume.emission_grid: expected a grid name, got null");
     expect("egrid_unused.json",
            "{\"volume\": {\"file\": \"a\", \"emission_grid\": \"e\"}, \"material\": "
            "{\"model\": \"absorption\"}}",
@@ -359,6 +375,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(full_scene_parses),
         cmocka_unit_test(minimal_scene_gets_defaults),
+        cmocka_unit_test(empty_grid_name_is_the_unnamed_grid),
         cmocka_unit_test(lights_parse),
         cmocka_unit_test(every_error_names_file_path_and_expectation),
         cmocka_unit_test(enum_names_round_trip),

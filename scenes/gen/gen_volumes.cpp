@@ -30,6 +30,8 @@
 //   color.vdb        "density" (float) and "Cd" (vec3d): voxels with distinct components and
 //                    active 8^3 and 128^3 tiles, on the same topology
 //   truncated.vdb    the first 60% of fog_sphere.vdb
+//   names.vdb        three grids named "density" (balls of radius 4, 6, 8 voxels, values 0.25,
+//                    0.5, 1) and an unnamed one (radius 10, value 2)
 #include <openvdb/math/Maps.h>
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Prune.h>
@@ -687,6 +689,20 @@ int main(int argc, char **argv)
         cdens->tree().addTile(1, Coord(256, 0, 0), 1.0f, true);
         cdens->tree().addTile(2, Coord(4096, 0, 0), 1.0f, true);
         write(dir + "/color.vdb", {cdens, cdd});
+
+        // Names as OpenVDB allows them: one shared by three grids, and the empty name.
+        openvdb::GridPtrVec named;
+        for (int g = 0; g < 4; ++g) {
+            auto ball = fog_grid(g < 3 ? "density" : "");
+            const int r = 4 + 2 * g;
+            for (int x = -r; x <= r; ++x)
+                for (int y = -r; y <= r; ++y)
+                    for (int z = -r; z <= r; ++z)
+                        if (x * x + y * y + z * z <= r * r)
+                            ball->tree().setValue(Coord(x, y, z), 0.25f * float(1 << g));
+            named.push_back(ball);
+        }
+        write(dir + "/names.vdb", named);
 
         // A file cut short in the middle of its voxel data.
         std::ifstream in(dir + "/fog_sphere.vdb", std::ios::binary);

@@ -28,7 +28,8 @@ static void usage(FILE *out)
     fputs("usage: haze info FILE.vdb [--grid NAME] [--json]\n"
           "  Prints each grid: type, class, transform, active voxels and tiles, node counts,\n"
           "  index and world bounding boxes, active value range, and the memory of the haze tree\n"
-          "  next to OpenVDB's. --grid NAME reports one grid and fails unless haze can load it.\n",
+          "  next to OpenVDB's. --grid NAME reports one grid and fails unless haze can load it.\n"
+          "  Grids that share a name are listed as NAME[N], N from 0, and picked so.\n",
           out);
 }
 
@@ -43,15 +44,27 @@ static void voxel_size(const double m[4][4], double vs[3])
         vs[c] = sqrt(m[0][c] * m[0][c] + m[1][c] * m[1][c] + m[2][c] * m[2][c]);
 }
 
+/* The name that picks gi out of its file: "name[N]" when several grids share its name, "[0]" for
+ * an unnamed one (a bare "" picks the default grid). */
+static void grid_selector(const haze_vdb_grid_info *gi, char *out, size_t size)
+{
+    if (gi->name_count > 1 || gi->name[0] == '\0')
+        snprintf(out, size, "%s[%d]", gi->name, gi->name_index);
+    else
+        snprintf(out, size, "%s", gi->name);
+}
+
 static haze_status fill_report(const char *path, const haze_vdb_grid_info *gi, bool require_tree,
                                const haze_executor *ex, grid_report *r, haze_error *err)
 {
     memset(r, 0, sizeof *r);
     r->info = *gi;
+    char name[sizeof gi->name + 16];
+    grid_selector(gi, name, sizeof name);
     if (gi->is_scalar && (gi->is_affine || require_tree)) {
         haze_tree *tree = NULL;
         haze_vdb_load_stats st;
-        haze_status s = haze_vdb_load(path, gi->name, ex, &tree, &st, err);
+        haze_status s = haze_vdb_load(path, name, ex, &tree, &st, err);
         if (s != HAZE_OK)
             return s;
         r->loaded = true;
@@ -77,15 +90,14 @@ static haze_status fill_report(const char *path, const haze_vdb_grid_info *gi, b
     if (require_tree) {
         /* Let the loader produce its precise message (type or transform). */
         haze_tree *tree = NULL;
-        haze_status s = haze_vdb_load(path, gi->name, ex, &tree, NULL, err);
+        haze_status s = haze_vdb_load(path, name, ex, &tree, NULL, err);
         haze_tree_destroy(tree);
         if (s != HAZE_OK)
             return s;
-        return haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: grid '%s' cannot be loaded", path,
-                         gi->name);
+        return haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: grid '%s' cannot be loaded", path, name);
     }
     haze_vdb_counts c;
-    haze_status s = haze_vdb_count(path, gi->name, &c, err);
+    haze_status s = haze_vdb_count(path, name, &c, err);
     if (s != HAZE_OK)
         return s;
     r->active_voxels = c.active_voxels;
@@ -114,6 +126,8 @@ static cJSON *json_report(const grid_report *r)
 {
     cJSON *g = cJSON_CreateObject();
     cJSON_AddStringToObject(g, "name", r->info.name);
+    if (r->info.name_count > 1) /* several grids share the name: which one this is */
+        cJSON_AddNumberToObject(g, "index", r->info.name_index);
     cJSON_AddStringToObject(g, "type", r->info.value_type);
     cJSON_AddStringToObject(g, "class", r->info.grid_class);
     cJSON_AddBoolToObject(g, "saved_as_half", r->info.saved_as_half);
@@ -178,7 +192,10 @@ static void print_mb(const char *label, uint64_t bytes)
 
 static void print_report(const grid_report *r)
 {
-    printf("grid '%s'\n", r->info.name);
+    if (r->info.name_count > 1)
+        printf("grid '%s[%d]'\n", r->info.name, r->info.name_index);
+    else
+        printf("grid '%s'\n", r->info.name);
     printf("  type          %s%s, %s\n", r->info.value_type,
            r->info.saved_as_half ? " (saved as half)" : "", r->info.grid_class);
     printf("  transform     %s", r->info.transform);
@@ -279,10 +296,7 @@ int haze_cmd_info(int argc, char **argv)
         goto fail;
     }
     if (only != NULL) {
-        int found = -1;
-        for (int g = 0; g < count && found < 0; ++g)
-            if (strcmp(grids[g].name, only) == 0)
-                found = g;
+        const int found = haze_vdb_find(grids, count, only);
         if (found < 0) {
             /* The loader names the grids the file does have. */
             haze_tree *t = NULL;

@@ -68,19 +68,21 @@ static haze_status parse_placement(const scene_ctx *c, const cJSON *obj, double 
     return HAZE_OK;
 }
 
-/* volume.<key>, a grid name, into dst (left as is when the key is absent). */
+/* volume.<key>, a grid name, into dst (left as is when the key is absent). OpenVDB allows the
+ * empty name; it is stored as "[0]", the loader's name for the first unnamed grid, because an
+ * empty dst means the key was not given. */
 static haze_status grid_name(const scene_ctx *c, const cJSON *v, const char *key, char *dst,
                              size_t size)
 {
     const cJSON *g = cJSON_GetObjectItemCaseSensitive(v, key);
     if (g == NULL)
         return HAZE_OK;
-    if (!cJSON_IsString(g) || g->valuestring[0] == '\0' || strlen(g->valuestring) >= size) {
+    if (!cJSON_IsString(g) || strlen(g->valuestring) >= size) {
         char path[64];
         snprintf(path, sizeof path, "volume.%s", key);
         return scene_bad(c, path, "a grid name", g);
     }
-    strcpy(dst, g->valuestring);
+    snprintf(dst, size, "%s", g->valuestring[0] == '\0' ? "[0]" : g->valuestring);
     return HAZE_OK;
 }
 
