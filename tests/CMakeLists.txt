@@ -47,6 +47,10 @@ set_target_properties(test_cli PROPERTIES LINKER_LANGUAGE CXX)
 add_dependencies(test_cli haze volumes)
 set_tests_properties(cli PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 
+# Each render flag reaches what it sets, read back from the EXR the binary writes.
+haze_c_test(render_flags ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+add_dependencies(test_render_flags haze volumes)
+
 # `haze compare` on renders and on hand-written EXRs with known values (a bash script; perl packs
 # the EXR bytes).
 add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $<TARGET_FILE:haze>

@@ -1,0 +1,148 @@
+/* haze render's flags reach what they set (src/cli/render_flags.c): each flag is given to the
+ * haze binary and read back from the EXR it writes, through the header attributes that say what
+ * was rendered or through the pixels. */
+#define _POSIX_C_SOURCE 200809L
+#include "support/unit.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "haze/exr.h"
+#include "haze/image.h"
+
+static const char *g_haze, *g_volumes;
+static char g_dir[64];
+
+/* Renders the generated fog sphere at 64x40 with extra flags into NAME.exr; its exit code. */
+static int render(const char *name, const char *flags)
+{
+    char cmd[1024];
+    snprintf(cmd, sizeof cmd,
+             "'%s' render '%s/fog_sphere.vdb' -o '%s/%s.exr' --res 64x40 --quiet %s", g_haze,
+             g_volumes, g_dir, name, flags);
+    const int status = system(cmd);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+static void attr_of(const char *name, const char *attr, haze_attr *out)
+{
+    char path[128];
+    snprintf(path, sizeof path, "%s/%s.exr", g_dir, name);
+    haze_error err = {0};
+    if (haze_exr_read_attr(path, attr, out, &err) != HAZE_OK)
+        fail_msg("%s: %s", path, err.message);
+}
+
+static haze_image *image_of(const char *name)
+{
+    char path[128];
+    snprintf(path, sizeof path, "%s/%s.exr", g_dir, name);
+    haze_image *img = NULL;
+    haze_error err = {0};
+    if (haze_exr_read(path, &img, &err) != HAZE_OK)
+        fail_msg("%s: %s", path, err.message);
+    return img;
+}
+
+/* The largest |a - b| over the R channel of two renders. */
+static double max_red_difference(const char *a, const char *b)
+{
+    haze_image *ia = image_of(a), *ib = image_of(b);
+    const float *ra = haze_image_channel(ia, "R"), *rb = haze_image_channel(ib, "R");
+    double worst = 0.0;
+    for (int i = 0; i < ia->width * ia->height; ++i)
+        worst = fmax(worst, fabs((double)ra[i] - (double)rb[i]));
+    haze_image_destroy(ia);
+    haze_image_destroy(ib);
+    return worst;
+}
+
+static void sampling_flags_reach_the_header(void **state)
+{
+    (void)state;
+    assert_int_equal(render("sampling", "--spp 3 --seed 7 --step 0.7 --t-min 0.01 --z-alpha 0.4"),
+                     0);
+    haze_attr a;
+    attr_of("sampling", "haze:sampling", &a);
+    assert_string_equal(a.v.s, "spp=3 seed=7");
+    attr_of("sampling", "haze:estimator", &a);
+    assert_non_null(strstr(a.v.s, " step_voxels=0.7 "));
+    assert_non_null(strstr(a.v.s, " t_min=0.01 "));
+    attr_of("sampling", "haze:z", &a);
+    assert_non_null(strstr(a.v.s, "alpha first reaches 0.4;"));
+}
+
+static void camera_flags_reach_the_camera(void **state)
+{
+    (void)state;
+    assert_int_equal(render("camera", "--eye 0,0,-50 --lookat 0,0,0 --up 0,1,0 --fov 30"), 0);
+    haze_attr a;
+    attr_of("camera", "haze:fov_y_deg", &a);
+    assert_float_equal(a.v.f, 30.0f, 1e-4f);
+    /* Looking down +z from z = -50 with +y up: camera z is world z + 50 (OpenEXR's camera space,
+     * +z forward), camera x is world -x; row-major m44f, the translation in the last row. */
+    attr_of("camera", "worldToCamera", &a);
+    assert_float_equal(a.v.m44[0], -1.0f, 1e-6f); /* right = forward x up = -x */
+    assert_float_equal(a.v.m44[10], 1.0f, 1e-6f);
+    assert_float_equal(a.v.m44[14], 50.0f, 1e-4f);
+
+    /* A 36 mm film width at 64x40 is 22.5 mm high: 2 atan(11.25 / 50) vertically. */
+    assert_int_equal(render("lens", "--focal 50 --aperture 36"), 0);
+    attr_of("lens", "haze:fov_y_deg", &a);
+    assert_float_equal(a.v.f, (float)(2.0 * atan(11.25 / 50.0) * 57.29577951308232), 1e-3f);
+
+    assert_int_equal(render("ortho", "--ortho 10"), 0);
+    attr_of("ortho", "haze:projection", &a);
+    assert_string_equal(a.v.s, "orthographic");
+    attr_of("ortho", "screenWindowWidth", &a);
+    assert_float_equal(a.v.f, 10.0f, 1e-5f);
+}
+
+static void pixel_center_and_half_change_the_pixels(void **state)
+{
+    (void)state;
+    /* exact has no jitter of its own: with every ray through the pixel center, 4 rays average to
+     * the 1-ray image; jittered over the pixel, the silhouette's pixels change. */
+    assert_int_equal(render("one", "--estimator exact"), 0);
+    assert_int_equal(render("centered", "--estimator exact --spp 4 --pixel-center"), 0);
+    assert_int_equal(render("jittered", "--estimator exact --spp 4"), 0);
+    assert_true(max_red_difference("one", "centered") < 1e-6);
+    assert_true(max_red_difference("one", "jittered") > 1e-3);
+
+    /* Half floats round each value to 11 significant bits. */
+    assert_int_equal(render("half", "--estimator exact --half"), 0);
+    const double d = max_red_difference("one", "half");
+    assert_true(d > 0.0);
+    assert_true(d < 1e-3);
+}
+
+static int remove_dir(void **state)
+{
+    (void)state;
+    char cmd[128];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir);
+    return system(cmd) == 0 ? 0 : -1;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 3) {
+        fprintf(stderr, "usage: test_render_flags HAZE VOLUME_DIR\n");
+        return 2;
+    }
+    g_haze = argv[1];
+    g_volumes = argv[2];
+    snprintf(g_dir, sizeof g_dir, "/tmp/haze_flags_XXXXXX");
+    if (mkdtemp(g_dir) == NULL)
+        return 1;
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(sampling_flags_reach_the_header),
+        cmocka_unit_test(camera_flags_reach_the_camera),
+        cmocka_unit_test(pixel_center_and_half_change_the_pixels),
+    };
+    return cmocka_run_group_tests_name("render_flags", tests, NULL, remove_dir);
+}
