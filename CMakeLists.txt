@@ -88,6 +88,7 @@ add_library(haze_core STATIC
   # rendering, images, scenes
   src/render.c
   src/image.c
+  src/output.c
   src/exr_stream.c
   src/exr_write.c
   src/exr_read.c

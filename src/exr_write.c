@@ -284,26 +284,26 @@ static exr_result_t write_chunks(exr_context_t ctxt, const haze_image *img, bool
     return rv;
 }
 
-haze_status haze_exr_write(const haze_image *img, const char *path, const haze_exr_options *opts,
-                           haze_error *err)
+/* Checks the image and options before any file is touched; opts NULL becomes the defaults. */
+static haze_status exr_inputs(const haze_image *img, const char *path,
+                              const haze_exr_options **opts, haze_error *err)
 {
-    if (path == NULL)
-        return haze_fail(err, HAZE_ERR_INVALID_ARG, "exr: path is NULL");
+    static const haze_exr_options defaults = HAZE_EXR_OPTIONS_DEFAULT;
     if (img == NULL || img->channel_count <= 0)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: no image or no channels to write", path);
-    const haze_exr_options defaults = HAZE_EXR_OPTIONS_DEFAULT;
-    if (opts == NULL)
-        opts = &defaults;
-    haze_status s = check_attrs(path, opts, err);
+    if (*opts == NULL)
+        *opts = &defaults;
+    return check_attrs(path, *opts, err);
+}
+
+haze_status haze_exr_write_output(const haze_image *img, haze_output *out,
+                                  const haze_exr_options *opts, haze_error *err)
+{
+    const char *path = out->path;
+    haze_status s = exr_inputs(img, path, &opts, err);
     if (s != HAZE_OK)
         return s;
-
-    haze_output out;
-    s = haze_output_open(&out, path, err);
-    if (s != HAZE_OK)
-        return s;
-
-    haze_exr_stream stream = {.path = path, .fd = -1, .out = &out};
+    haze_exr_stream stream = {.path = path, .fd = -1, .out = out};
     atomic_flag_clear(&stream.message_taken);
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn = haze_exr_stream_on_error;
@@ -324,10 +324,23 @@ haze_status haze_exr_write(const haze_image *img, const char *path, const haze_e
     } else if (ctxt != NULL) {
         exr_finish(&ctxt);
     }
-    if (rv != EXR_ERR_SUCCESS) {
-        s = haze_exr_stream_fail(err, &stream, rv, what);
-        haze_output_discard(&out);
+    return rv == EXR_ERR_SUCCESS ? HAZE_OK : haze_exr_stream_fail(err, &stream, rv, what);
+}
+
+haze_status haze_exr_write(const haze_image *img, const char *path, const haze_exr_options *opts,
+                           haze_error *err)
+{
+    if (path == NULL)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "exr: path is NULL");
+    haze_status s = exr_inputs(img, path, &opts, err);
+    if (s != HAZE_OK)
         return s;
-    }
-    return haze_output_commit(&out, err);
+    haze_output out;
+    s = haze_output_open(&out, path, err);
+    if (s == HAZE_OK)
+        s = haze_exr_write_output(img, &out, opts, err);
+    if (s == HAZE_OK)
+        return haze_output_commit(&out, err);
+    haze_output_discard(&out);
+    return s;
 }

@@ -1,19 +1,14 @@
-/* Images: creation, channel lookup, sanitizing; files written whole; the sRGB PNG preview. */
+/* Images: creation, channel lookup, sanitizing; the sRGB PNG preview. */
 #define _POSIX_C_SOURCE 200809L
 
 #include "haze/image.h"
 
-#include <errno.h>
-#include <fcntl.h>
 #include <math.h>
 #include <png.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/stat.h>
-#include <sys/types.h>
-#include <unistd.h>
 
 /* ---- Images ------------------------------------------------------------------------------ */
 
@@ -109,115 +104,6 @@ size_t haze_image_sanitize(haze_image *img)
     return replaced;
 }
 
-/* ---- Files written whole ----------------------------------------------------------------- */
-
-/* Temporary names are "<path>.tmp.<pid>.<n>"; the first n that does not exist wins (O_EXCL), so
- * threads and processes writing beside each other never share a temporary. open() with 0666
- * leaves the umask in charge of the final permissions, which mkstemp's fixed 0600 would not. */
-enum { OUTPUT_MAX_ATTEMPTS = 1000 };
-
-haze_status haze_output_open(haze_output *o, const char *path, haze_error *err)
-{
-    o->fd = -1;
-    o->path = path;
-    o->temp_path = NULL;
-    if (path == NULL || path[0] == '\0')
-        return haze_fail(err, HAZE_ERR_INVALID_ARG, "output: empty path");
-
-    /* A directory at path would only fail at the final rename; say so up front. */
-    struct stat st;
-    if (stat(path, &st) == 0 && S_ISDIR(st.st_mode))
-        return haze_fail(err, HAZE_ERR_IO, "%s: cannot create file: Is a directory", path);
-
-    const size_t size = strlen(path) + 64;
-    char *temp = malloc(size);
-    if (temp == NULL)
-        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
-    const long pid = (long)getpid();
-    for (int n = 0; n < OUTPUT_MAX_ATTEMPTS; ++n) {
-        snprintf(temp, size, "%s.tmp.%ld.%d", path, pid, n);
-        const int fd = open(temp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-        if (fd >= 0) {
-            o->fd = fd;
-            o->temp_path = temp;
-            return HAZE_OK;
-        }
-        if (errno != EEXIST && errno != EINTR) {
-            const int e = errno;
-            free(temp);
-            return haze_fail(err, HAZE_ERR_IO, "%s: cannot create file: %s", path, strerror(e));
-        }
-    }
-    free(temp);
-    return haze_fail(err, HAZE_ERR_IO, "%s: cannot create file: %d temporary names in use", path,
-                     OUTPUT_MAX_ATTEMPTS);
-}
-
-haze_status haze_output_write_at(haze_output *o, const void *data, size_t size, size_t offset,
-                                 haze_error *err)
-{
-    if (o->fd < 0)
-        return haze_fail(err, HAZE_ERR_IO, "%s: cannot write: file is not open", o->path);
-    const unsigned char *p = data;
-    while (size > 0) {
-        if (offset > (size_t)INT64_MAX)
-            return haze_fail(err, HAZE_ERR_IO, "%s: cannot write: offset too large", o->path);
-        const ssize_t n = pwrite(o->fd, p, size, (off_t)offset);
-        if (n < 0) {
-            if (errno == EINTR)
-                continue;
-            return haze_fail(err, HAZE_ERR_IO, "%s: cannot write: %s", o->path, strerror(errno));
-        }
-        if (n == 0)
-            return haze_fail(err, HAZE_ERR_IO, "%s: cannot write: no progress", o->path);
-        p += n;
-        size -= (size_t)n;
-        offset += (size_t)n;
-    }
-    return HAZE_OK;
-}
-
-haze_status haze_output_commit(haze_output *o, haze_error *err)
-{
-    if (o->temp_path == NULL)
-        return haze_fail(err, HAZE_ERR_IO, "%s: cannot write: file is not open", o->path);
-    /* fsync so the rename never publishes a file whose data is still only in the page cache;
-     * filesystems that cannot sync (EINVAL) have nothing better to offer. */
-    if (fsync(o->fd) != 0 && errno != EINVAL) {
-        const int e = errno;
-        haze_output_discard(o);
-        return haze_fail(err, HAZE_ERR_IO, "%s: cannot write: %s", o->path, strerror(e));
-    }
-    const int fd = o->fd;
-    o->fd = -1;
-    if (close(fd) != 0) {
-        const int e = errno;
-        haze_output_discard(o);
-        return haze_fail(err, HAZE_ERR_IO, "%s: cannot write: %s", o->path, strerror(e));
-    }
-    if (rename(o->temp_path, o->path) != 0) {
-        const int e = errno;
-        haze_output_discard(o);
-        return haze_fail(err, HAZE_ERR_IO, "%s: cannot replace file: %s", o->path, strerror(e));
-    }
-    free(o->temp_path);
-    o->temp_path = NULL;
-    return HAZE_OK;
-}
-
-void haze_output_discard(haze_output *o)
-{
-    if (o->fd >= 0) {
-        close(o->fd);
-        o->fd = -1;
-    }
-    if (o->temp_path != NULL) {
-        remove(o->temp_path);
-        free(o->temp_path);
-        o->temp_path = NULL;
-    }
-}
-
 /* ---- PNG preview ------------------------------------------------------------------------- */
 
 unsigned char haze_srgb_byte(float linear)
@@ -311,65 +197,84 @@ static int png_encode(png_structp png, png_infop info, const haze_image *img,
     return 0;
 }
 
-haze_status haze_png_write(const haze_image *img, const char *path, const float background[3],
-                           haze_error *err)
+/* Checks the image and the background; the channels and the background to use go to rgb, alpha
+ * and bg. */
+static haze_status png_inputs(const haze_image *img, const char *path, const float background[3],
+                              const float *rgb[3], const float **alpha, float bg[3],
+                              haze_error *err)
 {
-    if (path == NULL)
-        return haze_fail(err, HAZE_ERR_INVALID_ARG, "png: path is NULL");
     if (img == NULL)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: image is NULL", path);
-    const float *rgb[3] = {haze_image_channel(img, "R"), haze_image_channel(img, "G"),
-                           haze_image_channel(img, "B")};
     static const char *const rgb_names[3] = {"R", "G", "B"};
-    for (int c = 0; c < 3; ++c)
+    for (int c = 0; c < 3; ++c) {
+        rgb[c] = haze_image_channel(img, rgb_names[c]);
         if (rgb[c] == NULL)
             return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: image has no %s channel", path,
                              rgb_names[c]);
-    const float *alpha = haze_image_channel(img, "A");
-    float bg[3] = {0.0f, 0.0f, 0.0f};
-    if (background != NULL) {
-        for (int c = 0; c < 3; ++c) {
-            if (!isfinite(background[c]))
-                return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: background is not finite", path);
-            bg[c] = background[c];
-        }
     }
+    *alpha = haze_image_channel(img, "A");
+    for (int c = 0; c < 3; ++c) {
+        bg[c] = background != NULL ? background[c] : 0.0f;
+        if (!isfinite(bg[c]))
+            return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: background is not finite", path);
+    }
+    return HAZE_OK;
+}
 
-    haze_output out;
-    haze_status s = haze_output_open(&out, path, err);
+haze_status haze_png_write_output(const haze_image *img, haze_output *out,
+                                  const float background[3], haze_error *err)
+{
+    const char *path = out->path;
+    const float *rgb[3], *alpha;
+    float bg[3];
+    haze_status s = png_inputs(img, path, background, rgb, &alpha, bg, err);
     if (s != HAZE_OK)
         return s;
-    png_sink sink = {.out = &out};
+    png_sink sink = {.out = out};
     png_structp png = NULL;
     png_infop info = NULL;
     unsigned char *row = malloc((size_t)img->width * 3);
     if (row == NULL) {
         s = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
-        goto fail;
+        goto done;
     }
     png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &sink, png_sink_error, png_sink_warning);
     if (png != NULL)
         info = png_create_info_struct(png);
     if (png == NULL || info == NULL) {
         s = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
-        goto fail;
+        goto done;
     }
     png_set_write_fn(png, &sink, png_sink_write, png_sink_flush);
-
     if (png_encode(png, info, img, rgb, alpha, bg, row) != 0) {
         if (sink.io_failed)
             s = haze_fail(err, sink.io_err.status, "%s", sink.io_err.message);
         else
             s = haze_fail(err, HAZE_ERR_IO, "%s: %s", path, sink.message);
-        goto fail;
     }
+done:
     png_destroy_write_struct(&png, &info);
     free(row);
-    return haze_output_commit(&out, err);
+    return s;
+}
 
-fail:
-    png_destroy_write_struct(&png, &info);
-    free(row);
+haze_status haze_png_write(const haze_image *img, const char *path, const float background[3],
+                           haze_error *err)
+{
+    if (path == NULL)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "png: path is NULL");
+    /* Check before creating the temporary, so bad arguments touch no file. */
+    const float *rgb[3], *alpha;
+    float bg[3];
+    haze_status s = png_inputs(img, path, background, rgb, &alpha, bg, err);
+    if (s != HAZE_OK)
+        return s;
+    haze_output out;
+    s = haze_output_open(&out, path, err);
+    if (s == HAZE_OK)
+        s = haze_png_write_output(img, &out, background, err);
+    if (s == HAZE_OK)
+        return haze_output_commit(&out, err);
     haze_output_discard(&out);
     return s;
 }

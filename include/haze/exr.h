@@ -4,7 +4,7 @@
  *
  * The writer never emits NaN or inf (such samples become 0) and never modifies the image; it
  * writes a temporary file beside the target and renames it only when everything succeeded
- * (haze_output, image.h). Functions here keep no hidden state: calls on different images or paths
+ * (haze/output.h). Functions here keep no hidden state: calls on different images or paths
  * may run on any threads at once. */
 #ifndef HAZE_EXR_H
 #define HAZE_EXR_H
@@ -67,6 +67,11 @@ typedef struct haze_exr_options {
  * caller keeps img and opts. Thread-safe for distinct paths. */
 haze_status haze_exr_write(const haze_image *img, const char *path, const haze_exr_options *opts,
                            haze_error *err);
+
+/* The same file into out's temporary, which stays uncommitted: the caller finishes and commits it
+ * (or discards it, as it must on failure), e.g. together with other files of a set. */
+haze_status haze_exr_write_output(const haze_image *img, haze_output *out,
+                                  const haze_exr_options *opts, haze_error *err);
 
 /* Reads the first part of a scanline or tiled (level 0) OpenEXR file into a new float image: the
  * data window becomes the image, its top row row 0; channels come in header (sorted) order; HALF,

@@ -13,6 +13,7 @@
 #include "haze/light.h"
 #include "haze/light_cache.h"
 #include "haze/material.h"
+#include "haze/output.h"
 #include "haze/parallel.h"
 #include "haze/render.h"
 #include "haze/sampler.h"

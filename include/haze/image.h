@@ -8,8 +8,8 @@
  * Each channel is its own allocation, owned by the image. Outputs (OpenEXR files: exr.h):
  *   - haze_png_write: an 8-bit sRGB preview of R,G,B(,A) composited over a background.
  * Writers never emit NaN or inf (such samples become 0) and never modify the image. They write
- * to a temporary file beside the target and rename it over the target only when everything
- * succeeded, so a failed write leaves neither a partial file nor a stray temporary behind.
+ * whole files (haze/output.h): a temporary renamed over the target only when everything
+ * succeeded, and never over anything but a regular file.
  *
  * Functions here keep no hidden state: calls on different images or paths may run on any threads
  * at once; an image may be read by many threads while nobody writes it. */
@@ -19,6 +19,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "haze/output.h"
 #include "haze/status.h"
 
 #ifdef __cplusplus
@@ -65,35 +66,14 @@ size_t haze_image_sanitize(haze_image *img);
 haze_status haze_png_write(const haze_image *img, const char *path, const float background[3],
                            haze_error *err);
 
+/* The same PNG into out's temporary, which stays uncommitted: the caller finishes and commits
+ * it (or discards it, as it must on failure), e.g. together with other files of a set. */
+haze_status haze_png_write_output(const haze_image *img, haze_output *out,
+                                  const float background[3], haze_error *err);
+
 /* The 8-bit sRGB code of a linear value: clamp to [0,1], 12.92 x up to 0.0031308, else
  * 1.055 x^(1/2.4) - 0.055, times 255, rounded to nearest. NaN gives 0. Pure; thread-safe. */
 unsigned char haze_srgb_byte(float linear);
-
-/* ---- Files written whole -------------------------------------------------------------------- */
-
-/* A temporary file beside path ("<path>.tmp.<pid>.<n>", created exclusively with mode 0666 less the
- * umask) that becomes path only on haze_output_commit. Used by the writers above; caller owns the
- * struct, usually on the stack. One thread at a time per struct. */
-typedef struct haze_output {
-    int fd;           /* open for writing until commit or discard; -1 after */
-    const char *path; /* the target; borrowed from the caller, must outlive the struct's use */
-    char *temp_path;  /* owned; NULL after commit or discard */
-} haze_output;
-
-/* Creates the temporary file. On failure nothing is left on disk and o needs no discard. */
-haze_status haze_output_open(haze_output *o, const char *path, haze_error *err);
-
-/* Writes size bytes at byte offset (retries short writes and EINTR). On failure reports
- * "<path>: cannot write: <reason>"; the caller should then discard. */
-haze_status haze_output_write_at(haze_output *o, const void *data, size_t size, size_t offset,
-                                 haze_error *err);
-
-/* Flushes to disk, closes and renames the temporary over path. On failure the temporary is
- * removed. Either way o is finished (a later discard is a no-op). */
-haze_status haze_output_commit(haze_output *o, haze_error *err);
-
-/* Closes and removes the temporary. Safe to call twice, or after commit (then a no-op). */
-void haze_output_discard(haze_output *o);
 
 #ifdef __cplusplus
 }
