@@ -126,6 +126,8 @@ add_executable(haze
   src/cli/render_flags.c
   src/cli/render_load.c
   src/cli/render_output.c
+  src/cli/output_set.c
+  src/cli/signals.c
   src/cli/cmd_compare.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})

@@ -47,6 +47,10 @@ set_target_properties(test_cli PROPERTIES LINKER_LANGUAGE CXX)
 add_dependencies(test_cli haze volumes)
 set_tests_properties(cli PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 
+# What haze render writes and never overwrites, and what a signal leaves (runs the binary).
+haze_c_test(outputs ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+add_dependencies(test_outputs haze volumes)
+
 # Each render flag reaches what it sets, read back from the EXR the binary writes.
 haze_c_test(render_flags ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 add_dependencies(test_render_flags haze volumes)

@@ -9,9 +9,11 @@
 #include "haze/exr.h"
 #include "haze/image.h"
 #include "haze/render.h"
+#include "output_set.h"
 #include "render_flags.h"
 #include "render_load.h"
 #include "render_output.h"
+#include "signals.h"
 
 static double now_s(void)
 {
@@ -45,8 +47,9 @@ static void print_progress(void *ctx, int64_t done, int64_t total)
     fflush(stderr);
 }
 
-/* Writes the EXR (with the header attributes) and the optional PNG preview. */
-static haze_status write_images(const haze_cli_render_args *args, const haze_image *img,
+/* Writes the EXR (with the header attributes) and the optional PNG preview into the set's
+ * temporaries; haze_cli_outputs_commit makes them the files. */
+static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
                                 const haze_camera *cam, const haze_scene *scene,
                                 const char *volume_path, const haze_tree *density,
                                 const haze_executor *ex, haze_error *err)
@@ -57,11 +60,21 @@ static haze_status write_images(const haze_cli_render_args *args, const haze_ima
     xo.attrs = attrs;
     xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, attrs);
     xo.executor = ex;
-    haze_status s = haze_exr_write(img, args->output, &xo, err);
-    if (s == HAZE_OK && args->png != NULL) {
+    haze_status s = haze_exr_write_output(img, &outputs->exr, &xo, err);
+    if (s == HAZE_OK && outputs->has_png) {
         const float black[3] = {0.0f, 0.0f, 0.0f};
-        s = haze_png_write(img, args->png, black, err);
+        s = haze_png_write_output(img, &outputs->png, black, err);
     }
+    return s == HAZE_OK ? haze_cli_outputs_commit(outputs, err) : s;
+}
+
+/* Refuses outputs that would overwrite the input, or the volume a scene reads. */
+static haze_status check_inputs(const haze_cli_render_args *args, const char *volume_path,
+                                haze_error *err)
+{
+    haze_status s = haze_cli_outputs_check_input(args, args->input, "the input of the render", err);
+    if (s == HAZE_OK && volume_path != NULL)
+        s = haze_cli_outputs_check_input(args, volume_path, "the volume the scene reads", err);
     return s;
 }
 
@@ -75,14 +88,22 @@ int haze_cmd_render(int argc, char **argv)
     haze_error err = {0};
     haze_cli_grids grids = {0};
     haze_image *img = NULL;
+    haze_cli_output_set outputs = {0};
     int code = 1;
+    haze_cli_signals_install();
     const haze_executor ex = haze_tbb_executor(args.threads);
 
-    /* Load: the scene (or defaults around a .vdb) with the flags on top, then its grids. */
+    /* Outputs: refuse to overwrite an input, then create the temporaries before any work. */
     char volume_path[HAZE_SCENE_PATH_SIZE];
+    if (check_inputs(&args, NULL, &err) != HAZE_OK ||
+        haze_cli_load_scene(&args, &scene, volume_path, sizeof volume_path, &err) != HAZE_OK ||
+        check_inputs(&args, volume_path, &err) != HAZE_OK ||
+        haze_cli_outputs_open(&outputs, &args, &err) != HAZE_OK)
+        goto fail;
+
+    /* Load: the grids of the scene (or of the defaults around a .vdb), with the flags on top. */
     haze_camera cam;
-    if (haze_cli_load_scene(&args, &scene, volume_path, sizeof volume_path, &err) != HAZE_OK ||
-        haze_cli_load_density(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
+    if (haze_cli_load_density(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
         haze_cli_make_camera(&scene, grids.density, &cam, &err) != HAZE_OK ||
         haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
         goto fail;
@@ -107,7 +128,7 @@ int haze_cmd_render(int argc, char **argv)
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&args, img, &cam, &scene, volume_path, grids.density, &ex, &err) != HAZE_OK)
+    if (write_images(&outputs, img, &cam, &scene, volume_path, grids.density, &ex, &err) != HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)
@@ -116,6 +137,9 @@ int haze_cmd_render(int argc, char **argv)
 fail:
     if (code != 0)
         fprintf(stderr, "haze: %s\n", err.message);
+    haze_cli_outputs_discard(&outputs);
+    if (haze_cli_signals_caught() != 0)
+        code = 128 + haze_cli_signals_caught(); /* the files are complete, or were removed */
     haze_image_destroy(img);
     haze_cli_grids_destroy(&grids);
     return code;
