@@ -94,6 +94,10 @@ static pid_t start(scratch *s, const char *const *args)
             _exit(127);
         dup2(fn, 1);
         dup2(fe, 2);
+        /* As from an interactive shell, whatever ran the test (a background job ignores SIGINT). */
+        signal(SIGINT, SIG_DFL);
+        signal(SIGTERM, SIG_DFL);
+        signal(SIGHUP, SIG_DFL);
         const char *argv[32] = {g_haze};
         for (int i = 0; i < 30 && args[i]; ++i)
             argv[i + 1] = args[i];
@@ -223,6 +227,10 @@ static void refuses_what_is_not_a_regular_file(void **state)
         assert_int_equal(lstat(at(s, "null"), &st), 0);
         assert_true(S_ISCHR(st.st_mode));
     }
+    /* A symlink that leads back to itself. */
+    assert_int_equal(symlink("loop", at(s, "loop")), 0);
+    const char *loop[] = {"render", "copy.vdb", "-o", "loop", "--res", "8x8", "--quiet", NULL};
+    expect_refusal(s, loop, "loop", "cannot create file: Too many levels of symbolic links");
     /* The same through --png, and through a symlink to the FIFO. */
     assert_int_equal(symlink("fifo", at(s, "to_fifo.png")), 0);
     const char *png[] = {"render",      "copy.vdb", "-o",  "a.exr",   "--png",
