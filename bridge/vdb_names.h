@@ -1,7 +1,7 @@
 // Private to the bridge: grids by name, as OpenVDB's io::File names them. Several grids may share
-// a name (OpenVDB stores the second as "name\x1e1", shown as "name[1]"), and a grid may have the
-// empty name. haze reads "name[N]" as the N-th grid called name, 0-based in file order, after a
-// grid called exactly "name[N]"; "[0]" is the first grid with the empty name.
+// a name (OpenVDB stores them as "name\x1e0", "name\x1e1", ..., shown as "name[N]"), and a grid may
+// have the empty name. haze reads "name[N]" as the N-th grid called name, 0-based in file order,
+// after a grid called exactly "name[N]"; "[0]" is the first grid with the empty name.
 #ifndef HAZE_VDB_NAMES_H
 #define HAZE_VDB_NAMES_H
 

@@ -459,6 +459,106 @@ static void render_scene_files(void **state)
     unlink(bad);
 }
 
+/* Renders names.vdb (48x32) with the given --grid, or the scene at `scene` when grid is NULL, and
+ * returns the image's summed alpha; *img keeps the image. */
+static float render_alpha(const char *grid, const char *scene, haze_image **img)
+{
+    static run_result r;
+    char vdb[1024], out[1100];
+    snprintf(vdb, sizeof vdb, "%s", path_of("names.vdb"));
+    snprintf(out, sizeof out, "%s", path_of("cli_names.exr"));
+    const char *with_grid[] = {"render", vdb, "--grid", grid, "-o", out, "--res", "48x32", NULL};
+    const char *from_scene[] = {"render", scene, "-o", out, "--res", "48x32", NULL};
+    run_argv(&r, grid != NULL ? with_grid : from_scene);
+    if (r.code != 0)
+        fail_msg("render of %s failed: %s", grid != NULL ? grid : scene, r.err);
+    *img = read_exr(out);
+    unlink(out);
+    float alpha = 0.0f;
+    for (int i = 0; i < 48 * 32; ++i)
+        alpha += haze_image_channel(*img, "A")[i];
+    return alpha;
+}
+
+/* names.vdb: three grids named "density" (balls of radius 4, 6, 8 voxels with values 0.25, 0.5, 1)
+ * and an unnamed one. Each is reachable as OpenVDB names it, and listed with its own values. */
+static void grids_are_named_as_in_openvdb(void **state)
+{
+    (void)state;
+    static run_result r;
+    /* density[2] is four times as dense and twice as wide as density[0]: far more opaque. */
+    haze_image *first, *third, *plain, *unnamed, *from_scene;
+    const float a0 = render_alpha("density[0]", NULL, &first);
+    const float a2 = render_alpha("density[2]", NULL, &third);
+    assert_true(a0 > 1.0f && a2 > 4.0f * a0);
+    render_alpha("density", NULL, &plain); /* a plain name is the first */
+    assert_memory_equal(haze_image_channel(plain, "A"), haze_image_channel(first, "A"),
+                        48 * 32 * sizeof(float));
+    /* A scene names the unnamed grid as "", the CLI as "[0]". */
+    char scene[1100];
+    snprintf(scene, sizeof scene, "%s", path_of("cli_unnamed.json"));
+    FILE *f = fopen(scene, "w");
+    fputs("{\"volume\": {\"file\": \"names.vdb\", \"grid\": \"\"}}\n", f);
+    fclose(f);
+    const float au = render_alpha("[0]", NULL, &unnamed);
+    assert_true(au > a2); /* value 2, radius 10 */
+    assert_true(render_alpha(NULL, scene, &from_scene) == au);
+    assert_memory_equal(haze_image_channel(from_scene, "A"), haze_image_channel(unnamed, "A"),
+                        48 * 32 * sizeof(float));
+    unlink(scene);
+    haze_image_destroy(first);
+    haze_image_destroy(third);
+    haze_image_destroy(plain);
+    haze_image_destroy(unnamed);
+    haze_image_destroy(from_scene);
+
+    /* One past the last: one line naming the file, the name and the count; exit 1. */
+    char vdb[1024], out[1100];
+    snprintf(vdb, sizeof vdb, "%s", path_of("names.vdb"));
+    snprintf(out, sizeof out, "%s", path_of("cli_names.exr"));
+    const char *past[] = {"render", vdb, "--grid", "density[3]", "-o", out, NULL};
+    run_argv(&r, past);
+    assert_int_equal(r.code, 1);
+    assert_non_null(strstr(r.err, vdb));
+    assert_non_null(strstr(r.err, "no grid 'density[3]': the file has 3 grids named 'density' "
+                                  "(density[0] to density[2])"));
+    assert_int_equal(strchr(r.err, '\n') - r.err + 1, (long)strlen(r.err));
+    assert_int_not_equal(access(out, F_OK), 0);
+    run(&r, "info", vdb, "--grid", "density[3]");
+    assert_int_equal(r.code, 1);
+    assert_non_null(strstr(r.err, "the file has 3 grids named 'density'"));
+
+    /* info --json is JSON (OpenVDB's warnings once went to stdout) and lists each grid with its
+     * own values: the three "density" grids with their index. */
+    run(&r, "info", "--json", vdb, NULL);
+    assert_int_equal(r.code, 0);
+    cJSON *root = cJSON_Parse(r.out);
+    assert_non_null(root);
+    const cJSON *grids = cJSON_GetObjectItemCaseSensitive(root, "grids");
+    assert_int_equal(cJSON_GetArraySize(grids), 4);
+    const double voxels[] = {257, 925, 2109}, max[] = {0.25, 0.5, 1.0};
+    int seen = 0;
+    for (int g = 0; g < 4; ++g) {
+        const cJSON *o = cJSON_GetArrayItem(grids, g);
+        const char *name = cJSON_GetObjectItemCaseSensitive(o, "name")->valuestring;
+        if (name[0] == '\0') {
+            assert_null(cJSON_GetObjectItemCaseSensitive(o, "index"));
+            assert_true(num(o, "active_voxels") == 4169 && num(o, "max") == 2.0);
+            continue;
+        }
+        assert_string_equal(name, "density");
+        const int index = (int)num(o, "index");
+        assert_int_equal(index, seen++);
+        assert_true(num(o, "active_voxels") == voxels[index] && num(o, "max") == max[index]);
+    }
+    assert_int_equal(seen, 3);
+    cJSON_Delete(root);
+    run(&r, "info", vdb, NULL, NULL);
+    assert_int_equal(r.code, 0);
+    assert_non_null(strstr(r.out, "grid 'density[1]'\n"));
+    assert_string_equal(r.err, "");
+}
+
 /* A corrupt file from tests/fuzz/crashes: `haze info` gives one line with `problem`, exit 1, and
  * `haze render` fails the same way without writing an image. */
 static void expect_corrupt_file(const char *name, const char *problem)
@@ -712,6 +812,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(render_errors),
         cmocka_unit_test(render_scene_files),
         cmocka_unit_test(render_rotated_far_grid),
+        cmocka_unit_test(grids_are_named_as_in_openvdb),
         cmocka_unit_test(unused_work_is_zero),
         cmocka_unit_test(corrupt_counts_fail_with_one_line),
         cmocka_unit_test(corrupt_chunks_fail_with_one_line),

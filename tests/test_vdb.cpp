@@ -8,6 +8,7 @@
 #include <openvdb/tools/Interpolation.h>
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -86,10 +87,13 @@ void compare_at(const haze_tree *t, haze_accessor *acc, AccT &vacc, const openvd
     }
 }
 
-// Loads the grid with haze (component comp of a vec3 grid through haze_vdb_load_color) and
-// compares the tree with OpenVDB's.
-template <typename GridT> void check_exact(const std::string &path, const GridT &grid, int comp = 0)
+// Loads the grid with haze (component comp of a vec3 grid through haze_vdb_load_color; by name
+// when given, else by the grid's own name) and compares the tree with OpenVDB's.
+template <typename GridT>
+void check_exact(const std::string &path, const GridT &grid, int comp = 0,
+                 const char *name = nullptr)
 {
+    const std::string pick = name != nullptr ? name : grid.getName();
     haze_tree *t = nullptr;
     haze_error err{};
     const haze_executor ex = haze_tbb_executor(2);
@@ -97,14 +101,13 @@ template <typename GridT> void check_exact(const std::string &path, const GridT 
     constexpr bool vec3 = openvdb::VecTraits<typename GridT::ValueType>::IsVec;
     if (vec3) {
         haze_tree *rgb[3] = {nullptr, nullptr, nullptr};
-        if (haze_vdb_load_color(path.c_str(), grid.getName().c_str(), &ex, rgb, &st, &err) !=
-            HAZE_OK)
+        if (haze_vdb_load_color(path.c_str(), pick.c_str(), &ex, rgb, &st, &err) != HAZE_OK)
             fail_msg("%s", err.message);
         t = rgb[comp];
         for (int c = 0; c < 3; ++c)
             if (c != comp)
                 haze_tree_destroy(rgb[c]);
-    } else if (haze_vdb_load(path.c_str(), grid.getName().c_str(), &ex, &t, &st, &err) != HAZE_OK) {
+    } else if (haze_vdb_load(path.c_str(), pick.c_str(), &ex, &t, &st, &err) != HAZE_OK) {
         fail_msg("%s", err.message);
     }
     const auto &tree = grid.tree();
@@ -342,6 +345,95 @@ void half_grids_load_as_their_halves(void **)
     haze_tree_destroy(t);
 }
 
+// names.vdb holds three grids named "density" (257, 925 and 2109 voxels) and an unnamed one (4169).
+// "density[N]" is the N-th of them and "[0]" the unnamed one, each exactly the grid OpenVDB's
+// io::File reads for the same name (it stores them as "density\x1eN" and "\x1e0").
+void shared_names_pick_each_grid(void **)
+{
+    const std::string p = vol("names.vdb");
+    const char *names[] = {"density[0]", "density[1]", "density[2]", "[0]"};
+    const openvdb::Index64 voxels[] = {257, 925, 2109, 4169};
+    for (int k = 0; k < 4; ++k) {
+        auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(read_openvdb(p, names[k]));
+        assert_true(g != nullptr);
+        assert_int_equal(g->activeVoxelCount(), voxels[k]);
+        check_exact(p, *g, 0, names[k]);
+        haze_vdb_counts c;
+        assert_int_equal(haze_vdb_count(p.c_str(), names[k], &c, nullptr), HAZE_OK);
+        assert_int_equal(c.active_voxels, voxels[k]);
+    }
+    // A plain name is the first of its grids, as in OpenVDB.
+    auto first = openvdb::gridPtrCast<openvdb::FloatGrid>(read_openvdb(p, "density"));
+    check_exact(p, *first, 0, "density");
+
+    haze_vdb_grid_info *grids = nullptr;
+    int count = 0;
+    assert_int_equal(haze_vdb_list(p.c_str(), &grids, &count, nullptr), HAZE_OK);
+    assert_int_equal(count, 4);
+    for (int i = 1; i < 4; ++i) {
+        assert_string_equal(grids[i].name, "density");
+        assert_int_equal(grids[i].name_index, i - 1);
+        assert_int_equal(grids[i].name_count, 3);
+        assert_int_equal(haze_vdb_find(grids, count, names[i - 1]), i);
+    }
+    assert_int_equal(grids[0].name_count, 1);
+    assert_int_equal(haze_vdb_find(grids, count, "[0]"), 0);
+    assert_int_equal(haze_vdb_find(grids, count, "density[3]"), -1);
+    std::free(grids);
+
+    // One past the last: one line naming the file, the name and how many there are.
+    haze_tree *t = nullptr;
+    haze_error err{};
+    assert_int_equal(haze_vdb_load(p.c_str(), "density[3]", nullptr, &t, nullptr, &err),
+                     HAZE_ERR_NOT_FOUND);
+    assert_null(t);
+    assert_string_equal(err.message, (p + ": no grid 'density[3]': the file has 3 grids named "
+                                          "'density' (density[0] to density[2])")
+                                         .c_str());
+}
+
+// Runs fn with stdout and stderr going to files; returns what each received.
+template <typename Fn> void capture(Fn &&fn, std::string *out, std::string *errs)
+{
+    std::fflush(stdout);
+    std::fflush(stderr);
+    const int saved[2] = {dup(1), dup(2)};
+    std::FILE *files[2] = {std::tmpfile(), std::tmpfile()};
+    dup2(fileno(files[0]), 1);
+    dup2(fileno(files[1]), 2);
+    fn();
+    std::fflush(stdout);
+    std::fflush(stderr);
+    dup2(saved[0], 1);
+    dup2(saved[1], 2);
+    std::string *got[2] = {out, errs};
+    for (int i = 0; i < 2; ++i) {
+        close(saved[i]);
+        std::rewind(files[i]);
+        got[i]->clear();
+        for (int c; (c = std::fgetc(files[i])) != EOF;)
+            got[i]->push_back(static_cast<char>(c));
+        std::fclose(files[i]);
+    }
+}
+
+// OpenVDB logs to std::cout in colour, e.g. a warning when asked for a name several grids share.
+// Once the bridge has started OpenVDB its log goes to stderr without colour, never to stdout,
+// which carries haze's output (e.g. JSON).
+void openvdb_log_goes_to_stderr_without_colour(void **)
+{
+    const std::string p = vol("names.vdb");
+    haze_vdb_grid_info *grids = nullptr;
+    int count = 0;
+    assert_int_equal(haze_vdb_list(p.c_str(), &grids, &count, nullptr), HAZE_OK);
+    std::free(grids);
+    std::string out, errs;
+    capture([&] { read_openvdb(p, "density"); }, &out, &errs);
+    assert_string_equal(out.c_str(), "");
+    assert_non_null(std::strstr(errs.c_str(), "has more than one grid named \"density\""));
+    assert_null(std::strchr(errs.c_str(), '\x1b'));
+}
+
 void default_grid_is_density_else_first_scalar(void **)
 {
     haze_tree *t = nullptr;
@@ -548,6 +640,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(color_grids_load_per_component),
         cmocka_unit_test(truncation_anywhere_is_an_error),
         cmocka_unit_test(listing_reads_metadata),
+        cmocka_unit_test(shared_names_pick_each_grid),
+        cmocka_unit_test(openvdb_log_goes_to_stderr_without_colour),
     };
     return cmocka_run_group_tests_name("vdb", tests, nullptr, nullptr);
 }
