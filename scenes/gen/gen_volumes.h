@@ -1,0 +1,30 @@
+// haze_gen's shared pieces: the grid helpers of gen_volumes.cpp and the loader test files of
+// gen_loader_volumes.cpp. Everything is a pure function of the code.
+#ifndef HAZE_GEN_VOLUMES_H
+#define HAZE_GEN_VOLUMES_H
+
+#include <openvdb/openvdb.h>
+
+#include <cstdint>
+#include <string>
+
+namespace haze_gen
+{
+
+// An empty fog-volume float grid (background 0) called name.
+openvdb::FloatGrid::Ptr fog_grid(const std::string &name);
+
+// Adds a noisy blob of radius r (voxels) at c: density falls from 1 to 0 at the displaced edge.
+void add_blob(openvdb::FloatGrid &grid, const openvdb::Vec3d &c, double r, uint32_t seed,
+              double noise_amp, double noise_scale);
+
+// Writes grids to path with openvdb::io::File; throws on failure.
+void write(const std::string &path, const openvdb::GridPtrVec &grids);
+
+// Writes the loader test files into dir (sphere is fog_sphere.vdb's grid, which dir already
+// holds); false, with a message on stderr, when one cannot be written.
+bool write_loader_volumes(const std::string &dir, const openvdb::FloatGrid::Ptr &sphere);
+
+} // namespace haze_gen
+
+#endif
