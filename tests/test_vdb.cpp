@@ -380,6 +380,10 @@ void shared_names_pick_each_grid(void **)
     assert_int_equal(haze_vdb_find(grids, count, "[0]"), 0);
     assert_int_equal(haze_vdb_find(grids, count, "density[3]"), -1);
     std::free(grids);
+    haze_vdb_counts none;
+    haze_error why{};
+    assert_int_equal(haze_vdb_count(p.c_str(), nullptr, &none, &why), HAZE_ERR_INVALID_ARG);
+    assert_string_equal(why.message, (p + ": a grid must be named").c_str());
 
     // One past the last: one line naming the file, the name and how many there are.
     haze_tree *t = nullptr;
