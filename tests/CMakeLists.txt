@@ -1,7 +1,7 @@
 # One cmocka group and one CTest per concept: `ctest -R tree` runs the tree suite.
 function(haze_c_test name)
   cmake_parse_arguments(T "" "" "ARGS" ${ARGN})
-  add_executable(test_${name} test_${name}.c support/trees.c support/fields.c)
+  add_executable(test_${name} test_${name}.c support/trees.c support/fields.c support/scratch.c)
   target_include_directories(test_${name} PRIVATE ${CMOCKA_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_options(test_${name} PRIVATE ${HAZE_C_WARNINGS})
   target_link_libraries(test_${name} PRIVATE haze_core ${CMOCKA_LIBRARY})

@@ -4,6 +4,7 @@
  *
  * Each test works in its own fresh directory under /tmp, removed afterwards. */
 #define _POSIX_C_SOURCE 200809L
+#include "support/scratch.h"
 #include "support/unit.h"
 
 #include <dirent.h>
@@ -22,68 +23,6 @@
 #include "haze/image.h"
 
 /* ---- Scratch directories ------------------------------------------------------------------ */
-
-typedef struct scratch {
-    char dir[64];
-    char path[256]; /* last path built by at() */
-} scratch;
-
-static int scratch_setup(void **state)
-{
-    scratch *s = calloc(1, sizeof *s);
-    if (s == NULL)
-        return -1;
-    snprintf(s->dir, sizeof s->dir, "/tmp/haze-image-XXXXXX");
-    if (mkdtemp(s->dir) == NULL) {
-        free(s);
-        return -1;
-    }
-    *state = s;
-    return 0;
-}
-
-static int scratch_teardown(void **state)
-{
-    scratch *s = *state;
-    chmod(s->dir, 0700);
-    DIR *d = opendir(s->dir);
-    if (d != NULL) {
-        for (struct dirent *e; (e = readdir(d)) != NULL;) {
-            if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
-                continue;
-            char p[512];
-            snprintf(p, sizeof p, "%s/%s", s->dir, e->d_name);
-            remove(p); /* files and the empty directories tests make */
-        }
-        closedir(d);
-    }
-    rmdir(s->dir);
-    free(s);
-    return 0;
-}
-
-static const char *at(scratch *s, const char *name)
-{
-    snprintf(s->path, sizeof s->path, "%s/%s", s->dir, name);
-    return s->path;
-}
-
-/* Number of entries in dir; fails the test if any looks like a leftover temporary. */
-static int entries_without_temporaries(const char *dir)
-{
-    DIR *d = opendir(dir);
-    assert_non_null(d);
-    int n = 0;
-    for (struct dirent *e; (e = readdir(d)) != NULL;) {
-        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
-            continue;
-        if (strstr(e->d_name, ".tmp.") != NULL)
-            fail_msg("temporary file left behind: %s", e->d_name);
-        ++n;
-    }
-    closedir(d);
-    return n;
-}
 
 static unsigned char *read_file_bytes(const char *path, size_t *size)
 {
@@ -304,7 +243,7 @@ static void exr_float_round_trip_is_exact(void **state)
     img->channels[1][7] = 3.4028235e38f; /* FLT_MAX */
 
     haze_error err = {0};
-    const char *path = at(s, "float.exr");
+    const char *path = scratch_at(s, "float.exr");
     assert_int_equal(haze_exr_write(img, path, NULL, &err), HAZE_OK);
     haze_image *back = NULL;
     assert_int_equal(haze_exr_read(path, &back, &err), HAZE_OK);
@@ -352,7 +291,7 @@ static void exr_float_round_trip_is_exact(void **state)
     free(file);
     haze_image_destroy(back);
     haze_image_destroy(img);
-    assert_int_equal(entries_without_temporaries(s->dir), 1);
+    assert_int_equal(scratch_entries_without_temporaries(s->dir), 1);
 }
 
 /* An executor that runs every index of a batch on its own thread, started last index first, so
@@ -406,7 +345,7 @@ static void exr_parallel_encoding_writes_the_same_bytes(void **state)
         haze_exr_options serial = HAZE_EXR_OPTIONS_DEFAULT;
         serial.half = half;
         char serial_path[256];
-        snprintf(serial_path, sizeof serial_path, "%s", at(s, "serial.exr"));
+        snprintf(serial_path, sizeof serial_path, "%s", scratch_at(s, "serial.exr"));
         assert_int_equal(haze_exr_write(img, serial_path, &serial, &err), HAZE_OK);
         size_t serial_size;
         unsigned char *want = read_file_bytes(serial_path, &serial_size);
@@ -420,7 +359,7 @@ static void exr_parallel_encoding_writes_the_same_bytes(void **state)
             haze_exr_options opts = serial;
             opts.executor = &ex;
             opts.batch_bytes = budgets[b];
-            const char *path = at(s, "parallel.exr");
+            const char *path = scratch_at(s, "parallel.exr");
             assert_int_equal(haze_exr_write(img, path, &opts, &err), HAZE_OK);
             assert_int_equal(batches, batches_expected[b]);
             size_t size;
@@ -432,7 +371,7 @@ static void exr_parallel_encoding_writes_the_same_bytes(void **state)
         free(want);
     }
     haze_image_destroy(img);
-    assert_int_equal(entries_without_temporaries(s->dir), 2);
+    assert_int_equal(scratch_entries_without_temporaries(s->dir), 2);
 }
 
 static void exr_half_round_trip_keeps_depth_float(void **state)
@@ -453,7 +392,7 @@ static void exr_half_round_trip_keeps_depth_float(void **state)
     haze_exr_options opts = HAZE_EXR_OPTIONS_DEFAULT;
     opts.half = true;
     haze_error err = {0};
-    const char *path = at(s, "half.exr");
+    const char *path = scratch_at(s, "half.exr");
     assert_int_equal(haze_exr_write(img, path, &opts, &err), HAZE_OK);
     haze_image *back = NULL;
     assert_int_equal(haze_exr_read(path, &back, &err), HAZE_OK);
@@ -500,7 +439,7 @@ static void exr_row_zero_is_the_top(void **state)
             img->channels[0][y * w + x] = (float)y;
             img->channels[1][y * w + x] = (float)x;
         }
-    const char *path = at(s, "gradient.exr");
+    const char *path = scratch_at(s, "gradient.exr");
     haze_error err = {0};
     assert_int_equal(haze_exr_write(img, path, NULL, &err), HAZE_OK);
     haze_image *back = NULL;
@@ -566,7 +505,7 @@ static void exr_attributes_round_trip_by_type(void **state)
     opts.attrs = attrs;
     opts.attr_count = 7;
     haze_error err = {0};
-    const char *path = at(s, "attrs.exr");
+    const char *path = scratch_at(s, "attrs.exr");
     if (haze_exr_write(img, path, &opts, &err) != HAZE_OK)
         fail_msg("%s", err.message);
 
@@ -622,12 +561,14 @@ static void exr_attributes_round_trip_by_type(void **state)
 
     /* Attributes are checked before anything touches the disk. */
     attrs[1].v.f = NAN;
-    assert_int_equal(haze_exr_write(img, at(s, "nan-attr.exr"), &opts, &err), HAZE_ERR_INVALID_ARG);
+    assert_int_equal(haze_exr_write(img, scratch_at(s, "nan-attr.exr"), &opts, &err),
+                     HAZE_ERR_INVALID_ARG);
     assert_non_null(strstr(err.message, "attribute 'screenWindowWidth' is not finite"));
     attrs[1].v.f = 1.0f;
     attrs[0].name[0] = '\0';
-    assert_int_equal(haze_exr_write(img, at(s, "no-name.exr"), &opts, &err), HAZE_ERR_INVALID_ARG);
-    assert_int_equal(entries_without_temporaries(s->dir), 1);
+    assert_int_equal(haze_exr_write(img, scratch_at(s, "no-name.exr"), &opts, &err),
+                     HAZE_ERR_INVALID_ARG);
+    assert_int_equal(scratch_entries_without_temporaries(s->dir), 1);
     haze_image_destroy(img);
 }
 
@@ -654,7 +595,7 @@ static void exr_writes_non_finite_as_zero_and_leaves_the_image(void **state)
         haze_exr_options opts = HAZE_EXR_OPTIONS_DEFAULT;
         opts.half = half != 0;
         haze_error err = {0};
-        const char *path = at(s, half ? "nan-half.exr" : "nan-float.exr");
+        const char *path = scratch_at(s, half ? "nan-half.exr" : "nan-float.exr");
         assert_int_equal(haze_exr_write(img, path, &opts, &err), HAZE_OK);
         haze_image *back = NULL;
         assert_int_equal(haze_exr_read(path, &back, &err), HAZE_OK);
@@ -698,7 +639,7 @@ static void exr_write_failures_say_why_and_leave_nothing(void **state)
 
     /* An unwritable directory. Root ignores permission bits, so as root use sysfs, which refuses
      * new files to everyone. */
-    const char *ro = at(s, "readonly");
+    const char *ro = scratch_at(s, "readonly");
     assert_int_equal(mkdir(ro, 0500), 0);
     snprintf(path, sizeof path, "%s/x.exr", ro);
     if (access(ro, W_OK) == 0)
@@ -706,10 +647,10 @@ static void exr_write_failures_say_why_and_leave_nothing(void **state)
     assert_int_equal(haze_exr_write(img, path, NULL, &err), HAZE_ERR_IO);
     expect_message(&err, path, "cannot create file: Permission denied");
     assert_int_equal(chmod(ro, 0700), 0);
-    assert_int_equal(entries_without_temporaries(ro), 0);
+    assert_int_equal(scratch_entries_without_temporaries(ro), 0);
 
     /* The path is a directory. */
-    const char *dir = at(s, "adir");
+    const char *dir = scratch_at(s, "adir");
     assert_int_equal(mkdir(dir, 0700), 0);
     snprintf(path, sizeof path, "%s", dir);
     assert_int_equal(haze_exr_write(img, path, NULL, &err), HAZE_ERR_IO);
@@ -742,7 +683,7 @@ static void exr_write_failures_say_why_and_leave_nothing(void **state)
     free(before);
     free(after);
     /* readonly, adir and keep.exr; no temporaries. */
-    assert_int_equal(entries_without_temporaries(s->dir), 3);
+    assert_int_equal(scratch_entries_without_temporaries(s->dir), 3);
 
     assert_int_equal(haze_exr_write(NULL, path, NULL, &err), HAZE_ERR_INVALID_ARG);
     assert_int_equal(haze_exr_write(img, NULL, NULL, &err), HAZE_ERR_INVALID_ARG);
@@ -756,7 +697,7 @@ static void exr_read_failures_say_why(void **state)
     haze_error err = {0};
     haze_attr attr;
 
-    const char *missing = at(s, "missing.exr");
+    const char *missing = scratch_at(s, "missing.exr");
     assert_int_equal(haze_exr_read(missing, &img, &err), HAZE_ERR_IO);
     assert_null(img);
     expect_message(&err, missing, "cannot open file: No such file or directory");
@@ -766,14 +707,14 @@ static void exr_read_failures_say_why(void **state)
     assert_int_equal(haze_exr_read(s->dir, &img, &err), HAZE_ERR_IO);
     expect_message(&err, s->dir, "cannot open file: Is a directory");
 
-    const char *text = at(s, "notes.exr");
+    const char *text = scratch_at(s, "notes.exr");
     const char words[] = "this is a text file, not an image\n";
     write_file_bytes(text, words, sizeof words - 1);
     assert_int_equal(haze_exr_read(text, &img, &err), HAZE_ERR_PARSE);
     expect_message(&err, text, "not an OpenEXR file");
     assert_int_equal(haze_exr_read_attr(text, "owner", &attr, &err), HAZE_ERR_PARSE);
 
-    const char *empty = at(s, "empty.exr");
+    const char *empty = scratch_at(s, "empty.exr");
     write_file_bytes(empty, "", 0);
     assert_int_equal(haze_exr_read(empty, &img, &err), HAZE_ERR_PARSE);
     expect_message(&err, empty, "not an OpenEXR file");
@@ -784,7 +725,7 @@ static void exr_read_failures_say_why(void **state)
     haze_image *full = make_image(w, h, 1, names);
     for (int n = 0; n < w * h; ++n)
         full->channels[0][n] = awkward(0, n % w, n / w);
-    const char *cut = at(s, "cut.exr");
+    const char *cut = scratch_at(s, "cut.exr");
     assert_int_equal(haze_exr_write(full, cut, NULL, &err), HAZE_OK);
     haze_image_destroy(full);
     struct stat st;
@@ -799,7 +740,7 @@ static void exr_read_failures_say_why(void **state)
     assert_null(strchr(err.message, '\n'));
 
     /* The right magic number over a garbage header. */
-    const char *garbage = at(s, "garbage.exr");
+    const char *garbage = scratch_at(s, "garbage.exr");
     unsigned char junk[64];
     for (size_t k = 0; k < sizeof junk; ++k)
         junk[k] = (unsigned char)(k * 37 + 11);
@@ -920,7 +861,7 @@ static void exr_reads_handmade_scanline_types_and_window(void **state)
         for (int x = 0; x < 3; ++x)
             put(&b, &uints[row][x], 4);
     }
-    const char *path = at(s, "handmade.exr");
+    const char *path = scratch_at(s, "handmade.exr");
     write_file_bytes(path, b.data, b.n);
 
     haze_image *img = NULL;
@@ -979,7 +920,7 @@ static void exr_reads_handmade_tiles(void **state)
                 for (int x = x0; x < x0 + cw; ++x)
                     put_f32(&b, (float)(10 * y + x));
         }
-    const char *path = at(s, "tiled.exr");
+    const char *path = scratch_at(s, "tiled.exr");
     write_file_bytes(path, b.data, b.n);
 
     haze_image *img = NULL;
@@ -1078,7 +1019,7 @@ static void png_composites_over_background_in_srgb(void **state)
         160, 218, 255, /* 0.1+0.25 = 0.35, 0.2+0.5 = 0.7, 0.3+1.0 clamped */
     };
     haze_error err = {0};
-    const char *path = at(s, "preview.png");
+    const char *path = scratch_at(s, "preview.png");
     if (haze_png_write(img, path, bg, &err) != HAZE_OK)
         fail_msg("%s", err.message);
     unsigned char got[64];
@@ -1107,7 +1048,7 @@ static void png_composites_over_background_in_srgb(void **state)
     assert_int_equal(got[14], 0);
     haze_image_destroy(rgb);
     haze_image_destroy(img);
-    assert_int_equal(entries_without_temporaries(s->dir), 1);
+    assert_int_equal(scratch_entries_without_temporaries(s->dir), 1);
 }
 
 static void png_failures_say_why_and_leave_nothing(void **state)
@@ -1116,7 +1057,7 @@ static void png_failures_say_why_and_leave_nothing(void **state)
     const char *names[] = {"R", "G"};
     haze_image *img = make_image(2, 2, 2, names);
     haze_error err = {0};
-    const char *path = at(s, "x.png");
+    const char *path = scratch_at(s, "x.png");
     assert_int_equal(haze_png_write(img, path, NULL, &err), HAZE_ERR_INVALID_ARG);
     expect_message(&err, path, "image has no B channel");
     haze_image_destroy(img);
@@ -1133,7 +1074,7 @@ static void png_failures_say_why_and_leave_nothing(void **state)
     expect_message(&err, missing, "cannot create file: No such file or directory");
     assert_int_equal(haze_png_write(img, s->dir, NULL, &err), HAZE_ERR_IO);
     expect_message(&err, s->dir, "cannot create file: Is a directory");
-    assert_int_equal(entries_without_temporaries(s->dir), 0);
+    assert_int_equal(scratch_entries_without_temporaries(s->dir), 0);
     haze_image_destroy(img);
 }
 

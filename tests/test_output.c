@@ -2,6 +2,7 @@
  * folder of a symlink's target, and never replaces anything but a regular file, even one that
  * turned into something else after open. Each test works in a fresh folder under /tmp. */
 #define _POSIX_C_SOURCE 200809L
+#include "support/scratch.h"
 #include "support/unit.h"
 
 #include <dirent.h>
@@ -12,62 +13,6 @@
 #include <unistd.h>
 
 #include "haze/output.h"
-
-typedef struct scratch {
-    char dir[64];
-} scratch;
-
-static int scratch_setup(void **state)
-{
-    scratch *s = calloc(1, sizeof *s);
-    if (s == NULL)
-        return -1;
-    snprintf(s->dir, sizeof s->dir, "/tmp/haze-output-XXXXXX");
-    if (mkdtemp(s->dir) == NULL) {
-        free(s);
-        return -1;
-    }
-    *state = s;
-    return 0;
-}
-
-/* dir/name; the last four answers stay valid. */
-static const char *at(const scratch *s, const char *name)
-{
-    static char path[4][256];
-    static int slot = 0;
-    slot = (slot + 1) % 4;
-    snprintf(path[slot], sizeof path[slot], "%s/%s", s->dir, name);
-    return path[slot];
-}
-
-static int scratch_teardown(void **state)
-{
-    scratch *s = *state;
-    const char *names[] = {"sub/target", "sub", "link", "fifo", "out", NULL};
-    for (int k = 0; names[k] != NULL; ++k)
-        remove(at(s, names[k]));
-    rmdir(s->dir);
-    free(s);
-    return 0;
-}
-
-/* Entries of dir, failing on any temporary. */
-static int entries_without_temporaries(const char *dir)
-{
-    DIR *d = opendir(dir);
-    assert_non_null(d);
-    int n = 0;
-    for (struct dirent *e; (e = readdir(d)) != NULL;) {
-        if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
-            continue;
-        if (strstr(e->d_name, ".tmp.") != NULL)
-            fail_msg("temporary left in %s: %s", dir, e->d_name);
-        ++n;
-    }
-    closedir(d);
-    return n;
-}
 
 static void read_text(const char *path, char *buf, size_t cap)
 {
@@ -83,7 +28,7 @@ static void finish_keeps_the_file_invisible_until_commit(void **state)
     scratch *s = *state;
     haze_output o;
     haze_error err = {0};
-    const char *path = at(s, "out");
+    const char *path = scratch_at(s, "out");
     assert_int_equal(haze_output_open(&o, path, &err), HAZE_OK);
     assert_int_equal(haze_output_write_at(&o, "hello\n", 6, 0, &err), HAZE_OK);
     assert_int_equal(haze_output_finish(&o, &err), HAZE_OK);
@@ -95,29 +40,30 @@ static void finish_keeps_the_file_invisible_until_commit(void **state)
     assert_string_equal(text, "hello\n");
     haze_output_discard(&o); /* after commit: a no-op */
     assert_int_equal(access(path, F_OK), 0);
-    assert_int_equal(entries_without_temporaries(s->dir), 1);
+    assert_int_equal(scratch_entries_without_temporaries(s->dir), 1);
 }
 
 /* A relative link into another folder: the temporary and the new file are in that folder. */
 static void a_symlink_is_written_through(void **state)
 {
     scratch *s = *state;
-    assert_int_equal(mkdir(at(s, "sub"), 0700), 0);
-    assert_int_equal(symlink("sub/target", at(s, "link")), 0);
+    assert_int_equal(mkdir(scratch_at(s, "sub"), 0700), 0);
+    assert_int_equal(symlink("sub/target", scratch_at(s, "link")), 0);
     haze_output o;
     haze_error err = {0};
-    assert_int_equal(haze_output_open(&o, at(s, "link"), &err), HAZE_OK);
-    assert_string_equal(o.target_path, at(s, "sub/target"));
-    assert_memory_equal(o.temp_path, at(s, "sub/target.tmp."), strlen(at(s, "sub/target.tmp.")));
+    assert_int_equal(haze_output_open(&o, scratch_at(s, "link"), &err), HAZE_OK);
+    assert_string_equal(o.target_path, scratch_at(s, "sub/target"));
+    assert_memory_equal(o.temp_path, scratch_at(s, "sub/target.tmp."),
+                        strlen(scratch_at(s, "sub/target.tmp.")));
     assert_int_equal(haze_output_write_at(&o, "through\n", 8, 0, &err), HAZE_OK);
     assert_int_equal(haze_output_commit(&o, &err), HAZE_OK);
     struct stat st;
-    assert_int_equal(lstat(at(s, "link"), &st), 0);
+    assert_int_equal(lstat(scratch_at(s, "link"), &st), 0);
     assert_true(S_ISLNK(st.st_mode));
     char text[16];
-    read_text(at(s, "sub/target"), text, sizeof text);
+    read_text(scratch_at(s, "sub/target"), text, sizeof text);
     assert_string_equal(text, "through\n");
-    assert_int_equal(entries_without_temporaries(at(s, "sub")), 1);
+    assert_int_equal(scratch_entries_without_temporaries(scratch_at(s, "sub")), 1);
 }
 
 /* A FIFO takes the target's place between open and commit: it stays, the temporary goes. */
@@ -127,7 +73,7 @@ static void commit_refuses_what_took_the_place_of_the_target(void **state)
     haze_output o;
     haze_error err = {0};
     char path[256];
-    snprintf(path, sizeof path, "%s", at(s, "fifo"));
+    snprintf(path, sizeof path, "%s", scratch_at(s, "fifo"));
     assert_int_equal(haze_output_open(&o, path, &err), HAZE_OK);
     assert_int_equal(mkfifo(path, 0600), 0);
     assert_int_equal(haze_output_commit(&o, &err), HAZE_ERR_IO);
@@ -139,11 +85,11 @@ static void commit_refuses_what_took_the_place_of_the_target(void **state)
     assert_int_equal(lstat(path, &st), 0);
     assert_true(S_ISFIFO(st.st_mode));
     assert_null(o.temp_path);
-    assert_int_equal(entries_without_temporaries(s->dir), 1);
+    assert_int_equal(scratch_entries_without_temporaries(s->dir), 1);
     /* And at open. */
     assert_int_equal(haze_output_open(&o, path, &err), HAZE_ERR_IO);
     assert_string_equal(err.message, expect);
-    assert_int_equal(entries_without_temporaries(s->dir), 1);
+    assert_int_equal(scratch_entries_without_temporaries(s->dir), 1);
 }
 
 int main(void)

@@ -4,6 +4,7 @@
  * temporaries and exit 128 + the signal. argv[1] is the haze binary, argv[2] the folder of
  * generated volumes. Each test works in a fresh folder under /tmp. */
 #define _DEFAULT_SOURCE /* mknod, makedev, usleep */
+#include "support/scratch.h"
 #include "support/unit.h"
 
 #include <dirent.h>
@@ -24,54 +25,6 @@
 
 static const char *g_haze;
 static const char *g_volumes;
-
-/* A run's folder, and the stderr of the last run in it. */
-typedef struct scratch {
-    char dir[64];
-    char err[4096];
-} scratch;
-
-static void remove_tree(const char *path)
-{
-    struct stat st;
-    if (lstat(path, &st) != 0)
-        return;
-    if (S_ISDIR(st.st_mode)) {
-        DIR *d = opendir(path);
-        for (struct dirent *e; d != NULL && (e = readdir(d)) != NULL;) {
-            if (strcmp(e->d_name, ".") == 0 || strcmp(e->d_name, "..") == 0)
-                continue;
-            char p[1024];
-            snprintf(p, sizeof p, "%s/%s", path, e->d_name);
-            remove_tree(p);
-        }
-        if (d != NULL)
-            closedir(d);
-    }
-    remove(path);
-}
-
-static int scratch_setup(void **state)
-{
-    scratch *s = calloc(1, sizeof *s);
-    if (s == NULL)
-        return -1;
-    snprintf(s->dir, sizeof s->dir, "/tmp/haze-outputs-XXXXXX");
-    if (mkdtemp(s->dir) == NULL) {
-        free(s);
-        return -1;
-    }
-    *state = s;
-    return 0;
-}
-
-static int scratch_teardown(void **state)
-{
-    scratch *s = *state;
-    remove_tree(s->dir);
-    free(s);
-    return 0;
-}
 
 static double now_s(void)
 {
@@ -154,15 +107,6 @@ static void expect_refusal(scratch *s, const char *const *args, const char *file
                  problem);
 }
 
-static const char *at(const scratch *s, const char *name)
-{
-    static char buf[4][512];
-    static int slot = 0;
-    slot = (slot + 1) % 4;
-    snprintf(buf[slot], sizeof buf[slot], "%s/%s", s->dir, name);
-    return buf[slot];
-}
-
 /* Entries of dir whose names hold ".tmp": leftover temporaries. */
 static int temporaries_in(const char *dir)
 {
@@ -205,41 +149,41 @@ static void copy_cloud(scratch *s)
 {
     char cloud[1024];
     snprintf(cloud, sizeof cloud, "%s/cloud.vdb", g_volumes);
-    copy_file(cloud, at(s, "copy.vdb"));
+    copy_file(cloud, scratch_at(s, "copy.vdb"));
 }
 
 static void refuses_what_is_not_a_regular_file(void **state)
 {
     scratch *s = *state;
     copy_cloud(s);
-    assert_int_equal(mkfifo(at(s, "fifo"), 0600), 0);
-    assert_int_equal(mkdir(at(s, "dir"), 0700), 0);
+    assert_int_equal(mkfifo(scratch_at(s, "fifo"), 0600), 0);
+    assert_int_equal(mkdir(scratch_at(s, "dir"), 0700), 0);
     const char *fifo[] = {"render", "copy.vdb", "-o", "fifo", "--res", "8x8", "--quiet", NULL};
     expect_refusal(s, fifo, "fifo", "is a FIFO, not a regular file; refusing to replace it");
     const char *dir[] = {"render", "copy.vdb", "-o", "dir", "--res", "8x8", "--quiet", NULL};
     expect_refusal(s, dir, "dir", "cannot create file: Is a directory");
     /* A device node: a copy of /dev/null (only root may make one). Not /dev/null itself: were
      * the refusal ever lost, the test would replace the system's. */
-    if (mknod(at(s, "null"), S_IFCHR | 0600, makedev(1, 3)) == 0) {
+    if (mknod(scratch_at(s, "null"), S_IFCHR | 0600, makedev(1, 3)) == 0) {
         const char *dev[] = {"render", "copy.vdb", "-o", "null", "--res", "8x8", "--quiet", NULL};
         expect_refusal(s, dev, "null", "is a character device, not a regular file");
         struct stat st;
-        assert_int_equal(lstat(at(s, "null"), &st), 0);
+        assert_int_equal(lstat(scratch_at(s, "null"), &st), 0);
         assert_true(S_ISCHR(st.st_mode));
     }
     /* A symlink that leads back to itself. */
-    assert_int_equal(symlink("loop", at(s, "loop")), 0);
+    assert_int_equal(symlink("loop", scratch_at(s, "loop")), 0);
     const char *loop[] = {"render", "copy.vdb", "-o", "loop", "--res", "8x8", "--quiet", NULL};
     expect_refusal(s, loop, "loop", "cannot create file: Too many levels of symbolic links");
     /* The same through --png, and through a symlink to the FIFO. */
-    assert_int_equal(symlink("fifo", at(s, "to_fifo.png")), 0);
+    assert_int_equal(symlink("fifo", scratch_at(s, "to_fifo.png")), 0);
     const char *png[] = {"render",      "copy.vdb", "-o",  "a.exr",   "--png",
                          "to_fifo.png", "--res",    "8x8", "--quiet", NULL};
     expect_refusal(s, png, "to_fifo.png", "is a FIFO");
     struct stat st;
-    assert_int_equal(lstat(at(s, "fifo"), &st), 0);
+    assert_int_equal(lstat(scratch_at(s, "fifo"), &st), 0);
     assert_true(S_ISFIFO(st.st_mode));
-    assert_false(exists(at(s, "a.exr")));
+    assert_false(exists(scratch_at(s, "a.exr")));
     assert_int_equal(temporaries_in(s->dir), 0);
 }
 
@@ -248,35 +192,35 @@ static void writes_through_symlinks(void **state)
 {
     scratch *s = *state;
     copy_cloud(s);
-    assert_int_equal(mkdir(at(s, "sub"), 0700), 0);
-    write_text(at(s, "sub/old.exr"), "not an image yet\n");
-    assert_int_equal(symlink("sub/old.exr", at(s, "link.exr")), 0);
-    assert_int_equal(symlink("sub/new.exr", at(s, "dangling.exr")), 0);
+    assert_int_equal(mkdir(scratch_at(s, "sub"), 0700), 0);
+    write_text(scratch_at(s, "sub/old.exr"), "not an image yet\n");
+    assert_int_equal(symlink("sub/old.exr", scratch_at(s, "link.exr")), 0);
+    assert_int_equal(symlink("sub/new.exr", scratch_at(s, "dangling.exr")), 0);
     const char *a[] = {"render",       "copy.vdb", "-o",   "link.exr", "--png",
                        "dangling.exr", "--res",    "16x8", "--quiet",  NULL};
     if (run(s, a) != 0)
         fail_msg("render through links failed: %s", s->err);
     char text[64];
-    ssize_t n = readlink(at(s, "link.exr"), text, sizeof text - 1);
+    ssize_t n = readlink(scratch_at(s, "link.exr"), text, sizeof text - 1);
     assert_true(n > 0);
     text[n] = '\0';
     assert_string_equal(text, "sub/old.exr");
-    n = readlink(at(s, "dangling.exr"), text, sizeof text - 1);
+    n = readlink(scratch_at(s, "dangling.exr"), text, sizeof text - 1);
     assert_true(n > 0);
     text[n] = '\0';
     assert_string_equal(text, "sub/new.exr");
     haze_image *img = NULL;
-    assert_int_equal(haze_exr_read(at(s, "sub/old.exr"), &img, NULL), HAZE_OK);
+    assert_int_equal(haze_exr_read(scratch_at(s, "sub/old.exr"), &img, NULL), HAZE_OK);
     assert_int_equal(img->width, 16);
     haze_image_destroy(img);
     unsigned char sig[8] = {0};
-    FILE *f = fopen(at(s, "sub/new.exr"), "rb");
+    FILE *f = fopen(scratch_at(s, "sub/new.exr"), "rb");
     assert_non_null(f);
     assert_int_equal(fread(sig, 1, 8, f), 8);
     fclose(f);
     assert_memory_equal(sig, "\x89PNG\r\n\x1a\n", 8);
     assert_int_equal(temporaries_in(s->dir), 0);
-    assert_int_equal(temporaries_in(at(s, "sub")), 0);
+    assert_int_equal(temporaries_in(scratch_at(s, "sub")), 0);
 }
 
 /* Inputs are compared as files (device and inode), not as names. */
@@ -285,23 +229,23 @@ static void never_overwrites_an_input(void **state)
     scratch *s = *state;
     copy_cloud(s);
     struct stat before;
-    assert_int_equal(stat(at(s, "copy.vdb"), &before), 0);
+    assert_int_equal(stat(scratch_at(s, "copy.vdb"), &before), 0);
     const char *vdb[] = {"render", "copy.vdb", "-o", "./copy.vdb", "--res", "8x8", "--quiet", NULL};
     expect_refusal(s, vdb, "./copy.vdb", "is the input of the render (copy.vdb)");
-    assert_int_equal(link(at(s, "copy.vdb"), at(s, "hard.exr")), 0);
+    assert_int_equal(link(scratch_at(s, "copy.vdb"), scratch_at(s, "hard.exr")), 0);
     const char *hard[] = {"render",   "copy.vdb", "-o",  "a.exr",   "--png",
                           "hard.exr", "--res",    "8x8", "--quiet", NULL};
     expect_refusal(s, hard, "hard.exr", "is the input of the render");
-    write_text(at(s, "s.json"), "{\"volume\": {\"file\": \"copy.vdb\"}}\n");
+    write_text(scratch_at(s, "s.json"), "{\"volume\": {\"file\": \"copy.vdb\"}}\n");
     const char *scene[] = {"render", "s.json", "-o", "s.json", "--res", "8x8", "--quiet", NULL};
     expect_refusal(s, scene, "s.json", "is the input of the render");
     const char *vol[] = {"render", "s.json", "-o", "copy.vdb", "--res", "8x8", "--quiet", NULL};
     expect_refusal(s, vol, "copy.vdb", "is the volume the scene reads");
     struct stat after;
-    assert_int_equal(stat(at(s, "copy.vdb"), &after), 0);
+    assert_int_equal(stat(scratch_at(s, "copy.vdb"), &after), 0);
     assert_true(after.st_ino == before.st_ino && after.st_size == before.st_size &&
                 after.st_mtime == before.st_mtime);
-    assert_false(exists(at(s, "a.exr")));
+    assert_false(exists(scratch_at(s, "a.exr")));
     assert_int_equal(temporaries_in(s->dir), 0);
 }
 
@@ -312,11 +256,11 @@ static void refuses_two_outputs_on_one_file(void **state)
     const char *same[] = {"render", "copy.vdb", "-o",  "x.exr",   "--png",
                           "x.exr",  "--res",    "8x8", "--quiet", NULL};
     expect_refusal(s, same, "x.exr", "--png names the same file as -o x.exr");
-    assert_int_equal(symlink("x.exr", at(s, "y.png")), 0);
+    assert_int_equal(symlink("x.exr", scratch_at(s, "y.png")), 0);
     const char *link[] = {"render", "copy.vdb", "-o",  "./x.exr", "--png",
                           "y.png",  "--res",    "8x8", "--quiet", NULL};
     expect_refusal(s, link, "y.png", "--png names the same file as -o ./x.exr");
-    assert_false(exists(at(s, "x.exr")));
+    assert_false(exists(scratch_at(s, "x.exr")));
     assert_int_equal(temporaries_in(s->dir), 0);
 }
 
@@ -335,7 +279,7 @@ static void unwritable_places_fail_before_the_render(void **state)
                          "--png",  "nodir/a.png", SLOW_RENDER, NULL};
     expect_refusal(s, png, "nodir/a.png", "cannot create file: No such file or directory");
     assert_true(now_s() - t0 < 2.0);
-    assert_false(exists(at(s, "a.exr")));
+    assert_false(exists(scratch_at(s, "a.exr")));
     assert_int_equal(temporaries_in(s->dir), 0);
 }
 
@@ -357,14 +301,14 @@ static void a_set_of_outputs_is_all_or_nothing(void **state)
                        "--res",  "200x150",  "--step", "0.05",  "--quiet", NULL};
     const pid_t pid = start(s, a);
     const bool early = wait_for_temporaries(s->dir, 2);
-    const int made = mkdir(at(s, "a.png"), 0700);
+    const int made = mkdir(scratch_at(s, "a.png"), 0700);
     const int status = finish(s, pid, 20.0);
     assert_true(early); /* the temporaries exist before the render */
     assert_int_equal(made, 0);
     assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 1);
     if (strstr(s->err, "haze: a.png: cannot create file: Is a directory") != s->err)
         fail_msg("stderr '%s'", s->err);
-    assert_false(exists(at(s, "a.exr")));
+    assert_false(exists(scratch_at(s, "a.exr")));
     assert_int_equal(temporaries_in(s->dir), 0);
 }
 
@@ -388,8 +332,8 @@ static void signals_remove_the_temporaries(void **state)
                      WIFEXITED(status) ? "exit" : "killed by",
                      WIFEXITED(status) ? WEXITSTATUS(status) : WTERMSIG(status), 128 + sigs[k]);
         assert_int_equal(temporaries_in(s->dir), 0);
-        assert_false(exists(at(s, "big.exr")));
-        assert_false(exists(at(s, "big.png")));
+        assert_false(exists(scratch_at(s, "big.exr")));
+        assert_false(exists(scratch_at(s, "big.png")));
     }
 }
 
