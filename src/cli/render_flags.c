@@ -12,6 +12,7 @@ static void usage(FILE *out)
 {
     fputs("usage: haze render FILE.vdb -o OUT.exr [options]\n"
           "  --grid NAME            density grid (default: 'density', else the first scalar grid)\n"
+          "                         NAME[N]: the N-th of several grids named NAME, from 0\n"
           "  --res WxH              image size (default 640x360)\n"
           "  --spp N                rays per pixel (default 1)\n"
           "  --step VOXELS          march step in voxels (default 0.5)\n"
