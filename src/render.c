@@ -291,7 +291,7 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
     memset(a, 0, sizeof *a);
     a->vol = *vol;
     a->light_count = vol->light_count;
-    const bool lit = vol->material.model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
+    const bool lit = haze_volume_scatters(vol);
     if (lit && vol->shadow_extent == NULL) {
         a->extents = calloc((size_t)vol->light_count, sizeof *a->extents);
         if (a->extents == NULL)

@@ -103,6 +103,10 @@ typedef struct haze_volume {
     const struct haze_shadow_extent *const *shadow_extent;
 } haze_volume;
 
+/* Whether the volume is lit: single_scatter with at least one light (then shadows are traced or
+ * cached). */
+bool haze_volume_scatters(const haze_volume *vol);
+
 /* Work counters; plain sums, so per-thread copies add up to the same totals in any order. */
 typedef struct haze_counters {
     uint64_t rays;

@@ -169,7 +169,7 @@ void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integr
     md->classify = mat->model == HAZE_MODEL_TRANSFER_FUNCTION && vol->transfer != NULL;
     md->shade = md->classify && mat->shading.enabled;
     md->emits = haze_model_emits(mat->model);
-    md->scatters = mat->model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
+    md->scatters = haze_volume_scatters(vol);
     md->fire = vol->temperature != NULL && vol->blackbody != NULL && md->emits &&
                mat->fire.intensity > 0.0 && mat->fire.reference_kelvin > 0.0;
     md->emission_grid = vol->emission != NULL && md->emits && mat->emission_scale > 0.0;

@@ -1,4 +1,5 @@
-/* The integrator's options and counters: enum names, defaults, sums. See integrator.h. */
+/* The integrator's options and counters: enum names, defaults, sums, and whether a volume is lit.
+ * See integrator.h. */
 #include "enum_names.h"
 #include "haze/integrator.h"
 
@@ -51,6 +52,11 @@ int haze_compositing_parse(const char *name)
 const char *haze_compositing_name(haze_compositing c)
 {
     return haze_enum_name(compositing_names, HAZE_ENUM_COUNT(compositing_names), (int)c);
+}
+
+bool haze_volume_scatters(const haze_volume *vol)
+{
+    return vol->material.model == HAZE_MODEL_SINGLE_SCATTER && vol->light_count > 0;
 }
 
 void haze_integrate_options_resolve(haze_integrate_options *o)
