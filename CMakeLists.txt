@@ -71,12 +71,14 @@ add_library(haze_core STATIC
   src/camera.c
   src/light.c
   src/material.c
+  src/illustration.c # illustration effects: their definitions
   src/blackbody.c
   src/transfer.c
   # the integrator and its estimators
   src/integrator/options.c
   src/integrator/sample.c
   src/integrator/lights.c
+  src/integrator/illustrate.c # illustration effects on the ray's samples
   src/integrator/medium.c
   src/integrator/composite.c
   src/integrator/spans.c
@@ -95,6 +97,7 @@ add_library(haze_core STATIC
   src/scene/json.c
   src/scene/volume.c
   src/scene/material.c
+  src/scene/illustration.c # illustration effects: the scene's block
   src/scene/lights.c
   src/scene/render.c
   src/scene/load.c

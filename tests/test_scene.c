@@ -335,6 +335,122 @@ static void every_error_names_file_path_and_expectation(void **state)
     assert_true(strncmp(err.message, g_dir, strlen(g_dir)) == 0);
 }
 
+/* The illustration block: every key reaches the material, true means defaults, false off. */
+#define TF_MATERIAL                                                                                \
+    "\"model\": \"transfer_function\", \"transfer_function\": [{\"value\": 0, \"color\": [1, 1, "  \
+    "1], "                                                                                         \
+    "\"opacity\": 0.5}]"
+static void illustration_parses(void **state)
+{
+    (void)state;
+    const char *p = write_scene(
+        "illustration.json",
+        "{\"volume\": {\"file\": \"a.vdb\"}, \"material\": {" TF_MATERIAL ", \"illustration\": {"
+        "\"silhouette\": {\"strength\": 2.5, \"exponent\": 3},"
+        "\"boundary\": {\"constant\": 0.1, \"scale\": 4, \"exponent\": 0.5},"
+        "\"tone\": {\"warm\": [0.5, 0.4, 0.1], \"cool\": [0, 0.1, 0.5], \"warm_base\": 0.3, "
+        "\"cool_base\": 0.1},"
+        "\"distance\": {\"start\": 1, \"end\": 9, \"exponent\": 2, \"color\": [0.1, 0.2, 0.3]},"
+        "\"halo\": {\"strength\": 0.4, \"exponent\": 1.5, \"radius_voxels\": 3, "
+        "\"color\": [1, 1, 1]}}}}");
+    haze_scene s;
+    haze_error err = {0};
+    assert_int_equal(haze_scene_load(p, &s, &err), HAZE_OK);
+    const haze_illustration *il = &s.material.illustration;
+    assert_true(il->silhouette.enabled && il->boundary.enabled && il->tone.enabled &&
+                il->distance.enabled && il->halo.enabled);
+    assert_close(il->silhouette.strength, 2.5, 0.0);
+    assert_close(il->silhouette.exponent, 3.0, 0.0);
+    assert_close(il->boundary.constant, 0.1, 0.0);
+    assert_close(il->boundary.scale, 4.0, 0.0);
+    assert_close(il->boundary.exponent, 0.5, 0.0);
+    assert_close(il->tone.warm[1], 0.4f, 0.0);
+    assert_close(il->tone.cool[2], 0.5f, 0.0);
+    assert_close(il->tone.warm_base, 0.3, 0.0);
+    assert_close(il->tone.cool_base, 0.1, 0.0);
+    assert_close(il->distance.start, 1.0, 0.0);
+    assert_close(il->distance.end, 9.0, 0.0);
+    assert_close(il->distance.exponent, 2.0, 0.0);
+    assert_close(il->distance.color[2], 0.3f, 0.0);
+    assert_close(il->halo.strength, 0.4, 0.0);
+    assert_close(il->halo.exponent, 1.5, 0.0);
+    assert_close(il->halo.radius_voxels, 3.0, 0.0);
+    assert_close(il->halo.color[0], 1.0f, 0.0);
+    /* true: on with the defaults; false and absent: off. */
+    p = write_scene("illustration_bool.json",
+                    "{\"volume\": {\"file\": \"a.vdb\"}, \"material\": {" TF_MATERIAL
+                    ", \"illustration\": {\"silhouette\": true, \"tone\": false}}}");
+    assert_int_equal(haze_scene_load(p, &s, &err), HAZE_OK);
+    const haze_illustration d = HAZE_ILLUSTRATION_DEFAULT;
+    assert_true(s.material.illustration.silhouette.enabled);
+    assert_close(s.material.illustration.silhouette.strength, d.silhouette.strength, 0.0);
+    assert_false(s.material.illustration.tone.enabled);
+    assert_false(s.material.illustration.halo.enabled);
+    assert_false(haze_illustration_active(&d));
+}
+
+static void illustration_errors(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *block, *want;
+    } cases[] = {
+        {"\"sparkle\": true",
+         "material.illustration.sparkle: unknown key (expected one of: silhouette"},
+        {"\"silhouette\": 1",
+         "material.illustration.silhouette: expected true, false or an object"},
+        {"\"silhouette\": {\"strength\": -1}",
+         "material.illustration.silhouette.strength: expected a finite non-negative number"},
+        {"\"silhouette\": {\"exponent\": 0}",
+         "material.illustration.silhouette.exponent: expected a positive exponent up to 1000"},
+        {"\"silhouette\": {\"width\": 1}", "material.illustration.silhouette.width: unknown key"},
+        {"\"boundary\": {\"constant\": -0.5}", "material.illustration.boundary.constant: expected"},
+        {"\"boundary\": {\"scale\": 1e400}", "material.illustration.boundary.scale: expected"},
+        {"\"boundary\": {\"exponent\": 2000}", "material.illustration.boundary.exponent: expected"},
+        {"\"tone\": {\"warm\": [1, 1]}",
+         "material.illustration.tone.warm: expected an array of 3 finite non-negative numbers"},
+        {"\"tone\": {\"cool\": [0, -1, 0]}", "material.illustration.tone.cool[1]: expected"},
+        {"\"tone\": {\"cool\": [0, 0, 1e39]}", "material.illustration.tone.cool[2]: expected"},
+        {"\"tone\": {\"warm_base\": -1}", "material.illustration.tone.warm_base: expected"},
+        {"\"tone\": {\"cool_base\": \"x\"}", "material.illustration.tone.cool_base: expected"},
+        {"\"distance\": {\"start\": 1}", "material.illustration.distance.end: expected"},
+        {"\"distance\": true", "material.illustration.distance.end: expected"},
+        {"\"distance\": {\"start\": 5, \"end\": 5}",
+         "material.illustration.distance.end: expected a finite distance beyond start, got 5"},
+        {"\"distance\": {\"start\": -1, \"end\": 5}", "material.illustration.distance.start"},
+        {"\"distance\": {\"end\": 5, \"exponent\": -2}", "material.illustration.distance.exponent"},
+        {"\"distance\": {\"end\": 5, \"color\": [0, 0]}", "material.illustration.distance.color"},
+        {"\"halo\": {\"strength\": -1}", "material.illustration.halo.strength: expected"},
+        {"\"halo\": {\"exponent\": 0}", "material.illustration.halo.exponent: expected"},
+        {"\"halo\": {\"radius_voxels\": 0}",
+         "material.illustration.halo.radius_voxels: expected a radius in voxels in (0, 64]"},
+        {"\"halo\": {\"radius_voxels\": 65}", "material.illustration.halo.radius_voxels"},
+        {"\"halo\": {\"color\": [1, 1, -1]}", "material.illustration.halo.color[2]: expected"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+        char text[512], name[64];
+        snprintf(text, sizeof text,
+                 "{\"volume\": {\"file\": \"a.vdb\"}, \"material\": {" TF_MATERIAL
+                 ", \"illustration\": {%s}}}",
+                 cases[i].block);
+        snprintf(name, sizeof name, "illustration_%zu.json", i);
+        expect(name, text, cases[i].want);
+    }
+    expect("illustration_not_object.json",
+           "{\"volume\": {\"file\": \"a.vdb\"}, \"material\": {" TF_MATERIAL
+           ", \"illustration\": []}}",
+           "material.illustration: expected an object");
+    /* The effects classify: another model is an error, and tone shading replaces Blinn-Phong. */
+    expect("illustration_model.json",
+           "{\"volume\": {\"file\": \"a.vdb\"}, \"material\": {\"model\": \"emission_absorption\", "
+           "\"illustration\": {\"halo\": true}}}",
+           "material.illustration: needs the transfer_function model, not emission_absorption");
+    expect("illustration_shading.json",
+           "{\"volume\": {\"file\": \"a.vdb\"}, \"material\": {" TF_MATERIAL
+           ", \"shading\": true, \"illustration\": {\"tone\": true}}}",
+           "material.illustration.tone: takes the place of material.shading");
+}
+
 /* Every enum a scene names reads back through its one parse/name pair: parse(name(v)) == v for
  * each value, -1 for an unknown name or NULL, and "unknown" past the last value (which ends the
  * choices a parse error lists). */
@@ -379,6 +495,8 @@ int main(void)
         cmocka_unit_test(lights_parse),
         cmocka_unit_test(every_error_names_file_path_and_expectation),
         cmocka_unit_test(enum_names_round_trip),
+        cmocka_unit_test(illustration_parses),
+        cmocka_unit_test(illustration_errors),
     };
     const int failed = cmocka_run_group_tests_name("scene", tests, NULL, NULL);
     char cmd[128];

@@ -123,6 +123,7 @@ typedef struct haze_counters {
                              * field box, so they were not traced (they see nothing) */
     uint64_t color_lookups; /* color grid reconstructions, all three channels (0 without one) */
     uint64_t shadow_rays;   /* shadow rays traced (also those that build a light cache) */
+    uint64_t illustrated_samples; /* samples the illustration effects changed (0 without them) */
 } haze_counters;
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c);
@@ -161,6 +162,12 @@ typedef struct haze_medium {
     bool tau_only;               /* a shadow ray that sums tau alone (T = exp(-tau) at the end) */
     bool in_range;               /* samples within +-2^30: skip the sampler's range check */
     bool back_to_front;          /* march composited back to front */
+    /* Illustration (classify with an effect on): whether it reads the gradient, and the voxel
+     * length in world units (cube root of the voxel's volume) that puts gradients per voxel. */
+    bool illustrate;
+    bool illustrate_gradient;
+    bool illustrate_empty; /* halos: samples of zero opacity may get some */
+    double voxel_length;
 } haze_medium;
 
 /* Prepares the medium of primary rays (shadow false) or of shadow rays (shadow true: vol and opts

@@ -18,11 +18,15 @@
  * density value to color and opacity per sample; the opacity is per `opacity_step_voxels` of
  * path and is corrected for other lengths (exact exponential compositing does that: extinction
  * -ln(1 - opacity) / that length), and with shading on the color is lit by Blinn-Phong from the
- * density gradient (two-sided), by the scene's directional lights or else a headlight. */
+ * density gradient (two-sided), by the scene's directional lights or else a headlight. Its
+ * illustration effects (silhouettes, boundaries, tone shading, distance blending, halos) change
+ * each sample's opacity and color as illustration.h defines. */
 #ifndef HAZE_MATERIAL_H
 #define HAZE_MATERIAL_H
 
 #include <stdbool.h>
+
+#include "haze/illustration.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -57,13 +61,14 @@ typedef struct haze_material {
     haze_shading shading;       /* transfer_function */
     double opacity_step_voxels; /* transfer_function: the length its opacities are for */
     double emission_scale; /* emission grid: radiance per world unit per grid unit (x emission) */
+    haze_illustration illustration; /* transfer_function: non-photorealistic effects, all off */
 } haze_material;
 
 #define HAZE_MATERIAL_DEFAULT                                                                      \
     {                                                                                              \
         HAZE_MODEL_EMISSION_ABSORPTION, 1.0, {1.0f, 1.0f, 1.0f}, {1.0f, 1.0f, 1.0f},               \
             {1.0f, 1.0f, 1.0f}, 0.0f, {0.0, 1.0, 0.0, 1500.0}, {0, 0.2f, 0.8f, 0.4f, 32.0f}, 1.0,  \
-            1.0                                                                                    \
+            1.0, HAZE_ILLUSTRATION_DEFAULT                                                         \
     }
 
 /* Parses "absorption", "emission_absorption", "single_scatter" or "transfer_function"; returns -1

@@ -52,6 +52,20 @@ static void exact_constant(haze_ray_state *rs, double d, double ta, double tb, i
 {
     const haze_medium *md = rs->medium;
     rs->c->tile_intervals++;
+    if (md->illustrate) {
+        /* The effects vary along a tile (depth, its faces' gradient, halos): pieces of at most a
+         * voxel, each composited at its midpoint like a classified cell's. */
+        const double n = ceil((tb - ta) * rs->voxels_per_t) * (double)sub;
+        const int pieces = n < 1.0 ? 1 : (n > MAX_PIECES ? MAX_PIECES : (int)n);
+        for (int i = 0; i < pieces && !rs->sum.done; ++i) {
+            const double pa = ta + (tb - ta) * i / pieces,
+                         pb = i + 1 == pieces ? tb : ta + (tb - ta) * (i + 1) / pieces;
+            haze_props p;
+            haze_ray_props(rs, 0.5 * (pa + pb), d, &p);
+            haze_ray_composite(rs, &p, pa, pb);
+        }
+        return;
+    }
     if (!md->varying && !md->grid_emits) {
         haze_props p;
         haze_ray_props(rs, 0.5 * (ta + tb), d, &p);
@@ -224,7 +238,7 @@ static void exact_cell(haze_ray_state *rs, const int32_t ijk[3], double ta, doub
     bool any = false;
     for (int n = 0; n < 8; ++n)
         any = any || k.c[n] > 0.0f;
-    if (!any && !md->grid_emits) {
+    if (!any && !md->grid_emits && !md->illustrate_empty) {
         cy->t_f = tb; /* every corner 0: so is the field on the far face */
         cy->f = 0.0;
         return;
@@ -329,8 +343,8 @@ void haze_exact_walk(haze_ray_state *rs, haze_span_stream *s, int sub)
     haze_span sp;
     while (!rs->sum.done && haze_span_next(s, &sp)) {
         haze_ray_hint(rs, &sp);
-        if (sp.kind == HAZE_SPAN_EMPTY)
-            continue;
+        if (sp.kind == HAZE_SPAN_EMPTY && !rs->medium->illustrate_empty)
+            continue; /* halos live in empty space beside the features: walked as data */
         if (sp.kind == HAZE_SPAN_TILE)
             exact_constant(rs, haze_clean(sp.value), sp.t0, sp.t1, sub);
         else

@@ -124,6 +124,8 @@ static void march_sparse(haze_ray_state *rs, haze_span_stream *st)
         haze_ray_hint(rs, &s);
         if (rs->medium->opts.filter == HAZE_FILTER_TRICUBIC && s.kind == HAZE_SPAN_EMPTY)
             s.kind = HAZE_SPAN_DATA; /* the B-spline reaches past the trilinear footprint */
+        if (rs->medium->illustrate_empty && s.kind == HAZE_SPAN_EMPTY)
+            s.kind = HAZE_SPAN_DATA; /* halos live in empty space beside the features */
         for (;;) {
             const double end = step_start(rs, k + 1);
             if (s.t1 < end) {

@@ -6,24 +6,16 @@
 
 #include "haze/blackbody.h"
 #include "haze/transfer.h"
+#include "illustrate.h"
 
-/* Blinn-Phong factor (per channel) for the classification color at t. */
-static void shade(haze_ray_state *rs, double t, double f[3])
+/* Blinn-Phong factor (per channel) for the classification color, from the world gradient g. */
+static void shade(const haze_ray_state *rs, const double g[3], double f[3])
 {
     const haze_medium *md = rs->medium;
     const haze_shading *sh = &md->vol.material.shading;
-    const haze_iray *r = &rs->grid.density.ray;
-    const float x = (float)(r->origin[0] + t * r->dir[0]);
-    const float y = (float)(r->origin[1] + t * r->dir[1]);
-    const float z = (float)(r->origin[2] + t * r->dir[2]);
-    float gi[3];
-    haze_sample_gradient(&rs->grid.density.acc, md->opts.filter, x, y, z, gi);
-    rs->c->samples += 6;
-    /* World gradient: the transpose of world_to_index applied to the index gradient. */
-    const double(*w)[4] = md->vol.density->world_to_index;
     double n[3], len2 = 0.0;
     for (int a = 0; a < 3; ++a) {
-        n[a] = -(w[0][a] * (double)gi[0] + w[1][a] * (double)gi[1] + w[2][a] * (double)gi[2]);
+        n[a] = -g[a];
         len2 += n[a] * n[a];
     }
     const double *v = rs->ray_ws.dir; /* toward the eye is -v */
@@ -123,6 +115,28 @@ void haze_ray_grid_emission(haze_ray_state *rs, double t, double jf[3])
     }
 }
 
+/* A classified sample with illustration: the gradient once for shading and the effects, then
+ * the effects on the (shaded) color and the opacity, then the extinction of that opacity. */
+static void classify_illustrated(haze_ray_state *rs, double t, const float col[3], float opacity,
+                                 double ref, haze_props *p)
+{
+    const haze_medium *md = rs->medium;
+    double g[3] = {0.0, 0.0, 0.0}, c[3], f[3] = {1.0, 1.0, 1.0};
+    if (md->shade || md->illustrate_gradient)
+        haze_ray_gradient(rs, t, g);
+    if (md->shade)
+        shade(rs, g, f);
+    for (int k = 0; k < 3; ++k)
+        c[k] = (double)col[k] * f[k];
+    double o = (double)opacity;
+    haze_ray_illustrate(rs, t, g, &o, c);
+    const double k = haze_opacity_to_extinction(o, ref);
+    for (int ch = 0; ch < 3; ++ch) {
+        p->k[ch] = k;
+        p->q[ch] = c[ch];
+    }
+}
+
 void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p)
 {
     const haze_medium *md = rs->medium;
@@ -130,13 +144,20 @@ void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p)
         memset(p, 0, sizeof *p);
         float col[3], opacity;
         haze_transfer_eval(md->vol.transfer, d, col, &opacity);
-        if (!(opacity > 0.0f))
+        if (!(opacity > 0.0f) && !md->illustrate_empty)
             return;
         const double ref = md->vol.material.opacity_step_voxels / rs->voxels_per_t;
+        if (md->illustrate) {
+            classify_illustrated(rs, t, col, opacity, ref, p);
+            return;
+        }
         const double k = haze_opacity_to_extinction(opacity, ref);
         double f[3] = {1.0, 1.0, 1.0};
-        if (md->shade)
-            shade(rs, t, f);
+        if (md->shade) {
+            double g[3];
+            haze_ray_gradient(rs, t, g);
+            shade(rs, g, f);
+        }
         for (int c = 0; c < 3; ++c) {
             p->k[c] = k;
             p->q[c] = (double)col[c] * f[c];
@@ -167,7 +188,13 @@ void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integr
     const haze_material *mat = &vol->material;
     md->subdivisions = o->estimator == HAZE_ESTIMATOR_REFERENCE ? o->reference_subdivisions : 1;
     md->classify = mat->model == HAZE_MODEL_TRANSFER_FUNCTION && vol->transfer != NULL;
-    md->shade = md->classify && mat->shading.enabled;
+    md->illustrate = md->classify && haze_illustration_active(&mat->illustration);
+    md->illustrate_gradient =
+        md->illustrate && haze_illustration_needs_gradient(&mat->illustration);
+    md->illustrate_empty = md->illustrate && mat->illustration.halo.enabled;
+    /* Tone shading takes Blinn-Phong's place. */
+    md->shade =
+        md->classify && mat->shading.enabled && !(md->illustrate && mat->illustration.tone.enabled);
     md->emits = haze_model_emits(mat->model);
     md->scatters = haze_volume_scatters(vol);
     md->fire = vol->temperature != NULL && vol->blackbody != NULL && md->emits &&
@@ -175,7 +202,7 @@ void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integr
     md->emission_grid = vol->emission != NULL && md->emits && mat->emission_scale > 0.0;
     md->grid_emits = md->fire || md->emission_grid;
     md->tint = md->emits && vol->color[0] != NULL && vol->color[1] != NULL && vol->color[2] != NULL;
-    md->varying = md->scatters || md->tint;
+    md->varying = md->scatters || md->tint || md->illustrate;
     md->tau_only = shadow && mat->model == HAZE_MODEL_ABSORPTION && !md->classify &&
                    (o->estimator == HAZE_ESTIMATOR_MARCH || o->estimator == HAZE_ESTIMATOR_EXACT) &&
                    o->compositing == HAZE_COMPOSITE_FRONT_TO_BACK;
@@ -199,6 +226,7 @@ void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integr
     const haze_tree *tree = vol->density;
     const int32_t limit = (1 << 30) - 8;
     md->in_range = tree != NULL && o->filter != HAZE_FILTER_TRICUBIC;
+    md->voxel_length = tree != NULL ? haze_illustrate_voxel_length(tree->world_to_index) : 0.0;
     for (int a = 0; a < 3 && md->in_range; ++a)
         md->in_range = tree->data_bbox.min[a] > -limit && tree->data_bbox.max[a] < limit;
 }

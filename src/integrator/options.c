@@ -18,6 +18,7 @@ void haze_counters_add(haze_counters *sum, const haze_counters *c)
     sum->emission_lookups += c->emission_lookups;
     sum->culled_rays += c->culled_rays;
     sum->color_lookups += c->color_lookups;
+    sum->illustrated_samples += c->illustrated_samples;
 }
 
 static const char *const traversal_names[] = {"sparse", "dense"};

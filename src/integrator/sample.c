@@ -80,3 +80,24 @@ void haze_ray_hint(haze_ray_state *rs, const haze_span *s)
             acc->lower_key[a] = s->lower->origin[a];
     }
 }
+
+void haze_density_gradient(haze_ray_state *rs, const double p[3], double g_ws[3])
+{
+    const haze_medium *md = rs->medium;
+    float gi[3];
+    haze_sample_gradient(&rs->grid.density.acc, md->opts.filter, (float)p[0], (float)p[1],
+                         (float)p[2], gi);
+    rs->c->samples += 6;
+    /* World gradient: the transpose of world_to_index applied to the index gradient. */
+    const double(*w)[4] = md->vol.density->world_to_index;
+    for (int a = 0; a < 3; ++a)
+        g_ws[a] = w[0][a] * (double)gi[0] + w[1][a] * (double)gi[1] + w[2][a] * (double)gi[2];
+}
+
+void haze_ray_gradient(haze_ray_state *rs, double t, double g_ws[3])
+{
+    const haze_iray *r = &rs->grid.density.ray;
+    const double p[3] = {r->origin[0] + t * r->dir[0], r->origin[1] + t * r->dir[1],
+                         r->origin[2] + t * r->dir[2]};
+    haze_density_gradient(rs, p, g_ws);
+}

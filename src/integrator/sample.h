@@ -17,6 +17,12 @@ double haze_ray_density(haze_ray_state *rs, double t);
 /* The color grid's three channels at t (cleaned); counted. */
 void haze_ray_color(haze_ray_state *rs, double t, double col[3]);
 
+/* World-space gradient of the density's reconstruction at index point p: haze_sample_gradient
+ * (central differences, one voxel) mapped by the transpose of world_to_index; counted as its six
+ * samples. haze_ray_gradient takes the point at the ray's t. */
+void haze_density_gradient(haze_ray_state *rs, const double p[3], double g_ws[3]);
+void haze_ray_gradient(haze_ray_state *rs, double t, double g_ws[3]);
+
 /* Points the density accessor at the leaf a DATA span starts in (the DDA found it already). */
 void haze_ray_hint(haze_ray_state *rs, const haze_span *s);
 

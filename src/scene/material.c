@@ -127,6 +127,7 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
                                        "shading",
                                        "opacity_step_voxels",
                                        "emission_scale",
+                                       "illustration",
                                        NULL};
     static const scene_enum models = {haze_model_parse, model_name};
     haze_material *mat = &scene->material;
@@ -195,6 +196,20 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
     if (s == HAZE_OK && obj != NULL) {
         s = parse_transfer(c, obj, &scene->transfer);
         scene->has_transfer = s == HAZE_OK;
+    }
+    obj = cJSON_GetObjectItemCaseSensitive(m, "illustration");
+    if (s == HAZE_OK && obj != NULL)
+        s = scene_parse_illustration(c, obj, &mat->illustration);
+    if (s == HAZE_OK && haze_illustration_active(&mat->illustration)) {
+        if (mat->model != HAZE_MODEL_TRANSFER_FUNCTION)
+            return haze_fail(c->err, HAZE_ERR_PARSE,
+                             "%s: material.illustration: needs the transfer_function model, not %s",
+                             c->file, haze_model_name(mat->model));
+        if (mat->illustration.tone.enabled && mat->shading.enabled)
+            return haze_fail(c->err, HAZE_ERR_PARSE,
+                             "%s: material.illustration.tone: takes the place of material.shading "
+                             "(Blinn-Phong); give one of them",
+                             c->file);
     }
     if (s == HAZE_OK && mat->model == HAZE_MODEL_TRANSFER_FUNCTION && !scene->has_transfer)
         return scene_bad(c, "material.transfer_function",

@@ -68,6 +68,8 @@ haze_status scene_parse_camera(const scene_ctx *c, const cJSON *cam, haze_scene 
 /* material, with fire, shading and the transfer function (material.c). */
 haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene *scene);
 
+/* material.illustration (illustration.c). */
+haze_status scene_parse_illustration(const scene_ctx *c, const cJSON *il, haze_illustration *out);
 /* lights (lights.c). */
 haze_status scene_parse_lights(const scene_ctx *c, const cJSON *arr, haze_scene *scene);
 
