@@ -26,8 +26,16 @@ for scene in "$scenes"/*.json; do
   if [[ ! -s "$tmp/$name.exr" || ! -s "$tmp/$name.png" || "$culled" -ge "$rays" ]]; then
     echo "FAIL: $name: no image, or nothing in view (rays $rays, culled $culled)"
     failures=$((failures + 1))
+    continue
+  fi
+  # The illustration effects are applied in their scenes and cost nothing elsewhere.
+  illustrated=$(field illustrated_samples "$tmp/$name.stats")
+  if { [[ $name == illustrate_* ]] && [[ ! $illustrated -gt 0 ]]; } ||
+    { [[ $name != illustrate_* ]] && [[ $illustrated != 0 ]]; }; then
+    echo "FAIL: $name: illustrated_samples $illustrated"
+    failures=$((failures + 1))
   else
-    echo "ok: $name ($rays rays, $culled culled)"
+    echo "ok: $name ($rays rays, $culled culled, $illustrated illustrated)"
   fi
 done
 if [[ $count -lt 8 ]]; then

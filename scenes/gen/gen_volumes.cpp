@@ -619,6 +619,7 @@ int main(int argc, char **argv)
         auto plume = make_plume();
         write(dir + "/plume.vdb", {plume, make_plume_color(*plume)});
         write(dir + "/phantom.vdb", {make_phantom()});
+        write(dir + "/shapes.vdb", {haze_gen::make_shapes()}); // illustration scenes
         const openvdb::GridPtrVec big = make_multi_big();
         write(dir + "/multi_big.vdb", big);
         write(dir + "/density_only.vdb", {big[0]});

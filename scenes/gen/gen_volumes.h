@@ -25,6 +25,9 @@ void write(const std::string &path, const openvdb::GridPtrVec &grids);
 // holds); false, with a message on stderr, when one cannot be written.
 bool write_loader_volumes(const std::string &dir, const openvdb::FloatGrid::Ptr &sphere);
 
+// shapes.vdb's grid: clean solid shapes for the illustration scenes (gen_shapes.cpp).
+openvdb::FloatGrid::Ptr make_shapes();
+
 } // namespace haze_gen
 
 #endif

@@ -15,7 +15,7 @@ static haze_status get_color(const scene_ctx *c, const cJSON *o, const char *pat
                              float out[3])
 {
     static const char expected[] = "an array of 3 finite non-negative numbers";
-    double v[3] = {out[0], out[1], out[2]};
+    double v[3] = {(double)out[0], (double)out[1], (double)out[2]};
     haze_status s = scene_get_vec3(c, o, path, key, 0.0, expected, v);
     for (int k = 0; k < 3 && s == HAZE_OK; ++k) {
         if (v[k] > (double)FLT_MAX) {
