@@ -28,10 +28,12 @@ for scene in "$scenes"/*.json; do
     failures=$((failures + 1))
     continue
   fi
-  # The illustration effects are applied in their scenes and cost nothing elsewhere.
+  # The illustration effects are applied in their scenes (and the EXR's haze:material says which)
+  # and cost nothing elsewhere.
   illustrated=$(field illustrated_samples "$tmp/$name.stats")
-  if { [[ $name == illustrate_* ]] && [[ ! $illustrated -gt 0 ]]; } ||
-    { [[ $name != illustrate_* ]] && [[ $illustrated != 0 ]]; }; then
+  said=$(grep -ac "illustration=" "$tmp/$name.exr" || true)
+  if { [[ $name == illustrate_* ]] && { [[ ! $illustrated -gt 0 ]] || [[ $said == 0 ]]; }; } ||
+    { [[ $name != illustrate_* ]] && { [[ $illustrated != 0 ]] || [[ $said != 0 ]]; }; }; then
     echo "FAIL: $name: illustrated_samples $illustrated"
     failures=$((failures + 1))
   else

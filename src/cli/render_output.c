@@ -53,8 +53,22 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
     attr_string(&attrs[na++], "haze:estimator", buf);
     snprintf(buf, sizeof buf, "spp=%d seed=%llu", ro->spp, (unsigned long long)ro->seed);
     attr_string(&attrs[na++], "haze:sampling", buf);
-    snprintf(buf, sizeof buf, "%s sigma=%g per world unit", haze_model_name(scene->material.model),
-             scene->material.sigma);
+    int len = snprintf(buf, sizeof buf, "%s sigma=%g per world unit",
+                       haze_model_name(scene->material.model), scene->material.sigma);
+    /* The illustration effects that were on (transfer_function only), comma-separated. */
+    const haze_illustration *il = &scene->material.illustration;
+    if (scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION && haze_illustration_active(il) &&
+        len > 0 && (size_t)len < sizeof buf) {
+        const bool on[5] = {il->silhouette.enabled, il->boundary.enabled, il->tone.enabled,
+                            il->distance.enabled, il->halo.enabled};
+        static const char *const names[5] = {"silhouette", "boundary", "tone", "distance", "halo"};
+        const char *sep = " illustration=";
+        for (int k = 0; k < 5; ++k)
+            if (on[k] && (size_t)len < sizeof buf) {
+                len += snprintf(buf + len, sizeof buf - (size_t)len, "%s%s", sep, names[k]);
+                sep = ",";
+            }
+    }
     attr_string(&attrs[na++], "haze:material", buf);
     snprintf(buf, sizeof buf, "%.180s grid '%.60s'", volume_path, grid_name);
     attr_string(&attrs[na++], "haze:volume", buf);
