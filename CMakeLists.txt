@@ -129,6 +129,7 @@ add_executable(haze
   src/cli/output_set.c
   src/cli/signals.c
   src/cli/cmd_compare.c
+  src/cli/frames.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)

@@ -48,6 +48,11 @@ set_target_properties(test_cli PROPERTIES LINKER_LANGUAGE CXX)
 add_dependencies(test_cli haze volumes)
 set_tests_properties(cli PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 
+# Frame sequences: tokens, frame lists, the frames a folder holds (the CLI's own file, compiled in).
+haze_c_test(frames)
+target_sources(test_frames PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/frames.c)
+target_include_directories(test_frames PRIVATE ${PROJECT_SOURCE_DIR}/src)
+
 # What haze render writes and never overwrites, and what a signal leaves (runs the binary).
 haze_c_test(outputs ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 add_dependencies(test_outputs haze volumes)
