@@ -35,6 +35,12 @@ typedef struct haze_vdb_grid_info {
     bool saved_as_half;  /* float values stored as 16-bit halves in the file */
     int name_index;      /* among the grids of this name, in file order: "name[name_index]" */
     int name_count;      /* grids of this name (1 unless shared) */
+    /* The active voxels' index box as the writer stored it (OpenVDB's file_bbox_min/max
+     * metadata), and the index-to-world matrix (when is_affine): a frame's bounds without
+     * reading its voxels. */
+    bool has_file_bbox;
+    haze_ibox file_bbox;
+    double index_to_world[4][4];
 } haze_vdb_grid_info;
 
 /* Lists the grids of a .vdb file from its metadata, without reading any voxel data.

@@ -184,6 +184,22 @@ template <typename Body> haze_status guard(const char *path, haze_error *err, Bo
     }
 }
 
+// The writer's file_bbox_min/max metadata (Vec3i, inclusive), when present and not empty.
+void file_bbox(const openvdb::GridBase &g, haze_vdb_grid_info *out)
+{
+    const auto lo = g.getMetadata<openvdb::Vec3IMetadata>("file_bbox_min");
+    const auto hi = g.getMetadata<openvdb::Vec3IMetadata>("file_bbox_max");
+    if (!lo || !hi)
+        return;
+    for (int a = 0; a < 3; ++a) {
+        out->file_bbox.min[a] = lo->value()[a];
+        out->file_bbox.max[a] = hi->value()[a];
+        if (out->file_bbox.min[a] > out->file_bbox.max[a])
+            return;
+    }
+    out->has_file_bbox = true;
+}
+
 haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count, haze_error *err)
 {
     init_openvdb();
@@ -212,6 +228,9 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
         size_t name_count = 1;
         out[i].name_index = static_cast<int>(haze_bridge::name_index(*meta, i, &name_count));
         out[i].name_count = static_cast<int>(name_count);
+        if (out[i].is_affine)
+            (void)haze_bridge::affine_matrix(g.transform(), out[i].index_to_world);
+        file_bbox(g, &out[i]);
     }
     *grids = out;
     *count = static_cast<int>(n);

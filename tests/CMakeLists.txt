@@ -66,6 +66,11 @@ add_dependencies(test_render_flags haze volumes)
 add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $<TARGET_FILE:haze>
                               ${HAZE_VOLUME_DIR})
 
+# Frame sequences end to end: patterns, --frames, missing and existing frames, one camera (bash;
+# oiiotool reads the camera from the headers).
+add_test(NAME sequence COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sequence.sh
+                               $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+
 # Every bundled scene renders (bash; the volumes come from the build's volumes/ folder).
 add_test(NAME scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scenes.sh $<TARGET_FILE:haze>
                              ${PROJECT_SOURCE_DIR}/scenes)

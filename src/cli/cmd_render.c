@@ -13,6 +13,7 @@
 #include "render_flags.h"
 #include "render_load.h"
 #include "render_output.h"
+#include "render_sequence.h"
 #include "signals.h"
 
 static double now_s(void)
@@ -78,13 +79,12 @@ static haze_status check_inputs(const haze_cli_render_args *args, const char *vo
     return s;
 }
 
-int haze_cmd_render(int argc, char **argv)
+/* One frame (or the one picture): load, render, write. */
+static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
 {
-    static haze_scene scene; /* large (paths); one render per process */
-    haze_cli_render_args args;
-    const int usage_code = haze_cli_render_parse(argc, argv, &scene, &args);
-    if (usage_code >= 0)
-        return usage_code;
+    (void)ctx;
+    static haze_scene scene; /* large (paths); one frame at a time */
+    const haze_cli_render_args args = *frame_args;
     haze_error err = {0};
     haze_cli_grids grids = {0};
     haze_image *img = NULL;
@@ -104,7 +104,7 @@ int haze_cmd_render(int argc, char **argv)
     /* Load: the grids of the scene (or of the defaults around a .vdb), with the flags on top. */
     haze_camera cam;
     if (haze_cli_load_density(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
-        haze_cli_make_camera(&scene, grids.density, &cam, &err) != HAZE_OK ||
+        haze_cli_make_camera(&args, &scene, grids.density, &cam, &err) != HAZE_OK ||
         haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
         goto fail;
     const haze_volume vol = haze_cli_volume(&grids, &scene);
@@ -143,4 +143,15 @@ fail:
     haze_image_destroy(img);
     haze_cli_grids_destroy(&grids);
     return code;
+}
+
+int haze_cmd_render(int argc, char **argv)
+{
+    static haze_scene scratch; /* large (paths); checks the flags' values */
+    haze_cli_render_args args;
+    const int usage_code = haze_cli_render_parse(argc, argv, &scratch, &args);
+    if (usage_code >= 0)
+        return usage_code;
+    const int code = haze_cli_render_sequence(&args, render_frame, NULL);
+    return code >= 0 ? code : render_frame(&args, NULL);
 }

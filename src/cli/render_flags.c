@@ -43,6 +43,10 @@ static void usage(FILE *out)
           "  --z-alpha A            Z is where alpha first reaches A (default 0.5)\n"
           "  --half                 half-float color channels (Z stays float)\n"
           "  --png FILE             sRGB preview over black\n"
+          "  --frames LIST          a sequence: 1-240, 1-240x2 or 1,5,9-12; paths name the frame\n"
+          "                         by ####, %04d or $F4 (default: the frames the input has)\n"
+          "  --skip-missing         render the frames whose files exist, list the others\n"
+          "  --skip-existing        leave frames whose outputs exist (resumes a sequence)\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
           "  --quiet                no progress bar\n",
           out);
@@ -340,7 +344,8 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
         const int k = find_scene_flag(f);
         const bool takes_value = k >= 0 ? scene_flags[k].takes_value
                                         : is(f, "-o") || is(f, "--output") || is(f, "--grid") ||
-                                              is(f, "--png") || is(f, "--threads");
+                                              is(f, "--png") || is(f, "--threads") ||
+                                              is(f, "--frames");
         const char *v = "";
         if (takes_value) {
             if (i + 1 >= argc) {
@@ -365,6 +370,12 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
                 args->threads = (int)threads;
             else
                 expected = "a whole number from 1 to 4096";
+        } else if (is(f, "--frames")) {
+            args->frames = v;
+        } else if (is(f, "--skip-missing")) {
+            args->skip_missing = true;
+        } else if (is(f, "--skip-existing")) {
+            args->skip_existing = true;
         } else if (is(f, "--stats")) {
             args->stats = true;
         } else if (is(f, "--quiet")) {

@@ -16,6 +16,15 @@ typedef struct haze_cli_render_args {
     const char *png;            /* --png, or NULL */
     int threads;                /* --threads, or 0: all cores */
     bool stats, quiet;
+    /* Sequences (render_sequence.h): --frames, --skip-missing, --skip-existing; frame is the one
+     * being rendered, put into a scene's volume.file pattern, when has_frame. */
+    const char *frames;
+    bool skip_missing, skip_existing;
+    int frame;
+    bool has_frame;
+    /* The world bounds of every frame's density, to frame the camera once for all of them. */
+    bool has_sequence_bounds;
+    double sequence_lo[3], sequence_hi[3];
     /* The value of each scene flag's last use ("" for a flag without a value), NULL when not
      * given; indexed like the flag table in render_flags.c. */
     const char *scene_flags[HAZE_CLI_SCENE_FLAG_COUNT];

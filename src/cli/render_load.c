@@ -2,6 +2,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include "render_load.h"
 
+#include "frames.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -55,6 +57,14 @@ haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *sc
     const size_t len = strlen(input);
     if (len >= 5 && strcmp(input + len - 5, ".json") == 0) {
         haze_status s = haze_scene_load(input, scene, err);
+        if (s == HAZE_OK && args->has_frame && haze_cli_frames_is_pattern(scene->volume.file)) {
+            char file[sizeof scene->volume.file];
+            if (!haze_cli_frames_path(scene->volume.file, args->frame, file, sizeof file))
+                return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                                 "%s: volume.file: the path of frame %d is too long", input,
+                                 args->frame);
+            memcpy(scene->volume.file, file, sizeof file);
+        }
         if (s == HAZE_OK)
             s = resolve_volume(scene, volume_path, size, err);
         if (s != HAZE_OK)
@@ -106,13 +116,17 @@ haze_status haze_cli_load_density(const haze_cli_render_args *args, const haze_s
     return HAZE_OK;
 }
 
-haze_status haze_cli_make_camera(const haze_scene *scene, const haze_tree *density,
-                                 haze_camera *cam, haze_error *err)
+haze_status haze_cli_make_camera(const haze_cli_render_args *args, const haze_scene *scene,
+                                 const haze_tree *density, haze_camera *cam, haze_error *err)
 {
-    /* World bounds of the active index box (voxel centers), else of the data box. */
+    /* World bounds of the active index box (voxel centers), else of the data box; a sequence's
+     * bounds over all its frames, so that the camera stays put. */
     double lo[3], hi[3];
-    if (!haze_ibox_world_bounds(density->index_to_world, &density->active_bbox, lo, hi) &&
-        !haze_ibox_world_bounds(density->index_to_world, &density->data_bbox, lo, hi)) {
+    if (args->has_sequence_bounds) {
+        memcpy(lo, args->sequence_lo, sizeof lo);
+        memcpy(hi, args->sequence_hi, sizeof hi);
+    } else if (!haze_ibox_world_bounds(density->index_to_world, &density->active_bbox, lo, hi) &&
+               !haze_ibox_world_bounds(density->index_to_world, &density->data_bbox, lo, hi)) {
         for (int a = 0; a < 3; ++a) {
             lo[a] = -1.0;
             hi[a] = 1.0;

@@ -32,9 +32,10 @@ haze_status haze_cli_load_density(const haze_cli_render_args *args, const haze_s
                                   const char *volume_path, const haze_executor *ex,
                                   haze_cli_grids *grids, haze_error *err);
 
-/* The camera: the scene's, framing the density's active box where it leaves that to us. */
-haze_status haze_cli_make_camera(const haze_scene *scene, const haze_tree *density,
-                                 haze_camera *cam, haze_error *err);
+/* The camera: the scene's, framing the density's active box (a sequence's bounds, when args has
+ * them) where it leaves that to us. */
+haze_status haze_cli_make_camera(const haze_cli_render_args *args, const haze_scene *scene,
+                                 const haze_tree *density, haze_camera *cam, haze_error *err);
 
 /* Turns a per-voxel sigma into per world unit, checks that the model has what it needs, and
  * loads the temperature, emission and color grids the material reads. */

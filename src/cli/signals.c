@@ -42,6 +42,9 @@ static void on_signal(int sig)
 
 void haze_cli_signals_install(void)
 {
+    /* Again for each frame of a sequence: the last frame's temporaries are gone (renamed or
+     * removed while held), so the list starts empty before the handler is armed again. */
+    atomic_store(&state.count, 0);
     atomic_store(&state.phase, ARMED);
     struct sigaction sa = {0};
     sa.sa_handler = on_signal;
