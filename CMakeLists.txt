@@ -121,6 +121,7 @@ target_link_libraries(haze_bridge PUBLIC haze_core PRIVATE OpenVDB::openvdb TBB:
 add_executable(haze
   src/cli/main.c
   src/cli/args.c
+  src/cli/options.c
   src/cli/cmd_info.c
   src/cli/cmd_render.c
   src/cli/render_flags.c

@@ -61,6 +61,104 @@ static double max_red_difference(const char *a, const char *b)
     return worst;
 }
 
+/* Runs haze with ARGS (a shell fragment) in the scratch folder, stderr into err; its exit code. */
+static int haze_in_dir(const char *args, char *err, size_t n)
+{
+    char cmd[1024], path[128];
+    snprintf(path, sizeof path, "%s/stderr.txt", g_dir);
+    snprintf(cmd, sizeof cmd, "cd '%s' && '%s' %s 2>'%s'", g_dir, g_haze, args, path);
+    const int status = system(cmd);
+    FILE *f = fopen(path, "r");
+    const size_t got = f != NULL ? fread(err, 1, n - 1, f) : 0;
+    err[got] = '\0';
+    if (f != NULL)
+        fclose(f);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/* The whole of a file, malloc'ed, its size in *size. */
+static char *slurp(const char *name, long *size)
+{
+    char path[128];
+    snprintf(path, sizeof path, "%s/%s", g_dir, name);
+    FILE *f = fopen(path, "rb");
+    if (f == NULL)
+        fail_msg("%s: cannot open", path);
+    fseek(f, 0, SEEK_END);
+    *size = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *buf = malloc((size_t)*size + 1);
+    assert_int_equal(fread(buf, 1, (size_t)*size, f), (size_t)*size);
+    fclose(f);
+    return buf;
+}
+
+static void same_bytes(const char *a, const char *b)
+{
+    long na = 0, nb = 0;
+    char *ba = slurp(a, &na), *bb = slurp(b, &nb);
+    assert_int_equal(na, nb);
+    assert_memory_equal(ba, bb, (size_t)na);
+    free(ba);
+    free(bb);
+}
+
+/* getopt_long's syntax: "--flag=value" is "--flag value", "-oFILE" is "-o FILE", "--" ends the
+ * flags (so an input may start with '-'), and every misuse is one line naming the flag, exit 2. */
+static void flags_take_getopt_long_syntax(void **state)
+{
+    (void)state;
+    char err[1024], args[512];
+    snprintf(args, sizeof args,
+             "render '%s/fog_sphere.vdb' -o spaced.exr --res 24x16 --quiet "
+             "--spp 2 --seed 3",
+             g_volumes);
+    assert_int_equal(haze_in_dir(args, err, sizeof err), 0);
+    snprintf(args, sizeof args,
+             "render --res=24x16 --quiet -oequals.exr --spp=2 --seed=3 "
+             "'%s/fog_sphere.vdb'",
+             g_volumes);
+    assert_int_equal(haze_in_dir(args, err, sizeof err), 0);
+    same_bytes("spaced.exr", "equals.exr");
+    snprintf(args, sizeof args, "cp '%s/fog_sphere.vdb' '%s/-dash.vdb'", g_volumes, g_dir);
+    assert_int_equal(system(args), 0);
+    assert_int_equal(haze_in_dir("render -o dashed.exr --res 24x16 --quiet --spp 2 --seed 3 "
+                                 "-- -dash.vdb",
+                                 err, sizeof err),
+                     0);
+    assert_true(max_red_difference("spaced", "dashed") == 0.0); /* the header names the input */
+    /* Without "--", "-dash.vdb" is an unknown flag. */
+    assert_int_equal(haze_in_dir("render -o x.exr -dash.vdb", err, sizeof err), 2);
+    assert_non_null(strstr(err, "unknown option '-d'"));
+
+    const char *const misuse[][2] = {
+        {"render -- -dash.vdb -o x.exr", "more than one input given ('-o')"},
+        {"render -dash.vdb", "unknown option"},
+        {"render x.vdb -o", "haze render: -o needs a value"},
+        {"render x.vdb -o x.exr --res", "haze render: --res needs a value"},
+        {"render x.vdb -o x.exr --quiet=yes", "haze render: --quiet takes no value"},
+        {"render x.vdb -o x.exr --qui", "unknown option '--qui' (did you mean --quiet?)"},
+        {"render x.vdb -o x.exr --bogus=1", "unknown option '--bogus'"},
+        {"render x.vdb -o x.exr --res=0x4", "--res '0x4': expected"},
+        {"render x.vdb", "no output given: -o OUT.exr"},
+        {"render -o x.exr", "no input given"},
+        {"info x.vdb --grid", "haze info: --grid needs a grid name"},
+        {"info x.vdb --json=1", "haze info: --json takes no value"},
+        {"compare a.exr b.exr --scale", "haze compare: --scale needs a value"},
+        {"compare a.exr b.exr --scale=-1", "haze compare: --scale '-1': expected a positive"},
+    };
+    for (size_t i = 0; i < sizeof misuse / sizeof misuse[0]; ++i) {
+        const int code = haze_in_dir(misuse[i][0], err, sizeof err);
+        const char *nl = strchr(err, '\n');
+        if (code != 2 || strstr(err, misuse[i][1]) == NULL || nl == NULL || nl[1] != '\0')
+            fail_msg("haze %s: exit %d, stderr '%s', wanted one line with '%s'", misuse[i][0], code,
+                     err, misuse[i][1]);
+    }
+    char path[128];
+    snprintf(path, sizeof path, "%s/x.exr", g_dir);
+    assert_int_not_equal(access(path, F_OK), 0);
+}
+
 static void sampling_flags_reach_the_header(void **state)
 {
     (void)state;
@@ -140,6 +238,7 @@ int main(int argc, char **argv)
     if (mkdtemp(g_dir) == NULL)
         return 1;
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(flags_take_getopt_long_syntax),
         cmocka_unit_test(sampling_flags_reach_the_header),
         cmocka_unit_test(camera_flags_reach_the_camera),
         cmocka_unit_test(pixel_center_and_half_change_the_pixels),

@@ -10,6 +10,7 @@
 #include "cli.h"
 #include "haze/exr.h"
 #include "haze/image.h"
+#include "options.h"
 
 #define MAX_COMPARED HAZE_IMAGE_MAX_CHANNELS
 #define UNDEFINED ((double)NAN) /* a figure over no pixels */
@@ -252,16 +253,24 @@ static int parse_args(int argc, char **argv, compare_args *a)
 {
     memset(a, 0, sizeof *a);
     a->scale = 1.0;
-    for (int i = 1; i < argc; ++i) {
-        const char *f = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        const bool takes_value =
-            strcmp(f, "--channels") == 0 || strcmp(f, "--diff") == 0 || strcmp(f, "--scale") == 0;
-        if (takes_value && v == NULL) {
-            fprintf(stderr, "haze compare: %s needs a value\n", f);
+    enum { OPT_CHANNELS, OPT_DIFF, OPT_SCALE, OPT_JSON, OPT_HELP };
+    static const haze_cli_option table[] = {
+        [OPT_CHANNELS] = {"--channels", 0, "a value"},
+        [OPT_DIFF] = {"--diff", 0, "a value"},
+        [OPT_SCALE] = {"--scale", 0, "a value"},
+        [OPT_JSON] = {"--json", 0, NULL},
+        [OPT_HELP] = {"--help", 'h', NULL},
+    };
+    haze_cli_options p;
+    haze_cli_options_begin(&p, "haze compare", argc, argv, table, 5);
+    for (;;) {
+        const char *v = "";
+        const int k = haze_cli_options_next(&p, &v);
+        if (k == HAZE_CLI_OPT_END)
+            break;
+        if (k == HAZE_CLI_OPT_ERROR)
             return 2;
-        }
-        if (strcmp(f, "--channels") == 0) {
+        if (k == OPT_CHANNELS) {
             if (!parse_channels(v, a->names, &a->count)) {
                 fprintf(stderr,
                         "haze compare: --channels '%s': expected distinct names separated by "
@@ -270,31 +279,25 @@ static int parse_args(int argc, char **argv, compare_args *a)
                 return 2;
             }
             a->have_list = true;
-            ++i;
-        } else if (strcmp(f, "--diff") == 0) {
+        } else if (k == OPT_DIFF) {
             a->diff = v;
-            ++i;
-        } else if (strcmp(f, "--scale") == 0) {
+        } else if (k == OPT_SCALE) {
             if (!haze_cli_parse_double(v, &a->scale) || !(a->scale > 0.0)) {
                 fprintf(stderr, "haze compare: --scale '%s': expected a positive number\n", v);
                 return 2;
             }
             a->have_scale = true;
-            ++i;
-        } else if (strcmp(f, "--json") == 0) {
+        } else if (k == OPT_JSON) {
             a->json = true;
-        } else if (strcmp(f, "--help") == 0 || strcmp(f, "-h") == 0) {
+        } else if (k == OPT_HELP) {
             usage(stdout);
             return 0;
-        } else if (f[0] == '-' && f[1] != '\0') {
-            fprintf(stderr, "haze compare: unknown option '%s'\n", f);
-            return 2;
         } else if (a->path[0] == NULL) {
-            a->path[0] = f;
+            a->path[0] = v;
         } else if (a->path[1] == NULL) {
-            a->path[1] = f;
+            a->path[1] = v;
         } else {
-            fprintf(stderr, "haze compare: more than two images given ('%s')\n", f);
+            fprintf(stderr, "haze compare: more than two images given ('%s')\n", v);
             return 2;
         }
     }

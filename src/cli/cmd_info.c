@@ -8,6 +8,7 @@
 #include "cli.h"
 #include "haze/tree.h"
 #include "haze_bridge.h"
+#include "options.h"
 
 /* One grid as info reports it: from the haze tree when haze can load it, else OpenVDB's counts. */
 typedef struct grid_report {
@@ -255,25 +256,32 @@ int haze_cmd_info(int argc, char **argv)
 {
     const char *path = NULL, *only = NULL;
     bool json = false;
-    for (int i = 1; i < argc; ++i) {
-        if (strcmp(argv[i], "--json") == 0) {
+    enum { OPT_JSON, OPT_GRID, OPT_HELP };
+    static const haze_cli_option table[] = {
+        [OPT_JSON] = {"--json", 0, NULL},
+        [OPT_GRID] = {"--grid", 0, "a grid name"},
+        [OPT_HELP] = {"--help", 'h', NULL},
+    };
+    haze_cli_options p;
+    haze_cli_options_begin(&p, "haze info", argc, argv, table, 3);
+    for (;;) {
+        const char *v = "";
+        const int k = haze_cli_options_next(&p, &v);
+        if (k == HAZE_CLI_OPT_END)
+            break;
+        if (k == HAZE_CLI_OPT_ERROR)
+            return 2;
+        if (k == OPT_JSON) {
             json = true;
-        } else if (strcmp(argv[i], "--grid") == 0) {
-            if (++i >= argc) {
-                fprintf(stderr, "haze info: --grid needs a grid name\n");
-                return 2;
-            }
-            only = argv[i];
-        } else if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
+        } else if (k == OPT_GRID) {
+            only = v;
+        } else if (k == OPT_HELP) {
             usage(stdout);
             return 0;
-        } else if (argv[i][0] == '-' && argv[i][1] != '\0') {
-            fprintf(stderr, "haze info: unknown option '%s'\n", argv[i]);
-            return 2;
         } else if (path == NULL) {
-            path = argv[i];
+            path = v;
         } else {
-            fprintf(stderr, "haze info: more than one file given ('%s')\n", argv[i]);
+            fprintf(stderr, "haze info: more than one file given ('%s')\n", v);
             return 2;
         }
     }

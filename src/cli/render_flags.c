@@ -7,6 +7,7 @@
 
 #include "args.h"
 #include "haze/image.h"
+#include "options.h"
 
 static void usage(FILE *out)
 {
@@ -315,79 +316,109 @@ static const struct scene_flag {
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");
 
-static int find_scene_flag(const char *name)
-{
-    for (int k = 0; k < SCENE_FLAGS; ++k)
-        if (strcmp(name, scene_flags[k].name) == 0)
-            return k;
-    return -1;
-}
-
 /* ---- The two passes ------------------------------------------------------------------------ */
 
-static bool is(const char *f, const char *name)
+/* Flags that say what to load and how to run, rather than what to render. */
+typedef enum run_flag {
+    RUN_OUTPUT,
+    RUN_GRID,
+    RUN_PNG,
+    RUN_THREADS,
+    RUN_STATS,
+    RUN_QUIET,
+    RUN_HELP
+} run_flag;
+
+static const struct {
+    haze_cli_option option;
+    run_flag kind;
+} run_flags[] = {
+    {{"--output", 'o', "a value"}, RUN_OUTPUT}, {{"--grid", 0, "a value"}, RUN_GRID},
+    {{"--png", 0, "a value"}, RUN_PNG},         {{"--threads", 0, "a value"}, RUN_THREADS},
+    {{"--stats", 0, NULL}, RUN_STATS},          {{"--quiet", 0, NULL}, RUN_QUIET},
+    {{"--help", 'h', NULL}, RUN_HELP},
+};
+#define RUN_FLAGS ((int)(sizeof run_flags / sizeof run_flags[0]))
+
+/* Writes a run flag's value into *args; NULL on success, else what it expected. */
+static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_args *args)
 {
-    return strcmp(f, name) == 0;
+    long threads = 0;
+    switch (kind) {
+    case RUN_OUTPUT:
+        args->output = v;
+        break;
+    case RUN_GRID:
+        args->grid = v;
+        break;
+    case RUN_PNG:
+        args->png = v;
+        break;
+    case RUN_THREADS:
+        if (!haze_cli_parse_long(v, 1, 4096, &threads))
+            return "a whole number from 1 to 4096";
+        args->threads = (int)threads;
+        break;
+    case RUN_STATS:
+        args->stats = true;
+        break;
+    case RUN_QUIET:
+        args->quiet = true;
+        break;
+    case RUN_HELP:
+        break;
+    }
+    return NULL;
 }
 
 int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_render_args *args)
 {
     memset(args, 0, sizeof *args);
     haze_scene_defaults(scratch);
-    for (int i = 1; i < argc; ++i) {
-        const char *f = argv[i];
-        /* A scene flag, or one that says what to load and how to run. */
-        const int k = find_scene_flag(f);
-        const bool takes_value = k >= 0 ? scene_flags[k].takes_value
-                                        : is(f, "-o") || is(f, "--output") || is(f, "--grid") ||
-                                              is(f, "--png") || is(f, "--threads");
+    /* One table for getopt_long: the scene flags (at their own indices), then the run flags. */
+    static const char *const needs_value = "a value";
+    haze_cli_option table[SCENE_FLAGS + RUN_FLAGS];
+    for (int k = 0; k < SCENE_FLAGS; ++k)
+        table[k] = (haze_cli_option){scene_flags[k].name, 0,
+                                     scene_flags[k].takes_value ? needs_value : NULL};
+    for (int r = 0; r < RUN_FLAGS; ++r)
+        table[SCENE_FLAGS + r] = run_flags[r].option;
+    haze_cli_options p;
+    haze_cli_options_begin(&p, "haze render", argc, argv, table, SCENE_FLAGS + RUN_FLAGS);
+    for (;;) {
         const char *v = "";
-        if (takes_value) {
-            if (i + 1 >= argc) {
-                fprintf(stderr, "haze render: %s needs a value\n", f);
+        const int k = haze_cli_options_next(&p, &v);
+        if (k == HAZE_CLI_OPT_END)
+            break;
+        if (k == HAZE_CLI_OPT_ERROR)
+            return 2;
+        if (k == HAZE_CLI_OPT_OPERAND) {
+            if (args->input != NULL) {
+                fprintf(stderr, "haze render: more than one input given ('%s')\n", v);
                 return 2;
             }
-            v = argv[++i];
+            args->input = v;
+            continue;
         }
-        long threads = 0;
         const char *expected = NULL;
-        if (k >= 0) {
+        if (k < SCENE_FLAGS) {
             expected = scene_flags[k].set(scratch, v);
             args->scene_flags[k] = v;
-        } else if (is(f, "-o") || is(f, "--output")) {
-            args->output = v;
-        } else if (is(f, "--grid")) {
-            args->grid = v;
-        } else if (is(f, "--png")) {
-            args->png = v;
-        } else if (is(f, "--threads")) {
-            if (haze_cli_parse_long(v, 1, 4096, &threads))
-                args->threads = (int)threads;
-            else
-                expected = "a whole number from 1 to 4096";
-        } else if (is(f, "--stats")) {
-            args->stats = true;
-        } else if (is(f, "--quiet")) {
-            args->quiet = true;
-        } else if (is(f, "--help") || is(f, "-h")) {
+        } else if (run_flags[k - SCENE_FLAGS].kind == RUN_HELP) {
             usage(stdout);
             return 0;
-        } else if (f[0] == '-' && f[1] != '\0') {
-            fprintf(stderr, "haze render: unknown option '%s'\n", f);
-            return 2;
-        } else if (args->input == NULL) {
-            args->input = f;
         } else {
-            fprintf(stderr, "haze render: more than one input given ('%s')\n", f);
-            return 2;
+            expected = set_run_flag(run_flags[k - SCENE_FLAGS].kind, v, args);
         }
         if (expected != NULL) {
-            fprintf(stderr, "haze render: %s '%s': expected %s\n", f, v, expected);
+            fprintf(stderr, "haze render: %s '%s': expected %s\n", table[k].name, v, expected);
             return 2;
         }
     }
     if (args->input == NULL || args->output == NULL) {
-        usage(stderr);
+        fprintf(stderr,
+                "haze render: %s (usage: haze render FILE.vdb -o OUT.exr; haze render --help)\n",
+                args->input == NULL ? "no input given" : "no output given: -o OUT.exr");
         return 2;
     }
     return -1;
