@@ -128,6 +128,15 @@ camera() { /usr/bin/oiiotool --info -v "$1" | grep -i worldToCamera; }
 [ "$(camera alone2.exr)" != "$(camera seq/c.0002.exr)" ] ||
   fail "frame 2 alone frames itself the same as in the sequence: the test shows nothing"
 
+# --frame: one frame of the sequence (a farm task), framed as in the whole sequence.
+"$haze" render 'seq/smoke.####.vdb' -o task2.exr --frame 2 "${flags[@]}" || fail "--frame 2"
+cmp -s task2.exr seq/c.0002.exr || fail "--frame 2 differs from frame 2 of the sequence"
+expect 2 "--frame 7: not one of the sequence's 4 frames" \
+  "$haze" render 'seq/smoke.####.vdb' -o task7.exr --frame 7 "${flags[@]}"
+expect 1 "frame 4: seq/smoke.0004.vdb: no such file" \
+  "$haze" render 'seq/smoke.####.vdb' -o task4.exr --frames 1-5 --frame 4 "${flags[@]}"
+[ ! -e task7.exr ] && [ ! -e task4.exr ] || fail "a bad --frame wrote its output"
+
 if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)"
   exit 1

@@ -46,6 +46,8 @@ static void usage(FILE *out)
           "  --png FILE             sRGB preview over black\n"
           "  --frames LIST          a sequence: 1-240, 1-240x2 or 1,5,9-12; paths name the frame\n"
           "                         by ####, %04d or $F4 (default: the frames the input has)\n"
+          "  --frame F              only frame F of the sequence, framed as in the whole of it\n"
+          "                         (what one farm task renders)\n"
           "  --skip-missing         render the frames whose files exist, list the others\n"
           "  --skip-existing        leave frames whose outputs exist (resumes a sequence)\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
@@ -331,6 +333,7 @@ typedef enum run_flag {
     RUN_STATS,
     RUN_QUIET,
     RUN_FRAMES,
+    RUN_FRAME,
     RUN_SKIP_MISSING,
     RUN_SKIP_EXISTING,
     RUN_HELP
@@ -347,6 +350,7 @@ static const struct {
     {{"--stats", 0, NULL}, RUN_STATS},
     {{"--quiet", 0, NULL}, RUN_QUIET},
     {{"--frames", 0, "a value"}, RUN_FRAMES},
+    {{"--frame", 0, "a value"}, RUN_FRAME},
     {{"--skip-missing", 0, NULL}, RUN_SKIP_MISSING},
     {{"--skip-existing", 0, NULL}, RUN_SKIP_EXISTING},
     {{"--help", 'h', NULL}, RUN_HELP},
@@ -380,6 +384,12 @@ static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_ar
         break;
     case RUN_FRAMES:
         args->frames = v;
+        break;
+    case RUN_FRAME:
+        if (!haze_cli_parse_long(v, -1000000000, 1000000000, &threads))
+            return "a frame number";
+        args->only_frame = (int)threads;
+        args->has_only_frame = true;
         break;
     case RUN_SKIP_MISSING:
         args->skip_missing = true;

@@ -20,6 +20,8 @@ typedef struct haze_cli_render_args {
      * being rendered, put into a scene's volume.file pattern, when has_frame. */
     const char *frames;
     bool skip_missing, skip_existing;
+    int only_frame; /* --frame: render this one of the sequence's frames, when has_only_frame */
+    bool has_only_frame;
     int frame;
     bool has_frame;
     /* The world bounds of every frame's density, to frame the camera once for all of them. */

@@ -122,6 +122,8 @@ static int find_frames(const haze_cli_render_args *args, const sequence *seq,
 /* Several frames into one file would overwrite each other: each output needs a token. */
 static int check_outputs(const haze_cli_render_args *args, const sequence *seq, size_t count)
 {
+    if (args->has_only_frame)
+        count = 1; /* one frame is written, wherever the others go */
     const char *outputs[] = {args->output, args->png};
     const char *names[] = {"-o", "--png"};
     for (int k = 0; k < 2; ++k)
@@ -192,8 +194,10 @@ static int plan(const haze_cli_render_args *args, const sequence *seq,
         const int f = frames->frame[i];
         if (!make_frame(args, seq, f, fp))
             return 2;
+        /* --frame: the others only frame the camera (check_frames), the missing ones left out. */
+        const bool other = args->has_only_frame && args->only_frame != f;
         if (seq->source[0] != '\0' && !is_regular(fp->source)) {
-            if (!args->skip_missing) {
+            if (!args->skip_missing && !other) {
                 fprintf(stderr,
                         "haze: frame %d: %s: no such file (--skip-missing renders the others)\n", f,
                         fp->source);
@@ -202,6 +206,8 @@ static int plan(const haze_cli_render_args *args, const sequence *seq,
             missing[(*n_missing)++] = f;
             continue;
         }
+        if (other)
+            continue;
         if (args->skip_existing && is_regular(fp->output) &&
             (fp->args.png == NULL || is_regular(fp->png))) {
             ++*n_done;
@@ -210,6 +216,26 @@ static int plan(const haze_cli_render_args *args, const sequence *seq,
         todo[(*n_todo)++] = f;
     }
     return 0;
+}
+
+/* --frame must name one of the sequence's frames (a missing one is an error even with
+ * --skip-missing: the task was asked for it). */
+static int check_only_frame(const haze_cli_render_args *args, const haze_cli_frames *frames,
+                            const int *missing, size_t n_missing)
+{
+    if (!args->has_only_frame)
+        return 0;
+    for (size_t i = 0; i < n_missing; ++i)
+        if (missing[i] == args->only_frame) {
+            fprintf(stderr, "haze render: --frame %d: its file is missing\n", args->only_frame);
+            return 1;
+        }
+    for (size_t i = 0; i < frames->count; ++i)
+        if (frames->frame[i] == args->only_frame)
+            return 0;
+    fprintf(stderr, "haze render: --frame %d: not one of the sequence's %zu frames\n",
+            args->only_frame, frames->count);
+    return 2;
 }
 
 /* The grid a frame reads, as the loader picks it: the named one, else "density" when scalar, else
@@ -350,7 +376,7 @@ int haze_cli_render_sequence(const haze_cli_render_args *args, haze_cli_frame_fn
         return code;
     const bool outputs_vary = haze_cli_frames_is_pattern(args->output) ||
                               (args->png != NULL && haze_cli_frames_is_pattern(args->png));
-    if (args->frames == NULL && seq.source[0] == '\0' && !outputs_vary)
+    if (args->frames == NULL && seq.source[0] == '\0' && !outputs_vary && !args->has_only_frame)
         return -1;
     haze_cli_frames frames = {0};
     code = find_frames(args, &seq, &frames);
@@ -366,15 +392,17 @@ int haze_cli_render_sequence(const haze_cli_render_args *args, haze_cli_frame_fn
     size_t n_todo = 0, n_missing = 0, n_done = 0;
     if (code == 0)
         code = plan(args, &seq, &frames, fp, todo, &n_todo, missing, &n_missing, &n_done);
+    if (code == 0)
+        code = check_only_frame(args, &frames, missing, n_missing);
     haze_cli_render_args frame_args = *args;
     if (code == 0)
         code = check_frames(&seq, &frames, missing, n_missing, fp, &frame_args);
     if (code == 0)
         code = render_frames(&frame_args, &seq, todo, n_todo, fp, render, ctx);
-    if (code == 0 && n_done > 0)
+    if (code == 0 && n_done > 0 && !args->has_only_frame)
         fprintf(stderr, "haze: %zu of %zu frames were already written (--skip-existing)\n", n_done,
                 frames.count);
-    if (code == 0 && n_missing > 0) {
+    if (code == 0 && n_missing > 0 && !args->has_only_frame) {
         char list[256];
         list_frames(missing, n_missing, list, sizeof list);
         fprintf(stderr, "haze: skipped %zu missing frame%s (--skip-missing): %s\n", n_missing,
