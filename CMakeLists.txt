@@ -132,6 +132,8 @@ add_executable(haze
   src/cli/cmd_compare.c
   src/cli/frames.c
   src/cli/render_sequence.c
+  src/cli/cmd_farm.c
+  src/cli/farm_script.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)

@@ -152,6 +152,6 @@ int haze_cmd_render(int argc, char **argv)
     const int usage_code = haze_cli_render_parse(argc, argv, &scratch, &args);
     if (usage_code >= 0)
         return usage_code;
-    const int code = haze_cli_render_sequence(&args, render_frame, NULL);
+    const int code = haze_cli_render_sequence(&args, render_frame, NULL, NULL);
     return code >= 0 ? code : render_frame(&args, NULL);
 }

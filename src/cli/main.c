@@ -63,6 +63,8 @@ int main(int argc, char **argv)
         return haze_cmd_render(argc - 1, argv + 1);
     if (strcmp(cmd, "compare") == 0)
         return haze_cmd_compare(argc - 1, argv + 1);
+    if (strcmp(cmd, "farm") == 0)
+        return haze_cmd_farm(argc - 1, argv + 1);
     fprintf(stderr, "haze: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;

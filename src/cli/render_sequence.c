@@ -368,7 +368,8 @@ static int render_frames(const haze_cli_render_args *args, const sequence *seq, 
     return 0;
 }
 
-int haze_cli_render_sequence(const haze_cli_render_args *args, haze_cli_frame_fn render, void *ctx)
+int haze_cli_render_sequence(const haze_cli_render_args *args, haze_cli_frame_fn render, void *ctx,
+                             haze_cli_sequence_plan *planned)
 {
     sequence seq;
     int code = find_source(args, &seq);
@@ -397,8 +398,14 @@ int haze_cli_render_sequence(const haze_cli_render_args *args, haze_cli_frame_fn
     haze_cli_render_args frame_args = *args;
     if (code == 0)
         code = check_frames(&seq, &frames, missing, n_missing, fp, &frame_args);
-    if (code == 0)
+    if (code == 0 && render == NULL) { /* the plan only: hand the frames over */
+        planned->todo = (haze_cli_frames){todo, n_todo};
+        planned->all = frames;
+        frames = (haze_cli_frames){0};
+        todo = NULL;
+    } else if (code == 0) {
         code = render_frames(&frame_args, &seq, todo, n_todo, fp, render, ctx);
+    }
     if (code == 0 && n_done > 0 && !args->has_only_frame)
         fprintf(stderr, "haze: %zu of %zu frames were already written (--skip-existing)\n", n_done,
                 frames.count);
