@@ -8,6 +8,7 @@
 #include "haze/camera.h"
 #include "haze/exr.h"
 #include "haze/hdda.h"
+#include "haze/illustration.h"
 #include "haze/image.h"
 #include "haze/integrator.h"
 #include "haze/light.h"
