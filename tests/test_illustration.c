@@ -394,7 +394,21 @@ static void halo_through_the_integrator(void **state)
         r = trace(&f, (double[3]){60.0, 30.3, 30.1}, (double[3]){-1, 0, 0}, 0.0, 25.0, NULL);
         assert_true(r.alpha == 0.0f);
     }
-    haze_ray_result r;
+    /* The same with the empty leaves left out (x >= 40): where the ring's neighbourhood holds no
+     * data the ring is not read, and the result is the same to the bit. */
+    f.opts = fields_options(HAZE_ESTIMATOR_EXACT);
+    const haze_ray_result full = trace(&f, (double[3]){35.5, 30.3, -10.0}, z, 20.0, 20.0 + L, NULL);
+    const haze_tree *whole = f.vol.density;
+    haze_tree *sparse =
+        fields_leaf_tree((int32_t[3]){0, 0, 0}, (int32_t[3]){63, 63, 63}, slab, NULL, NULL, true);
+    assert_non_null(sparse);
+    f.vol.density = sparse;
+    haze_ray_result r = trace(&f, (double[3]){35.5, 30.3, -10.0}, z, 20.0, 20.0 + L, NULL);
+    assert_true(r.optical_depth[0] == full.optical_depth[0] && r.rgb[0] == full.rgb[0]);
+    r = trace(&f, (double[3]){45.5, 30.3, -10.0}, z, 20.0, 20.0 + L, NULL);
+    assert_true(r.alpha == 0.0f);
+    f.vol.density = whole;
+    haze_tree_destroy(sparse);
     /* Halo off: the empty side is empty. */
     h->enabled = false;
     r = trace(&f, (double[3]){35.5, 30.3, -10.0}, z, 20.0, 20.0 + L, NULL);

@@ -44,6 +44,28 @@ static void light_direction(const haze_ray_state *rs, const double v[3], double 
         l[a] = -v[a];
 }
 
+/* Whether every voxel in the index box [lo, hi] (inclusive) is 0 after cleaning, as far as the
+ * tree's tiles tell: each 8^3 block of the box is probed once, and a leaf there counts as data.
+ * Then every density sample that reads only voxels of the box is 0, and so is every gradient. */
+static bool box_is_empty(haze_accessor *acc, const double lo[3], const double hi[3])
+{
+    int32_t a[3], b[3];
+    for (int k = 0; k < 3; ++k) {
+        if (!(lo[k] > -1e9 && hi[k] < 1e9))
+            return false; /* far out (or NaN): leave it to the sampler */
+        a[k] = (int32_t)floor(lo[k]);
+        b[k] = (int32_t)floor(hi[k]);
+    }
+    for (int32_t i = a[0] & ~7; i <= b[0]; i += 8)
+        for (int32_t j = a[1] & ~7; j <= b[1]; j += 8)
+            for (int32_t k = a[2] & ~7; k <= b[2]; k += 8) {
+                const haze_probe pr = haze_accessor_probe(acc, i, j, k);
+                if (pr.level == HAZE_LEVEL_LEAF || haze_clean(pr.value) != 0.0)
+                    return false;
+            }
+    return true;
+}
+
 /* The largest gradient magnitude (per voxel) on the halo's ring around the sample at t: radius
  * radius_voxels voxel lengths in the plane perpendicular to v, HAZE_HALO_RING points starting on
  * u1 = unit(v x e), e the coordinate axis least parallel to v, and turning toward u2 = v x u1. */
@@ -66,6 +88,19 @@ static double ring_max(haze_ray_state *rs, double t, const double v[3])
     const double radius = md->vol.material.illustration.halo.radius_voxels * md->voxel_length;
     const double(*w)[4] = md->vol.density->world_to_index;
     const haze_iray *r = &rs->grid.density.ray;
+    /* The ring and every sample its gradients read lie within the ring's index extent plus 3
+     * voxels (the central difference's one and the widest filter's two); with no data there, G
+     * is 0 and the ring need not be read. */
+    double lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) {
+        const double c = r->origin[a] + t * r->dir[a];
+        const double ext =
+            radius * sqrt(w[a][0] * w[a][0] + w[a][1] * w[a][1] + w[a][2] * w[a][2]) + 3.0;
+        lo[a] = c - ext;
+        hi[a] = c + ext;
+    }
+    if (box_is_empty(&rs->grid.density.acc, lo, hi))
+        return 0.0;
     double best = 0.0;
     /* The ring's angles 2 pi k / 8: cosines and sines. */
     static const double h = 0.70710678118654752440;
