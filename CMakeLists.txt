@@ -73,6 +73,7 @@ add_library(haze_core STATIC
   src/material.c
   src/blackbody.c
   src/transfer.c
+  src/keyframes.c
   # the integrator and its estimators
   src/integrator/options.c
   src/integrator/sample.c
@@ -98,6 +99,7 @@ add_library(haze_core STATIC
   src/scene/lights.c
   src/scene/render.c
   src/scene/load.c
+  src/scene/animation.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h

@@ -48,6 +48,9 @@ set_target_properties(test_cli PROPERTIES LINKER_LANGUAGE CXX)
 add_dependencies(test_cli haze volumes)
 set_tests_properties(cli PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 
+# Keyframed cameras and lights: exact at keys, continuous between them.
+haze_c_test(keyframes)
+
 # Frame sequences: tokens, frame lists, the frames a folder holds (the CLI's own file, compiled in).
 haze_c_test(frames)
 target_sources(test_frames PRIVATE ${PROJECT_SOURCE_DIR}/src/cli/frames.c)

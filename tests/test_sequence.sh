@@ -137,6 +137,29 @@ expect 1 "frame 4: seq/smoke.0004.vdb: no such file" \
   "$haze" render 'seq/smoke.####.vdb' -o task4.exr --frames 1-5 --frame 4 "${flags[@]}"
 [ ! -e task7.exr ] && [ ! -e task4.exr ] || fail "a bad --frame wrote its output"
 
+# A keyframed camera: the frame at a key is the still render of that key's camera, pixel for
+# pixel (OpenImageIO reads both); a frame between keys is neither end.
+same_pixels() {
+  /usr/bin/python3 -c 'import sys, OpenImageIO as o
+a, b = (o.ImageBuf(f).get_pixels(o.FLOAT) for f in sys.argv[1:3])
+sys.exit(0 if a.shape == b.shape and (a == b).all() else 1)' "$1" "$2"
+}
+fresh
+cat >seq/orbit.json <<'EOF'
+{"volume": {"file": "smoke.0001.vdb"}, "render": {"resolution": [40, 24]},
+ "camera": {"keys": [{"frame": 1, "eye": [0, 0, 60], "lookat": [0, 0, 0]},
+                     {"frame": 5, "eye": [60, 0, 0]}, {"frame": 9, "eye": [0, 0, -60]}]}}
+EOF
+cat >seq/still.json <<'EOF'
+{"volume": {"file": "smoke.0001.vdb"}, "render": {"resolution": [40, 24]},
+ "camera": {"eye": [60, 0, 0], "lookat": [0, 0, 0]}}
+EOF
+"$haze" render seq/orbit.json -o 'seq/orbit.####.exr' --frames 1-9x2 --quiet || fail "an orbit"
+"$haze" render seq/still.json -o seq/still.exr --quiet || fail "the still"
+same_pixels seq/orbit.0005.exr seq/still.exr || fail "the orbit at its key differs from the still"
+same_pixels seq/orbit.0003.exr seq/still.exr && fail "the orbit between keys is the still"
+same_pixels seq/orbit.0003.exr seq/orbit.0001.exr && fail "the orbit does not move"
+
 if [ "$failures" -ne 0 ]; then
   echo "$failures failure(s)"
   exit 1

@@ -10,6 +10,7 @@
 #include "haze/hdda.h"
 #include "haze/image.h"
 #include "haze/integrator.h"
+#include "haze/keyframes.h"
 #include "haze/light.h"
 #include "haze/light_cache.h"
 #include "haze/material.h"

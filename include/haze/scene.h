@@ -10,6 +10,7 @@
 #include <stdbool.h>
 
 #include "haze/camera.h"
+#include "haze/keyframes.h"
 #include "haze/light.h"
 #include "haze/material.h"
 #include "haze/render.h"
@@ -32,6 +33,20 @@ typedef struct haze_scene_volume {
     double placement[4][4];          /* world transform applied on top of the grid's own */
 } haze_scene_volume;
 
+/* A light's keys: direction, position and intensity (scaling color) over frames. */
+typedef struct haze_scene_light_keys {
+    haze_interpolation interpolation;
+    haze_curve direction, position, intensity; /* count 0: not animated */
+    double color[3];                           /* the light's color before intensity */
+} haze_scene_light_keys;
+
+/* The scene's keyframes (camera.keys, lights[i].keys); haze_scene_at_frame applies them. */
+typedef struct haze_scene_animation {
+    haze_interpolation camera_interpolation;
+    haze_curve eye, lookat, up, fov_deg; /* count 0: not animated */
+    haze_scene_light_keys lights[HAZE_SCENE_MAX_LIGHTS];
+} haze_scene_animation;
+
 typedef struct haze_scene {
     char path[HAZE_SCENE_PATH_SIZE];
     char dir[HAZE_SCENE_PATH_SIZE]; /* the scene file's folder ("." for a bare name) */
@@ -46,6 +61,7 @@ typedef struct haze_scene {
     double shadow_step_voxels; /* render.shadow_step_voxels (default 3, vdb_render's) */
     bool has_transfer;         /* material.transfer_function was given */
     haze_transfer transfer;
+    haze_scene_animation animation;
 } haze_scene;
 
 /* Defaults for every field (what a scene that only names its volume gets). */
@@ -53,6 +69,10 @@ void haze_scene_defaults(haze_scene *scene);
 
 /* Parses and validates the scene at path into *scene (caller-owned). */
 haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err);
+
+/* Sets the camera and the lights to their keyframed values at frame (fields without keys keep
+ * theirs). A scene rendered without a frame is as at its first keys. */
+void haze_scene_at_frame(haze_scene *scene, double frame);
 
 #ifdef __cplusplus
 }

@@ -57,6 +57,8 @@ haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *sc
     const size_t len = strlen(input);
     if (len >= 5 && strcmp(input + len - 5, ".json") == 0) {
         haze_status s = haze_scene_load(input, scene, err);
+        if (s == HAZE_OK && args->has_frame)
+            haze_scene_at_frame(scene, args->frame);
         if (s == HAZE_OK && args->has_frame && haze_cli_frames_is_pattern(scene->volume.file)) {
             char file[sizeof scene->volume.file];
             if (!haze_cli_frames_path(scene->volume.file, args->frame, file, sizeof file))

@@ -7,8 +7,9 @@
 
 static haze_status parse_light(const scene_ctx *c, const cJSON *o, int index, haze_light *l)
 {
-    static const char *const keys[] = {"type",      "direction", "position",  "color",
-                                       "intensity", "cone_deg",  "inner_deg", NULL};
+    static const char *const keys[] = {"type",          "direction", "position",  "color",
+                                       "intensity",     "cone_deg",  "inner_deg", "keys",
+                                       "interpolation", NULL};
     static const char *const types[] = {"directional", "point", "spot", "ambient", NULL};
     char path[32];
     snprintf(path, sizeof path, "lights[%d]", index);
@@ -85,7 +86,10 @@ haze_status scene_parse_lights(const scene_ctx *c, const cJSON *arr, haze_scene 
         return haze_fail(c->err, HAZE_ERR_PARSE, "%s: lights: at most %d lights, got %d", c->file,
                          HAZE_SCENE_MAX_LIGHTS, n);
     for (int i = 0; i < n; ++i) {
-        const haze_status s = parse_light(c, cJSON_GetArrayItem(arr, i), i, &scene->lights[i]);
+        const cJSON *o = cJSON_GetArrayItem(arr, i);
+        haze_status s = parse_light(c, o, i, &scene->lights[i]);
+        if (s == HAZE_OK)
+            s = scene_parse_light_keys(c, o, i, scene);
         if (s != HAZE_OK)
             return s;
     }

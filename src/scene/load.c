@@ -3,6 +3,7 @@
 #include "scene_parse.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -162,6 +163,8 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
         (obj && (s = scene_parse_render(&c, obj, scene)) != HAZE_OK))
         goto done;
     s = check_across_sections(scene, err);
+    if (s == HAZE_OK)
+        haze_scene_at_frame(scene, -HUGE_VAL); /* without a frame: as at the first keys */
 done:
     cJSON_Delete(root);
     free(text);

@@ -71,6 +71,11 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
 /* lights (lights.c). */
 haze_status scene_parse_lights(const scene_ctx *c, const cJSON *arr, haze_scene *scene);
 
+/* camera.keys and lights[index].keys with their interpolation (animation.c). */
+haze_status scene_parse_camera_keys(const scene_ctx *c, const cJSON *cam, haze_scene *scene);
+haze_status scene_parse_light_keys(const scene_ctx *c, const cJSON *o, int index,
+                                   haze_scene *scene);
+
 /* render (render.c). */
 haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene);
 

@@ -123,8 +123,9 @@ static const char *projection_name(int v)
 
 haze_status scene_parse_camera(const scene_ctx *c, const cJSON *cam, haze_scene *scene)
 {
-    static const char *const keys[] = {"projection", "eye",         "lookat",      "up", "fov_deg",
-                                       "focal_mm",   "aperture_mm", "ortho_width", NULL};
+    static const char *const keys[] = {"projection", "eye",           "lookat",      "up",
+                                       "fov_deg",    "focal_mm",      "aperture_mm", "ortho_width",
+                                       "keys",       "interpolation", NULL};
     static const scene_enum projections = {haze_projection_parse, projection_name};
     haze_camera_desc *d = &scene->camera;
     haze_status s = scene_known_keys(c, "camera", cam, keys);
@@ -151,5 +152,7 @@ haze_status scene_parse_camera(const scene_ctx *c, const cJSON *cam, haze_scene 
     if (s == HAZE_OK)
         s = scene_get_number(c, cam, "camera", "ortho_width", 0.0, true, HUGE_VAL, true,
                              "a positive width in world units", &d->ortho_width);
+    if (s == HAZE_OK)
+        s = scene_parse_camera_keys(c, cam, scene);
     return s;
 }
