@@ -623,6 +623,7 @@ int main(int argc, char **argv)
         write(dir + "/multi_big.vdb", big);
         write(dir + "/density_only.vdb", {big[0]});
 
+        haze_gen::write_puff_sequence(dir);
         if (!haze_gen::write_loader_volumes(dir, sphere))
             return 1;
     } catch (const std::exception &e) {

@@ -25,6 +25,10 @@ void write(const std::string &path, const openvdb::GridPtrVec &grids);
 // holds); false, with a message on stderr, when one cannot be written.
 bool write_loader_volumes(const std::string &dir, const openvdb::FloatGrid::Ptr &sphere);
 
+// Writes the animated puff (gen_sequence.cpp): dir/puff/puff.0001.vdb ... puff.0024.vdb, each
+// with its density and velocity ("vel"); throws on failure.
+void write_puff_sequence(const std::string &dir);
+
 } // namespace haze_gen
 
 #endif
