@@ -74,6 +74,7 @@ add_library(haze_core STATIC
   src/illustration.c # illustration effects: their definitions
   src/blackbody.c
   src/transfer.c
+  src/keyframes.c
   # the integrator and its estimators
   src/integrator/options.c
   src/integrator/sample.c
@@ -101,6 +102,7 @@ add_library(haze_core STATIC
   src/scene/lights.c
   src/scene/render.c
   src/scene/load.c
+  src/scene/animation.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
@@ -145,6 +147,7 @@ set_target_properties(haze PROPERTIES LINKER_LANGUAGE CXX)
 
 # ---- Procedural volumes (C++, OpenVDB) ------------------------------------------------------
 add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp
+                        scenes/gen/gen_sequence.cpp
                         scenes/gen/gen_shapes.cpp) # gen_shapes: the illustration scenes' volume
 target_compile_options(haze_gen PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(haze_gen PRIVATE OpenVDB::openvdb)

@@ -11,6 +11,7 @@
 #include "haze/illustration.h"
 #include "haze/image.h"
 #include "haze/integrator.h"
+#include "haze/keyframes.h"
 #include "haze/light.h"
 #include "haze/light_cache.h"
 #include "haze/material.h"
