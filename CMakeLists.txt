@@ -122,6 +122,8 @@ add_executable(haze
   src/cli/main.c
   src/cli/args.c
   src/cli/options.c
+  src/cli/look.c
+  src/cli/look_measure.c
   src/cli/cmd_info.c
   src/cli/cmd_render.c
   src/cli/render_flags.c

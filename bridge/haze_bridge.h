@@ -35,6 +35,8 @@ typedef struct haze_vdb_grid_info {
     bool saved_as_half;  /* float values stored as 16-bit halves in the file */
     int name_index;      /* among the grids of this name, in file order: "name[name_index]" */
     int name_count;      /* grids of this name (1 unless shared) */
+    char creator[64];    /* the file's "creator" metadata (e.g. "Houdini/SOP_OpenVDB_Write"), or
+                          * "" when the file does not say; the same for every grid */
 } haze_vdb_grid_info;
 
 /* Lists the grids of a .vdb file from its metadata, without reading any voxel data.

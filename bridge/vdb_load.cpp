@@ -194,7 +194,10 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
     openvdb::io::File file(path);
     file.open(false);
     openvdb::GridPtrVecPtr meta = file.readAllGridMetadata();
+    const openvdb::MetaMap::Ptr file_meta = file.getMetadata();
     file.close();
+    const openvdb::Metadata::Ptr creator = file_meta ? (*file_meta)["creator"] : nullptr;
+    const std::string creator_text = creator ? creator->str() : std::string();
     const size_t n = meta->size();
     auto *out = static_cast<haze_vdb_grid_info *>(std::calloc(n ? n : 1, sizeof **grids));
     if (out == nullptr)
@@ -212,6 +215,7 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
         size_t name_count = 1;
         out[i].name_index = static_cast<int>(haze_bridge::name_index(*meta, i, &name_count));
         out[i].name_count = static_cast<int>(name_count);
+        copy_str(out[i].creator, sizeof out[i].creator, creator_text);
     }
     *grids = out;
     *count = static_cast<int>(n);

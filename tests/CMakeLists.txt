@@ -83,3 +83,8 @@ rm -rf "$d"
 
 # Corpus replays of the fuzz targets; the libFuzzer binaries themselves with -DHAZE_FUZZ=ON.
 add_subdirectory(fuzz)
+
+# The default look: `haze render FILE.vdb` is a lit, exposed preview on every shared and real
+# file (OpenImageIO reads the EXRs; /usr/bin/python3 has its module).
+add_test(NAME default_look COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_default_look.py
+                                   $<TARGET_FILE:haze> ${HAZE_SHARED_DATA})

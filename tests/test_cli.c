@@ -260,8 +260,11 @@ static void render_is_deterministic_and_sparse_equals_dense(void **state)
     snprintf(out2, sizeof out2, "%s", path_of("cli_render_2.exr"));
     snprintf(out3, sizeof out3, "%s", path_of("cli_render_dense.exr"));
     snprintf(png, sizeof png, "%s", path_of("cli_render.png"));
-    const char *a1[] = {"render", vdb,       "-o",      out1,    "--res", "96x64", "--threads",
-                        "1",      "--quiet", "--stats", "--png", png,     NULL};
+    /* The old look (emission-absorption), which casts no shadow rays. */
+    const char *a1[] = {
+        "render", vdb,       "-o",      out1,    "--res", "96x64",   "--threads",
+        "1",      "--quiet", "--stats", "--png", png,     "--model", "emission_absorption",
+        NULL};
     run_argv(&r, a1);
     if (r.code != 0)
         fail_msg("render failed: %s", r.err);
@@ -276,12 +279,32 @@ static void render_is_deterministic_and_sparse_equals_dense(void **state)
     assert_true(num(st, "rays") == 96 * 64);
     assert_true(num(st, "shadow_samples") == 0);
     cJSON_Delete(st);
-    const char *a2[] = {"render", vdb,         "-o", out2,      "--res",
-                        "96x64",  "--threads", "2",  "--quiet", NULL};
+    const char *a2[] = {"render",
+                        vdb,
+                        "-o",
+                        out2,
+                        "--res",
+                        "96x64",
+                        "--threads",
+                        "2",
+                        "--quiet",
+                        "--model",
+                        "emission_absorption",
+                        NULL};
     run_argv(&r, a2);
     assert_int_equal(r.code, 0);
-    const char *a3[] = {"render", vdb,           "-o",    out3,      "--res",
-                        "96x64",  "--traversal", "dense", "--quiet", NULL};
+    const char *a3[] = {"render",
+                        vdb,
+                        "-o",
+                        out3,
+                        "--res",
+                        "96x64",
+                        "--traversal",
+                        "dense",
+                        "--quiet",
+                        "--model",
+                        "emission_absorption",
+                        NULL};
     run_argv(&r, a3);
     assert_int_equal(r.code, 0);
     haze_image *i1 = read_exr(out1), *i2 = read_exr(out2), *i3 = read_exr(out3);
@@ -345,12 +368,12 @@ static void render_errors(void **state)
     run_argv(&r, vec);
     assert_int_equal(r.code, 1);
     assert_non_null(strstr(r.err, "no scalar (float or double) grid"));
-    /* single_scatter needs lights, which only scene files give. */
-    const char *scatter[] = {"render",         vdb,       "-o", "/tmp/haze_x.exr", "--model",
-                             "single_scatter", "--quiet", NULL};
+    /* single_scatter on a .vdb is the default look, lit by its key light and sky. */
+    const char *scatter[] = {"render",         vdb,       "-o",    "/tmp/haze_x.exr", "--model",
+                             "single_scatter", "--quiet", "--res", "16x16",           NULL};
     run_argv(&r, scatter);
-    assert_int_equal(r.code, 1);
-    assert_non_null(strstr(r.err, "--model single_scatter needs lights"));
+    assert_int_equal(r.code, 0);
+    unlink("/tmp/haze_x.exr");
     /* transfer_function needs a transfer function, which only scene files give. */
     const char *tf[] = {"render",  vdb, "-o", "/tmp/haze_x.exr", "--model", "transfer_function",
                         "--quiet", NULL};
@@ -467,7 +490,9 @@ static float render_alpha(const char *grid, const char *scene, haze_image **img)
     char vdb[1024], out[1100];
     snprintf(vdb, sizeof vdb, "%s", path_of("names.vdb"));
     snprintf(out, sizeof out, "%s", path_of("cli_names.exr"));
-    const char *with_grid[] = {"render", vdb, "--grid", grid, "-o", out, "--res", "48x32", NULL};
+    const char *with_grid[] = {"render", vdb,     "--grid", grid,      "-o",
+                               out,      "--res", "48x32",  "--model", "emission_absorption",
+                               NULL}; /* the old look */
     const char *from_scene[] = {"render", scene, "-o", out, "--res", "48x32", NULL};
     run_argv(&r, grid != NULL ? with_grid : from_scene);
     if (r.code != 0)
@@ -633,7 +658,8 @@ static void unused_work_is_zero(void **state)
     (void)state;
     char scene[1100];
     const char *none[] = {"--res", "48x48", NULL};
-    cJSON *st = render_stats(path_of("cloud.vdb"), none);
+    const char *unlit[] = {"--res", "48x48", "--model", "emission_absorption", NULL};
+    cJSON *st = render_stats(path_of("cloud.vdb"), unlit);
     assert_true(num(st, "shadow_samples") == 0.0);
     assert_true(num(st, "shadow_rays") == 0.0);
     assert_true(num(st, "temperature_lookups") == 0.0);
@@ -650,7 +676,7 @@ static void unused_work_is_zero(void **state)
     assert_true(num(st, "temperature_lookups") > 0.0);
     assert_true(num(st, "shadow_samples") == 0.0);
     cJSON_Delete(st);
-    st = render_stats(path_of("fire.vdb"), none);
+    st = render_stats(path_of("fire.vdb"), unlit);
     assert_true(num(st, "temperature_lookups") == 0.0);
     assert_true(num(st, "emission_lookups") == 0.0);
     cJSON_Delete(st);
@@ -684,7 +710,7 @@ static void unused_work_is_zero(void **state)
     fclose(f);
     double tinted[3] = {0.0, 0.0, 0.0}, plain[3] = {0.0, 0.0, 0.0};
     for (int pass = 0; pass < 2; ++pass) {
-        st = render_stats(pass == 0 ? scene : path_of("plume.vdb"), none);
+        st = render_stats(pass == 0 ? scene : path_of("plume.vdb"), pass == 0 ? none : unlit);
         if (pass == 0)
             assert_true(num(st, "color_lookups") > 0.0);
         else

@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <stdatomic.h>
 #include <stdio.h>
+#include <string.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include "haze/exr.h"
 #include "haze/image.h"
 #include "haze/render.h"
+#include "look.h"
 #include "output_set.h"
 #include "render_flags.h"
 #include "render_load.h"
@@ -51,14 +53,21 @@ static void print_progress(void *ctx, int64_t done, int64_t total)
  * temporaries; haze_cli_outputs_commit makes them the files. */
 static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
                                 const haze_camera *cam, const haze_scene *scene,
-                                const char *volume_path, const haze_tree *density,
-                                const haze_executor *ex, haze_error *err)
+                                const haze_cli_look *look, const char *volume_path,
+                                const haze_tree *density, const haze_executor *ex, haze_error *err)
 {
-    haze_attr attrs[HAZE_CLI_RENDER_ATTRS];
+    haze_attr attrs[HAZE_CLI_RENDER_ATTRS + 1];
     haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
     xo.half = scene->half;
     xo.attrs = attrs;
     xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, attrs);
+    if (look->lit || look->framed || look->exposed) { /* what the default look chose */
+        haze_attr *a = &attrs[xo.attr_count++];
+        memset(a, 0, sizeof *a);
+        snprintf(a->name, sizeof a->name, "haze:look");
+        a->type = HAZE_ATTR_STRING;
+        haze_cli_look_describe(look, scene, a->v.s, sizeof a->v.s);
+    }
     xo.executor = ex;
     haze_status s = haze_exr_write_output(img, &outputs->exr, &xo, err);
     if (s == HAZE_OK && outputs->has_png) {
@@ -103,9 +112,13 @@ int haze_cmd_render(int argc, char **argv)
 
     /* Load: the grids of the scene (or of the defaults around a .vdb), with the flags on top. */
     haze_camera cam;
+    haze_cli_look look;
     if (haze_cli_load_density(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
-        haze_cli_make_camera(&scene, grids.density, &cam, &err) != HAZE_OK ||
-        haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
+        haze_cli_look_frame(&args, &scene, volume_path, grids.density, &look, &err) != HAZE_OK ||
+        haze_cli_make_camera(&scene, grids.density, &cam, &err) != HAZE_OK)
+        goto fail;
+    haze_cli_look_light(&args, &scene, grids.density, &cam, &look);
+    if (haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
         goto fail;
     const haze_volume vol = haze_cli_volume(&grids, &scene);
 
@@ -125,10 +138,12 @@ int haze_cmd_render(int argc, char **argv)
                     &prog, &err) != HAZE_OK)
         goto fail;
     times.render_s = now_s() - t_render;
+    haze_cli_look_expose(&args, img, &look);
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&outputs, img, &cam, &scene, volume_path, grids.density, &ex, &err) != HAZE_OK)
+    if (write_images(&outputs, img, &cam, &scene, &look, volume_path, grids.density, &ex, &err) !=
+        HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)

@@ -2,11 +2,13 @@
  * two passes over it (check while parsing, apply after loading). */
 #include "render_flags.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "args.h"
 #include "haze/image.h"
+#include "look.h"
 #include "options.h"
 
 static void usage(FILE *out)
@@ -37,9 +39,13 @@ static void usage(FILE *out)
           "  --focal MM --aperture MM   lens instead of --fov (vdb_render's -focal/-aperture)\n"
           "  --ortho WIDTH          orthographic camera, frame width in world units\n"
           "  --model absorption|emission_absorption|single_scatter|transfer_function\n"
-          "                         (lights and transfer functions come from a scene)\n"
-          "  --sigma S              extinction per unit density per world unit\n"
-          "                         (default 0.05 per voxel length)\n"
+          "                         (default for a .vdb: single_scatter, the lit preview; for\n"
+          "                         the old self-lit look: emission_absorption)\n"
+          "  --up-axis y|z          the lit preview's up axis (default: what the file says)\n"
+          "  --exposure EV          scale R, G, B by 2^EV (default for the lit preview: auto)\n"
+          "  --density-scale F      multiply sigma (chosen, given or the scene's) by F\n"
+          "  --sigma S              extinction per unit density per world unit (default: the lit\n"
+          "                         preview's from the file, else 0.05 per voxel length)\n"
           "  --t-min T              early termination transmittance (default 1e-4)\n"
           "  --z-alpha A            Z is where alpha first reaches A (default 0.5)\n"
           "  --half                 half-float color channels (Z stays float)\n"
@@ -326,17 +332,27 @@ typedef enum run_flag {
     RUN_THREADS,
     RUN_STATS,
     RUN_QUIET,
-    RUN_HELP
+    RUN_HELP,
+    RUN_UP_AXIS, /* the default look's */
+    RUN_EXPOSURE,
+    RUN_DENSITY_SCALE,
 } run_flag;
 
 static const struct {
     haze_cli_option option;
     run_flag kind;
 } run_flags[] = {
-    {{"--output", 'o', "a value"}, RUN_OUTPUT}, {{"--grid", 0, "a value"}, RUN_GRID},
-    {{"--png", 0, "a value"}, RUN_PNG},         {{"--threads", 0, "a value"}, RUN_THREADS},
-    {{"--stats", 0, NULL}, RUN_STATS},          {{"--quiet", 0, NULL}, RUN_QUIET},
+    {{"--output", 'o', "a value"}, RUN_OUTPUT},
+    {{"--grid", 0, "a value"}, RUN_GRID},
+    {{"--png", 0, "a value"}, RUN_PNG},
+    {{"--threads", 0, "a value"}, RUN_THREADS},
+    {{"--stats", 0, NULL}, RUN_STATS},
+    {{"--quiet", 0, NULL}, RUN_QUIET},
     {{"--help", 'h', NULL}, RUN_HELP},
+    /* The default look. */
+    {{"--up-axis", 0, "a value"}, RUN_UP_AXIS},
+    {{"--exposure", 0, "a value"}, RUN_EXPOSURE},
+    {{"--density-scale", 0, "a value"}, RUN_DENSITY_SCALE},
 };
 #define RUN_FLAGS ((int)(sizeof run_flags / sizeof run_flags[0]))
 
@@ -367,6 +383,23 @@ static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_ar
         break;
     case RUN_HELP:
         break;
+    case RUN_UP_AXIS:
+        if (strcmp(v, "y") == 0)
+            args->up_axis = HAZE_CLI_UP_Y;
+        else if (strcmp(v, "z") == 0)
+            args->up_axis = HAZE_CLI_UP_Z;
+        else
+            return "y or z";
+        break;
+    case RUN_EXPOSURE:
+        if (!haze_cli_parse_double(v, &args->exposure_ev) || fabs(args->exposure_ev) > 64.0)
+            return "stops from -64 to 64";
+        args->has_exposure = true;
+        break;
+    case RUN_DENSITY_SCALE:
+        if (!haze_cli_parse_double(v, &args->density_scale) || !(args->density_scale > 0.0))
+            return "a positive factor";
+        break;
     }
     return NULL;
 }
@@ -374,6 +407,7 @@ static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_ar
 int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_render_args *args)
 {
     memset(args, 0, sizeof *args);
+    args->density_scale = 1.0;
     haze_scene_defaults(scratch);
     /* One table for getopt_long: the scene flags (at their own indices), then the run flags. */
     static const char *const needs_value = "a value";
@@ -422,6 +456,14 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
         return 2;
     }
     return -1;
+}
+
+bool haze_cli_render_given(const haze_cli_render_args *args, const char *flag)
+{
+    for (int k = 0; k < SCENE_FLAGS; ++k)
+        if (strcmp(scene_flags[k].name, flag) == 0)
+            return args->scene_flags[k] != NULL;
+    return false;
 }
 
 void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene)

@@ -16,6 +16,11 @@ typedef struct haze_cli_render_args {
     const char *png;            /* --png, or NULL */
     int threads;                /* --threads, or 0: all cores */
     bool stats, quiet;
+    /* The default look (look.h). */
+    int up_axis;          /* --up-axis: a haze_cli_up, 0 when not given */
+    bool has_exposure;    /* --exposure was given */
+    double exposure_ev;   /* --exposure, in stops */
+    double density_scale; /* --density-scale, 1 when not given */
     /* The value of each scene flag's last use ("" for a flag without a value), NULL when not
      * given; indexed like the flag table in render_flags.c. */
     const char *scene_flags[HAZE_CLI_SCENE_FLAG_COUNT];
@@ -25,6 +30,9 @@ typedef struct haze_cli_render_args {
  * into *scratch. Returns -1 to go on, else the exit code: 0 after --help (usage on stdout), 2 on
  * a usage error (one line, or the usage, on stderr). */
 int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_render_args *args);
+
+/* Whether the scene flag named (e.g. "--sigma") was given. */
+bool haze_cli_render_given(const haze_cli_render_args *args, const char *flag);
 
 /* Writes the given scene flags into scene, in the table's order (--fov before --focal, which
  * wins), whatever their order on the command line. */

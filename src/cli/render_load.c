@@ -60,8 +60,15 @@ haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *sc
         if (s != HAZE_OK)
             return s;
     } else {
+        /* A .vdb alone: the lit preview (look.h), unless --model asks for another. */
         haze_scene_defaults(scene);
+        scene->material.model = HAZE_MODEL_SINGLE_SCATTER;
         snprintf(volume_path, size, "%s", input);
+        haze_cli_render_apply(args, scene);
+        if (scene->material.model == HAZE_MODEL_SINGLE_SCATTER)
+            for (int c = 0; c < 3; ++c)
+                scene->material.emission[c] = 0.0f; /* lit by the lights only */
+        return HAZE_OK;
     }
     haze_cli_render_apply(args, scene);
     return HAZE_OK;
@@ -142,6 +149,7 @@ haze_status haze_cli_load_material(const haze_cli_render_args *args, haze_scene 
         mat->sigma /= mean_voxel_size(grids->density);
         scene->sigma_per_voxel = false;
     }
+    mat->sigma *= args->density_scale;
     /* A scene file already refuses these; only --model can still ask for them. */
     if (mat->model == HAZE_MODEL_SINGLE_SCATTER && scene->light_count == 0)
         return haze_fail(err, HAZE_ERR_INVALID_ARG,
