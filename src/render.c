@@ -236,12 +236,13 @@ static void render_tiles(void *ctx, int64_t begin, int64_t end)
         const int x0 = tx * ts, y0 = ty * ts;
         const int x1 = x0 + ts < job->cam->width ? x0 + ts : job->cam->width;
         const int y1 = y0 + ts < job->cam->height ? y0 + ts : job->cam->height;
+        long long work = 1; /* a tile's work: its traced pixels, and one for the tile itself */
         for (int y = y0; y < y1; ++y)
-            for (int x = x0; x < x1; ++x)
+            for (int x = x0; x < x1; ++x) {
                 render_pixel(job, x, y, c);
-        const long long done =
-            atomic_fetch_add(&job->pixels_done, (long long)(x1 - x0) * (y1 - y0)) +
-            (long long)(x1 - x0) * (y1 - y0);
+                work += job->trace == NULL || job->trace[(size_t)y * job->cam->width + x];
+            }
+        const long long done = atomic_fetch_add(&job->pixels_done, work) + work;
         if (job->progress)
             job->progress(job->progress_ctx, done, job->pixels_total);
     }
@@ -376,6 +377,11 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     haze_integrator_init(&job.integrator, &aids.vol, &opts->integrate);
     uint8_t *trace = coverage_mask(&aids.vol, cam, opts);
     job.trace = trace;
+    /* Progress counts work, not pixels: culled pixels cost next to nothing, so counting them
+     * would make the first tiles (often culled borders) promise too early an end. */
+    job.pixels_total = tiles;
+    for (size_t i = 0; i < (size_t)cam->width * (size_t)cam->height; ++i)
+        job.pixels_total += trace == NULL || trace[i];
     haze_executor_run(ex, tiles, 1, render_tiles, &job);
     free(trace);
     if (counters) {

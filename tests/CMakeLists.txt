@@ -88,3 +88,7 @@ add_subdirectory(fuzz)
 # file (OpenImageIO reads the EXRs; /usr/bin/python3 has its module).
 add_test(NAME default_look COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_default_look.py
                                    $<TARGET_FILE:haze> ${HAZE_SHARED_DATA})
+
+# The progress bar: drawn on a terminal (a pseudo-terminal), silent otherwise.
+add_test(NAME progress COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_progress.py
+                               $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})

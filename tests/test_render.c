@@ -546,6 +546,55 @@ static void coverage_skips_only_empty_rays(void **state)
     haze_tree_destroy(t);
 }
 
+typedef struct progress_log {
+    int64_t calls, last_done, total;
+    bool monotonic;
+} progress_log;
+
+static void log_progress(void *ctx, int64_t done, int64_t total)
+{
+    progress_log *p = ctx; /* serial render: no race */
+    p->monotonic = p->monotonic && done > p->last_done && (p->total == 0 || total == p->total);
+    p->calls++;
+    p->last_done = done;
+    p->total = total;
+}
+
+/* Progress counts work, not pixels: the traced pixels plus one per tile, so the many culled
+ * pixels around a small volume do not make the first tiles look like most of the work. */
+static void progress_counts_traced_pixels(void **state)
+{
+    (void)state;
+    haze_tree *t = coverage_tree();
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_EMISSION_ABSORPTION, 0.5);
+    haze_camera_desc d = HAZE_CAMERA_DESC_DEFAULT;
+    d.width = 96;
+    d.height = 64;
+    d.fov_y_deg = 25.0;
+    const double eye[3] = {300, 200, 2500}, look[3] = {150, 0, 0};
+    memcpy(d.eye, eye, sizeof eye);
+    memcpy(d.lookat, look, sizeof look);
+    haze_camera cam;
+    assert_int_equal(haze_camera_init(&cam, &d, NULL), HAZE_OK);
+    const char *names[] = {"R", "G", "B", "A", "Z"};
+    haze_image *img = NULL;
+    assert_int_equal(haze_image_create(d.width, d.height, 5, names, &img, NULL), HAZE_OK);
+    haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
+    haze_counters c;
+    progress_log log = {0, 0, 0, true};
+    assert_int_equal(haze_render(&vol, &cam, &ro, NULL, img, &c, log_progress, &log, NULL),
+                     HAZE_OK);
+    const int64_t tiles = (int64_t)((96 + ro.tile_size - 1) / ro.tile_size) *
+                          ((64 + ro.tile_size - 1) / ro.tile_size);
+    assert_int_equal(log.calls, tiles); /* one report per tile, each one further */
+    assert_true(log.monotonic);
+    assert_true(c.culled_rays > 96 * 64 / 2);
+    assert_int_equal(log.total, (int64_t)(c.rays - c.culled_rays) + tiles);
+    assert_int_equal(log.last_done, log.total);
+    haze_image_destroy(img);
+    haze_tree_destroy(t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -559,6 +608,7 @@ int main(void)
         cmocka_unit_test(sparse_equals_dense),
         cmocka_unit_test(image_is_independent_of_scheduling),
         cmocka_unit_test(coverage_skips_only_empty_rays),
+        cmocka_unit_test(progress_counts_traced_pixels),
     };
     return cmocka_run_group_tests_name("render", tests, NULL, NULL);
 }

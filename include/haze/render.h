@@ -50,8 +50,9 @@ typedef struct haze_render_options {
         1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false                   \
     }
 
-/* Called from worker threads after each tile with the number of pixels done so far (atomic).
- * May be NULL. */
+/* Called from worker threads after each tile with the work done so far out of the total
+ * (atomic): the traced pixels (those coverage culling leaves) plus one per tile, so that culled
+ * tiles, which cost next to nothing, do not make the rate look higher than it is. May be NULL. */
 typedef void (*haze_progress_fn)(void *ctx, int64_t pixels_done, int64_t pixels_total);
 
 /* Renders vol through cam into img (which must be cam's size and have channels R, G, B, A, Z).

@@ -24,21 +24,25 @@ static double now_s(void)
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
+/* The progress bar on stderr (a terminal). Workers report work done in any order; one of them at
+ * a time draws the furthest report so far, and a report that finds another one drawing leaves
+ * its count for the next (or for progress_finish), so the bar never goes backwards. */
 typedef struct progress_state {
     double t0;
-    atomic_int last_percent;
+    int last_percent; /* drawn, under busy */
+    atomic_flag busy;
+    atomic_llong done; /* the furthest report */
+    int64_t total;
 } progress_state;
 
-static void print_progress(void *ctx, int64_t done, int64_t total)
+static void draw_progress(progress_state *p, long long done)
 {
-    progress_state *p = ctx;
-    const int percent = (int)(100 * done / (total > 0 ? total : 1));
-    int last = atomic_load(&p->last_percent);
-    /* One thread prints each new percentage. */
-    if (percent <= last || !atomic_compare_exchange_strong(&p->last_percent, &last, percent))
+    const int percent = (int)(100 * done / (p->total > 0 ? p->total : 1));
+    if (percent <= p->last_percent)
         return;
+    p->last_percent = percent;
     const double elapsed = now_s() - p->t0;
-    const double eta = done > 0 ? elapsed * (double)(total - done) / (double)done : 0.0;
+    const double eta = done > 0 ? elapsed * (double)(p->total - done) / (double)done : 0.0;
     char bar[41];
     for (int i = 0; i < 40; ++i)
         bar[i] = i < percent * 40 / 100 ? '#' : ' ';
@@ -47,6 +51,26 @@ static void print_progress(void *ctx, int64_t done, int64_t total)
     if (percent == 100)
         fputc('\n', stderr);
     fflush(stderr);
+}
+
+static void print_progress(void *ctx, int64_t done, int64_t total)
+{
+    progress_state *p = ctx;
+    long long seen = atomic_load(&p->done);
+    while (done > seen && !atomic_compare_exchange_weak(&p->done, &seen, (long long)done)) {
+    }
+    if (atomic_flag_test_and_set(&p->busy))
+        return;
+    p->total = total;
+    draw_progress(p, atomic_load(&p->done));
+    atomic_flag_clear(&p->busy);
+}
+
+/* After the render, on this thread alone: draws the last report if a worker could not. */
+static void progress_finish(progress_state *p)
+{
+    if (p->total > 0)
+        draw_progress(p, atomic_load(&p->done));
 }
 
 /* Writes the EXR (with the header attributes) and the optional PNG preview into the set's
@@ -126,9 +150,8 @@ int haze_cmd_render(int argc, char **argv)
     const char *names[] = {"R", "G", "B", "A", "Z"};
     if (haze_image_create(cam.width, cam.height, 5, names, &img, &err) != HAZE_OK)
         goto fail;
-    progress_state prog;
-    prog.t0 = now_s();
-    atomic_init(&prog.last_percent, -1);
+    progress_state prog = {.t0 = now_s(), .last_percent = -1, .busy = ATOMIC_FLAG_INIT};
+    atomic_init(&prog.done, 0);
     const bool show = !args.quiet && isatty(STDERR_FILENO);
     haze_counters counters;
     haze_cli_render_times times = {
@@ -138,6 +161,8 @@ int haze_cmd_render(int argc, char **argv)
                     &prog, &err) != HAZE_OK)
         goto fail;
     times.render_s = now_s() - t_render;
+    if (show)
+        progress_finish(&prog);
     haze_cli_look_expose(&args, img, &look);
 
     /* Write. */
