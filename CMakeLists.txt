@@ -124,6 +124,7 @@ add_executable(haze
   src/cli/options.c
   src/cli/look.c
   src/cli/look_measure.c
+  src/cli/vdb_render_flags.c
   src/cli/cmd_info.c
   src/cli/cmd_render.c
   src/cli/render_flags.c

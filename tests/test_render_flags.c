@@ -218,6 +218,118 @@ static void pixel_center_and_half_change_the_pixels(void **state)
     assert_true(d < 1e-3);
 }
 
+/* The channel sums of a render, and the largest alpha. */
+static void sums_of(const char *name, double rgb[3], double *alpha_max)
+{
+    haze_image *img = image_of(name);
+    const char *ch[3] = {"R", "G", "B"};
+    *alpha_max = 0.0;
+    for (int c = 0; c < 3; ++c) {
+        rgb[c] = 0.0;
+        for (int i = 0; i < img->width * img->height; ++i)
+            rgb[c] += (double)haze_image_channel(img, ch[c])[i];
+    }
+    for (int i = 0; i < img->width * img->height; ++i)
+        *alpha_max = fmax(*alpha_max, (double)haze_image_channel(img, "A")[i]);
+    haze_image_destroy(img);
+}
+
+static double sigma_of(const char *name)
+{
+    haze_attr a;
+    attr_of(name, "haze:material", &a);
+    const char *p = strstr(a.v.s, "sigma=");
+    if (p == NULL)
+        fail_msg("%s: haze:material '%s'", name, a.v.s);
+    return atof(p + 6);
+}
+
+/* vdb_render's options reach what they set, with vdb_render's meanings. */
+static void vdb_render_flags_reach_the_render(void **state)
+{
+    (void)state;
+    haze_attr a;
+    /* --samples is --spp; --cutoff F ends rays at T = sqrt(F / 3). */
+    assert_int_equal(render("samples", "--samples 3 --cutoff 0.03"), 0);
+    attr_of("samples", "haze:sampling", &a);
+    assert_string_equal(a.v.s, "spp=3 seed=0");
+    attr_of("samples", "haze:estimator", &a);
+    assert_non_null(strstr(a.v.s, " t_min=0.1 "));
+    /* --fov-axis x: --fov across the 64-pixel width, so 2 atan(tan(30) * 40 / 64) vertically. */
+    assert_int_equal(render("fovx", "--fov 60 --fov-axis x"), 0);
+    attr_of("fovx", "haze:fov_y_deg", &a);
+    assert_float_equal(
+        a.v.f, (float)(2.0 * atan(tan(0.5235987755982988) * 40.0 / 64.0) * 57.29577951308232),
+        1e-3f);
+    /* --sigma-per-voxel: the old default look is 0.05 per voxel; --absorb + --scatter is the
+     * per-voxel sigma_t, its largest channel (vdb_render's defaults fill the one not given). */
+    assert_int_equal(render("old", "--model emission_absorption"), 0);
+    assert_int_equal(render("spv", "--model emission_absorption --sigma-per-voxel 0.05"), 0);
+    assert_int_equal(render("spv2", "--sigma-per-voxel 1.3 --exposure 0"), 0);
+    assert_int_equal(render("coef", "--absorb 0.1,0.2,0.3 --scatter 1,1,1 --exposure 0"), 0);
+    assert_int_equal(render("coef2", "--absorb 0.1,0.1,0.1 --exposure 0"), 0);
+    assert_true(sigma_of("old") == sigma_of("spv"));
+    assert_true(fabs(sigma_of("coef") / sigma_of("spv2") - 1.0) < 1e-5);
+    assert_true(fabs(sigma_of("coef2") / sigma_of("old") - 32.0) < 1e-4); /* 1.6 / 0.05 */
+    /* No scattering: nothing lights the medium, which still absorbs. */
+    double rgb[3], amax = 0.0;
+    assert_int_equal(render("black", "--scatter 0,0,0 --absorb 1,1,1 --exposure 0"), 0);
+    sums_of("black", rgb, &amax);
+    assert_true(rgb[0] == 0.0 && rgb[1] == 0.0 && rgb[2] == 0.0 && amax > 0.3);
+    /* --light replaces the default key and sky: one red light, then a red and a green one. */
+    assert_int_equal(render("red", "--light 0,1,1,1,0,0 --exposure 0"), 0);
+    sums_of("red", rgb, &amax);
+    assert_true(rgb[0] > 1.0 && rgb[1] == 0.0 && rgb[2] == 0.0);
+    assert_int_equal(render("rg", "--light 0,1,1,1,0,0 --light 0,1,1,0,1,0 --exposure 0"), 0);
+    double rg[3];
+    sums_of("rg", rg, &amax);
+    assert_true(fabs(rg[0] / rgb[0] - 1.0) < 1e-6 && fabs(rg[1] / rgb[0] - 1.0) < 1e-6);
+    assert_true(rg[2] == 0.0);
+    /* A light behind the sphere lights less of the side the camera sees than one in front. */
+    assert_int_equal(render("behind", "--light 0,0,-1,1,0,0 --exposure 0 --eye 0,0,30"), 0);
+    assert_int_equal(render("front", "--light 0,0,1,1,0,0 --exposure 0 --eye 0,0,30"), 0);
+    double back[3], front[3];
+    sums_of("behind", back, &amax);
+    sums_of("front", front, &amax);
+    assert_true(front[0] > 1.5 * back[0] && back[0] > 0.0);
+    /* A point light and a spot aimed at the sphere light it; a spot aimed away does not. */
+    assert_int_equal(render("point", "--point-light 0,40,0,0,0,1 --exposure 0"), 0);
+    sums_of("point", rgb, &amax);
+    assert_true(rgb[2] > 0.0 && rgb[0] == 0.0);
+    assert_int_equal(render("spot", "--spot-light 0,40,0,0,-1,0 --exposure 0"), 0);
+    assert_int_equal(render("away", "--spot-light 0,40,0,0,1,0 --exposure 0"), 0);
+    sums_of("spot", rgb, &amax);
+    assert_true(rgb[0] > 0.0);
+    sums_of("away", rgb, &amax);
+    assert_true(rgb[0] == 0.0);
+}
+
+/* Flags that set one thing two ways are refused, naming both. */
+static void conflicting_flags_name_both(void **state)
+{
+    (void)state;
+    const char *const pairs[][2] = {
+        {"--fov 30", "--focal 50"},       {"--ortho 4", "--fov 30"},
+        {"--ortho 4", "--focal 50"},      {"--ortho 4", "--aperture 36"},
+        {"--spp 2", "--samples 2"},       {"--sigma 1", "--sigma-per-voxel 1"},
+        {"--sigma 1", "--absorb 1,1,1"},  {"--sigma-per-voxel 1", "--scatter 1,1,1"},
+        {"--t-min 0.1", "--cutoff 0.01"}, {"--focal 50", "--fov-axis x"},
+    };
+    char err[1024], args[512];
+    for (size_t i = 0; i < sizeof pairs / sizeof pairs[0]; ++i) {
+        snprintf(args, sizeof args, "render '%s/fog_sphere.vdb' -o c.exr %s %s", g_volumes,
+                 pairs[i][0], pairs[i][1]);
+        const int code = haze_in_dir(args, err, sizeof err);
+        char a[32], b[32];
+        sscanf(pairs[i][0], "%31s", a);
+        sscanf(pairs[i][1], "%31s", b);
+        if (code != 2 || strstr(err, "conflict") == NULL ||
+            (strstr(err, a) == NULL && strstr(pairs[i][0], " --") == NULL) ||
+            strstr(err, b) == NULL)
+            fail_msg("%s: exit %d, '%s'", args, code, err);
+    }
+}
+
 static int remove_dir(void **state)
 {
     (void)state;
@@ -242,6 +354,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(sampling_flags_reach_the_header),
         cmocka_unit_test(camera_flags_reach_the_camera),
         cmocka_unit_test(pixel_center_and_half_change_the_pixels),
+        cmocka_unit_test(vdb_render_flags_reach_the_render),
+        cmocka_unit_test(conflicting_flags_name_both),
     };
     return cmocka_run_group_tests_name("render_flags", tests, NULL, remove_dir);
 }

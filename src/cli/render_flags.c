@@ -10,6 +10,7 @@
 #include "haze/image.h"
 #include "look.h"
 #include "options.h"
+#include "vdb_render_flags.h"
 
 static void usage(FILE *out)
 {
@@ -49,6 +50,17 @@ static void usage(FILE *out)
           "  --t-min T              early termination transmittance (default 1e-4)\n"
           "  --z-alpha A            Z is where alpha first reaches A (default 0.5)\n"
           "  --half                 half-float color channels (Z stays float)\n"
+          "vdb_render's options, with its meanings:\n"
+          "  --light X,Y,Z[,R,G,B]  a directional light toward X,Y,Z (repeatable; color 0.7)\n"
+          "  --point-light X,Y,Z[,R,G,B]   a point light at X,Y,Z (repeatable; color 1)\n"
+          "  --spot-light X,Y,Z,DX,DY,DZ[,R,G,B]   a 30 degree spot at X,Y,Z along D\n"
+          "                         (light colors as vdb_render's; the flags replace a scene's)\n"
+          "  --absorb R,G,B --scatter R,G,B   per-voxel coefficients (0.1 and 1.5 when only\n"
+          "                         one is given): sigma_t = absorb + scatter\n"
+          "  --sigma-per-voxel S    extinction per unit density per voxel length\n"
+          "  --samples N            --spp\n"
+          "  --fov-axis x|y         --fov is across the width (x) or the height (y, default)\n"
+          "  --cutoff F             stop a ray where vdb_render's cutoff would: T < sqrt(F/3)\n"
           "  --png FILE             sRGB preview over black\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
           "  --quiet                no progress bar\n",
@@ -318,6 +330,13 @@ static const struct scene_flag {
     {"--half", false, set_half},
     {"--model", true, set_model},
     {"--sigma", true, set_sigma},
+    /* vdb_render's options, with its meanings (vdb_render_flags.c). */
+    {"--samples", true, set_spp},
+    {"--fov-axis", true, haze_cli_set_fov_axis},
+    {"--sigma-per-voxel", true, haze_cli_set_sigma_per_voxel},
+    {"--absorb", true, haze_cli_set_absorb},
+    {"--scatter", true, haze_cli_set_scatter},
+    {"--cutoff", true, haze_cli_set_cutoff},
 };
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");
@@ -336,6 +355,9 @@ typedef enum run_flag {
     RUN_UP_AXIS, /* the default look's */
     RUN_EXPOSURE,
     RUN_DENSITY_SCALE,
+    RUN_LIGHT, /* vdb_render's -light, and point and spot lights */
+    RUN_POINT_LIGHT,
+    RUN_SPOT_LIGHT,
 } run_flag;
 
 static const struct {
@@ -353,6 +375,10 @@ static const struct {
     {{"--up-axis", 0, "a value"}, RUN_UP_AXIS},
     {{"--exposure", 0, "a value"}, RUN_EXPOSURE},
     {{"--density-scale", 0, "a value"}, RUN_DENSITY_SCALE},
+    /* Lights, each use one more (they replace a scene's lights). */
+    {{"--light", 0, "a value"}, RUN_LIGHT},
+    {{"--point-light", 0, "a value"}, RUN_POINT_LIGHT},
+    {{"--spot-light", 0, "a value"}, RUN_SPOT_LIGHT},
 };
 #define RUN_FLAGS ((int)(sizeof run_flags / sizeof run_flags[0]))
 
@@ -396,12 +422,56 @@ static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_ar
             return "stops from -64 to 64";
         args->has_exposure = true;
         break;
+    case RUN_LIGHT:
+    case RUN_POINT_LIGHT:
+    case RUN_SPOT_LIGHT: {
+        if (args->light_count == HAZE_SCENE_MAX_LIGHTS)
+            return "at most 16 lights";
+        const haze_cli_light_flag k = kind == RUN_LIGHT         ? HAZE_CLI_LIGHT_DIRECTIONAL
+                                      : kind == RUN_POINT_LIGHT ? HAZE_CLI_LIGHT_POINT
+                                                                : HAZE_CLI_LIGHT_SPOT;
+        const char *bad = haze_cli_parse_light(k, v, &args->lights[args->light_count]);
+        if (bad != NULL)
+            return bad;
+        args->light_count++;
+        break;
+    }
     case RUN_DENSITY_SCALE:
         if (!haze_cli_parse_double(v, &args->density_scale) || !(args->density_scale > 0.0))
             return "a positive factor";
         break;
     }
     return NULL;
+}
+
+/* Flags that set one thing two ways: an error naming both, as neither may silently win. */
+static bool conflict(const haze_cli_render_args *args)
+{
+    static const char *const pairs[][2] = {
+        {"--fov", "--focal"},
+        {"--fov", "--ortho"},
+        {"--focal", "--ortho"},
+        {"--aperture", "--ortho"},
+        {"--spp", "--samples"},
+        {"--sigma", "--sigma-per-voxel"},
+        {"--sigma", "--absorb"},
+        {"--sigma", "--scatter"},
+        {"--sigma-per-voxel", "--absorb"},
+        {"--sigma-per-voxel", "--scatter"},
+        {"--t-min", "--cutoff"},
+        {"--fov-axis", "--focal"},
+    };
+    for (size_t i = 0; i < sizeof pairs / sizeof pairs[0]; ++i)
+        if (haze_cli_render_given(args, pairs[i][0]) && haze_cli_render_given(args, pairs[i][1])) {
+            fprintf(stderr, "haze render: %s and %s conflict: give one of them\n", pairs[i][0],
+                    pairs[i][1]);
+            return true;
+        }
+    if (haze_cli_render_given(args, "--fov-axis") && !haze_cli_render_given(args, "--fov")) {
+        fprintf(stderr, "haze render: --fov-axis says how to read --fov: give --fov too\n");
+        return true;
+    }
+    return false;
 }
 
 int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_render_args *args)
@@ -449,6 +519,8 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
             return 2;
         }
     }
+    if (conflict(args))
+        return 2;
     if (args->input == NULL || args->output == NULL) {
         fprintf(stderr,
                 "haze render: %s (usage: haze render FILE.vdb -o OUT.exr; haze render --help)\n",
@@ -458,12 +530,17 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
     return -1;
 }
 
-bool haze_cli_render_given(const haze_cli_render_args *args, const char *flag)
+static const char *flag_value(const haze_cli_render_args *args, const char *flag)
 {
     for (int k = 0; k < SCENE_FLAGS; ++k)
         if (strcmp(scene_flags[k].name, flag) == 0)
-            return args->scene_flags[k] != NULL;
-    return false;
+            return args->scene_flags[k];
+    return NULL;
+}
+
+bool haze_cli_render_given(const haze_cli_render_args *args, const char *flag)
+{
+    return flag_value(args, flag) != NULL;
 }
 
 void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene)
@@ -471,4 +548,10 @@ void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene)
     for (int k = 0; k < SCENE_FLAGS; ++k)
         if (args->scene_flags[k] != NULL)
             (void)scene_flags[k].set(scene, args->scene_flags[k]); /* checked while parsing */
+    haze_cli_vdb_render_combine(scene, flag_value(args, "--fov-axis"), flag_value(args, "--absorb"),
+                                flag_value(args, "--scatter"));
+    if (args->light_count > 0) { /* the flags' lights replace the scene's */
+        memcpy(scene->lights, args->lights, (size_t)args->light_count * sizeof args->lights[0]);
+        scene->light_count = args->light_count;
+    }
 }

@@ -8,7 +8,7 @@
 
 #include "haze/scene.h"
 
-#define HAZE_CLI_SCENE_FLAG_COUNT 30
+#define HAZE_CLI_SCENE_FLAG_COUNT 48
 
 typedef struct haze_cli_render_args {
     const char *input, *output; /* both required */
@@ -17,10 +17,12 @@ typedef struct haze_cli_render_args {
     int threads;                /* --threads, or 0: all cores */
     bool stats, quiet;
     /* The default look (look.h). */
-    int up_axis;          /* --up-axis: a haze_cli_up, 0 when not given */
-    bool has_exposure;    /* --exposure was given */
-    double exposure_ev;   /* --exposure, in stops */
-    double density_scale; /* --density-scale, 1 when not given */
+    int up_axis;                              /* --up-axis: a haze_cli_up, 0 when not given */
+    bool has_exposure;                        /* --exposure was given */
+    double exposure_ev;                       /* --exposure, in stops */
+    double density_scale;                     /* --density-scale, 1 when not given */
+    haze_light lights[HAZE_SCENE_MAX_LIGHTS]; /* --light, --point-light, --spot-light */
+    int light_count;
     /* The value of each scene flag's last use ("" for a flag without a value), NULL when not
      * given; indexed like the flag table in render_flags.c. */
     const char *scene_flags[HAZE_CLI_SCENE_FLAG_COUNT];
