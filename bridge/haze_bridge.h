@@ -37,6 +37,12 @@ typedef struct haze_vdb_grid_info {
     int name_count;      /* grids of this name (1 unless shared) */
     char creator[64];    /* the file's "creator" metadata (e.g. "Houdini/SOP_OpenVDB_Write"), or
                           * "" when the file does not say; the same for every grid */
+    /* The active voxels' index box as the writer stored it (OpenVDB's file_bbox_min/max
+     * metadata), and the index-to-world matrix (when is_affine): a frame's bounds without
+     * reading its voxels. */
+    bool has_file_bbox;
+    haze_ibox file_bbox;
+    double index_to_world[4][4];
 } haze_vdb_grid_info;
 
 /* Lists the grids of a .vdb file from its metadata, without reading any voxel data.

@@ -59,9 +59,16 @@ static haze_cli_up up_of_file(const haze_vdb_grid_info *g, int count, char *why,
     return HAZE_CLI_UP_AUTO;
 }
 
-/* World bounds of the density's active box (voxel centers), else of its data box. */
-static bool density_bounds(const haze_tree *t, double lo[3], double hi[3])
+/* World bounds of the density's active box (voxel centers), else of its data box; a sequence's
+ * over all its frames. */
+static bool density_bounds(const haze_cli_render_args *args, const haze_tree *t, double lo[3],
+                           double hi[3])
 {
+    if (args->has_sequence_bounds) {
+        memcpy(lo, args->sequence_lo, 3 * sizeof lo[0]);
+        memcpy(hi, args->sequence_hi, 3 * sizeof hi[0]);
+        return true;
+    }
     return haze_ibox_world_bounds(t->index_to_world, &t->active_bbox, lo, hi) ||
            haze_ibox_world_bounds(t->index_to_world, &t->data_bbox, lo, hi);
 }
@@ -85,7 +92,7 @@ static haze_status choose_up(const haze_cli_render_args *args, const char *volum
         return HAZE_OK;
     /* The file does not say: a simulation rises, so the taller of y and z is up (y on a tie). */
     double lo[3], hi[3];
-    const bool z_taller = density_bounds(density, lo, hi) && hi[2] - lo[2] > hi[1] - lo[1];
+    const bool z_taller = density_bounds(args, density, lo, hi) && hi[2] - lo[2] > hi[1] - lo[1];
     look->up = z_taller ? HAZE_CLI_UP_Z : HAZE_CLI_UP_Y;
     snprintf(look->up_reason, sizeof look->up_reason, "the data is taller in %s than in %s",
              z_taller ? "z" : "y", z_taller ? "y" : "z");
@@ -209,7 +216,7 @@ haze_status haze_cli_look_frame(const haze_cli_render_args *args, haze_scene *sc
     if (s != HAZE_OK)
         return s;
     double lo[3], hi[3];
-    if (!density_bounds(density, lo, hi))
+    if (!density_bounds(args, density, lo, hi))
         return HAZE_OK; /* nothing to frame: the usual framing of the unit box */
     haze_camera_desc *cd = &scene->camera;
     double U[3] = {0, 0, 0};

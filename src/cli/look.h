@@ -44,7 +44,9 @@ typedef struct haze_cli_look {
 
 /* Before the camera: decides whether the look applies and the up axis (from --up-axis, else from
  * what the file says: its creator, Blender's grid names, else the shape of the data), and fills
- * the camera's automatic eye, lookat and up for the side view. volume_path is the .vdb. */
+ * the camera's automatic eye, lookat and up for the side view (a sequence's: for the bounds of
+ * all its frames, while sigma and the exposure are each frame's own, so that --frame F renders
+ * frame F of the sequence exactly). volume_path is the .vdb. */
 haze_status haze_cli_look_frame(const haze_cli_render_args *args, haze_scene *scene,
                                 const char *volume_path, const haze_tree *density,
                                 haze_cli_look *look, haze_error *err);
