@@ -12,6 +12,7 @@ packages=(cmake make g++ pkg-config
           python3 binutils                                    # tests/layering.py reads the objects with nm
           libclang-rt-14-dev                                  # clang's sanitizer and libFuzzer runtimes
           openimageio-tools                                   # oiiotool: an independent EXR reader in tests
+          python3-openimageio                                 # tests/test_default_look.py reads EXRs with OpenImageIO
           "$@")
 missing=()
 for p in "${packages[@]}"; do
