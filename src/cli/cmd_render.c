@@ -2,6 +2,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <stdatomic.h>
 #include <stdio.h>
+#include <string.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include "haze/exr.h"
 #include "haze/image.h"
 #include "haze/render.h"
+#include "look.h"
 #include "output_set.h"
 #include "render_flags.h"
 #include "render_load.h"
@@ -23,21 +25,25 @@ static double now_s(void)
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
+/* The progress bar on stderr (a terminal). Workers report work done in any order; one of them at
+ * a time draws the furthest report so far, and a report that finds another one drawing leaves
+ * its count for the next (or for progress_finish), so the bar never goes backwards. */
 typedef struct progress_state {
     double t0;
-    atomic_int last_percent;
+    int last_percent; /* drawn, under busy */
+    atomic_flag busy;
+    atomic_llong done; /* the furthest report */
+    int64_t total;
 } progress_state;
 
-static void print_progress(void *ctx, int64_t done, int64_t total)
+static void draw_progress(progress_state *p, long long done)
 {
-    progress_state *p = ctx;
-    const int percent = (int)(100 * done / (total > 0 ? total : 1));
-    int last = atomic_load(&p->last_percent);
-    /* One thread prints each new percentage. */
-    if (percent <= last || !atomic_compare_exchange_strong(&p->last_percent, &last, percent))
+    const int percent = (int)(100 * done / (p->total > 0 ? p->total : 1));
+    if (percent <= p->last_percent)
         return;
+    p->last_percent = percent;
     const double elapsed = now_s() - p->t0;
-    const double eta = done > 0 ? elapsed * (double)(total - done) / (double)done : 0.0;
+    const double eta = done > 0 ? elapsed * (double)(p->total - done) / (double)done : 0.0;
     char bar[41];
     for (int i = 0; i < 40; ++i)
         bar[i] = i < percent * 40 / 100 ? '#' : ' ';
@@ -48,18 +54,45 @@ static void print_progress(void *ctx, int64_t done, int64_t total)
     fflush(stderr);
 }
 
+static void print_progress(void *ctx, int64_t done, int64_t total)
+{
+    progress_state *p = ctx;
+    long long seen = atomic_load(&p->done);
+    while (done > seen && !atomic_compare_exchange_weak(&p->done, &seen, (long long)done)) {
+    }
+    if (atomic_flag_test_and_set(&p->busy))
+        return;
+    p->total = total;
+    draw_progress(p, atomic_load(&p->done));
+    atomic_flag_clear(&p->busy);
+}
+
+/* After the render, on this thread alone: draws the last report if a worker could not. */
+static void progress_finish(progress_state *p)
+{
+    if (p->total > 0)
+        draw_progress(p, atomic_load(&p->done));
+}
+
 /* Writes the EXR (with the header attributes) and the optional PNG preview into the set's
  * temporaries; haze_cli_outputs_commit makes them the files. */
 static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
                                 const haze_camera *cam, const haze_scene *scene,
-                                const char *volume_path, const haze_tree *density,
-                                const haze_executor *ex, haze_error *err)
+                                const haze_cli_look *look, const char *volume_path,
+                                const haze_tree *density, const haze_executor *ex, haze_error *err)
 {
-    haze_attr attrs[HAZE_CLI_RENDER_ATTRS];
+    haze_attr attrs[HAZE_CLI_RENDER_ATTRS + 1];
     haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
     xo.half = scene->half;
     xo.attrs = attrs;
     xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, attrs);
+    if (look->lit || look->framed || look->exposed) { /* what the default look chose */
+        haze_attr *a = &attrs[xo.attr_count++];
+        memset(a, 0, sizeof *a);
+        snprintf(a->name, sizeof a->name, "haze:look");
+        a->type = HAZE_ATTR_STRING;
+        haze_cli_look_describe(look, scene, a->v.s, sizeof a->v.s);
+    }
     xo.executor = ex;
     haze_status s = haze_exr_write_output(img, &outputs->exr, &xo, err);
     if (s == HAZE_OK && outputs->has_png) {
@@ -103,9 +136,13 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
 
     /* Load: the grids of the scene (or of the defaults around a .vdb), with the flags on top. */
     haze_camera cam;
+    haze_cli_look look;
     if (haze_cli_load_density(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
-        haze_cli_make_camera(&args, &scene, grids.density, &cam, &err) != HAZE_OK ||
-        haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
+        haze_cli_look_frame(&args, &scene, volume_path, grids.density, &look, &err) != HAZE_OK ||
+        haze_cli_make_camera(&args, &scene, grids.density, &cam, &err) != HAZE_OK)
+        goto fail;
+    haze_cli_look_light(&args, &scene, grids.density, &cam, &look);
+    if (haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
         goto fail;
     const haze_volume vol = haze_cli_volume(&grids, &scene);
 
@@ -113,9 +150,8 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     const char *names[] = {"R", "G", "B", "A", "Z"};
     if (haze_image_create(cam.width, cam.height, 5, names, &img, &err) != HAZE_OK)
         goto fail;
-    progress_state prog;
-    prog.t0 = now_s();
-    atomic_init(&prog.last_percent, -1);
+    progress_state prog = {.t0 = now_s(), .last_percent = -1, .busy = ATOMIC_FLAG_INIT};
+    atomic_init(&prog.done, 0);
     const bool show = !args.quiet && isatty(STDERR_FILENO);
     haze_counters counters;
     haze_cli_render_times times = {
@@ -125,10 +161,14 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
                     &prog, &err) != HAZE_OK)
         goto fail;
     times.render_s = now_s() - t_render;
+    if (show)
+        progress_finish(&prog);
+    haze_cli_look_expose(&args, img, &look);
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&outputs, img, &cam, &scene, volume_path, grids.density, &ex, &err) != HAZE_OK)
+    if (write_images(&outputs, img, &cam, &scene, &look, volume_path, grids.density, &ex, &err) !=
+        HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)
