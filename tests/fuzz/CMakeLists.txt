@@ -1,11 +1,13 @@
-# Fuzz targets for the scene parser and the OpenVDB loading path (tests/fuzz/README.md).
+# Fuzz targets for the scene parser, the OpenVDB loading path, the OpenEXR reader, load-then-render
+# and haze render's whole validation (tests/fuzz/README.md).
 #
 # Always: a replay executable per target, the target's source with replay_main.c instead of
-# libFuzzer, run by CTest over the committed corpus (fuzz_scene_replay, fuzz_vdb_replay).
-# With -DHAZE_FUZZ=ON (clang only): the libFuzzer binaries fuzz_scene and fuzz_vdb. Configure the
+# libFuzzer, run by CTest over the committed corpus (fuzz_*_replay).
+# With -DHAZE_FUZZ=ON (clang only): the libFuzzer binaries fuzz_scene, fuzz_vdb, fuzz_exr,
+# fuzz_render and fuzz_cli. Configure the
 # whole project with clang and -DHAZE_SANITIZE=address,undefined so that the libraries they link
 # are instrumented the same way.
-option(HAZE_FUZZ "Build the libFuzzer targets fuzz_scene and fuzz_vdb (clang)" OFF)
+option(HAZE_FUZZ "Build the libFuzzer targets fuzz_scene, fuzz_vdb, fuzz_exr, fuzz_render and fuzz_cli (clang)" OFF)
 
 set(HAZE_FUZZ_CORPUS ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 
@@ -37,6 +39,35 @@ if(NOT HAZE_SANITIZE)
   set_tests_properties(fuzz_vdb_oom_replay PROPERTIES TIMEOUT 60)
 endif()
 
+# The targets that go past parsing: the EXR reader, and a bounded render after the CLI's own
+# loading steps (compiled in from src/cli/, which is not a library).
+set(HAZE_FUZZ_CLI_DIR ${PROJECT_SOURCE_DIR}/src/cli)
+set(HAZE_FUZZ_RENDER_SOURCES fuzz_temp.c tiny_render.c ${HAZE_FUZZ_CLI_DIR}/args.c
+                             ${HAZE_FUZZ_CLI_DIR}/render_flags.c ${HAZE_FUZZ_CLI_DIR}/render_load.c)
+# name: the target; the rest: its sources besides replay_main.c or libFuzzer's main.
+function(haze_fuzz_target name)
+  set(sources ${ARGN})
+  add_executable(${name}_replay ${sources} replay_main.c)
+  set(targets ${name}_replay)
+  if(HAZE_FUZZ)
+    add_executable(${name} ${sources})
+    target_compile_options(${name} PRIVATE ${HAZE_FUZZ_FLAGS})
+    target_link_options(${name} PRIVATE ${HAZE_FUZZ_FLAGS})
+    list(APPEND targets ${name})
+  endif()
+  foreach(t ${targets})
+    target_compile_options(${t} PRIVATE ${HAZE_C_WARNINGS})
+    target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${HAZE_FUZZ_CLI_DIR})
+    target_compile_definitions(${t} PRIVATE
+                               HAZE_FUZZ_CLI_VOLUME="${CMAKE_CURRENT_SOURCE_DIR}/cli_volume.vdb")
+    target_link_libraries(${t} PRIVATE haze_bridge haze_core cjson)
+    set_target_properties(${t} PROPERTIES LINKER_LANGUAGE CXX)
+  endforeach()
+  add_test(NAME ${name}_replay COMMAND ${name}_replay ${HAZE_FUZZ_CORPUS}/${name})
+  set_tests_properties(${name}_replay PROPERTIES TIMEOUT 120 ENVIRONMENT
+                       "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+endfunction()
+
 if(HAZE_FUZZ)
   if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang" OR NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "HAZE_FUZZ needs clang: configure with CC=clang CXX=clang++")
@@ -60,3 +91,7 @@ if(HAZE_FUZZ)
   target_link_options(fuzz_vdb PRIVATE ${HAZE_FUZZ_FLAGS})
   target_link_libraries(fuzz_vdb PRIVATE haze_bridge haze_core)
 endif()
+
+haze_fuzz_target(fuzz_exr fuzz_exr.c fuzz_temp.c)
+haze_fuzz_target(fuzz_render fuzz_render.c ${HAZE_FUZZ_RENDER_SOURCES})
+haze_fuzz_target(fuzz_cli fuzz_cli.c ${HAZE_FUZZ_RENDER_SOURCES})
