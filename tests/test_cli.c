@@ -363,10 +363,16 @@ static void render_errors(void **state)
         {"--shadow-estimator", "magic", "march, exact, ratio or reference"},
         {"--reference-subdivisions", "0", "a whole number from 1 to 256"},
         {"--light-cache-factor", "65", "a whole number from 1 to 64"},
-        {"--shadow-step", "-1", "a positive number of voxels"},
-        {"--scatter-step", "-2", "a number of voxels >= 0"},
+        {"--shadow-step", "-1", "a number of voxels from 0.001 to 10000"},
+        {"--scatter-step", "-2", "0 or a number of voxels from 0.001 to 10000"},
         {"--compositing", "sideways", "front_to_back or back_to_front"},
         {"--filter", "sinc", "trilinear, nearest or tricubic"},
+        /* Work-setting knobs outside their sane ranges, refused before loading anything. */
+        {"--step", "1e-30", "a number of voxels from 0.001 to 10000"},
+        {"--shadow-step", "1e-9", "a number of voxels from 0.001 to 10000"},
+        {"--res", "65536x65536", "at most 268435456 pixels"},
+        {"--eye", "0,1e31,0", "magnitude at most 1e30"},
+        {"--sigma", "1e300", "magnitude at most 1e30"},
     };
     for (size_t i = 0; i < sizeof bad_flags / sizeof bad_flags[0]; ++i) {
         const char *a[] = {"render",        vdb, "-o", "/tmp/haze_x.exr", bad_flags[i][0],

@@ -207,10 +207,10 @@ static void every_error_names_file_path_and_expectation(void **state)
     expect("res2.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"resolution\": 640}}",
            "render.resolution: expected [width, height], got 640");
     expect("step.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"step_voxels\": 0}}",
-           "render.step_voxels: expected a positive number of voxels, got 0");
+           "render.step_voxels: expected a number of voxels from 0.001 to 10000, got 0");
     expect("scatter.json",
            "{\"volume\": {\"file\": \"a\"}, \"render\": {\"scatter_step_voxels\": -1}}",
-           "render.scatter_step_voxels: expected a number of voxels >= 0, got -1");
+           "render.scatter_step_voxels: expected 0 or a number of voxels from 0.001 to 10000, got -1");
     expect("est.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"estimator\": \"magic\"}}",
            "render.estimator: expected one of \"march\", \"exact\", \"ratio\", \"reference\", "
            "got \"magic\"");
@@ -288,7 +288,7 @@ static void every_error_names_file_path_and_expectation(void **state)
            "material.transfer_function[0].alpha: unknown key");
     expect("ostep.json",
            "{\"volume\": {\"file\": \"a\"}, \"material\": {\"opacity_step_voxels\": 0}}",
-           "material.opacity_step_voxels: expected a positive number of voxels, got 0");
+           "material.opacity_step_voxels: expected a number of voxels from 0.001 to 10000, got 0");
     expect("tmin.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"t_min\": 1}}",
            "render.t_min: expected a transmittance in [0, 1), got 1");
     expect("half.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"half\": 1}}",
@@ -335,6 +335,44 @@ static void every_error_names_file_path_and_expectation(void **state)
     assert_true(strncmp(err.message, g_dir, strlen(g_dir)) == 0);
 }
 
+/* Knobs that set the work of a render have sane ranges (haze/ranges.h), refused at load time with
+ * the key and the range; other numbers are at most 1e30 in magnitude. */
+static void knobs_outside_their_ranges_are_refused(void **state)
+{
+    (void)state;
+    expect("step.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"step_voxels\": 1e-300}}",
+           "render.step_voxels: expected a number of voxels from 0.001 to 10000, got 1e-300");
+    expect("step2.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"step_voxels\": 1e5}}",
+           "render.step_voxels: expected a number of voxels from 0.001 to 10000, got 100000");
+    expect("shadow.json",
+           "{\"volume\": {\"file\": \"a\"}, \"render\": {\"shadow_step_voxels\": 1e-9}}",
+           "render.shadow_step_voxels: expected a number of voxels from 0.001 to 10000, got 1e-09");
+    expect("scatter.json",
+           "{\"volume\": {\"file\": \"a\"}, \"render\": {\"scatter_step_voxels\": 1e-6}}",
+           "render.scatter_step_voxels: expected 0 or a number of voxels from 0.001 to 10000");
+    expect("opacity.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"opacity_step_voxels\": 1e-5}}",
+           "material.opacity_step_voxels: expected a number of voxels from 0.001 to 10000");
+    expect("pixels.json",
+           "{\"volume\": {\"file\": \"a\"}, \"render\": {\"resolution\": [65536, 65536]}}",
+           "render.resolution: 65536x65536 is more than 268435456 pixels");
+    expect("emission.json",
+           "{\"volume\": {\"file\": \"a\"}, \"material\": {\"emission\": [1e39, 1, 1]}}",
+           "material.emission[0]: expected a number of magnitude at most 1e30, got 1e+39");
+    expect("sigma2.json", "{\"volume\": {\"file\": \"a\"}, \"material\": {\"sigma\": 1e31}}",
+           "material.sigma: expected a number of magnitude at most 1e30, got 1e+31");
+    expect("eye.json", "{\"volume\": {\"file\": \"a\"}, \"camera\": {\"eye\": [0, -1e300, 0]}}",
+           "camera.eye[1]: expected a number of magnitude at most 1e30, got -1e+300");
+    /* The edges themselves are inside. */
+    const char *p = write_scene("edges.json", "{\"volume\": {\"file\": \"a\"}, \"render\": "
+                                              "{\"step_voxels\": 0.001, \"shadow_step_voxels\": "
+                                              "10000, \"resolution\": [16384, 16384]}}");
+    haze_scene s;
+    haze_error err = {0};
+    assert_int_equal(haze_scene_load(p, &s, &err), HAZE_OK);
+    assert_true(s.render.integrate.step_voxels == 0.001 && s.shadow_step_voxels == 10000.0);
+}
+
 /* Every enum a scene names reads back through its one parse/name pair: parse(name(v)) == v for
  * each value, -1 for an unknown name or NULL, and "unknown" past the last value (which ends the
  * choices a parse error lists). */
@@ -378,6 +416,7 @@ int main(void)
         cmocka_unit_test(empty_grid_name_is_the_unnamed_grid),
         cmocka_unit_test(lights_parse),
         cmocka_unit_test(every_error_names_file_path_and_expectation),
+        cmocka_unit_test(knobs_outside_their_ranges_are_refused),
         cmocka_unit_test(enum_names_round_trip),
     };
     const int failed = cmocka_run_group_tests_name("scene", tests, NULL, NULL);

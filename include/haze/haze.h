@@ -15,6 +15,7 @@
 #include "haze/material.h"
 #include "haze/output.h"
 #include "haze/parallel.h"
+#include "haze/ranges.h"
 #include "haze/render.h"
 #include "haze/sampler.h"
 #include "haze/scene.h"

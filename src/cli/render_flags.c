@@ -2,11 +2,13 @@
  * two passes over it (check while parsing, apply after loading). */
 #include "render_flags.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "args.h"
 #include "haze/image.h"
+#include "haze/ranges.h"
 
 static void usage(FILE *out)
 {
@@ -52,12 +54,14 @@ static void usage(FILE *out)
 
 typedef const char *(*scene_flag_fn)(haze_scene *s, const char *v);
 
-/* A positive number through *out; NULL on success, else expected. */
+/* A positive number (at most HAZE_NUMBER_MAX) through *out; NULL on success, else expected. */
 static const char *positive(const char *v, double *out, const char *expected)
 {
     double x = 0.0;
     if (!haze_cli_parse_double(v, &x) || !(x > 0.0))
         return expected;
+    if (x > HAZE_NUMBER_MAX)
+        return HAZE_NUMBER_RANGE;
     *out = x;
     return NULL;
 }
@@ -83,6 +87,8 @@ static const char *set_res(haze_scene *s, const char *v)
     case HAZE_CLI_SIZE_OK:
         break;
     }
+    if ((long long)w * h > HAZE_IMAGE_MAX_PIXELS)
+        return "WxH of at most 268435456 pixels (16384x16384)";
     s->camera.width = (int)w;
     s->camera.height = (int)h;
     return NULL;
@@ -116,19 +122,32 @@ static const char *set_ortho(haze_scene *s, const char *v)
     return bad;
 }
 
+/* X,Y,Z, each at most HAZE_NUMBER_MAX in magnitude, through out. */
+static const char *vec3(const char *v, double out[3])
+{
+    double x[3];
+    if (!haze_cli_parse_vec3(v, x))
+        return "X,Y,Z";
+    for (int a = 0; a < 3; ++a)
+        if (!(fabs(x[a]) <= HAZE_NUMBER_MAX))
+            return "X,Y,Z of magnitude at most 1e30";
+    memcpy(out, x, sizeof x);
+    return NULL;
+}
+
 static const char *set_eye(haze_scene *s, const char *v)
 {
-    return haze_cli_parse_vec3(v, s->camera.eye) ? NULL : "X,Y,Z";
+    return vec3(v, s->camera.eye);
 }
 
 static const char *set_lookat(haze_scene *s, const char *v)
 {
-    return haze_cli_parse_vec3(v, s->camera.lookat) ? NULL : "X,Y,Z";
+    return vec3(v, s->camera.lookat);
 }
 
 static const char *set_up(haze_scene *s, const char *v)
 {
-    return haze_cli_parse_vec3(v, s->camera.up) ? NULL : "X,Y,Z";
+    return vec3(v, s->camera.up);
 }
 
 static const char *set_spp(haze_scene *s, const char *v)
@@ -145,9 +164,20 @@ static const char *set_seed(haze_scene *s, const char *v)
     return NULL;
 }
 
+/* A march step in voxels within HAZE_STEP_VOXELS_MIN..MAX (or 0 when zero_ok) through *out. */
+static const char *step_voxels(const char *v, bool zero_ok, double *out)
+{
+    double x = 0.0;
+    if (!haze_cli_parse_double(v, &x) ||
+        !((x >= HAZE_STEP_VOXELS_MIN && x <= HAZE_STEP_VOXELS_MAX) || (zero_ok && x == 0.0)))
+        return zero_ok ? "0 or " HAZE_STEP_VOXELS_RANGE : HAZE_STEP_VOXELS_RANGE;
+    *out = x;
+    return NULL;
+}
+
 static const char *set_step(haze_scene *s, const char *v)
 {
-    return positive(v, &s->render.integrate.step_voxels, "a positive number of voxels");
+    return step_voxels(v, false, &s->render.integrate.step_voxels);
 }
 
 static const char *set_traversal(haze_scene *s, const char *v)
@@ -235,16 +265,12 @@ static const char *set_compositing(haze_scene *s, const char *v)
 
 static const char *set_shadow_step(haze_scene *s, const char *v)
 {
-    return positive(v, &s->shadow_step_voxels, "a positive number of voxels");
+    return step_voxels(v, false, &s->shadow_step_voxels);
 }
 
 static const char *set_scatter_step(haze_scene *s, const char *v)
 {
-    double x = 0.0;
-    if (!haze_cli_parse_double(v, &x) || !(x >= 0.0))
-        return "a number of voxels >= 0";
-    s->render.integrate.scatter_step_voxels = x;
-    return NULL;
+    return step_voxels(v, true, &s->render.integrate.scatter_step_voxels);
 }
 
 static const char *set_pixel_center(haze_scene *s, const char *v)

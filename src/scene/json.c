@@ -2,6 +2,8 @@
  * error. */
 #include "scene_parse.h"
 
+#include "haze/ranges.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -77,6 +79,8 @@ haze_status scene_get_number(const scene_ctx *c, const cJSON *obj, const char *p
     if (!cJSON_IsNumber(item) || !isfinite(item->valuedouble))
         return scene_bad(c, p, expected, item);
     const double x = item->valuedouble;
+    if (fabs(x) > HAZE_NUMBER_MAX)
+        return scene_bad(c, p, HAZE_NUMBER_RANGE, item);
     if ((lo_open ? !(x > lo) : !(x >= lo)) || (hi_open ? !(x < hi) : !(x <= hi)))
         return scene_bad(c, p, expected, item);
     *v = x;
@@ -115,6 +119,8 @@ haze_status scene_get_vec3(const scene_ctx *c, const cJSON *obj, const char *pat
         snprintf(pe, sizeof pe, "%s[%d]", p, a);
         if (!cJSON_IsNumber(e) || !isfinite(e->valuedouble) || !(e->valuedouble >= lo))
             return scene_bad(c, pe, expected, e);
+        if (fabs(e->valuedouble) > HAZE_NUMBER_MAX)
+            return scene_bad(c, pe, HAZE_NUMBER_RANGE, e);
         v[a] = e->valuedouble;
     }
     return HAZE_OK;

@@ -2,6 +2,8 @@
  * transfer function. */
 #include "scene_parse.h"
 
+#include "haze/ranges.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -180,8 +182,9 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
         mat->albedo[k] = (float)al[k];
     }
     if (s == HAZE_OK)
-        s = scene_get_number(c, m, "material", "opacity_step_voxels", 0.0, true, HUGE_VAL, true,
-                             "a positive number of voxels", &mat->opacity_step_voxels);
+        s = scene_get_number(c, m, "material", "opacity_step_voxels", HAZE_STEP_VOXELS_MIN, false,
+                             HAZE_STEP_VOXELS_MAX, false, HAZE_STEP_VOXELS_RANGE,
+                             &mat->opacity_step_voxels);
     if (s == HAZE_OK)
         s = scene_get_number(c, m, "material", "emission_scale", 0.0, false, HUGE_VAL, true,
                              "a non-negative radiance per grid unit", &mat->emission_scale);

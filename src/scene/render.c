@@ -1,6 +1,8 @@
 /* The scene's render section: resolution, sampling, the estimator and its options. */
 #include "scene_parse.h"
 
+#include "haze/ranges.h"
+
 #include <math.h>
 #include <stdio.h>
 
@@ -47,6 +49,10 @@ static haze_status parse_resolution(const scene_ctx *c, const cJSON *r, haze_sce
             return scene_bad(c, p, "a whole number from 1 to 65536", e);
         *dims[i] = (int)e->valuedouble;
     }
+    if ((long long)scene->camera.width * scene->camera.height > HAZE_IMAGE_MAX_PIXELS)
+        return haze_fail(c->err, HAZE_ERR_PARSE,
+                         "%s: render.resolution: %dx%d is more than %lld pixels (16384x16384)",
+                         c->file, scene->camera.width, scene->camera.height, HAZE_IMAGE_MAX_PIXELS);
     return HAZE_OK;
 }
 
@@ -89,14 +95,21 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
     o->spp = (int)spp;
     o->seed = (uint64_t)seed;
     if (s == HAZE_OK)
-        s = scene_get_number(c, r, "render", "step_voxels", 0.0, true, HUGE_VAL, true,
-                             "a positive number of voxels", &o->integrate.step_voxels);
+        s = scene_get_number(c, r, "render", "step_voxels", HAZE_STEP_VOXELS_MIN, false,
+                             HAZE_STEP_VOXELS_MAX, false, HAZE_STEP_VOXELS_RANGE,
+                             &o->integrate.step_voxels);
     if (s == HAZE_OK)
-        s = scene_get_number(c, r, "render", "shadow_step_voxels", 0.0, true, HUGE_VAL, true,
-                             "a positive number of voxels", &scene->shadow_step_voxels);
+        s = scene_get_number(c, r, "render", "shadow_step_voxels", HAZE_STEP_VOXELS_MIN, false,
+                             HAZE_STEP_VOXELS_MAX, false, HAZE_STEP_VOXELS_RANGE,
+                             &scene->shadow_step_voxels);
     if (s == HAZE_OK)
-        s = scene_get_number(c, r, "render", "scatter_step_voxels", 0.0, false, HUGE_VAL, true,
-                             "a number of voxels >= 0", &o->integrate.scatter_step_voxels);
+        s = scene_get_number(c, r, "render", "scatter_step_voxels", 0.0, false,
+                             HAZE_STEP_VOXELS_MAX, false, "0 or " HAZE_STEP_VOXELS_RANGE,
+                             &o->integrate.scatter_step_voxels);
+    if (s == HAZE_OK && o->integrate.scatter_step_voxels > 0.0 &&
+        o->integrate.scatter_step_voxels < HAZE_STEP_VOXELS_MIN)
+        return scene_bad(c, "render.scatter_step_voxels", "0 or " HAZE_STEP_VOXELS_RANGE,
+                         cJSON_GetObjectItemCaseSensitive(r, "scatter_step_voxels"));
     if (s == HAZE_OK)
         s = scene_get_number(c, r, "render", "t_min", 0.0, false, 1.0, true,
                              "a transmittance in [0, 1)", &o->integrate.t_min);
