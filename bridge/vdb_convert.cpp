@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -65,6 +66,10 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
     haze_status s = haze_tree_builder_create(bg, &b, err);
     if (s != HAZE_OK)
         return s;
+    // Owned until finish takes it: OpenVDB may throw on the way (a nearly singular transform,
+    // out of memory), and the caller's guard turns that into an error without unwinding to here.
+    std::unique_ptr<haze_tree_builder, void (*)(haze_tree_builder *)> owned(
+        b, haze_tree_builder_destroy);
 
     const std::vector<openvdb::Index32> counts = tree.nodeCount(); // leaf, lower, upper, root
     s = haze_tree_builder_reserve(b, counts[2], counts[1], counts[0], err);
@@ -105,7 +110,6 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
         }
     }
     if (s != HAZE_OK) {
-        haze_tree_builder_destroy(b);
         // The builder's message names no file; put the path in front.
         if (err) {
             char msg[HAZE_ERROR_MESSAGE_SIZE];
@@ -120,14 +124,12 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
 
     double m[4][4];
     if (!affine_matrix(grid.transform(), m)) {
-        haze_tree_builder_destroy(b);
         return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                          "%s: grid '%s' has a non-affine transform (%s); haze supports affine maps "
                          "only",
                          path, grid.getName().c_str(), grid.transform().mapType().c_str());
     }
     if ((s = haze_tree_builder_set_transform(b, m, err)) != HAZE_OK) {
-        haze_tree_builder_destroy(b);
         char msg[HAZE_ERROR_MESSAGE_SIZE];
         std::snprintf(msg, sizeof msg, "%s", err ? err->message : "");
         return haze_fail(err, s, "%s: grid '%s': %s", path, grid.getName().c_str(), msg);
@@ -137,7 +139,7 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
     if (openvdb::VecTraits<typename GridT::ValueType>::IsVec)
         name += std::string(".") + "xyz"[comp];
     haze_tree_builder_set_meta(b, name.c_str(), type.c_str(), grid_class_of(grid));
-    return haze_tree_builder_finish(b, ex, out, err);
+    return haze_tree_builder_finish(owned.release(), ex, out, err);
 }
 
 } // namespace
