@@ -30,8 +30,12 @@ find_package(OpenVDB REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
 find_package(cJSON CONFIG REQUIRED)
 find_package(PNG REQUIRED)
-find_library(CMOCKA_LIBRARY cmocka REQUIRED)
-find_path(CMOCKA_INCLUDE_DIR cmocka.h REQUIRED)
+# Tests (and cmocka) only with BUILD_TESTING (on by default; -DBUILD_TESTING=OFF to package).
+include(CTest)
+if(BUILD_TESTING)
+  find_library(CMOCKA_LIBRARY cmocka REQUIRED)
+  find_path(CMOCKA_INCLUDE_DIR cmocka.h REQUIRED)
+endif()
 
 if(HAZE_SANITIZE)
   add_compile_options(-fsanitize=${HAZE_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -135,6 +139,9 @@ target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)
 # The bridge is C++: link with the C++ driver so its runtime comes along.
 set_target_properties(haze PROPERTIES LINKER_LANGUAGE CXX)
 
+# ---- Install: libraries, headers, pkg-config, CMake package, man page -----------------------
+include(cmake/HazeInstall.cmake)
+
 # ---- Procedural volumes (C++, OpenVDB) ------------------------------------------------------
 add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp)
 target_compile_options(haze_gen PRIVATE ${HAZE_CXX_WARNINGS})
@@ -156,5 +163,6 @@ target_compile_options(bench_tree PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(bench_tree PRIVATE haze_core haze_bridge OpenVDB::openvdb TBB::tbb)
 
 # ---- Tests --------------------------------------------------------------------------------
-enable_testing()
-add_subdirectory(tests)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

@@ -11,6 +11,7 @@ packages=(cmake make g++ pkg-config
           libcmocka-dev                                       # unit tests under CTest
           python3 binutils                                    # tests/layering.py reads the objects with nm
           libclang-rt-14-dev                                  # clang's sanitizer and libFuzzer runtimes
+          help2man man-db                                     # the man page haze.1, and man -l in its test
           "$@")
 missing=()
 for p in "${packages[@]}"; do

@@ -2,7 +2,8 @@
 # Installs what haze needs, then builds and runs every test:
 #   1. gcc, Release, warnings as errors: the whole CTest suite
 #   2. clang-format: the sources are formatted with the repo's .clang-format
-#   3. clang, Debug, AddressSanitizer + UndefinedBehaviorSanitizer: the whole suite again
+#   3. clang, Debug, AddressSanitizer + UndefinedBehaviorSanitizer, warnings as errors: the whole
+#      suite again
 # Exits non-zero on any failure. HAZE_TEST_SANITIZE=0 skips step 3 (it doubles the build time).
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -20,9 +21,9 @@ git ls-files '*.c' '*.h' '*.cpp' | xargs clang-format --dry-run --Werror
 echo "clang-format: clean"
 
 if [ "${HAZE_TEST_SANITIZE:-1}" != "0" ]; then
-  echo "== clang Debug -DHAZE_SANITIZE=address,undefined"
+  echo "== clang Debug -DHAZE_SANITIZE=address,undefined -DHAZE_WERROR=ON"
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Debug -DHAZE_SANITIZE=address,undefined \
-        -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ >/dev/null
+        -DHAZE_WERROR=ON -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ >/dev/null
   cmake --build build-asan -j"$jobs"
   (cd build-asan && ASAN_OPTIONS=detect_leaks=1 ctest --output-on-failure -j"$jobs")
 fi

@@ -83,3 +83,11 @@ rm -rf "$d"
 
 # Corpus replays of the fuzz targets; the libFuzzer binaries themselves with -DHAZE_FUZZ=ON.
 add_subdirectory(fuzz)
+
+# Packaging: cmake --install into a temporary prefix, then a C program built against it with
+# pkg-config and with find_package(haze), the installed haze --version and man page.
+add_test(NAME install
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/test_install.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_COMMAND} ${CMAKE_C_COMPILER} ${PROJECT_VERSION}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/vdb/float_small.vdb "${HAZE_SANITIZE}")
+set_tests_properties(install PROPERTIES TIMEOUT 120)

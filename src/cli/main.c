@@ -9,15 +9,18 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "haze/version.h"
 
 static void usage(FILE *out)
 {
-    fputs("usage: haze render FILE.vdb -o OUT.exr [options]   (haze render --help)\n"
-          "       haze info FILE.vdb [--grid NAME] [--json]\n"
-          "       haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
-          "[--scale S]\n"
-          "       haze --help\n",
-          out);
+    fputs(
+        "Usage: haze render FILE.vdb|SCENE.json -o OUT.exr [options]\n"
+        "  or:  haze info FILE.vdb [--grid NAME] [--json]\n"
+        "  or:  haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
+        "[--scale S]\n"
+        "  or:  haze --help | --version\n\n"
+        "Renders OpenVDB volumes to OpenEXR images; haze COMMAND --help describes each command.\n",
+        out);
 }
 
 /* OpenVDB reads a grid into many small heap blocks, and the first touch of each 4 KiB page is a
@@ -55,6 +58,10 @@ int main(int argc, char **argv)
     const char *cmd = argv[1];
     if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || strcmp(cmd, "help") == 0) {
         usage(stdout);
+        return 0;
+    }
+    if (strcmp(cmd, "--version") == 0) {
+        printf("haze %s\n", HAZE_VERSION_STRING);
         return 0;
     }
     if (strcmp(cmd, "info") == 0)

@@ -42,7 +42,8 @@ static haze_status parse_shading(const scene_ctx *c, const cJSON *o, haze_shadin
     if (!cJSON_IsObject(o))
         return scene_bad(c, path, "true, false or an object", o);
     haze_status s = scene_known_keys(c, path, o, keys);
-    double v[4] = {sh->ambient, sh->diffuse, sh->specular, sh->shininess};
+    double v[4] = {(double)sh->ambient, (double)sh->diffuse, (double)sh->specular,
+                   (double)sh->shininess};
     for (int i = 0; i < 3 && s == HAZE_OK; ++i)
         s = scene_get_number(c, o, path, keys[i], 0.0, false, HUGE_VAL, true,
                              "a non-negative number", &v[i]);
@@ -153,8 +154,9 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
                              &mat->sigma);
         scene->sigma_per_voxel = true;
     }
-    double a[3] = {mat->absorption[0], mat->absorption[1], mat->absorption[2]};
-    double e[3] = {mat->emission[0], mat->emission[1], mat->emission[2]};
+    double a[3] = {(double)mat->absorption[0], (double)mat->absorption[1],
+                   (double)mat->absorption[2]};
+    double e[3] = {(double)mat->emission[0], (double)mat->emission[1], (double)mat->emission[2]};
     if (s == HAZE_OK)
         s = scene_get_vec3(c, m, "material", "absorption", 0.0,
                            "an array of 3 non-negative numbers", a);
