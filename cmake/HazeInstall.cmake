@@ -11,12 +11,13 @@ configure_file(${PROJECT_SOURCE_DIR}/include/haze/version.h.in
                ${PROJECT_BINARY_DIR}/include/haze/version.h @ONLY)
 target_include_directories(haze_core PUBLIC ${PROJECT_BINARY_DIR}/include)
 
-# ---- libhaze.so: its own position-independent objects, so the static libraries and the haze
-# command keep their code (and speed) as they are. SONAME libhaze.so.MAJOR.MINOR: before 1.0 a
-# minor release may change the ABI.
+# ---- libhaze.so: the core's sources compiled again, position-independent, so the static core
+# and the haze command keep their code (and speed) as they are; the bridge's objects (OpenVDB
+# template code, slow to compile, only reading files) are shared, compiled position-independent
+# once. SONAME libhaze.so.MAJOR.MINOR: before 1.0 a minor release may change the ABI.
 get_target_property(HAZE_CORE_SOURCES haze_core SOURCES)
-get_target_property(HAZE_BRIDGE_SOURCES haze_bridge SOURCES)
-add_library(haze_shared SHARED ${HAZE_CORE_SOURCES} ${HAZE_BRIDGE_SOURCES})
+set_target_properties(haze_bridge PROPERTIES POSITION_INDEPENDENT_CODE ON)
+add_library(haze_shared SHARED ${HAZE_CORE_SOURCES} $<TARGET_OBJECTS:haze_bridge>)
 set_target_properties(haze_shared PROPERTIES
   OUTPUT_NAME haze EXPORT_NAME haze
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

@@ -295,7 +295,7 @@ static void exact_cells(haze_ray_state *rs, double ta, double tb, int sub)
         t_next[a] = step[a] == 0 ? HUGE_VAL : ((double)ijk[a] + (step[a] > 0) - o[a]) / d[a];
     }
     const double bound = 3.0 * ((tb - ta) * rs->voxels_per_t + 4.0);
-    carry cy = {NAN, 0.0, NAN, {0.0, 0.0, 0.0}};
+    carry cy = {(double)NAN, 0.0, (double)NAN, {0.0, 0.0, 0.0}};
     double t = ta;
     for (double n = 0.0; t < tb && !rs->sum.done && n < bound; n += 1.0) {
         int axis = 0;

@@ -133,7 +133,7 @@ void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p)
         if (!(opacity > 0.0f))
             return;
         const double ref = md->vol.material.opacity_step_voxels / rs->voxels_per_t;
-        const double k = haze_opacity_to_extinction(opacity, ref);
+        const double k = haze_opacity_to_extinction((double)opacity, ref);
         double f[3] = {1.0, 1.0, 1.0};
         if (md->shade)
             shade(rs, t, f);

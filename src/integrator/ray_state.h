@@ -127,8 +127,8 @@ static inline bool haze_clean_corners(float c[8])
 /* Trilinear interpolation in double of 8 corners ordered c[dx*4 + dy*2 + dz] (sampler.h). */
 static inline double haze_trilerp_d(const float c[8], double u, double v, double w)
 {
-    const double d0 = c[0], d1 = c[1], d2 = c[2], d3 = c[3], d4 = c[4], d5 = c[5], d6 = c[6],
-                 d7 = c[7];
+    const double d0 = (double)c[0], d1 = (double)c[1], d2 = (double)c[2], d3 = (double)c[3],
+                 d4 = (double)c[4], d5 = (double)c[5], d6 = (double)c[6], d7 = (double)c[7];
     const double c00 = d0 + (d1 - d0) * w, c01 = d2 + (d3 - d2) * w;
     const double c10 = d4 + (d5 - d4) * w, c11 = d6 + (d7 - d6) * w;
     const double c0 = c00 + (c01 - c00) * v, c1 = c10 + (c11 - c10) * v;

@@ -163,7 +163,7 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
     if (s == HAZE_OK)
         s = scene_get_vec3(c, m, "material", "emission", 0.0, "an array of 3 non-negative numbers",
                            e);
-    double al[3] = {mat->albedo[0], mat->albedo[1], mat->albedo[2]};
+    double al[3] = {(double)mat->albedo[0], (double)mat->albedo[1], (double)mat->albedo[2]};
     if (s == HAZE_OK)
         s = scene_get_vec3(c, m, "material", "albedo", 0.0, "an array of 3 numbers in [0, 1]", al);
     for (int k = 0; k < 3 && s == HAZE_OK; ++k)
@@ -173,7 +173,7 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
             return scene_bad(c, p, "an array of 3 numbers in [0, 1]",
                              cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(m, "albedo"), k));
         }
-    double g = mat->phase_g;
+    double g = (double)mat->phase_g;
     if (s == HAZE_OK)
         s = scene_get_number(c, m, "material", "phase_g", -1.0, true, 1.0, true,
                              "a Henyey-Greenstein asymmetry in (-1, 1)", &g);

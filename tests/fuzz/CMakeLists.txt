@@ -44,7 +44,8 @@ endif()
 set(HAZE_FUZZ_CLI_DIR ${PROJECT_SOURCE_DIR}/src/cli)
 set(HAZE_FUZZ_RENDER_SOURCES fuzz_temp.c tiny_render.c ${HAZE_FUZZ_CLI_DIR}/args.c
                              ${HAZE_FUZZ_CLI_DIR}/render_flags.c ${HAZE_FUZZ_CLI_DIR}/render_load.c)
-# name: the target; the rest: its sources besides replay_main.c or libFuzzer's main.
+# name: the target (fuzz_X, corpus in corpus/X); the rest: its sources besides replay_main.c or
+# libFuzzer's main.
 function(haze_fuzz_target name)
   set(sources ${ARGN})
   add_executable(${name}_replay ${sources} replay_main.c)
@@ -63,7 +64,8 @@ function(haze_fuzz_target name)
     target_link_libraries(${t} PRIVATE haze_bridge haze_core cjson)
     set_target_properties(${t} PROPERTIES LINKER_LANGUAGE CXX)
   endforeach()
-  add_test(NAME ${name}_replay COMMAND ${name}_replay ${HAZE_FUZZ_CORPUS}/${name})
+  string(REGEX REPLACE "^fuzz_" "" corpus ${name}) # corpus/exr for fuzz_exr
+  add_test(NAME ${name}_replay COMMAND ${name}_replay ${HAZE_FUZZ_CORPUS}/${corpus})
   set_tests_properties(${name}_replay PROPERTIES TIMEOUT 120 ENVIRONMENT
                        "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
 endfunction()
