@@ -125,6 +125,7 @@ target_link_libraries(haze_bridge PUBLIC haze_core PRIVATE OpenVDB::openvdb TBB:
 add_executable(haze
   src/cli/main.c
   src/cli/args.c
+  src/cli/options.c
   src/cli/cmd_info.c
   src/cli/cmd_render.c
   src/cli/render_flags.c
@@ -133,6 +134,10 @@ add_executable(haze
   src/cli/output_set.c
   src/cli/signals.c
   src/cli/cmd_compare.c
+  src/cli/frames.c
+  src/cli/render_sequence.c
+  src/cli/cmd_farm.c
+  src/cli/farm_script.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)

@@ -5,7 +5,7 @@
 get_filename_component(dir "${OUT}" DIRECTORY)
 file(MAKE_DIRECTORY "${dir}")
 file(READ "${INCLUDE}" h2m)
-foreach(cmd render info compare)
+foreach(cmd render info compare farm)
   execute_process(COMMAND "${HAZE}" ${cmd} --help OUTPUT_VARIABLE help RESULT_VARIABLE rc)
   if(NOT rc EQUAL 0)
     message(FATAL_ERROR "haze ${cmd} --help failed (${rc})")

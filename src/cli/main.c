@@ -18,6 +18,7 @@ static void usage(FILE *out)
         "  or:  haze info FILE.vdb [--grid NAME] [--json]\n"
         "  or:  haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
         "[--scale S]\n"
+        "  or:  haze farm slurm INPUT -o OUT [options] [-- render options]\n"
         "  or:  haze --help | --version\n\n"
         "Renders OpenVDB volumes to OpenEXR images; haze COMMAND --help describes each command.\n",
         out);
@@ -70,6 +71,8 @@ int main(int argc, char **argv)
         return haze_cmd_render(argc - 1, argv + 1);
     if (strcmp(cmd, "compare") == 0)
         return haze_cmd_compare(argc - 1, argv + 1);
+    if (strcmp(cmd, "farm") == 0)
+        return haze_cmd_farm(argc - 1, argv + 1);
     fprintf(stderr, "haze: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;

@@ -42,8 +42,10 @@ endif()
 # The targets that go past parsing: the EXR reader, and a bounded render after the CLI's own
 # loading steps (compiled in from src/cli/, which is not a library).
 set(HAZE_FUZZ_CLI_DIR ${PROJECT_SOURCE_DIR}/src/cli)
-set(HAZE_FUZZ_RENDER_SOURCES fuzz_temp.c tiny_render.c ${HAZE_FUZZ_CLI_DIR}/args.c
-                             ${HAZE_FUZZ_CLI_DIR}/render_flags.c ${HAZE_FUZZ_CLI_DIR}/render_load.c)
+set(HAZE_FUZZ_RENDER_SOURCES fuzz_temp.c tiny_render.c)
+foreach(f args.c options.c frames.c render_flags.c render_load.c)
+  list(APPEND HAZE_FUZZ_RENDER_SOURCES ${HAZE_FUZZ_CLI_DIR}/${f})
+endforeach()
 # name: the target (fuzz_X, corpus in corpus/X); the rest: its sources besides replay_main.c or
 # libFuzzer's main.
 function(haze_fuzz_target name)

@@ -107,7 +107,7 @@ void haze_fuzz_tiny_render(const haze_cli_render_args *args, haze_scene *scene,
     haze_camera cam;
     haze_status s = haze_cli_load_density(args, scene, volume_path, NULL, &grids, &err);
     if (s == HAZE_OK)
-        s = haze_cli_make_camera(scene, grids.density, &cam, &err);
+        s = haze_cli_make_camera(args, scene, grids.density, &cam, &err);
     if (s == HAZE_OK)
         s = haze_cli_load_material(args, scene, volume_path, NULL, &grids, &err);
     const char *names[] = {"R", "G", "B", "A", "Z"};
