@@ -140,11 +140,11 @@ long double fields_ray_integral(field_fn fn, const void *ctx, const double o[3],
             }
         const double tb = tn < t1 ? tn : t1;
         if (tb > ta) {
-            const long double tm = 0.5L * ((long double)ta + tb),
-                              half = 0.5L * ((long double)tb - ta);
+            const long double tm = 0.5L * ((long double)ta + (long double)tb),
+                              half = 0.5L * ((long double)tb - (long double)ta);
             int32_t cell[3];
             for (int a = 0; a < 3; ++a)
-                cell[a] = (int32_t)floorl((long double)o[a] + tm * d[a]);
+                cell[a] = (int32_t)floorl((long double)o[a] + tm * (long double)d[a]);
             long double c[8];
             for (int n = 0; n < 8; ++n)
                 c[n] =
@@ -154,7 +154,7 @@ long double fields_ray_integral(field_fn fn, const void *ctx, const double o[3],
                 const long double t = tm + half * gx[g];
                 long double f[3];
                 for (int a = 0; a < 3; ++a)
-                    f[a] = (long double)o[a] + t * d[a] - cell[a];
+                    f[a] = (long double)o[a] + t * (long double)d[a] - cell[a];
                 const long double c00 = c[0] + (c[1] - c[0]) * f[2],
                                   c01 = c[2] + (c[3] - c[2]) * f[2];
                 const long double c10 = c[4] + (c[5] - c[4]) * f[2],
