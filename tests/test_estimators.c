@@ -262,7 +262,7 @@ static double table_fn(const void *ctx, int32_t i, int32_t j, int32_t k)
     const table_ctx *tc = ctx;
     if (i < 0 || j < 0 || k < 0 || i > 15 || j > 15 || k > 15)
         return 0.0;
-    return tc->v[i + 1][j + 1][k + 1];
+    return (double)tc->v[i + 1][j + 1][k + 1];
 }
 
 static void trilinear_cells_exact(void **state)
@@ -773,12 +773,12 @@ static void ratio_is_unbiased(void **state)
             haze_ray_result res;
             haze_integrate_ray(&vol, &o, &ray, 0.0, 1500.0,
                                haze_hash_uniform(2024, (uint64_t)r, (uint64_t)i, 1), &res, NULL);
-            stats_add(&T, res.transmittance[0]);
-            stats_add(&L, res.rgb[2]);
+            stats_add(&T, (double)res.transmittance[0]);
+            stats_add(&L, (double)res.rgb[2]);
         }
-        double z = within_3se(&T, ex.transmittance[0], "transmittance (random tree)");
+        double z = within_3se(&T, (double)ex.transmittance[0], "transmittance (random tree)");
         worst = z > worst ? z : worst;
-        z = within_3se(&L, ex.rgb[2], "emission (random tree)");
+        z = within_3se(&L, (double)ex.rgb[2], "emission (random tree)");
         worst = z > worst ? z : worst;
         ++rays_checked;
     }
@@ -801,7 +801,7 @@ static void ratio_is_unbiased(void **state)
             haze_ray_result res;
             haze_integrate_ray(&sv, &o, &ray, 0.0, len, haze_hash_uniform(77, toward, i, 2), &res,
                                NULL);
-            stats_add(&L, res.rgb[0]);
+            stats_add(&L, (double)res.rgb[0]);
         }
         const double z = within_3se(&L, want,
                                     toward ? "single scatter (light toward eye)"

@@ -1582,9 +1582,9 @@ static void ray_box_slabs(void **state)
     const double lo[3] = {0.0, 0.0, 0.0}, hi[3] = {1.0, 1.0, 1.0};
     double a = -7.0, b = -7.0;
     /* A NaN or infinite origin misses (NaN would otherwise pass every slab comparison). */
-    const haze_iray nan_ray = make_ray(NAN, 0.5, 0.5, 1.0, 0.0, 0.0);
+    const haze_iray nan_ray = make_ray((double)NAN, 0.5, 0.5, 1.0, 0.0, 0.0);
     assert_false(haze_ray_box(&nan_ray, lo, hi, 0.0, HUGE_VAL, &a, &b));
-    const haze_iray inf_ray = make_ray(0.5, INFINITY, 0.5, 0.0, 0.0, 1.0);
+    const haze_iray inf_ray = make_ray(0.5, (double)INFINITY, 0.5, 0.0, 0.0, 1.0);
     assert_false(haze_ray_box(&inf_ray, lo, hi, 0.0, HUGE_VAL, &a, &b));
     assert_true(a == -7.0 && b == -7.0);
     /* Straight through: [1, 2]. */

@@ -49,8 +49,8 @@ static void ratio_means(const haze_volume *vol, const haze_ray *ray, double t0, 
         haze_integrate_ray(vol, &o, ray, t0, t1, haze_hash_uniform(seed, (uint64_t)i, 0, 3), &res,
                            NULL);
         assert_finite_result(&res);
-        stats_add(T, res.transmittance[0]);
-        stats_add(L, res.rgb[0]);
+        stats_add(T, (double)res.transmittance[0]);
+        stats_add(L, (double)res.rgb[0]);
     }
 }
 
@@ -117,7 +117,7 @@ static void dense_next_to_thin(void **state)
                                        NULL);
                     assert_finite_result(&res);
                     for (int c = 0; c < 3; ++c) {
-                        const double T = res.transmittance[c];
+                        const double T = (double)res.transmittance[c];
                         assert_true(T <= (tm ? 1e-4 : 1e-12));
                         const double want = (double)E[c] * (1.0 - T);
                         /* Ratio: each surviving roulette adds at most 1e-3 (the weight it
@@ -125,7 +125,7 @@ static void dense_next_to_thin(void **state)
                         const double tol = o.estimator == HAZE_ESTIMATOR_RATIO ? 2e-2 : 1e-6;
                         assert_rel(res.rgb[c], want, tol, 0.0);
                         if (c == 0)
-                            stats_add(&mean_rgb, res.rgb[0]);
+                            stats_add(&mean_rgb, (double)res.rgb[0]);
                     }
                     assert_float_equal(res.alpha, 1.0f, 1e-4f);
                 }
@@ -401,7 +401,7 @@ static void half_float_data(void **state)
                     haze_integrate_ray(&vf, &o, &ray, 0.0, 200.0, u, &a, NULL);
                     haze_integrate_ray(&vh, &o, &ray, 0.0, 200.0, u, &b, NULL);
                     stats_add(&diff, (double)b.alpha - (double)a.alpha);
-                    stats_add(&base, a.alpha);
+                    stats_add(&base, (double)a.alpha);
                 }
                 assert_true(fabs(diff.mean) <= 1e-3 * base.mean + 3.0 * stats_stderr(&diff));
                 continue;
@@ -510,8 +510,8 @@ static void bad_voxels_count_as_zero(void **state)
                 const haze_integrate_options oe = fields_options(HAZE_ESTIMATOR_EXACT);
                 haze_ray_result ex;
                 haze_integrate_ray(&vc, &oe, &rays[r], 0.0, 100.0, 0.5, &ex, NULL);
-                assert_mean_within_3se(&T, ex.transmittance[0]);
-                assert_mean_within_3se(&L, ex.rgb[0]);
+                assert_mean_within_3se(&T, (double)ex.transmittance[0]);
+                assert_mean_within_3se(&L, (double)ex.rgb[0]);
             }
         }
         haze_tree_destroy(t);
