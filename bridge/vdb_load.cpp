@@ -215,6 +215,8 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
     auto *out = static_cast<haze_vdb_grid_info *>(std::calloc(n ? n : 1, sizeof **grids));
     if (out == nullptr)
         return out_of_memory(path, err);
+    // Owned until handed back: OpenVDB may throw below (a nearly singular transform).
+    std::unique_ptr<haze_vdb_grid_info, void (*)(void *)> owned(out, std::free);
     for (size_t i = 0; i < n; ++i) {
         const openvdb::GridBase &g = *(*meta)[i];
         copy_str(out[i].name, sizeof out[i].name, g.getName());
@@ -232,7 +234,7 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
             (void)haze_bridge::affine_matrix(g.transform(), out[i].index_to_world);
         file_bbox(g, &out[i]);
     }
-    *grids = out;
+    *grids = owned.release();
     *count = static_cast<int>(n);
     return HAZE_OK;
 }

@@ -47,7 +47,11 @@ for want in "SYNOPSIS" "haze render" "--estimator" "haze info" "haze compare" "E
 done
 
 extra=()
-[ -n "$sanitize" ] && extra=(-fsanitize="$sanitize")
+post=()
+if [ -n "$sanitize" ]; then # an instrumented library: the C++ runtimes too (the bridge is C++)
+  extra=(-fsanitize="$sanitize" -fsanitize-link-c++-runtime)
+  post=(-lstdc++)
+fi
 export LD_LIBRARY_PATH="$libdir${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
 
 # pkg-config.
@@ -55,7 +59,7 @@ export PKG_CONFIG_PATH="$libdir/pkgconfig"
 [ "$(pkg-config --modversion haze)" = "$version" ] || fail "pkg-config --modversion haze"
 # shellcheck disable=SC2046
 "$cc" "${extra[@]}" -std=c11 -Wall -Werror -o "$tmp/consumer_pc" "$here/consumer.c" \
-  $(pkg-config --cflags --libs haze) -lm || fail "cannot build against pkg-config's flags"
+  $(pkg-config --cflags --libs haze) -lm "${post[@]}" || fail "cannot build against pkg-config's flags"
 "$tmp/consumer_pc" "$vdb" || fail "the pkg-config build failed"
 ldd "$tmp/consumer_pc" | grep >/dev/null "libhaze.so.$major_minor => $libdir/" ||
   fail "the pkg-config build does not load the installed libhaze.so"
@@ -66,14 +70,16 @@ static_libs=$(pkg-config --static --libs haze) || fail "pkg-config --static --li
 static_libs=${static_libs/-lhaze /$libdir/libhaze.a }
 # shellcheck disable=SC2086
 "$cc" "${extra[@]}" -std=c11 -Wall -Werror -o "$tmp/consumer_static" "$here/consumer.c" \
-  $(pkg-config --cflags haze) $static_libs || fail "cannot build against libhaze.a"
+  $(pkg-config --cflags haze) $static_libs "${post[@]}" || fail "cannot build against libhaze.a"
 "$tmp/consumer_static" "$vdb" || fail "the static build failed"
 if ldd "$tmp/consumer_static" | grep >/dev/null libhaze; then fail "the static build loads libhaze.so"; fi
 
 # find_package(haze) from another CMake project.
-flags="${extra[*]:-}"
+flags=${sanitize:+-fsanitize=$sanitize}
 "$cmake" -S "$here" -B "$tmp/cmake" -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_C_COMPILER="$cc" \
   -DCMAKE_C_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" -DHAZE_WANT_VERSION="$version" \
+  -DHAZE_CONSUMER_LINK_OPTIONS="${sanitize:+-fsanitize-link-c++-runtime}" \
+  -DHAZE_CONSUMER_LIBS="${sanitize:+stdc++}" \
   >"$tmp/cmake.log" 2>&1 || { cat "$tmp/cmake.log" >&2; fail "find_package(haze) failed"; }
 "$cmake" --build "$tmp/cmake" >"$tmp/build.log" 2>&1 || {
   cat "$tmp/build.log" >&2; fail "cannot build with haze::haze"; }
