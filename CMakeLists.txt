@@ -77,6 +77,7 @@ add_library(haze_core STATIC
   src/material.c
   src/blackbody.c
   src/transfer.c
+  src/keyframes.c
   # the integrator and its estimators
   src/integrator/options.c
   src/integrator/sample.c
@@ -102,6 +103,7 @@ add_library(haze_core STATIC
   src/scene/lights.c
   src/scene/render.c
   src/scene/load.c
+  src/scene/animation.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
@@ -148,7 +150,8 @@ set_target_properties(haze PROPERTIES LINKER_LANGUAGE CXX)
 include(cmake/HazeInstall.cmake)
 
 # ---- Procedural volumes (C++, OpenVDB) ------------------------------------------------------
-add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp)
+add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp
+                        scenes/gen/gen_sequence.cpp)
 target_compile_options(haze_gen PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(haze_gen PRIVATE OpenVDB::openvdb)
 
