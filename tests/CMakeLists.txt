@@ -106,3 +106,10 @@ add_test(NAME default_look COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/
 # The progress bar: drawn on a terminal (a pseudo-terminal), silent otherwise.
 add_test(NAME progress COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_progress.py
                                $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+# Packaging: cmake --install into a temporary prefix, then a C program built against it with
+# pkg-config and with find_package(haze), the installed haze --version and man page.
+add_test(NAME install
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/test_install.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_COMMAND} ${CMAKE_C_COMPILER} ${PROJECT_VERSION}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/vdb/float_small.vdb "${HAZE_SANITIZE}")
+set_tests_properties(install PROPERTIES TIMEOUT 120)

@@ -17,6 +17,7 @@
 #include "haze/material.h"
 #include "haze/output.h"
 #include "haze/parallel.h"
+#include "haze/ranges.h"
 #include "haze/render.h"
 #include "haze/sampler.h"
 #include "haze/scene.h"
@@ -24,5 +25,6 @@
 #include "haze/status.h"
 #include "haze/transfer.h"
 #include "haze/tree.h"
+#include "haze/version.h" /* generated from version.h.in */
 
 #endif

@@ -151,7 +151,7 @@ void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p)
             classify_illustrated(rs, t, col, opacity, ref, p);
             return;
         }
-        const double k = haze_opacity_to_extinction(opacity, ref);
+        const double k = haze_opacity_to_extinction((double)opacity, ref);
         double f[3] = {1.0, 1.0, 1.0};
         if (md->shade) {
             double g[3];
