@@ -98,6 +98,9 @@ add_library(haze_core STATIC
   src/scene/lights.c
   src/scene/render.c
   src/scene/load.c
+  # AOV layers and deep output
+  src/aov.c
+  src/render_aov.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
@@ -129,6 +132,7 @@ add_executable(haze
   src/cli/output_set.c
   src/cli/signals.c
   src/cli/cmd_compare.c
+  src/cli/render_layers.c # AOV layers and deep output
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "render_aov.h"
 #include "splitmix64.h"
 
 double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
@@ -183,6 +184,7 @@ typedef struct render_job {
     haze_progress_fn progress;
     void *progress_ctx;
     const uint8_t *trace; /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
+    const haze_aov_job *aov; /* NULL: no AOV layers */
 } render_job;
 
 static void render_pixel(render_job *job, int x, int y, haze_counters *c)
@@ -193,6 +195,9 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     const int spp = job->trace == NULL || job->trace[pixel] ? o->spp : 0;
     c->rays += (uint64_t)(o->spp - spp);
     c->culled_rays += (uint64_t)(o->spp - spp);
+    haze_aov_sums aov_sums;
+    if (job->aov != NULL)
+        haze_aov_sums_clear(&aov_sums);
     for (int s = 0; s < spp; ++s) {
         double px = x + 0.5, py = y + 0.5;
         if (o->spp > 1 && !o->pixel_center) {
@@ -204,6 +209,8 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         haze_camera_ray(job->cam, px, py, &ray);
         haze_ray_result res;
         haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
+        if (job->aov != NULL)
+            haze_aov_job_ray(job->aov, &ray, u, &res, &aov_sums, c);
         for (int ch = 0; ch < 3; ++ch)
             rgb[ch] += (double)res.rgb[ch];
         alpha += (double)res.alpha;
@@ -223,6 +230,8 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     job->b[i] = (float)(rgb[2] * inv);
     job->a[i] = (float)(alpha * inv);
     job->z[i] = z < (double)HAZE_Z_FAR ? (float)z : HAZE_Z_FAR;
+    if (job->aov != NULL) /* a culled pixel (spp 0) stores the empty values: 0, T 1 */
+        haze_aov_job_store(job->aov, i, &aov_sums, spp);
 }
 
 static void render_tiles(void *ctx, int64_t begin, int64_t end)
@@ -374,10 +383,25 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         return s;
     }
     haze_integrator_init(&job.integrator, &aids.vol, &opts->integrate);
+    haze_aov_job *aov = NULL;
+    if (opts->aovs.kinds != 0) {
+        aov = malloc(sizeof *aov);
+        const haze_status as = aov == NULL ? haze_fail(err, HAZE_ERR_OUT_OF_MEMORY,
+                                                        "render: out of memory")
+                                           : haze_aov_job_init(aov, &aids.vol, opts, cam, img, err);
+        if (as != HAZE_OK) {
+            free(aov);
+            shadow_aids_free(&aids);
+            free(job.tile_counters);
+            return as;
+        }
+        job.aov = aov;
+    }
     uint8_t *trace = coverage_mask(&aids.vol, cam, opts);
     job.trace = trace;
     haze_executor_run(ex, tiles, 1, render_tiles, &job);
     free(trace);
+    free(aov);
     if (counters) {
         *counters = aids.counters;
         for (int64_t t = 0; t < tiles; ++t)

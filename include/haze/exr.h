@@ -76,7 +76,7 @@ haze_status haze_exr_write_output(const haze_image *img, haze_output *out,
 /* Reads the first part of a scanline or tiled (level 0) OpenEXR file into a new float image: the
  * data window becomes the image, its top row row 0; channels come in header (sorted) order; HALF,
  * FLOAT and UINT samples are converted to float, values unchanged (NaN stays NaN; see
- * haze_image_sanitize). Deep, subsampled and over-16-channel files are HAZE_ERR_UNSUPPORTED. Caller
+ * haze_image_sanitize). Deep, subsampled and over-96-channel files are HAZE_ERR_UNSUPPORTED. Caller
  * owns *out (haze_image_destroy). Thread-safe. */
 haze_status haze_exr_read(const char *path, haze_image **out, haze_error *err);
 

@@ -26,7 +26,7 @@
 extern "C" {
 #endif
 
-#define HAZE_IMAGE_MAX_CHANNELS 16
+#define HAZE_IMAGE_MAX_CHANNELS 96 /* R G B A Z and every AOV layer (aov.h) */
 #define HAZE_IMAGE_MAX_SIDE 65536
 #define HAZE_IMAGE_NAME_SIZE 32 /* channel names are shorter than this */
 

@@ -161,6 +161,10 @@ typedef struct haze_medium {
     bool tau_only;               /* a shadow ray that sums tau alone (T = exp(-tau) at the end) */
     bool in_range;               /* samples within +-2^30: skip the sampler's range check */
     bool back_to_front;          /* march composited back to front */
+    /* A layer's render (haze_integrator_init_layer): sources left out of the radiance, with
+     * every other step of the ray as in the beauty (docs/aovs.md). Both 0 for the beauty. */
+    bool emission_off;   /* the medium's own light: emission, fire, emission grid, transfer color */
+    uint32_t lights_off; /* bit i: light i's in-scattered light */
 } haze_medium;
 
 /* Prepares the medium of primary rays (shadow false) or of shadow rays (shadow true: vol and opts
@@ -178,11 +182,25 @@ typedef struct haze_integrator {
 void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
                           const haze_integrate_options *opts);
 
+/* haze_integrator_init for one AOV layer: the radiance holds only the emission (when emission)
+ * and the in-scattered light of the lights whose bit is set in lights; extinction, shadow rays,
+ * samples and random numbers stay those of the beauty, so that the layers of a partition of the
+ * sources add up to the beauty. */
+void haze_integrator_init_layer(haze_integrator *in, const haze_volume *vol,
+                                const haze_integrate_options *opts, bool emission,
+                                uint32_t lights);
+
 /* Integrates the world-space ray (origin, unit dir) over t in [t0, t1] with march step jitter u
  * in [0, 1) (which also seeds the ratio estimator's random numbers). Never produces NaN or
  * infinity. counters may be NULL. */
 void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                          double u, haze_ray_result *out, haze_counters *counters);
+
+/* haze_integrator_ray with its own Z threshold: t_z is where alpha first reaches z_alpha
+ * instead of the options' z_alpha (the AOV depths). */
+void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                           double u, double z_alpha, haze_ray_result *out,
+                           haze_counters *counters);
 
 /* haze_integrator_ray for a single ray: prepares vol and opts, then integrates. */
 void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,

@@ -11,6 +11,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "haze/aov.h"
 #include "haze/camera.h"
 #include "haze/image.h"
 #include "haze/integrator.h"
@@ -43,11 +44,12 @@ typedef struct haze_render_options {
                              */
     bool pixel_center;      /* spp > 1: every ray through the pixel center (no antialiasing), so
                              * only the estimator's own randomness differs between rays */
+    haze_aovs aovs;         /* AOV layers (aov.h); their channels must be in the image */
 } haze_render_options;
 
 #define HAZE_RENDER_OPTIONS_DEFAULT                                                                \
     {                                                                                              \
-        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false                   \
+        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false, {0}             \
     }
 
 /* Called from worker threads after each tile with the number of pixels done so far (atomic).

@@ -9,6 +9,7 @@
 
 #include <stdbool.h>
 
+#include "haze/aov.h"
 #include "haze/camera.h"
 #include "haze/light.h"
 #include "haze/material.h"
@@ -43,6 +44,8 @@ typedef struct haze_scene {
     bool half;
     haze_light lights[HAZE_SCENE_MAX_LIGHTS];
     int light_count;
+    /* Each light's AOV layer (light.<group>): its "group", else its "name", else "" (its index). */
+    char light_group[HAZE_SCENE_MAX_LIGHTS][HAZE_AOV_GROUP_NAME_SIZE];
     double shadow_step_voxels; /* render.shadow_step_voxels (default 3, vdb_render's) */
     bool has_transfer;         /* material.transfer_function was given */
     haze_transfer transfer;

@@ -11,6 +11,7 @@
 #include "haze/render.h"
 #include "output_set.h"
 #include "render_flags.h"
+#include "render_layers.h"
 #include "render_load.h"
 #include "render_output.h"
 #include "signals.h"
@@ -54,11 +55,12 @@ static haze_status write_images(haze_cli_output_set *outputs, const haze_image *
                                 const char *volume_path, const haze_tree *density,
                                 const haze_executor *ex, haze_error *err)
 {
-    haze_attr attrs[HAZE_CLI_RENDER_ATTRS];
+    haze_attr attrs[HAZE_CLI_RENDER_ATTRS + HAZE_CLI_LAYER_ATTRS];
     haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
     xo.half = scene->half;
     xo.attrs = attrs;
     xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, attrs);
+    xo.attr_count += haze_cli_layers_attrs(scene, attrs + xo.attr_count);
     xo.executor = ex;
     haze_status s = haze_exr_write_output(img, &outputs->exr, &xo, err);
     if (s == HAZE_OK && outputs->has_png) {
@@ -110,8 +112,9 @@ int haze_cmd_render(int argc, char **argv)
     const haze_volume vol = haze_cli_volume(&grids, &scene);
 
     /* Render. */
-    const char *names[] = {"R", "G", "B", "A", "Z"};
-    if (haze_image_create(cam.width, cam.height, 5, names, &img, &err) != HAZE_OK)
+    int aov_channels = 0;
+    if (haze_cli_layers_prepare(&scene, &err) != HAZE_OK ||
+        haze_cli_layers_image(&scene, cam.width, cam.height, &img, &aov_channels, &err) != HAZE_OK)
         goto fail;
     progress_state prog;
     prog.t0 = now_s();
@@ -119,7 +122,10 @@ int haze_cmd_render(int argc, char **argv)
     const bool show = !args.quiet && isatty(STDERR_FILENO);
     haze_counters counters;
     haze_cli_render_times times = {
-        .load_s = grids.load_s, .read_s = grids.stats.read_s, .convert_s = grids.stats.convert_s};
+        .load_s = grids.load_s,
+        .read_s = grids.stats.read_s,
+        .convert_s = grids.stats.convert_s,
+        .aov_channels = aov_channels};
     const double t_render = now_s();
     if (haze_render(&vol, &cam, &scene.render, &ex, img, &counters, show ? print_progress : NULL,
                     &prog, &err) != HAZE_OK)

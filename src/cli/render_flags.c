@@ -42,6 +42,8 @@ static void usage(FILE *out)
           "  --t-min T              early termination transmittance (default 1e-4)\n"
           "  --z-alpha A            Z is where alpha first reaches A (default 0.5)\n"
           "  --half                 half-float color channels (Z stays float)\n"
+          "  --aov NAME[,NAME...]   AOV layers: emission, scatter, light (one per light group),\n"
+          "                         transmittance, tau, depth_front, depth_back, normal, position\n"
           "  --png FILE             sRGB preview over black\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
           "  --quiet                no progress bar\n",
@@ -186,6 +188,18 @@ static const char *set_z_alpha(haze_scene *s, const char *v)
     return NULL;
 }
 
+/* AOV layers: the list replaces the scene's render.aovs. */
+static const char *set_aov(haze_scene *s, const char *v)
+{
+    haze_aovs a = s->render.aovs;
+    a.kinds = 0;
+    if (haze_aovs_add_list(&a, v, NULL) != HAZE_OK)
+        return "a list of emission, scatter, light, transmittance, tau, depth_front, "
+               "depth_back, normal, position";
+    s->render.aovs = a;
+    return NULL;
+}
+
 static const char *set_estimator(haze_scene *s, const char *v)
 {
     const int e = haze_estimator_parse(v);
@@ -311,6 +325,8 @@ static const struct scene_flag {
     {"--half", false, set_half},
     {"--model", true, set_model},
     {"--sigma", true, set_sigma},
+    /* AOV layers and deep output */
+    {"--aov", true, set_aov},
 };
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");

@@ -14,6 +14,7 @@
 /* Wall and phase times of a render, in seconds. */
 typedef struct haze_cli_render_times {
     double load_s, read_s, convert_s, render_s, write_s;
+    int aov_channels; /* the AOV layers' channels written (0: none asked) */
 } haze_cli_render_times;
 
 /* Fills attrs with the camera (worldToCamera, screenWindowCenter/Width, fov, projection) and what

@@ -70,12 +70,12 @@ static void advance(haze_ray_state *rs, const double k[3], double ta, double tb)
     }
     if (!rs->sum.z_found) {
         const double alpha_new = 1.0 - (T_new[0] + T_new[1] + T_new[2]) / 3.0;
-        if (alpha_new >= md->opts.z_alpha) {
+        if (alpha_new >= rs->z_alpha) {
             /* Alpha is monotone in s: bisect for where it crosses inside the stretch. */
             double lo = 0.0, hi = len;
             for (int it = 0; it < 48; ++it) {
                 const double mid = 0.5 * (lo + hi);
-                if (mean_alpha(rs->sum.tau, mid, k) >= md->opts.z_alpha)
+                if (mean_alpha(rs->sum.tau, mid, k) >= rs->z_alpha)
                     hi = mid;
                 else
                     lo = mid;

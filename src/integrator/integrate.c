@@ -15,6 +15,21 @@ void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
     haze_medium_init(&in->shadow, &sv, &so, true);
 }
 
+void haze_integrator_init_layer(haze_integrator *in, const haze_volume *vol,
+                                const haze_integrate_options *opts, bool emission,
+                                uint32_t lights)
+{
+    haze_integrator_init(in, vol, opts);
+    haze_medium *md = &in->primary;
+    md->emission_off = !emission;
+    md->lights_off = ~lights;
+    if (md->emission_off)
+        for (int c = 0; c < 3; ++c) {
+            md->emit_over_absorb[c] = 0.0; /* the flags stay: the same code runs, adding 0 */
+            md->emit_sigma[c] = 0.0;
+        }
+}
+
 static void to_index(const haze_tree *tree, const haze_ray *ray, haze_iray *out)
 {
     for (int r = 0; r < 3; ++r) {
@@ -153,8 +168,8 @@ static void write_result(const haze_ray_state *rs, haze_ray_result *out)
 /* One ray through medium md; shadow is the medium of its shadow rays (NULL for a shadow ray),
  * traced by haze_medium_shadow_ray: the integrator's one recursion, bounded as lights.c says. */
 static void integrate(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
-                      double t0, double t1, double t_field_end, double u, haze_ray_result *out,
-                      haze_counters *counters)
+                      double t0, double t1, double t_field_end, double u, double z_alpha,
+                      haze_ray_result *out, haze_counters *counters)
 {
     haze_counters scratch;
     memset(&scratch, 0, sizeof scratch);
@@ -167,6 +182,7 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
     rs.light_lattice.ds = 0.0;
     rs.light_lattice.ok = false;
     rs.medium = md;
+    rs.z_alpha = z_alpha;
     rs.shadow = shadow;
     rs.trace_shadow = shadow != NULL ? haze_medium_shadow_ray : NULL;
     rs.c = counters ? counters : &scratch;
@@ -191,14 +207,21 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
 void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                          double u, haze_ray_result *out, haze_counters *counters)
 {
-    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, out, counters);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, out,
+              counters);
+}
+
+void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                           double u, double z_alpha, haze_ray_result *out, haze_counters *counters)
+{
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, z_alpha, out, counters);
 }
 
 void haze_medium_shadow_ray(const haze_medium *shadow, const haze_ray *ray, double t0, double t1,
                             double t_field_end, double u, haze_ray_result *out,
                             haze_counters *counters)
 {
-    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, out, counters);
+    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, shadow->opts.z_alpha, out, counters);
 }
 
 void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,

@@ -119,13 +119,14 @@ static void add_light(haze_ray_state *rs, int i, const double p[3], const double
                       double L[3])
 {
     const haze_light *l = &rs->medium->vol.lights[i];
+    const bool off = (rs->medium->lights_off >> i) & 1u; /* traced all the same: see lights_off */
     if (l->type == HAZE_LIGHT_AMBIENT) {
-        for (int c = 0; c < 3; ++c)
+        for (int c = 0; c < 3 && !off; ++c)
             L[c] += l->color[c];
         return;
     }
     double L0[3], T[3];
-    if (light_parts(rs, i, p, to_eye, L0, T, NULL))
+    if (light_parts(rs, i, p, to_eye, L0, T, NULL) && !off)
         for (int c = 0; c < 3; ++c)
             L[c] += L0[c] * T[c];
 }
@@ -249,6 +250,8 @@ static void in_scatter_lattice(haze_ray_state *rs, double t, double L[3])
             add_light(rs, i, p, to_eye, L);
             continue;
         }
+        if ((md->lights_off >> i) & 1u)
+            continue; /* its lattice points are still evaluated, as in the beauty */
         double T = 1.0, tau_prev = 0.0;
         for (int c = 0; c < 3; ++c) {
             const double L0 = a->L0[i][c] + (b->L0[i][c] - a->L0[i][c]) * w;

@@ -121,6 +121,8 @@ void haze_ray_grid_emission(haze_ray_state *rs, double t, double jf[3])
                 jf[c] += mat->fire.intensity * power * (double)bb[c];
         }
     }
+    if (md->emission_off)
+        jf[0] = jf[1] = jf[2] = 0.0;
 }
 
 void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p)
@@ -139,7 +141,7 @@ void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p)
             shade(rs, t, f);
         for (int c = 0; c < 3; ++c) {
             p->k[c] = k;
-            p->q[c] = (double)col[c] * f[c];
+            p->q[c] = md->emission_off ? 0.0 : (double)col[c] * f[c];
         }
         return;
     }

@@ -29,7 +29,7 @@ static void sync_tau(haze_ray_state *rs)
 static void mark_z(haze_ray_state *rs, double t)
 {
     if (!rs->sum.z_found &&
-        1.0 - (rs->sum.T[0] + rs->sum.T[1] + rs->sum.T[2]) / 3.0 >= rs->medium->opts.z_alpha) {
+        1.0 - (rs->sum.T[0] + rs->sum.T[1] + rs->sum.T[2]) / 3.0 >= rs->z_alpha) {
         rs->sum.z_found = true;
         rs->sum.t_z = t;
     }

@@ -97,6 +97,7 @@ typedef struct haze_ray_state {
     double t_in, t_out;  /* clipped range (union of the volume's trees) */
     double dt, u;        /* march step (world units) and its jitter */
     double voxels_per_t; /* voxels crossed per world unit along the ray */
+    double z_alpha;      /* the alpha at which Z is taken */
     haze_ray_grids grid;
     haze_ray_sums sum;
     haze_recorder *recorder;          /* back-to-front: the ray's record; NULL front to back */

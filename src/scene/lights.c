@@ -5,10 +5,32 @@
 #include <stdio.h>
 #include <string.h>
 
-static haze_status parse_light(const scene_ctx *c, const cJSON *o, int index, haze_light *l)
+/* The light's AOV layer name: "group", else "name", else "" (haze_aovs_set_groups). */
+static haze_status parse_group(const scene_ctx *c, const cJSON *o, const char *path,
+                               char group[HAZE_AOV_GROUP_NAME_SIZE])
 {
-    static const char *const keys[] = {"type",      "direction", "position",  "color",
-                                       "intensity", "cone_deg",  "inner_deg", NULL};
+    group[0] = '\0';
+    static const char *const keys[] = {"name", "group"};
+    for (int k = 0; k < 2; ++k) {
+        const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, keys[k]);
+        if (v == NULL)
+            continue;
+        char p[48];
+        snprintf(p, sizeof p, "%s.%s", path, keys[k]);
+        haze_aovs probe = {0};
+        const char *name = cJSON_IsString(v) ? v->valuestring : NULL;
+        if (name == NULL || haze_aovs_set_groups(&probe, 1, &name, NULL) != HAZE_OK)
+            return scene_bad(c, p, "a name of 1 to 23 letters, digits, '_' or '-'", v);
+        snprintf(group, HAZE_AOV_GROUP_NAME_SIZE, "%s", name);
+    }
+    return HAZE_OK;
+}
+
+static haze_status parse_light(const scene_ctx *c, const cJSON *o, int index, haze_light *l,
+                               char group[HAZE_AOV_GROUP_NAME_SIZE])
+{
+    static const char *const keys[] = {"type",      "direction", "position", "color", "intensity",
+                                       "cone_deg",  "inner_deg", "name",     "group", NULL};
     static const char *const types[] = {"directional", "point", "spot", "ambient", NULL};
     char path[32];
     snprintf(path, sizeof path, "lights[%d]", index);
@@ -23,6 +45,8 @@ static haze_status parse_light(const scene_ctx *c, const cJSON *o, int index, ha
     }
     if (s == HAZE_OK)
         s = scene_get_choice(c, o, path, "type", types, &type);
+    if (s == HAZE_OK)
+        s = parse_group(c, o, path, group);
     if (s != HAZE_OK)
         return s;
     memset(l, 0, sizeof *l);
@@ -85,7 +109,8 @@ haze_status scene_parse_lights(const scene_ctx *c, const cJSON *arr, haze_scene 
         return haze_fail(c->err, HAZE_ERR_PARSE, "%s: lights: at most %d lights, got %d", c->file,
                          HAZE_SCENE_MAX_LIGHTS, n);
     for (int i = 0; i < n; ++i) {
-        const haze_status s = parse_light(c, cJSON_GetArrayItem(arr, i), i, &scene->lights[i]);
+        const haze_status s = parse_light(c, cJSON_GetArrayItem(arr, i), i, &scene->lights[i],
+                                            scene->light_group[i]);
         if (s != HAZE_OK)
             return s;
     }

@@ -69,6 +69,7 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
                                        "reference_subdivisions",
                                        "shadow_estimator",
                                        "scatter_step_voxels",
+                                       "aovs",
                                        NULL};
     static const scene_enum estimators = {haze_estimator_parse, estimator_name};
     static const scene_enum traversals = {haze_traversal_parse, traversal_name};
@@ -134,6 +135,23 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
         s = scene_get_enum(c, r, "render", "filter", &filters, &filt);
     o->integrate.traversal = (haze_traversal)trav;
     o->integrate.filter = (haze_filter)filt;
+    const cJSON *aovs = cJSON_GetObjectItemCaseSensitive(r, "aovs");
+    if (s == HAZE_OK && aovs != NULL) {
+        if (!cJSON_IsArray(aovs))
+            return scene_bad(c, "render.aovs", "an array of AOV names", aovs);
+        for (int i = 0; i < cJSON_GetArraySize(aovs); ++i) {
+            const cJSON *e = cJSON_GetArrayItem(aovs, i);
+            char p[48];
+            snprintf(p, sizeof p, "render.aovs[%d]", i);
+            if (!cJSON_IsString(e) || haze_aov_parse(e->valuestring) < 0)
+                return scene_bad(c, p,
+                                 "one of \"emission\", \"scatter\", \"light\", "
+                                 "\"transmittance\", \"tau\", \"depth_front\", \"depth_back\", "
+                                 "\"normal\", \"position\"",
+                                 e);
+            o->aovs.kinds |= 1u << (unsigned)haze_aov_parse(e->valuestring);
+        }
+    }
     const cJSON *half = cJSON_GetObjectItemCaseSensitive(r, "half");
     if (s == HAZE_OK && half != NULL) {
         if (!cJSON_IsBool(half))
