@@ -101,6 +101,9 @@ add_library(haze_core STATIC
   # AOV layers and deep output
   src/aov.c
   src/render_aov.c
+  src/deep.c
+  src/exr_deep.c
+  src/integrator/deep_record.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h

@@ -45,4 +45,9 @@ haze_status haze_exr_stream_fail(haze_error *err, const haze_exr_stream *s, exr_
 /* The index of the image channel called name, or -1. */
 int haze_exr_channel_index(const haze_image *img, const char *name);
 
+/* exr_write.c's header attributes, for the deep writer: checked (one line naming path) and set
+ * on a part (with the long-name flag when a name needs it). */
+haze_status haze_exr_check_attrs(const char *path, const haze_exr_options *opts, haze_error *err);
+exr_result_t haze_exr_set_attrs(exr_context_t ctxt, int part, const haze_exr_options *opts);
+
 #endif

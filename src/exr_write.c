@@ -344,3 +344,21 @@ haze_status haze_exr_write(const haze_image *img, const char *path, const haze_e
     haze_output_discard(&out);
     return s;
 }
+
+/* ---- Shared with the deep writer (exr_deep.c) ------------------------------------------------ */
+
+haze_status haze_exr_check_attrs(const char *path, const haze_exr_options *opts, haze_error *err)
+{
+    return check_attrs(path, opts, err);
+}
+
+exr_result_t haze_exr_set_attrs(exr_context_t ctxt, int part, const haze_exr_options *opts)
+{
+    exr_result_t rv = EXR_ERR_SUCCESS;
+    for (int n = 0; n < opts->attr_count && rv == EXR_ERR_SUCCESS; ++n)
+        if (strlen(opts->attrs[n].name) > 31)
+            rv = exr_set_longname_support(ctxt, 1);
+    for (int n = 0; n < opts->attr_count && rv == EXR_ERR_SUCCESS; ++n)
+        rv = set_attr(ctxt, part, &opts->attrs[n]);
+    return rv;
+}

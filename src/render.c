@@ -185,7 +185,30 @@ typedef struct render_job {
     void *progress_ctx;
     const uint8_t *trace; /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
     const haze_aov_job *aov; /* NULL: no AOV layers */
+    atomic_bool deep_failed; /* a pixel's deep samples did not fit in memory */
 } render_job;
+
+/* The pixel's one ray with its deep samples, their t turned into camera depth. */
+static void deep_ray(render_job *job, const haze_ray *ray, double u, int x, int y,
+                     haze_ray_result *res, haze_counters *c)
+{
+    const haze_render_options *o = job->opts;
+    haze_deep_samples list = {NULL, 0, 0, 0};
+    const double step = o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
+    haze_integrator_ray_deep(&job->integrator, ray, 0.0, HUGE_VAL, u, step, &list, res, c);
+    for (size_t k = 0; k < list.count; ++k) {
+        float *zs[2] = {&list.items[k].z, &list.items[k].z_back};
+        for (int e = 0; e < 2; ++e) {
+            double p[3];
+            for (int a = 0; a < 3; ++a)
+                p[a] = ray->origin[a] + (double)*zs[e] * ray->dir[a];
+            *zs[e] = (float)haze_camera_depth(job->cam, p);
+        }
+    }
+    if (list.failed || !haze_deep_image_set(o->deep, x, y, list.items, list.count))
+        atomic_store(&job->deep_failed, true);
+    free(list.items);
+}
 
 static void render_pixel(render_job *job, int x, int y, haze_counters *c)
 {
@@ -208,7 +231,10 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         haze_ray ray;
         haze_camera_ray(job->cam, px, py, &ray);
         haze_ray_result res;
-        haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
+        if (o->deep != NULL)
+            deep_ray(job, &ray, u, x, y, &res, c);
+        else
+            haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
         if (job->aov != NULL)
             haze_aov_job_ray(job->aov, &ray, u, &res, &aov_sums, c);
         for (int ch = 0; ch < 3; ++ch)
@@ -348,6 +374,11 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                          "render: step must be a positive number of voxels");
     if (opts->tile_size < 1)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: tile size must be positive");
+    if (opts->deep != NULL && (opts->spp != 1 || opts->integrate.estimator == HAZE_ESTIMATOR_RATIO ||
+                               opts->deep->width != cam->width || opts->deep->height != cam->height))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "render: deep output needs spp 1, an estimator other than ratio and the "
+                         "camera's size");
     if (img->width != cam->width || img->height != cam->height)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: image is %dx%d, camera %dx%d",
                          img->width, img->height, cam->width, cam->height);
@@ -371,6 +402,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     if (job.tile_counters == NULL)
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
     atomic_init(&job.pixels_done, 0);
+    atomic_init(&job.deep_failed, false);
     job.pixels_total = (int64_t)cam->width * cam->height;
     job.progress = progress;
     job.progress_ctx = progress_ctx;
@@ -409,5 +441,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     }
     shadow_aids_free(&aids);
     free(job.tile_counters);
+    if (atomic_load(&job.deep_failed))
+        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory for deep samples");
     return HAZE_OK;
 }

@@ -17,7 +17,7 @@ LAYERS = [
     ("concepts", ["src/sampler.c", "src/hdda.c", "src/shadow_extent.c", "src/camera.c",
                   "src/light.c", "src/material.c", "src/blackbody.c", "src/transfer.c",
                   "src/image.c", "src/output.c", "src/exr_", "bridge/vdb_",
-                  "src/aov.c"]),
+                  "src/aov.c", "src/deep.c"]),
     ("integrator", ["src/integrator/", "src/light_cache.c"]),
     ("render", ["src/render.c", "src/render_aov.c"]),
     ("scene", ["src/scene/"]),

@@ -14,6 +14,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "haze/deep.h"
+
 #include "haze/camera.h"
 #include "haze/light.h"
 #include "haze/material.h"
@@ -201,6 +203,13 @@ void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double 
 void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                            double u, double z_alpha, haze_ray_result *out,
                            haze_counters *counters);
+
+/* haze_integrator_ray that also appends the ray's deep samples to samples: z and z_back in t,
+ * premultiplied color, each sample's own alpha, at most alpha_step each (docs/deep.md). For the
+ * march, exact and reference estimators (ratio's roulette raises transmittance). */
+void haze_integrator_ray_deep(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                              double u, double alpha_step, haze_deep_samples *samples,
+                              haze_ray_result *out, haze_counters *counters);
 
 /* haze_integrator_ray for a single ray: prepares vol and opts, then integrates. */
 void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,

@@ -13,6 +13,7 @@
 
 #include "haze/aov.h"
 #include "haze/camera.h"
+#include "haze/deep.h"
 #include "haze/image.h"
 #include "haze/integrator.h"
 #include "haze/parallel.h"
@@ -45,11 +46,13 @@ typedef struct haze_render_options {
     bool pixel_center;      /* spp > 1: every ray through the pixel center (no antialiasing), so
                              * only the estimator's own randomness differs between rays */
     haze_aovs aovs;         /* AOV layers (aov.h); their channels must be in the image */
+    haze_deep_image *deep;  /* not NULL: each pixel's deep samples go here (spp 1; not ratio) */
+    double deep_alpha_step; /* deep: at most this opacity per sample (0: the default) */
 } haze_render_options;
 
 #define HAZE_RENDER_OPTIONS_DEFAULT                                                                \
     {                                                                                              \
-        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false, {0}             \
+        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false, {0}, NULL, 0.0  \
     }
 
 /* Called from worker threads after each tile with the number of pixels done so far (atomic).

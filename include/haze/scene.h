@@ -46,6 +46,7 @@ typedef struct haze_scene {
     int light_count;
     /* Each light's AOV layer (light.<group>): its "group", else its "name", else "" (its index). */
     char light_group[HAZE_SCENE_MAX_LIGHTS][HAZE_AOV_GROUP_NAME_SIZE];
+    bool deep; /* write a deep EXR (haze render --deep, or an output named *.deep.exr) */
     double shadow_step_voxels; /* render.shadow_step_voxels (default 3, vdb_render's) */
     bool has_transfer;         /* material.transfer_function was given */
     haze_transfer transfer;

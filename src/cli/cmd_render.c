@@ -6,7 +6,9 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "haze/deep.h"
 #include "haze/exr.h"
+#include "haze/exr_deep.h"
 #include "haze/image.h"
 #include "haze/render.h"
 #include "output_set.h"
@@ -51,9 +53,10 @@ static void print_progress(void *ctx, int64_t done, int64_t total)
 /* Writes the EXR (with the header attributes) and the optional PNG preview into the set's
  * temporaries; haze_cli_outputs_commit makes them the files. */
 static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
-                                const haze_camera *cam, const haze_scene *scene,
-                                const char *volume_path, const haze_tree *density,
-                                const haze_executor *ex, haze_error *err)
+                                const haze_deep_image *deep, const haze_camera *cam,
+                                const haze_scene *scene, const char *volume_path,
+                                const haze_tree *density, const haze_executor *ex,
+                                haze_error *err)
 {
     haze_attr attrs[HAZE_CLI_RENDER_ATTRS + HAZE_CLI_LAYER_ATTRS];
     haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
@@ -62,7 +65,8 @@ static haze_status write_images(haze_cli_output_set *outputs, const haze_image *
     xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, attrs);
     xo.attr_count += haze_cli_layers_attrs(scene, attrs + xo.attr_count);
     xo.executor = ex;
-    haze_status s = haze_exr_write_output(img, &outputs->exr, &xo, err);
+    haze_status s = deep != NULL ? haze_exr_write_deep_output(deep, &outputs->exr, &xo, err)
+                                 : haze_exr_write_output(img, &outputs->exr, &xo, err);
     if (s == HAZE_OK && outputs->has_png) {
         const float black[3] = {0.0f, 0.0f, 0.0f};
         s = haze_png_write_output(img, &outputs->png, black, err);
@@ -90,6 +94,7 @@ int haze_cmd_render(int argc, char **argv)
     haze_error err = {0};
     haze_cli_grids grids = {0};
     haze_image *img = NULL;
+    haze_deep_image *deep = NULL;
     haze_cli_output_set outputs = {0};
     int code = 1;
     haze_cli_signals_install();
@@ -116,6 +121,12 @@ int haze_cmd_render(int argc, char **argv)
     if (haze_cli_layers_prepare(&scene, &err) != HAZE_OK ||
         haze_cli_layers_image(&scene, cam.width, cam.height, &img, &aov_channels, &err) != HAZE_OK)
         goto fail;
+    if (haze_cli_layers_deep(&scene, args.output, cam.width, cam.height, &deep, &err) != HAZE_OK) {
+        if (err.status == HAZE_ERR_INVALID_ARG)
+            code = 2; /* flags that do not go together */
+        goto fail;
+    }
+    scene.render.deep = deep;
     progress_state prog;
     prog.t0 = now_s();
     atomic_init(&prog.last_percent, -1);
@@ -134,7 +145,8 @@ int haze_cmd_render(int argc, char **argv)
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&outputs, img, &cam, &scene, volume_path, grids.density, &ex, &err) != HAZE_OK)
+    if (write_images(&outputs, img, deep, &cam, &scene, volume_path, grids.density, &ex, &err) !=
+        HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)
@@ -147,6 +159,7 @@ fail:
     if (haze_cli_signals_caught() != 0)
         code = 128 + haze_cli_signals_caught(); /* the files are complete, or were removed */
     haze_image_destroy(img);
+    haze_deep_image_destroy(deep);
     haze_cli_grids_destroy(&grids);
     return code;
 }

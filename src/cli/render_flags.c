@@ -44,6 +44,8 @@ static void usage(FILE *out)
           "  --half                 half-float color channels (Z stays float)\n"
           "  --aov NAME[,NAME...]   AOV layers: emission, scatter, light (one per light group),\n"
           "                         transmittance, tau, depth_front, depth_back, normal, position\n"
+          "  --deep                 deep EXR of volumetric samples (also: -o OUT.deep.exr)\n"
+          "  --deep-alpha-step A    deep: at most opacity A per sample (default 0.2)\n"
           "  --png FILE             sRGB preview over black\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
           "  --quiet                no progress bar\n",
@@ -200,6 +202,22 @@ static const char *set_aov(haze_scene *s, const char *v)
     return NULL;
 }
 
+static const char *set_deep(haze_scene *s, const char *v)
+{
+    (void)v;
+    s->deep = true;
+    return NULL;
+}
+
+static const char *set_deep_alpha_step(haze_scene *s, const char *v)
+{
+    double x = 0.0;
+    if (!haze_cli_parse_double(v, &x) || !(x > 0.0 && x <= 1.0))
+        return "an opacity in (0, 1]";
+    s->render.deep_alpha_step = x;
+    return NULL;
+}
+
 static const char *set_estimator(haze_scene *s, const char *v)
 {
     const int e = haze_estimator_parse(v);
@@ -327,6 +345,8 @@ static const struct scene_flag {
     {"--sigma", true, set_sigma},
     /* AOV layers and deep output */
     {"--aov", true, set_aov},
+    {"--deep", false, set_deep},
+    {"--deep-alpha-step", true, set_deep_alpha_step},
 };
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");

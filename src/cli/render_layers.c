@@ -24,6 +24,26 @@ haze_status haze_cli_layers_image(const haze_scene *scene, int width, int height
     return haze_image_create(width, height, 5 + n, names, out, err);
 }
 
+haze_status haze_cli_layers_deep(const haze_scene *scene, const char *output, int width,
+                                 int height, haze_deep_image **out, haze_error *err)
+{
+    *out = NULL;
+    const size_t n = strlen(output), k = strlen(".deep.exr");
+    const bool named = n >= k && strcmp(output + n - k, ".deep.exr") == 0;
+    if (!scene->deep && !named)
+        return HAZE_OK;
+    const char *why = NULL;
+    if (scene->render.spp != 1)
+        why = "one ray per pixel (--spp 1): the rays of a pixel would overlap";
+    else if (scene->render.integrate.estimator == HAZE_ESTIMATOR_RATIO)
+        why = "march, exact or reference: ratio's roulette raises the transmittance";
+    else if (scene->render.aovs.kinds != 0)
+        why = "no AOV layers: they are written to flat files only";
+    if (why != NULL)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: deep output needs %s", output, why);
+    return haze_deep_image_create(width, height, out, err);
+}
+
 int haze_cli_layers_attrs(const haze_scene *scene, haze_attr *attrs)
 {
     const haze_aovs *a = &scene->render.aovs;

@@ -117,6 +117,12 @@ void haze_ray_composite(haze_ray_state *rs, const haze_props *p, double ta, doub
     }
     if (!any)
         return;
+    if (rs->deep != NULL) {
+        double add[3];
+        for (int c = 0; c < 3; ++c)
+            add[c] = rs->sum.T[c] * src[c];
+        haze_deep_record_add(rs->deep, add);
+    }
     haze_recorder *r = rs->recorder;
     double att[3] = {1.0, 1.0, 1.0};
     if (r != NULL)
@@ -129,6 +135,8 @@ void haze_ray_composite(haze_ray_state *rs, const haze_props *p, double ta, doub
             rs->sum.rgb[c] += rs->sum.T[c] * src[c];
     }
     advance(rs, p->k, ta, tb);
+    if (rs->deep != NULL)
+        haze_deep_record_mark(rs->deep, rs, ta, tb);
 }
 
 void haze_ray_attenuate(haze_ray_state *rs, const double dtau[3], double ta, double tb)
@@ -140,6 +148,8 @@ void haze_ray_attenuate(haze_ray_state *rs, const double dtau[3], double ta, dou
     for (int c = 0; c < 3; ++c)
         k[c] = dtau[c] / len;
     advance(rs, k, ta, tb);
+    if (rs->deep != NULL)
+        haze_deep_record_mark(rs->deep, rs, ta, tb);
 }
 
 void haze_recorder_finish(haze_recorder *r, haze_ray_state *rs)

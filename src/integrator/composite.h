@@ -3,6 +3,7 @@
 #ifndef HAZE_INTEGRATOR_COMPOSITE_H
 #define HAZE_INTEGRATOR_COMPOSITE_H
 
+#include "deep_record.h"
 #include "ray_state.h"
 
 /* Composites constant properties over [ta, tb] and updates Z and early termination. */
@@ -16,6 +17,8 @@ static inline void haze_ray_add(haze_ray_state *rs, const double rgb[3])
 {
     for (int c = 0; c < 3; ++c)
         rs->sum.rgb[c] += rgb[c];
+    if (rs->deep != NULL)
+        haze_deep_record_add(rs->deep, rgb);
 }
 
 /* Starts an empty back-to-front record in r (its first 64 stretches live inside it). */

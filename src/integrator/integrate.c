@@ -169,7 +169,7 @@ static void write_result(const haze_ray_state *rs, haze_ray_result *out)
  * traced by haze_medium_shadow_ray: the integrator's one recursion, bounded as lights.c says. */
 static void integrate(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
                       double t0, double t1, double t_field_end, double u, double z_alpha,
-                      haze_ray_result *out, haze_counters *counters)
+                      haze_deep_record *deep, haze_ray_result *out, haze_counters *counters)
 {
     haze_counters scratch;
     memset(&scratch, 0, sizeof scratch);
@@ -183,6 +183,7 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
     rs.light_lattice.ok = false;
     rs.medium = md;
     rs.z_alpha = z_alpha;
+    rs.deep = deep;
     rs.shadow = shadow;
     rs.trace_shadow = shadow != NULL ? haze_medium_shadow_ray : NULL;
     rs.c = counters ? counters : &scratch;
@@ -196,6 +197,8 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
         rs.recorder = &rec;
     }
     estimate(&rs, &st);
+    if (deep != NULL)
+        haze_deep_record_finish(deep);
     if (md->back_to_front)
         haze_recorder_finish(&rec, &rs);
     if (md->tau_only)
@@ -207,21 +210,32 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
 void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                          double u, haze_ray_result *out, haze_counters *counters)
 {
-    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, out,
-              counters);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, NULL,
+              out, counters);
 }
 
 void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                            double u, double z_alpha, haze_ray_result *out, haze_counters *counters)
 {
-    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, z_alpha, out, counters);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, z_alpha, NULL, out, counters);
+}
+
+void haze_integrator_ray_deep(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                              double u, double alpha_step, haze_deep_samples *samples,
+                              haze_ray_result *out, haze_counters *counters)
+{
+    haze_deep_record rec;
+    haze_deep_record_init(&rec, samples, alpha_step);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, &rec,
+              out, counters);
 }
 
 void haze_medium_shadow_ray(const haze_medium *shadow, const haze_ray *ray, double t0, double t1,
                             double t_field_end, double u, haze_ray_result *out,
                             haze_counters *counters)
 {
-    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, shadow->opts.z_alpha, out, counters);
+    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, shadow->opts.z_alpha, NULL, out,
+              counters);
 }
 
 void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,

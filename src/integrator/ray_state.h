@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "haze/deep.h"
 #include "haze/hdda.h"
 #include "haze/integrator.h"
 #include "splitmix64.h"
@@ -78,6 +79,17 @@ typedef struct haze_recorder {
     haze_stretch local[64];
 } haze_recorder;
 
+/* A ray's deep record (deep_record.h): what has been added since the last mark, and the sample
+ * being merged. */
+typedef struct haze_deep_record {
+    haze_deep_samples *out;
+    double step;       /* at most this opacity per sample */
+    double pending[3]; /* radiance added since the last mark */
+    double Tm_mark;    /* mean transmittance at the last mark */
+    bool open;         /* z0, z1, C, Tm_open hold the sample being merged */
+    double z0, z1, C[3], Tm_open;
+} haze_deep_record;
+
 /* Integrates a shadow ray through a shadow medium (haze_medium_shadow_ray, handed to the ray by
  * integrate.c, so that the lights below it do not call back up into it; see lights.c). */
 typedef void (*haze_shadow_ray_fn)(const haze_medium *shadow, const haze_ray *ray, double t0,
@@ -101,6 +113,7 @@ typedef struct haze_ray_state {
     haze_ray_grids grid;
     haze_ray_sums sum;
     haze_recorder *recorder;          /* back-to-front: the ray's record; NULL front to back */
+    haze_deep_record *deep;           /* deep output: the ray's samples; NULL without */
     haze_light_lattice light_lattice; /* last: its points are not cleared */
 } haze_ray_state;
 

@@ -1,0 +1,173 @@
+/* Writing and reading deep scanline OpenEXR files through OpenEXR's C core: one part, channels
+ * A, B, G, R, Z, ZBack (FLOAT), one scanline per chunk. OpenEXR 3.1's encode pipeline does not
+ * compress deep chunks, so haze packs them itself, uncompressed (docs/deep.md). */
+#define _POSIX_C_SOURCE 200809L
+#include "exr_stream.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "haze/exr_deep.h"
+
+/* The channels in the file's (sorted) order, and where each sample keeps them. */
+#define DEEP_CHANNELS 6
+static const char *const channel_names[DEEP_CHANNELS] = {"A", "B", "G", "R", "Z", "ZBack"};
+
+static float sample_value(const haze_deep_sample *s, int channel)
+{
+    float v = 0.0f;
+    switch (channel) {
+    case 0: v = s->rgba[3]; break;
+    case 1: v = s->rgba[2]; break;
+    case 2: v = s->rgba[1]; break;
+    case 3: v = s->rgba[0]; break;
+    case 4: v = s->z; break;
+    default: v = s->z_back; break;
+    }
+    return isfinite(v) ? v : 0.0f;
+}
+
+/* Little-endian bytes of v (OpenEXR's order) at p. */
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    for (int b = 0; b < 4; ++b)
+        p[b] = (uint8_t)(v >> (8 * b));
+}
+
+static void put_float(uint8_t *p, float f)
+{
+    uint32_t v;
+    memcpy(&v, &f, sizeof v);
+    put_u32(p, v);
+}
+
+static exr_result_t define_header(exr_context_t ctxt, const haze_deep_image *img,
+                                  const haze_exr_options *opts, const char **what)
+{
+    int part = 0;
+    *what = "cannot define header";
+    exr_result_t rv = exr_add_part(ctxt, NULL, EXR_STORAGE_DEEP_SCANLINE, &part);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_initialize_required_attr_simple(ctxt, part, img->width, img->height,
+                                                 EXR_COMPRESSION_NONE);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_set_lineorder(ctxt, part, EXR_LINEORDER_INCREASING_Y);
+    for (int c = 0; c < DEEP_CHANNELS && rv == EXR_ERR_SUCCESS; ++c) {
+        *what = "cannot add channel";
+        rv = exr_add_channel(ctxt, part, channel_names[c], EXR_PIXEL_FLOAT,
+                             c >= 4 ? EXR_PERCEPTUALLY_LINEAR : EXR_PERCEPTUALLY_LOGARITHMIC, 1,
+                             1);
+    }
+    if (rv == EXR_ERR_SUCCESS) {
+        *what = "cannot set attribute";
+        rv = haze_exr_set_attrs(ctxt, part, opts);
+    }
+    if (rv == EXR_ERR_SUCCESS) {
+        *what = "cannot write header";
+        rv = exr_write_header(ctxt);
+    }
+    return rv;
+}
+
+/* Each scanline: its cumulative sample counts, then per channel every sample of every pixel. */
+static exr_result_t write_lines(exr_context_t ctxt, const haze_deep_image *img, const char **what)
+{
+    const size_t w = (size_t)img->width;
+    uint8_t *table = malloc(4 * w);
+    uint8_t *data = NULL;
+    size_t data_cap = 0;
+    exr_result_t rv = table != NULL ? EXR_ERR_SUCCESS : EXR_ERR_OUT_OF_MEMORY;
+    *what = "cannot write samples";
+    for (int y = 0; y < img->height && rv == EXR_ERR_SUCCESS; ++y) {
+        const uint32_t *counts = img->counts + (size_t)y * w;
+        haze_deep_sample *const *pixels = img->pixels + (size_t)y * w;
+        /* The core refuses an empty chunk: a line without samples gets one null sample (alpha
+         * and color 0, at the far depth) in its first pixel, which no compositing sees. */
+        uint64_t total = 0;
+        for (size_t x = 0; x < w; ++x)
+            total += counts[x];
+        const bool null_sample = total == 0;
+        total = 0;
+        for (size_t x = 0; x < w; ++x) {
+            total += x == 0 && null_sample ? 1 : counts[x];
+            put_u32(table + 4 * x, (uint32_t)total);
+        }
+        const size_t bytes = (size_t)total * DEEP_CHANNELS * 4;
+        if (total > INT32_MAX / (DEEP_CHANNELS * 4)) {
+            rv = EXR_ERR_ARGUMENT_OUT_OF_RANGE;
+            break;
+        }
+        if (bytes > data_cap) {
+            uint8_t *grown = realloc(data, bytes);
+            if (grown == NULL) {
+                rv = EXR_ERR_OUT_OF_MEMORY;
+                break;
+            }
+            data = grown;
+            data_cap = bytes;
+        }
+        uint8_t *p = data;
+        const haze_deep_sample null = {HAZE_DEEP_NULL_Z, HAZE_DEEP_NULL_Z, {0, 0, 0, 0}};
+        for (int c = 0; c < DEEP_CHANNELS; ++c) {
+            if (null_sample) {
+                put_float(p, sample_value(&null, c));
+                p += 4;
+            }
+            for (size_t x = 0; x < w; ++x)
+                for (uint32_t k = 0; k < counts[x]; ++k, p += 4)
+                    put_float(p, sample_value(&pixels[x][k], c));
+        }
+        rv = exr_write_deep_scanline_chunk(ctxt, 0, y, data, bytes, bytes, table, 4 * w);
+    }
+    free(data);
+    free(table);
+    return rv;
+}
+
+haze_status haze_exr_write_deep_output(const haze_deep_image *img, haze_output *out,
+                                       const haze_exr_options *opts, haze_error *err)
+{
+    static const haze_exr_options defaults = HAZE_EXR_OPTIONS_DEFAULT;
+    const char *path = out->path;
+    if (img == NULL)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: no deep image to write", path);
+    if (opts == NULL)
+        opts = &defaults;
+    haze_status s = haze_exr_check_attrs(path, opts, err);
+    if (s != HAZE_OK)
+        return s;
+    haze_exr_stream stream = {.path = path, .fd = -1, .out = out};
+    atomic_flag_clear(&stream.message_taken);
+    exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
+    init.error_handler_fn = haze_exr_stream_on_error;
+    init.user_data = &stream;
+    init.write_fn = haze_exr_stream_on_write;
+    exr_context_t ctxt = NULL;
+    const char *what = "cannot start writing";
+    exr_result_t rv = exr_start_write(&ctxt, path, EXR_WRITE_FILE_DIRECTLY, &init);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = define_header(ctxt, img, opts, &what);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = write_lines(ctxt, img, &what);
+    if (rv == EXR_ERR_SUCCESS) {
+        what = "cannot finish file";
+        rv = exr_finish(&ctxt);
+    } else if (ctxt != NULL) {
+        exr_finish(&ctxt);
+    }
+    return rv == EXR_ERR_SUCCESS ? HAZE_OK : haze_exr_stream_fail(err, &stream, rv, what);
+}
+
+haze_status haze_exr_write_deep(const haze_deep_image *img, const char *path,
+                                const haze_exr_options *opts, haze_error *err)
+{
+    haze_output out;
+    haze_status s = haze_output_open(&out, path, err);
+    if (s == HAZE_OK)
+        s = haze_exr_write_deep_output(img, &out, opts, err);
+    if (s == HAZE_OK)
+        return haze_output_commit(&out, err);
+    haze_output_discard(&out);
+    return s;
+}
