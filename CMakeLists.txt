@@ -103,6 +103,7 @@ add_library(haze_core STATIC
   src/render_aov.c
   src/deep.c
   src/exr_deep.c
+  src/exr_deep_read.c
   src/integrator/deep_record.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include

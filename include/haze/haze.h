@@ -4,9 +4,12 @@
 #ifndef HAZE_HAZE_H
 #define HAZE_HAZE_H
 
+#include "haze/aov.h"
 #include "haze/blackbody.h"
 #include "haze/camera.h"
+#include "haze/deep.h"
 #include "haze/exr.h"
+#include "haze/exr_deep.h"
 #include "haze/hdda.h"
 #include "haze/image.h"
 #include "haze/integrator.h"
