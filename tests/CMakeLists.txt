@@ -67,6 +67,10 @@ add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $
 # Every bundled scene renders (bash; the volumes come from the build's volumes/ folder).
 add_test(NAME scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scenes.sh $<TARGET_FILE:haze>
                              ${PROJECT_SOURCE_DIR}/scenes)
+# AOV layers and deep output of every bundled scene, read by OpenImageIO (its Python module is
+# Debian's, for /usr/bin/python3).
+add_test(NAME layers COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_layers.py
+                             $<TARGET_FILE:haze> ${PROJECT_SOURCE_DIR}/scenes)
 
 # Every tool answers -h and --help with usage on stdout and exit 0, writing nothing (haze_gen once
 # took -h for its output folder), and refuses an unknown option with exit 2.

@@ -142,6 +142,7 @@ int haze_cmd_render(int argc, char **argv)
                     &prog, &err) != HAZE_OK)
         goto fail;
     times.render_s = now_s() - t_render;
+    times.deep_samples = deep != NULL ? haze_deep_image_samples(deep) : 0;
 
     /* Write. */
     const double t_write = now_s();

@@ -76,7 +76,7 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"tile_intervals\":%llu,\"bad_samples\":%llu,\"temperature_lookups\":%llu,"
             "\"light_cache_lookups\":%llu,\"tentative_collisions\":%llu,"
             "\"emission_lookups\":%llu,\"color_lookups\":%llu,\"culled_rays\":%llu,"
-            "\"estimator\":\"%s\",\"aov_channels\":%d,"
+            "\"estimator\":\"%s\",\"aov_channels\":%d,\"deep_samples\":%llu,"
             "\"load_s\":%.6f,\"read_s\":%.6f,"
             "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld}\n",
             (unsigned long long)c->rays, (unsigned long long)c->samples,
@@ -85,6 +85,7 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             (unsigned long long)c->bad_samples, (unsigned long long)c->temperature_lookups,
             (unsigned long long)c->light_cache_lookups, (unsigned long long)c->tentative,
             (unsigned long long)c->emission_lookups, (unsigned long long)c->color_lookups,
-            (unsigned long long)c->culled_rays, haze_estimator_name(estimator), t->aov_channels, t->load_s,
+            (unsigned long long)c->culled_rays, haze_estimator_name(estimator), t->aov_channels,
+            (unsigned long long)t->deep_samples, t->load_s,
             t->read_s, t->convert_s, t->render_s, t->write_s, (long long)ru.ru_maxrss * 1024);
 }

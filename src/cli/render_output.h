@@ -3,6 +3,7 @@
 #ifndef HAZE_CLI_RENDER_OUTPUT_H
 #define HAZE_CLI_RENDER_OUTPUT_H
 
+#include <stdint.h>
 #include <stdio.h>
 
 #include "haze/camera.h"
@@ -14,7 +15,8 @@
 /* Wall and phase times of a render, in seconds. */
 typedef struct haze_cli_render_times {
     double load_s, read_s, convert_s, render_s, write_s;
-    int aov_channels; /* the AOV layers' channels written (0: none asked) */
+    int aov_channels;      /* the AOV layers' channels written (0: none asked) */
+    uint64_t deep_samples; /* the deep image's samples (0: no deep output) */
 } haze_cli_render_times;
 
 /* Fills attrs with the camera (worldToCamera, screenWindowCenter/Width, fov, projection) and what

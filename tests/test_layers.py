@@ -1,0 +1,148 @@
+#!/usr/bin/python3
+"""CTest `layers`: every bundled scene, every estimator, rendered small by haze with AOV layers
+and as a deep EXR, then read by OpenImageIO (an independent reader):
+  - emission + the light layers = R, G, B to 1e-6 relative; scatter = the light layers;
+  - the layers' channels are named layer.channel and the header says what each holds;
+  - the deep file flattens (oiiotool --flatten, and OpenImageIO's deep samples composited here)
+    to the flat render within 1e-5 per channel; its samples are sorted, disjoint, within the
+    opacity step, and as many as haze's --stats deep_samples; exrheader reads it.
+usage: test_layers.py HAZE SCENE_DIR"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import OpenImageIO as oiio
+
+HAZE, SCENES = sys.argv[1], sys.argv[2]
+RES = "24x14"
+STEP = 0.2
+failures = []
+
+
+def run(*args):
+    p = subprocess.run(args, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(args)}: exit {p.returncode}: {p.stderr.strip()}")
+    return p
+
+
+def read(path):
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise RuntimeError(f"{path}: {oiio.geterror()}")
+    spec = inp.spec()
+    px = inp.read_image(0, 0, 0, spec.nchannels, "float")
+    inp.close()
+    names = list(spec.channelnames)
+    return spec, {n: px[:, :, i].astype("float64") for i, n in enumerate(names)}
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+    return cond
+
+
+def layers(scene, name, est, tmp):
+    out = os.path.join(tmp, f"{name}.{est}.exr")
+    stats = run(HAZE, "render", scene, "-o", out, "--res", RES, "--quiet", "--stats",
+                "--estimator", est,
+                "--aov", "emission,scatter,light,transmittance,tau,depth_front,depth_back").stderr
+    spec, ch = read(out)
+    lights = sorted({n.rsplit(".", 1)[0] for n in ch if n.startswith("light.")})
+    tag = f"{name} {est}"
+    aov = json.loads(stats.strip().splitlines()[-1])["aov_channels"]
+    check(aov == len(ch) - 5, f"{tag}: aov_channels {aov} for {len(ch) - 5} AOV channels")
+    for layer in ["emission", "scatter", "transmittance", "tau"] + lights:
+        check(spec.getattribute(f"haze:aov:{layer}") is not None, f"{tag}: no meaning for {layer}")
+    worst = 0.0
+    for c in "RGB":
+        beauty = ch[c]
+        lit = sum((ch[f"{l}.{c}"] for l in lights), 0 * beauty)
+        total = ch[f"emission.{c}"] + lit
+        err = abs(total - beauty) - 1e-6 * abs(beauty)
+        worst = max(worst, float((abs(total - beauty) / (abs(beauty) + 1e-30)).max()))
+        check((err <= 1e-12).all(), f"{tag}: {c} != emission + lights (worst {worst:g})")
+        check((abs(ch[f"scatter.{c}"] - lit) <= 1e-6 * abs(lit) + 1e-12).all(),
+              f"{tag}: scatter.{c} != the light layers")
+    return worst, len(lights)
+
+
+def deep(scene, name, est, tmp):
+    tag = f"{name} {est} deep"
+    flat = os.path.join(tmp, f"{name}.flat.exr")
+    dpath = os.path.join(tmp, f"{name}.deep.exr")
+    common = ["--res", RES, "--quiet", "--spp", "1", "--estimator", est]
+    run(HAZE, "render", scene, "-o", flat, *common)
+    stats = run(HAZE, "render", scene, "-o", dpath, "--deep-alpha-step", str(STEP), "--stats",
+                *common).stderr
+    count = json.loads(stats.strip().splitlines()[-1])["deep_samples"]
+    run("exrheader", dpath)
+    _, ref = read(flat)
+    # oiiotool's own flattening.
+    flattened = os.path.join(tmp, f"{name}.flattened.exr")
+    run("oiiotool", dpath, "--flatten", "-d", "float", "-o", flattened)
+    _, fl = read(flattened)
+    for c in "RGBA":
+        d = float(abs(fl[c] - ref[c]).max())
+        check(d <= 1e-5, f"{tag}: oiiotool --flatten {c} differs by {d:g}")
+    # OpenImageIO's deep samples, composited here.
+    inp = oiio.ImageInput.open(dpath)
+    spec = inp.spec()
+    dd = inp.read_native_deep_image()
+    inp.close()
+    names = list(spec.channelnames)
+    check(names == ["R", "G", "B", "A", "Z", "ZBack"], f"{tag}: channels {names}")
+    idx = {n: names.index(n) for n in names}
+    total, worst = 0, 0.0
+    for y in range(spec.height):
+        for x in range(spec.width):
+            p = y * spec.width + x
+            n = dd.samples(p)
+            acc, T, back = [0.0] * 4, 1.0, -1.0
+            real = 0
+            for s in range(n):
+                v = {k: dd.deep_value(p, i, s) for k, i in idx.items()}
+                if v["A"] == 0 and v["R"] == 0 and v["G"] == 0 and v["B"] == 0 and v["Z"] > 1e38:
+                    continue  # the writer's null sample of an empty line
+                real += 1
+                check(v["Z"] <= v["ZBack"] and v["Z"] >= back, f"{tag}: unsorted at {x},{y}")
+                check(0 <= v["A"] <= STEP + 1e-6, f"{tag}: sample alpha {v['A']} at {x},{y}")
+                back = v["ZBack"]
+                for k, c in enumerate("RGBA"):
+                    acc[k] += T * v[c]
+                T *= 1 - v["A"]
+            total += real
+            for k, c in enumerate("RGBA"):
+                worst = max(worst, abs(acc[k] - ref[c][y, x]))
+    check(worst <= 1e-5, f"{tag}: composited deep samples differ from the flat by {worst:g}")
+    check(total == count, f"{tag}: {total} samples read, haze counted {count}")
+    check(total > 0 and ref["A"].max() > 0.01, f"{tag}: nothing visible to test")
+    return total
+
+
+def main():
+    with tempfile.TemporaryDirectory() as tmp:
+        scenes = sorted(f for f in os.listdir(SCENES) if f.endswith(".json"))
+        for f in scenes:
+            name, scene = f[:-5], os.path.join(SCENES, f)
+            for est in ["march", "exact", "ratio", "reference"]:
+                try:
+                    worst, groups = layers(scene, name, est, tmp)
+                    print(f"ok: {name} {est}: layers add up (worst {worst:.2g} relative, "
+                          f"{groups} light layers)")
+                    if est in ("march", "exact"):  # reference composites as exact does
+                        n = deep(scene, name, est, tmp)
+                        print(f"ok: {name} {est}: deep flattens ({n} samples)")
+                except RuntimeError as e:
+                    failures.append(str(e))
+        if len(scenes) < 8:
+            failures.append(f"only {len(scenes)} bundled scenes")
+    for f in failures:
+        print("FAIL:", f)
+    return 1 if failures else 0
+
+
+sys.exit(main())
