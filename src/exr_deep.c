@@ -1,6 +1,6 @@
-/* Writing and reading deep scanline OpenEXR files through OpenEXR's C core: one part, channels
- * A, B, G, R, Z, ZBack (FLOAT), one scanline per chunk. OpenEXR 3.1's encode pipeline does not
- * compress deep chunks, so haze packs them itself, uncompressed (docs/deep.md). */
+/* Writing deep scanline OpenEXR files through OpenEXR's C core: one part, channels A, B, G, R,
+ * Z, ZBack (FLOAT), one scanline per chunk, packed here and written uncompressed (docs/deep.md
+ * says why). */
 #define _POSIX_C_SOURCE 200809L
 #include "exr_stream.h"
 
