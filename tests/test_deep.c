@@ -136,15 +136,17 @@ static void deep_flattens_to_the_flat_render(void **state)
                 }
             for (int i = 0; i < RES * RES; ++i) {
                 const haze_deep_sample *s = deep->pixels[i];
-                assert_true(deep->counts[i] >= 1);
+                double T = 1.0;
                 for (uint32_t j = 0; j < deep->counts[i]; ++j) {
                     assert_true(s[j].z <= s[j].z_back);
                     assert_true(j == 0 || s[j - 1].z_back <= s[j].z);
-                    assert_true(s[j].rgba[3] >= 0.0f && (double)s[j].rgba[3] <= steps[k] + 1e-6);
+                    const double a = s[j].rgba[3];
+                    assert_true(a >= 0.0 && a <= 1.0);
+                    assert_true(T * a <= steps[k] + 1e-6); /* what it adds to the pixel */
+                    T *= 1.0 - a;
                 }
-                /* The box's alpha 1 - e^-3.2 needs at least log(T) / log(1 - step) samples. */
-                const double least = floor(-SIGMA * N / log1p(-steps[k]));
-                assert_true(steps[k] >= 1.0 || deep->counts[i] >= least);
+                /* The box's alpha 1 - e^-3.2 = 0.96 takes at least alpha / step samples. */
+                assert_true(deep->counts[i] >= (uint32_t)floor(-expm1(-SIGMA * N) / steps[k]));
             }
             haze_image_destroy(flat);
             haze_image_destroy(with);
@@ -184,7 +186,7 @@ static void holdout_in_a_uniform_box_is_the_closed_form(void **state)
 }
 
 /* A field that varies inside a sample: the holdout's alpha error is at most the straddling
- * sample's own alpha times the transmittance in front of it, so at most the step. */
+ * sample's alpha times the transmittance in front of it, which the step bounds. */
 static double ramp_fn(const void *ctx, int32_t i, int32_t j, int32_t k)
 {
     (void)ctx;

@@ -4,8 +4,8 @@ and as a deep EXR, then read by OpenImageIO (an independent reader):
   - emission + the light layers = R, G, B to 1e-6 relative; scatter = the light layers;
   - the layers' channels are named layer.channel and the header says what each holds;
   - the deep file flattens (oiiotool --flatten, and OpenImageIO's deep samples composited here)
-    to the flat render within 1e-5 per channel; its samples are sorted, disjoint, within the
-    opacity step, and as many as haze's --stats deep_samples; exrheader reads it.
+    to the flat render within 1e-5 per channel; its samples are sorted, disjoint, each adds
+    at most the opacity step to the pixel, and as many as haze's --stats deep_samples; exrheader reads it.
 usage: test_layers.py HAZE SCENE_DIR"""
 import json
 import os
@@ -109,7 +109,8 @@ def deep(scene, name, est, tmp):
                     continue  # the writer's null sample of an empty line
                 real += 1
                 check(v["Z"] <= v["ZBack"] and v["Z"] >= back, f"{tag}: unsorted at {x},{y}")
-                check(0 <= v["A"] <= STEP + 1e-6, f"{tag}: sample alpha {v['A']} at {x},{y}")
+                check(0 <= v["A"] <= 1 and T * v["A"] <= STEP + 1e-6,
+                      f"{tag}: sample adds {T * v['A']} opacity at {x},{y}")
                 back = v["ZBack"]
                 for k, c in enumerate("RGBA"):
                     acc[k] += T * v[c]

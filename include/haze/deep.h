@@ -22,7 +22,7 @@
 extern "C" {
 #endif
 
-/* A sample's default opacity bound (haze render --deep-alpha-step). */
+/* The default bound on the opacity a sample adds to its pixel (haze render --deep-alpha-step). */
 #define HAZE_DEEP_ALPHA_STEP_DEFAULT 0.2
 
 typedef struct haze_deep_sample {

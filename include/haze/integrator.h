@@ -205,7 +205,8 @@ void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, doubl
                            haze_counters *counters);
 
 /* haze_integrator_ray that also appends the ray's deep samples to samples: z and z_back in t,
- * premultiplied color, each sample's own alpha, at most alpha_step each (docs/deep.md). For the
+ * premultiplied color, each sample's own alpha; each adds at most alpha_step to the pixel's
+ * opacity (its alpha times the transmittance in front of it; docs/deep.md). For the
  * march, exact and reference estimators (ratio's roulette raises transmittance). */
 void haze_integrator_ray_deep(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                               double u, double alpha_step, haze_deep_samples *samples,

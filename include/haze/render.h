@@ -47,7 +47,7 @@ typedef struct haze_render_options {
                              * only the estimator's own randomness differs between rays */
     haze_aovs aovs;         /* AOV layers (aov.h); their channels must be in the image */
     haze_deep_image *deep;  /* not NULL: each pixel's deep samples go here (spp 1; not ratio) */
-    double deep_alpha_step; /* deep: at most this opacity per sample (0: the default) */
+    double deep_alpha_step; /* deep: at most this opacity added per sample (0: the default) */
 } haze_render_options;
 
 #define HAZE_RENDER_OPTIONS_DEFAULT                                                                \

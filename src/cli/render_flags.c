@@ -45,7 +45,7 @@ static void usage(FILE *out)
           "  --aov NAME[,NAME...]   AOV layers: emission, scatter, light (one per light group),\n"
           "                         transmittance, tau, depth_front, depth_back, normal, position\n"
           "  --deep                 deep EXR of volumetric samples (also: -o OUT.deep.exr)\n"
-          "  --deep-alpha-step A    deep: at most opacity A per sample (default 0.2)\n"
+          "  --deep-alpha-step A    deep: each sample adds at most opacity A (default 0.2)\n"
           "  --png FILE             sRGB preview over black\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
           "  --quiet                no progress bar\n",

@@ -1,5 +1,6 @@
-/* A ray's deep samples: stretches merged while their opacity stays within the step, a stretch
- * more opaque than the step split into equal pieces. See deep_record.h and docs/deep.md. */
+/* A ray's deep samples: stretches merged while the opacity they add to the pixel (T0 - T1, T0 the
+ * transmittance in front) stays within the step, a stretch that adds more split into equal
+ * pieces. See deep_record.h and docs/deep.md. */
 #include "deep_record.h"
 
 #include <math.h>
@@ -39,13 +40,14 @@ static void close_open(haze_deep_record *r)
     r->open = false;
 }
 
-/* A stretch more opaque than the step: n pieces of equal length and equal alpha a_p, each with
- * the same color, so that together they composite to exactly the stretch (docs/deep.md). */
+/* A stretch that adds more than the step: n pieces of equal length and equal alpha a_p, each with
+ * the same color, so that together they composite to exactly the stretch (docs/deep.md); the
+ * first piece adds the most, T0 a_p <= step. */
 static void split(haze_deep_record *r, double ta, double tb, const double C[3], double T0,
                   double T1)
 {
     const double a = 1.0 - T1 / T0;
-    double n = ceil(log1p(-a) / log1p(-r->step));
+    double n = ceil(log1p(-a) / log1p(-r->step / T0));
     n = n < 1.0 ? 1.0 : (n > MAX_PIECES ? MAX_PIECES : n);
     const int pieces = (int)n;
     const double keep = pow(T1 / T0, 1.0 / n); /* 1 - a_p */
@@ -70,13 +72,13 @@ void haze_deep_record_mark(haze_deep_record *r, const haze_ray_state *rs, double
     const bool emits = C[0] != 0.0 || C[1] != 0.0 || C[2] != 0.0;
     if (!emits && T == r->Tm_mark)
         return; /* empty: the gap between samples */
-    if (r->open && ta <= r->z1 + 1e-9 * (fabs(r->z1) + 1.0) && 1.0 - T / r->Tm_open <= r->step) {
+    if (r->open && ta <= r->z1 + 1e-9 * (fabs(r->z1) + 1.0) && r->Tm_open - T <= r->step) {
         r->z1 = tb; /* merged: "over" inside one sample composites exactly */
         for (int c = 0; c < 3; ++c)
             r->C[c] += C[c];
     } else {
         close_open(r);
-        if (r->Tm_mark > 0.0 && 1.0 - T / r->Tm_mark > r->step && T > 0.0) {
+        if (r->Tm_mark - T > r->step && r->step < r->Tm_mark && T > 0.0) {
             split(r, ta, tb, C, r->Tm_mark, T);
         } else {
             r->open = true;

@@ -1,11 +1,13 @@
-/* The deep record of a ray: the stretches it composites, as volumetric samples of at most a
- * given opacity (docs/deep.md). The compositing calls feed it; NULL in rays without one. */
+/* The deep record of a ray: the stretches it composites, as volumetric samples that each add at
+ * most a given opacity to the pixel (docs/deep.md). The compositing calls feed it; NULL in rays without one. */
 #ifndef HAZE_INTEGRATOR_DEEP_RECORD_H
 #define HAZE_INTEGRATOR_DEEP_RECORD_H
 
 #include "ray_state.h"
 
-/* Starts recording into out (z and z_back in t along the ray). step in (0, 1]. */
+/* Starts recording into out (z and z_back in t along the ray). step in (0, 1]: a sample's alpha
+ * times the transmittance in front of it stays at most step (unless one stretch alone adds more
+ * and cannot be cut: a fully opaque one). */
 void haze_deep_record_init(haze_deep_record *r, haze_deep_samples *out, double step);
 
 /* Radiance the ray just gathered (already weighted by its transmittance). */

@@ -83,7 +83,7 @@ typedef struct haze_recorder {
  * being merged. */
 typedef struct haze_deep_record {
     haze_deep_samples *out;
-    double step;       /* at most this opacity per sample */
+    double step;       /* at most this opacity added to the pixel per sample */
     double pending[3]; /* radiance added since the last mark */
     double Tm_mark;    /* mean transmittance at the last mark */
     bool open;         /* z0, z1, C, Tm_open hold the sample being merged */
