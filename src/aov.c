@@ -5,7 +5,7 @@
 #include <string.h>
 
 static const char *const names[HAZE_AOV_KIND_COUNT] = {
-    "emission", "scatter",     "light",      "transmittance", "tau",
+    "emission",    "scatter",    "light",  "transmittance", "tau",
     "depth_front", "depth_back", "normal", "position",
 };
 
@@ -51,9 +51,9 @@ haze_status haze_aovs_add_list(haze_aovs *a, const char *list, haze_error *err)
         const char *end = strchr(p, ',');
         const size_t n = end != NULL ? (size_t)(end - p) : strlen(p);
         char name[32];
-        const int k = n > 0 && n < sizeof name ? (memcpy(name, p, n), name[n] = '\0',
-                                                  haze_aov_parse(name))
-                                               : -1;
+        const int k = n > 0 && n < sizeof name
+                          ? (memcpy(name, p, n), name[n] = '\0', haze_aov_parse(name))
+                          : -1;
         if (k < 0)
             return haze_fail(err, HAZE_ERR_INVALID_ARG,
                              "unknown AOV '%.*s' (known: emission, scatter, light, transmittance, "

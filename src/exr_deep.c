@@ -18,12 +18,24 @@ static float sample_value(const haze_deep_sample *s, int channel)
 {
     float v = 0.0f;
     switch (channel) {
-    case 0: v = s->rgba[3]; break;
-    case 1: v = s->rgba[2]; break;
-    case 2: v = s->rgba[1]; break;
-    case 3: v = s->rgba[0]; break;
-    case 4: v = s->z; break;
-    default: v = s->z_back; break;
+    case 0:
+        v = s->rgba[3];
+        break;
+    case 1:
+        v = s->rgba[2];
+        break;
+    case 2:
+        v = s->rgba[1];
+        break;
+    case 3:
+        v = s->rgba[0];
+        break;
+    case 4:
+        v = s->z;
+        break;
+    default:
+        v = s->z_back;
+        break;
     }
     return isfinite(v) ? v : 0.0f;
 }
@@ -56,8 +68,7 @@ static exr_result_t define_header(exr_context_t ctxt, const haze_deep_image *img
     for (int c = 0; c < DEEP_CHANNELS && rv == EXR_ERR_SUCCESS; ++c) {
         *what = "cannot add channel";
         rv = exr_add_channel(ctxt, part, channel_names[c], EXR_PIXEL_FLOAT,
-                             c >= 4 ? EXR_PERCEPTUALLY_LINEAR : EXR_PERCEPTUALLY_LOGARITHMIC, 1,
-                             1);
+                             c >= 4 ? EXR_PERCEPTUALLY_LINEAR : EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
     }
     if (rv == EXR_ERR_SUCCESS) {
         *what = "cannot set attribute";

@@ -51,7 +51,8 @@ static haze_status read_line(exr_context_t ctxt, const exr_attr_chlist_t *ch, co
     exr_chunk_info_t ci;
     exr_result_t rv = exr_read_scanline_chunk_info(ctxt, 0, y + y0, &ci);
     if (rv != EXR_ERR_SUCCESS)
-        return haze_fail(err, HAZE_ERR_PARSE, "%s: scanline %d: %s", path, y, exr_get_error_code_as_string(rv));
+        return haze_fail(err, HAZE_ERR_PARSE, "%s: scanline %d: %s", path, y,
+                         exr_get_error_code_as_string(rv));
     const size_t w = (size_t)img->width;
     if (ci.sample_count_table_size != 4 * w || ci.packed_size != ci.unpacked_size)
         return haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: compressed deep data is not supported",
@@ -93,8 +94,9 @@ static haze_status read_line(exr_context_t ctxt, const exr_attr_chlist_t *ch, co
     for (size_t x = 0; s == HAZE_OK && x < w; ++x) {
         const uint32_t cum = get_u32(table + 4 * x);
         const haze_deep_sample *first = row + prev;
-        const bool null = cum - prev == 1 && first->z == HAZE_DEEP_NULL_Z && first->rgba[3] == 0.0f &&
-                          first->rgba[0] == 0.0f && first->rgba[1] == 0.0f && first->rgba[2] == 0.0f;
+        const bool null = cum - prev == 1 && first->z == HAZE_DEEP_NULL_Z &&
+                          first->rgba[3] == 0.0f && first->rgba[0] == 0.0f &&
+                          first->rgba[1] == 0.0f && first->rgba[2] == 0.0f;
         if (!haze_deep_image_set(img, (int)x, y, first, null ? 0 : cum - prev)) /* writer's pad */
             s = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
         prev = cum;
@@ -140,7 +142,8 @@ haze_status haze_exr_read_deep(const char *path, haze_deep_image **out, haze_err
             }
     }
     if (s == HAZE_OK && found != 0x3f)
-        s = haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: needs channels R, G, B, A, Z and ZBack", path);
+        s = haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: needs channels R, G, B, A, Z and ZBack",
+                      path);
     haze_deep_image *img = NULL;
     if (s == HAZE_OK)
         s = haze_deep_image_create(dw.max.x - dw.min.x + 1, dw.max.y - dw.min.y + 1, &img, err);

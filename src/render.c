@@ -183,7 +183,7 @@ typedef struct render_job {
     int64_t pixels_total;
     haze_progress_fn progress;
     void *progress_ctx;
-    const uint8_t *trace; /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
+    const uint8_t *trace;    /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
     const haze_aov_job *aov; /* NULL: no AOV layers */
     atomic_bool deep_failed; /* a pixel's deep samples did not fit in memory */
 } render_job;
@@ -194,7 +194,8 @@ static void deep_ray(render_job *job, const haze_ray *ray, double u, int x, int 
 {
     const haze_render_options *o = job->opts;
     haze_deep_samples list = {NULL, 0, 0, 0};
-    const double step = o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
+    const double step =
+        o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
     haze_integrator_ray_deep(&job->integrator, ray, 0.0, HUGE_VAL, u, step, &list, res, c);
     for (size_t k = 0; k < list.count; ++k) {
         float *zs[2] = {&list.items[k].z, &list.items[k].z_back};
@@ -374,8 +375,9 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                          "render: step must be a positive number of voxels");
     if (opts->tile_size < 1)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: tile size must be positive");
-    if (opts->deep != NULL && (opts->spp != 1 || opts->integrate.estimator == HAZE_ESTIMATOR_RATIO ||
-                               opts->deep->width != cam->width || opts->deep->height != cam->height))
+    if (opts->deep != NULL &&
+        (opts->spp != 1 || opts->integrate.estimator == HAZE_ESTIMATOR_RATIO ||
+         opts->deep->width != cam->width || opts->deep->height != cam->height))
         return haze_fail(err, HAZE_ERR_INVALID_ARG,
                          "render: deep output needs spp 1, an estimator other than ratio and the "
                          "camera's size");
@@ -418,9 +420,9 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     haze_aov_job *aov = NULL;
     if (opts->aovs.kinds != 0) {
         aov = malloc(sizeof *aov);
-        const haze_status as = aov == NULL ? haze_fail(err, HAZE_ERR_OUT_OF_MEMORY,
-                                                        "render: out of memory")
-                                           : haze_aov_job_init(aov, &aids.vol, opts, cam, img, err);
+        const haze_status as = aov == NULL
+                                   ? haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory")
+                                   : haze_aov_job_init(aov, &aids.vol, opts, cam, img, err);
         if (as != HAZE_OK) {
             free(aov);
             shadow_aids_free(&aids);

@@ -61,8 +61,8 @@ haze_status haze_aov_job_init(haze_aov_job *job, const haze_volume *vol,
         s = channel(img, "depth_back.Z", &job->back_out, err);
     for (int k = HAZE_AOV_NORMAL; s == HAZE_OK && k <= HAZE_AOV_POSITION; ++k)
         if (haze_aovs_has(a, (haze_aov_kind)k)) {
-            s = channels3(img, haze_aov_name((haze_aov_kind)k), xyz, &job->zero_out[job->zero_count],
-                          err);
+            s = channels3(img, haze_aov_name((haze_aov_kind)k), xyz,
+                          &job->zero_out[job->zero_count], err);
             job->zero_count += 3;
         }
     /* The depths' rays: no sources at all (alpha does not depend on them). */

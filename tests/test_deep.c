@@ -16,7 +16,7 @@
 #include "haze/exr_deep.h"
 #include "haze/render.h"
 
-#define N 64      /* box voxels per side: [0, N)^3, trilinear ramps one voxel wide at the faces */
+#define N 64 /* box voxels per side: [0, N)^3, trilinear ramps one voxel wide at the faces */
 #define SIGMA 0.05
 #define EYE_Z 200.0
 #define RES 12
@@ -290,8 +290,8 @@ static void oiiotool_holdout_is_the_closed_form(void **state)
         snprintf(plane_path, sizeof plane_path, "%s", scratch_at(s, "plane.deep.exr"));
         snprintf(out_path, sizeof out_path, "%s", scratch_at(s, "held.exr"));
         assert_int_equal(haze_exr_write_deep(plane, plane_path, NULL, NULL), HAZE_OK);
-        snprintf(cmd, sizeof cmd, "oiiotool %s %s --deepholdout --flatten -d float -o %s",
-                 box_path, plane_path, out_path);
+        snprintf(cmd, sizeof cmd, "oiiotool %s %s --deepholdout --flatten -d float -o %s", box_path,
+                 plane_path, out_path);
         assert_int_equal(system(cmd), 0);
         haze_image *held = NULL;
         assert_int_equal(haze_exr_read(out_path, &held, NULL), HAZE_OK);

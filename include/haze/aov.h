@@ -40,7 +40,7 @@ typedef enum haze_aov_kind {
     HAZE_AOV_KIND_COUNT
 } haze_aov_kind;
 
-#define HAZE_AOV_MAX_GROUPS 16     /* one per light at most */
+#define HAZE_AOV_MAX_GROUPS 16      /* one per light at most */
 #define HAZE_AOV_GROUP_NAME_SIZE 24 /* light.<group>.R stays a short channel name */
 #define HAZE_AOV_MAX_CHANNELS 72    /* every layer with HAZE_AOV_MAX_GROUPS light layers */
 

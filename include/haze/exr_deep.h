@@ -27,9 +27,10 @@ haze_status haze_exr_write_deep(const haze_deep_image *img, const char *path,
 haze_status haze_exr_write_deep_output(const haze_deep_image *img, haze_output *out,
                                        const haze_exr_options *opts, haze_error *err);
 
-/* Reads the first part of a deep scanline file (a null sample, as above, is dropped) with channels R, G, B, A, Z and ZBack (HALF,
- * FLOAT or UINT; others are ignored) into a new deep image. HAZE_ERR_UNSUPPORTED for a file that
- * is not deep scanline or lacks one of those channels. Caller owns *out. */
+/* Reads the first part of a deep scanline file (a null sample, as above, is dropped) with channels
+ * R, G, B, A, Z and ZBack (HALF, FLOAT or UINT; others are ignored) into a new deep image.
+ * HAZE_ERR_UNSUPPORTED for a file that is not deep scanline or lacks one of those channels. Caller
+ * owns *out. */
 haze_status haze_exr_read_deep(const char *path, haze_deep_image **out, haze_error *err);
 
 #ifdef __cplusplus

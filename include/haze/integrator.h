@@ -189,8 +189,7 @@ void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
  * samples and random numbers stay those of the beauty, so that the layers of a partition of the
  * sources add up to the beauty. */
 void haze_integrator_init_layer(haze_integrator *in, const haze_volume *vol,
-                                const haze_integrate_options *opts, bool emission,
-                                uint32_t lights);
+                                const haze_integrate_options *opts, bool emission, uint32_t lights);
 
 /* Integrates the world-space ray (origin, unit dir) over t in [t0, t1] with march step jitter u
  * in [0, 1) (which also seeds the ratio estimator's random numbers). Never produces NaN or
@@ -201,8 +200,7 @@ void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double 
 /* haze_integrator_ray with its own Z threshold: t_z is where alpha first reaches z_alpha
  * instead of the options' z_alpha (the AOV depths). */
 void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
-                           double u, double z_alpha, haze_ray_result *out,
-                           haze_counters *counters);
+                           double u, double z_alpha, haze_ray_result *out, haze_counters *counters);
 
 /* haze_integrator_ray that also appends the ray's deep samples to samples: z and z_back in t,
  * premultiplied color, each sample's own alpha; each adds at most alpha_step to the pixel's

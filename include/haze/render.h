@@ -52,7 +52,7 @@ typedef struct haze_render_options {
 
 #define HAZE_RENDER_OPTIONS_DEFAULT                                                                \
     {                                                                                              \
-        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false, {0}, NULL, 0.0  \
+        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false, {0}, NULL, 0.0   \
     }
 
 /* Called from worker threads after each tile with the number of pixels done so far (atomic).

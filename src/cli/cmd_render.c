@@ -55,8 +55,7 @@ static void print_progress(void *ctx, int64_t done, int64_t total)
 static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
                                 const haze_deep_image *deep, const haze_camera *cam,
                                 const haze_scene *scene, const char *volume_path,
-                                const haze_tree *density, const haze_executor *ex,
-                                haze_error *err)
+                                const haze_tree *density, const haze_executor *ex, haze_error *err)
 {
     haze_attr attrs[HAZE_CLI_RENDER_ATTRS + HAZE_CLI_LAYER_ATTRS];
     haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
@@ -132,11 +131,10 @@ int haze_cmd_render(int argc, char **argv)
     atomic_init(&prog.last_percent, -1);
     const bool show = !args.quiet && isatty(STDERR_FILENO);
     haze_counters counters;
-    haze_cli_render_times times = {
-        .load_s = grids.load_s,
-        .read_s = grids.stats.read_s,
-        .convert_s = grids.stats.convert_s,
-        .aov_channels = aov_channels};
+    haze_cli_render_times times = {.load_s = grids.load_s,
+                                   .read_s = grids.stats.read_s,
+                                   .convert_s = grids.stats.convert_s,
+                                   .aov_channels = aov_channels};
     const double t_render = now_s();
     if (haze_render(&vol, &cam, &scene.render, &ex, img, &counters, show ? print_progress : NULL,
                     &prog, &err) != HAZE_OK)

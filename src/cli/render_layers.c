@@ -24,8 +24,8 @@ haze_status haze_cli_layers_image(const haze_scene *scene, int width, int height
     return haze_image_create(width, height, 5 + n, names, out, err);
 }
 
-haze_status haze_cli_layers_deep(const haze_scene *scene, const char *output, int width,
-                                 int height, haze_deep_image **out, haze_error *err)
+haze_status haze_cli_layers_deep(const haze_scene *scene, const char *output, int width, int height,
+                                 haze_deep_image **out, haze_error *err)
 {
     *out = NULL;
     const size_t n = strlen(output), k = strlen(".deep.exr");
@@ -58,7 +58,8 @@ int haze_cli_layers_attrs(const haze_scene *scene, haze_attr *attrs)
             t->type = HAZE_ATTR_STRING;
             if (k == HAZE_AOV_LIGHT) {
                 snprintf(t->name, sizeof t->name, "haze:aov:light.%s", a->group_name[g]);
-                int m = snprintf(t->v.s, sizeof t->v.s, "%s; lights", haze_aov_meaning(HAZE_AOV_LIGHT));
+                int m =
+                    snprintf(t->v.s, sizeof t->v.s, "%s; lights", haze_aov_meaning(HAZE_AOV_LIGHT));
                 for (int i = 0; i < 32 && m > 0 && m < (int)sizeof t->v.s; ++i)
                     if ((a->group_lights[g] >> i) & 1u)
                         m += snprintf(t->v.s + m, sizeof t->v.s - (size_t)m, " %d", i);

@@ -19,8 +19,8 @@ haze_status haze_cli_layers_image(const haze_scene *scene, int width, int height
 
 /* The deep image when the scene asks for one (--deep, or output ends in .deep.exr), else NULL.
  * A usage problem (spp > 1, ratio, AOVs) is one line naming it. */
-haze_status haze_cli_layers_deep(const haze_scene *scene, const char *output, int width,
-                                 int height, haze_deep_image **out, haze_error *err);
+haze_status haze_cli_layers_deep(const haze_scene *scene, const char *output, int width, int height,
+                                 haze_deep_image **out, haze_error *err);
 
 /* One string attribute per AOV layer, "haze:aov:<layer>", saying what it holds; returns the
  * count (at most HAZE_CLI_LAYER_ATTRS). */

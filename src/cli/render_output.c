@@ -86,6 +86,6 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             (unsigned long long)c->light_cache_lookups, (unsigned long long)c->tentative,
             (unsigned long long)c->emission_lookups, (unsigned long long)c->color_lookups,
             (unsigned long long)c->culled_rays, haze_estimator_name(estimator), t->aov_channels,
-            (unsigned long long)t->deep_samples, t->load_s,
-            t->read_s, t->convert_s, t->render_s, t->write_s, (long long)ru.ru_maxrss * 1024);
+            (unsigned long long)t->deep_samples, t->load_s, t->read_s, t->convert_s, t->render_s,
+            t->write_s, (long long)ru.ru_maxrss * 1024);
 }

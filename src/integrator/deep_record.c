@@ -18,8 +18,7 @@ void haze_deep_record_init(haze_deep_record *r, haze_deep_samples *out, double s
 
 /* A sample over [z0, z1] that added C while the mean transmittance went from T0 to T1: its
  * premultiplied color is C / T0 (what "over" multiplies by T0 again), its alpha 1 - T1 / T0. */
-static void emit(haze_deep_record *r, double z0, double z1, const double C[3], double T0,
-                 double T1)
+static void emit(haze_deep_record *r, double z0, double z1, const double C[3], double T0, double T1)
 {
     if (!(T0 > 0.0))
         return; /* nothing behind an opaque front can be seen */
@@ -96,7 +95,8 @@ void haze_deep_record_mark(haze_deep_record *r, const haze_ray_state *rs, double
 void haze_deep_record_finish(haze_deep_record *r)
 {
     if (r->pending[0] != 0.0 || r->pending[1] != 0.0 || r->pending[2] != 0.0) {
-        /* Radiance after the last stretch (none of the estimators leaves any): the last sample's. */
+        /* Radiance after the last stretch (none of the estimators leaves any): the last sample's.
+         */
         if (r->open) {
             for (int c = 0; c < 3; ++c)
                 r->C[c] += r->pending[c];

@@ -1,5 +1,6 @@
 /* The deep record of a ray: the stretches it composites, as volumetric samples that each add at
- * most a given opacity to the pixel (docs/deep.md). The compositing calls feed it; NULL in rays without one. */
+ * most a given opacity to the pixel (docs/deep.md). The compositing calls feed it; NULL in rays
+ * without one. */
 #ifndef HAZE_INTEGRATOR_DEEP_RECORD_H
 #define HAZE_INTEGRATOR_DEEP_RECORD_H
 

@@ -16,8 +16,7 @@ void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
 }
 
 void haze_integrator_init_layer(haze_integrator *in, const haze_volume *vol,
-                                const haze_integrate_options *opts, bool emission,
-                                uint32_t lights)
+                                const haze_integrate_options *opts, bool emission, uint32_t lights)
 {
     haze_integrator_init(in, vol, opts);
     haze_medium *md = &in->primary;
@@ -234,8 +233,7 @@ void haze_medium_shadow_ray(const haze_medium *shadow, const haze_ray *ray, doub
                             double t_field_end, double u, haze_ray_result *out,
                             haze_counters *counters)
 {
-    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, shadow->opts.z_alpha, NULL, out,
-              counters);
+    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, shadow->opts.z_alpha, NULL, out, counters);
 }
 
 void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,

@@ -29,8 +29,8 @@ static haze_status parse_group(const scene_ctx *c, const cJSON *o, const char *p
 static haze_status parse_light(const scene_ctx *c, const cJSON *o, int index, haze_light *l,
                                char group[HAZE_AOV_GROUP_NAME_SIZE])
 {
-    static const char *const keys[] = {"type",      "direction", "position", "color", "intensity",
-                                       "cone_deg",  "inner_deg", "name",     "group", NULL};
+    static const char *const keys[] = {"type",     "direction", "position", "color", "intensity",
+                                       "cone_deg", "inner_deg", "name",     "group", NULL};
     static const char *const types[] = {"directional", "point", "spot", "ambient", NULL};
     char path[32];
     snprintf(path, sizeof path, "lights[%d]", index);
@@ -109,8 +109,8 @@ haze_status scene_parse_lights(const scene_ctx *c, const cJSON *arr, haze_scene 
         return haze_fail(c->err, HAZE_ERR_PARSE, "%s: lights: at most %d lights, got %d", c->file,
                          HAZE_SCENE_MAX_LIGHTS, n);
     for (int i = 0; i < n; ++i) {
-        const haze_status s = parse_light(c, cJSON_GetArrayItem(arr, i), i, &scene->lights[i],
-                                            scene->light_group[i]);
+        const haze_status s =
+            parse_light(c, cJSON_GetArrayItem(arr, i), i, &scene->lights[i], scene->light_group[i]);
         if (s != HAZE_OK)
             return s;
     }
