@@ -92,8 +92,8 @@ static void create_validates_sizes_and_names(void **state)
         {0, 4, 3, rgb, "size 0x4 is outside 1..65536"},
         {4, -1, 3, rgb, "size 4x-1 is outside"},
         {65537, 1, 3, rgb, "size 65537x1 is outside"},
-        {4, 4, 0, rgb, "0 channels is outside 1..16"},
-        {4, 4, 17, rgb, "17 channels is outside 1..16"},
+        {4, 4, 0, rgb, "0 channels is outside 1..96"},
+        {4, 4, 97, rgb, "97 channels is outside 1..96"}, /* R G B A Z and every AOV */
         {4, 4, 3, NULL, "channel names are NULL"},
     };
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; ++k) {
