@@ -124,8 +124,25 @@ def deep(scene, name, est, tmp):
     return total
 
 
+def usage_errors(tmp):
+    """Flags that do not go together: exit 2, one line naming the problem, no file."""
+    scene = os.path.join(SCENES, "default.json")
+    cases = [(["--aov", "emission,glow"], "glow"),
+             (["--deep", "--spp", "2"], "--spp 1"),
+             (["--deep", "--spp", "1", "--estimator", "ratio"], "ratio"),
+             (["--deep-alpha-step", "0"], "(0, 1]")]
+    for flags, says in cases:
+        out = os.path.join(tmp, "bad.exr")
+        p = subprocess.run([HAZE, "render", scene, "-o", out, "--res", "8x8", "--quiet", *flags],
+                           capture_output=True, text=True)
+        lines = p.stderr.strip().splitlines()
+        check(p.returncode == 2 and len(lines) == 1 and says in lines[0] and
+              not os.path.exists(out), f"{flags}: exit {p.returncode}, {p.stderr.strip()!r}")
+
+
 def main():
     with tempfile.TemporaryDirectory() as tmp:
+        usage_errors(tmp)
         scenes = sorted(f for f in os.listdir(SCENES) if f.endswith(".json"))
         for f in scenes:
             name, scene = f[:-5], os.path.join(SCENES, f)
