@@ -252,6 +252,7 @@ static void deep_exr_reads_back_sample_for_sample(void **state)
             assert_memory_equal(back->pixels[i], deep->pixels[i],
                                 deep->counts[i] * sizeof(haze_deep_sample));
     }
+    haze_deep_image_destroy(back);
     /* A flat file is not deep. */
     assert_int_equal(haze_exr_write(flat, scratch_at(s, "flat.exr"), NULL, NULL), HAZE_OK);
     assert_int_equal(haze_exr_read_deep(scratch_at(s, "flat.exr"), &back, &err) == HAZE_OK, 0);
