@@ -73,6 +73,7 @@ add_library(haze_core STATIC
   src/material.c
   src/blackbody.c
   src/transfer.c
+  src/keyframes.c
   # the integrator and its estimators
   src/integrator/options.c
   src/integrator/sample.c
@@ -98,6 +99,7 @@ add_library(haze_core STATIC
   src/scene/lights.c
   src/scene/render.c
   src/scene/load.c
+  src/scene/animation.c
   # AOV layers and deep output
   src/aov.c
   src/render_aov.c
@@ -149,7 +151,8 @@ target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)
 set_target_properties(haze PROPERTIES LINKER_LANGUAGE CXX)
 
 # ---- Procedural volumes (C++, OpenVDB) ------------------------------------------------------
-add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp)
+add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp
+                        scenes/gen/gen_sequence.cpp)
 target_compile_options(haze_gen PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(haze_gen PRIVATE OpenVDB::openvdb)
 
