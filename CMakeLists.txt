@@ -107,6 +107,13 @@ add_library(haze_core STATIC
   src/scene/render.c
   src/scene/load.c
   src/scene/animation.c
+  # AOV layers and deep output
+  src/aov.c
+  src/render_aov.c
+  src/deep.c
+  src/exr_deep.c
+  src/exr_deep_read.c
+  src/integrator/deep_record.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
@@ -146,6 +153,7 @@ add_executable(haze
   src/cli/render_sequence.c
   src/cli/cmd_farm.c
   src/cli/farm_script.c
+  src/cli/render_layers.c # AOV layers and deep output
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)

@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "render_aov.h"
 #include "splitmix64.h"
 
 double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
@@ -182,8 +183,33 @@ typedef struct render_job {
     int64_t pixels_total;
     haze_progress_fn progress;
     void *progress_ctx;
-    const uint8_t *trace; /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
+    const uint8_t *trace;    /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
+    const haze_aov_job *aov; /* NULL: no AOV layers */
+    atomic_bool deep_failed; /* a pixel's deep samples did not fit in memory */
 } render_job;
+
+/* The pixel's one ray with its deep samples, their t turned into camera depth. */
+static void deep_ray(render_job *job, const haze_ray *ray, double u, int x, int y,
+                     haze_ray_result *res, haze_counters *c)
+{
+    const haze_render_options *o = job->opts;
+    haze_deep_samples list = {NULL, 0, 0, 0};
+    const double step =
+        o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
+    haze_integrator_ray_deep(&job->integrator, ray, 0.0, HUGE_VAL, u, step, &list, res, c);
+    for (size_t k = 0; k < list.count; ++k) {
+        float *zs[2] = {&list.items[k].z, &list.items[k].z_back};
+        for (int e = 0; e < 2; ++e) {
+            double p[3];
+            for (int a = 0; a < 3; ++a)
+                p[a] = ray->origin[a] + (double)*zs[e] * ray->dir[a];
+            *zs[e] = (float)haze_camera_depth(job->cam, p);
+        }
+    }
+    if (list.failed || !haze_deep_image_set(o->deep, x, y, list.items, list.count))
+        atomic_store(&job->deep_failed, true);
+    free(list.items);
+}
 
 static void render_pixel(render_job *job, int x, int y, haze_counters *c)
 {
@@ -193,6 +219,9 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     const int spp = job->trace == NULL || job->trace[pixel] ? o->spp : 0;
     c->rays += (uint64_t)(o->spp - spp);
     c->culled_rays += (uint64_t)(o->spp - spp);
+    haze_aov_sums aov_sums;
+    if (job->aov != NULL)
+        haze_aov_sums_clear(&aov_sums);
     for (int s = 0; s < spp; ++s) {
         double px = x + 0.5, py = y + 0.5;
         if (o->spp > 1 && !o->pixel_center) {
@@ -203,7 +232,12 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         haze_ray ray;
         haze_camera_ray(job->cam, px, py, &ray);
         haze_ray_result res;
-        haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
+        if (o->deep != NULL)
+            deep_ray(job, &ray, u, x, y, &res, c);
+        else
+            haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
+        if (job->aov != NULL)
+            haze_aov_job_ray(job->aov, &ray, u, &res, &aov_sums, c);
         for (int ch = 0; ch < 3; ++ch)
             rgb[ch] += (double)res.rgb[ch];
         alpha += (double)res.alpha;
@@ -223,6 +257,8 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     job->b[i] = (float)(rgb[2] * inv);
     job->a[i] = (float)(alpha * inv);
     job->z[i] = z < (double)HAZE_Z_FAR ? (float)z : HAZE_Z_FAR;
+    if (job->aov != NULL) /* a culled pixel (spp 0) stores the empty values: 0, T 1 */
+        haze_aov_job_store(job->aov, i, &aov_sums, spp);
 }
 
 static void render_tiles(void *ctx, int64_t begin, int64_t end)
@@ -340,6 +376,12 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                          "render: step must be a positive number of voxels");
     if (opts->tile_size < 1)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: tile size must be positive");
+    if (opts->deep != NULL &&
+        (opts->spp != 1 || opts->integrate.estimator == HAZE_ESTIMATOR_RATIO ||
+         opts->deep->width != cam->width || opts->deep->height != cam->height))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "render: deep output needs spp 1, an estimator other than ratio and the "
+                         "camera's size");
     if (img->width != cam->width || img->height != cam->height)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: image is %dx%d, camera %dx%d",
                          img->width, img->height, cam->width, cam->height);
@@ -363,6 +405,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     if (job.tile_counters == NULL)
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
     atomic_init(&job.pixels_done, 0);
+    atomic_init(&job.deep_failed, false);
     job.pixels_total = (int64_t)cam->width * cam->height;
     job.progress = progress;
     job.progress_ctx = progress_ctx;
@@ -375,6 +418,20 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         return s;
     }
     haze_integrator_init(&job.integrator, &aids.vol, &opts->integrate);
+    haze_aov_job *aov = NULL;
+    if (opts->aovs.kinds != 0) {
+        aov = malloc(sizeof *aov);
+        const haze_status as = aov == NULL
+                                   ? haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory")
+                                   : haze_aov_job_init(aov, &aids.vol, opts, cam, img, err);
+        if (as != HAZE_OK) {
+            free(aov);
+            shadow_aids_free(&aids);
+            free(job.tile_counters);
+            return as;
+        }
+        job.aov = aov;
+    }
     uint8_t *trace = coverage_mask(&aids.vol, cam, opts);
     job.trace = trace;
     /* Progress counts work, not pixels: culled pixels cost next to nothing, so counting them
@@ -384,6 +441,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         job.pixels_total += trace == NULL || trace[i];
     haze_executor_run(ex, tiles, 1, render_tiles, &job);
     free(trace);
+    free(aov);
     if (counters) {
         *counters = aids.counters;
         for (int64_t t = 0; t < tiles; ++t)
@@ -391,5 +449,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     }
     shadow_aids_free(&aids);
     free(job.tile_counters);
+    if (atomic_load(&job.deep_failed))
+        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory for deep samples");
     return HAZE_OK;
 }

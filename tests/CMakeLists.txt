@@ -23,6 +23,9 @@ haze_c_test(render)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
 haze_c_test(illustration) # illustration effects: definitions and through the integrator
+# AOV layers and deep output
+haze_c_test(deep)
+haze_c_test(aovs)
 # The core, the bridge and the CLI depend on each other one way, with no cycle (nm on the objects).
 add_test(NAME layering COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering.py
                                "$<TARGET_OBJECTS:haze_core>" "$<TARGET_OBJECTS:haze_bridge>"
@@ -78,6 +81,10 @@ add_test(NAME sequence COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sequence.sh
 # Every bundled scene renders (bash; the volumes come from the build's volumes/ folder).
 add_test(NAME scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scenes.sh $<TARGET_FILE:haze>
                              ${PROJECT_SOURCE_DIR}/scenes)
+# AOV layers and deep output of every bundled scene, read by OpenImageIO (its Python module is
+# Debian's, for /usr/bin/python3).
+add_test(NAME layers COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_layers.py
+                             $<TARGET_FILE:haze> ${PROJECT_SOURCE_DIR}/scenes)
 
 # Every tool answers -h and --help with usage on stdout and exit 0, writing nothing (haze_gen once
 # took -h for its output folder), and refuses an unknown option with exit 2.

@@ -7,12 +7,15 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "haze/deep.h"
 #include "haze/exr.h"
+#include "haze/exr_deep.h"
 #include "haze/image.h"
 #include "haze/render.h"
 #include "look.h"
 #include "output_set.h"
 #include "render_flags.h"
+#include "render_layers.h"
 #include "render_load.h"
 #include "render_output.h"
 #include "render_sequence.h"
@@ -77,11 +80,12 @@ static void progress_finish(progress_state *p)
 /* Writes the EXR (with the header attributes) and the optional PNG preview into the set's
  * temporaries; haze_cli_outputs_commit makes them the files. */
 static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
-                                const haze_camera *cam, const haze_scene *scene,
-                                const haze_cli_look *look, const char *volume_path,
-                                const haze_tree *density, const haze_executor *ex, haze_error *err)
+                                const haze_deep_image *deep, const haze_camera *cam,
+                                const haze_scene *scene, const haze_cli_look *look,
+                                const char *volume_path, const haze_tree *density,
+                                const haze_executor *ex, haze_error *err)
 {
-    haze_attr attrs[HAZE_CLI_RENDER_ATTRS + 1];
+    haze_attr attrs[HAZE_CLI_RENDER_ATTRS + 1 + HAZE_CLI_LAYER_ATTRS];
     haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
     xo.half = scene->half;
     xo.attrs = attrs;
@@ -93,8 +97,10 @@ static haze_status write_images(haze_cli_output_set *outputs, const haze_image *
         a->type = HAZE_ATTR_STRING;
         haze_cli_look_describe(look, scene, a->v.s, sizeof a->v.s);
     }
+    xo.attr_count += haze_cli_layers_attrs(scene, attrs + xo.attr_count);
     xo.executor = ex;
-    haze_status s = haze_exr_write_output(img, &outputs->exr, &xo, err);
+    haze_status s = deep != NULL ? haze_exr_write_deep_output(deep, &outputs->exr, &xo, err)
+                                 : haze_exr_write_output(img, &outputs->exr, &xo, err);
     if (s == HAZE_OK && outputs->has_png) {
         const float black[3] = {0.0f, 0.0f, 0.0f};
         s = haze_png_write_output(img, &outputs->png, black, err);
@@ -121,6 +127,7 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     haze_error err = {0};
     haze_cli_grids grids = {0};
     haze_image *img = NULL;
+    haze_deep_image *deep = NULL;
     haze_cli_output_set outputs = {0};
     int code = 1;
     haze_cli_signals_install();
@@ -147,15 +154,24 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     const haze_volume vol = haze_cli_volume(&grids, &scene);
 
     /* Render. */
-    const char *names[] = {"R", "G", "B", "A", "Z"};
-    if (haze_image_create(cam.width, cam.height, 5, names, &img, &err) != HAZE_OK)
+    int aov_channels = 0;
+    if (haze_cli_layers_prepare(&scene, &err) != HAZE_OK ||
+        haze_cli_layers_image(&scene, cam.width, cam.height, &img, &aov_channels, &err) != HAZE_OK)
         goto fail;
+    if (haze_cli_layers_deep(&scene, args.output, cam.width, cam.height, &deep, &err) != HAZE_OK) {
+        if (err.status == HAZE_ERR_INVALID_ARG)
+            code = 2; /* flags that do not go together */
+        goto fail;
+    }
+    scene.render.deep = deep;
     progress_state prog = {.t0 = now_s(), .last_percent = -1, .busy = ATOMIC_FLAG_INIT};
     atomic_init(&prog.done, 0);
     const bool show = !args.quiet && isatty(STDERR_FILENO);
     haze_counters counters;
-    haze_cli_render_times times = {
-        .load_s = grids.load_s, .read_s = grids.stats.read_s, .convert_s = grids.stats.convert_s};
+    haze_cli_render_times times = {.load_s = grids.load_s,
+                                   .read_s = grids.stats.read_s,
+                                   .convert_s = grids.stats.convert_s,
+                                   .aov_channels = aov_channels};
     const double t_render = now_s();
     if (haze_render(&vol, &cam, &scene.render, &ex, img, &counters, show ? print_progress : NULL,
                     &prog, &err) != HAZE_OK)
@@ -164,11 +180,12 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     if (show)
         progress_finish(&prog);
     haze_cli_look_expose(&args, img, &look);
+    times.deep_samples = deep != NULL ? haze_deep_image_samples(deep) : 0;
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&outputs, img, &cam, &scene, &look, volume_path, grids.density, &ex, &err) !=
-        HAZE_OK)
+    if (write_images(&outputs, img, deep, &cam, &scene, &look, volume_path, grids.density, &ex,
+                     &err) != HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)
@@ -181,6 +198,7 @@ fail:
     if (haze_cli_signals_caught() != 0)
         code = 128 + haze_cli_signals_caught(); /* the files are complete, or were removed */
     haze_image_destroy(img);
+    haze_deep_image_destroy(deep);
     haze_cli_grids_destroy(&grids);
     return code;
 }

@@ -8,8 +8,8 @@
 
 #include "args.h"
 #include "haze/image.h"
-#include "look.h"
 #include "haze/ranges.h"
+#include "look.h"
 #include "options.h"
 #include "vdb_render_flags.h"
 
@@ -51,7 +51,12 @@ static void usage(FILE *out)
           "  --t-min T              early termination transmittance (default 1e-4)\n"
           "  --z-alpha A            Z is where alpha first reaches A (default 0.5)\n"
           "  --half                 half-float color channels (Z stays float)\n"
-          "vdb_render's options, with its meanings:\n"
+          "  --aov NAME[,NAME...]   AOV layers: emission, scatter, light (one per light group),\n"
+          "                         transmittance, tau, depth_front, depth_back, normal, position\n"
+          "  --deep                 deep EXR of volumetric samples (also: -o OUT.deep.exr)\n"
+          "  --deep-alpha-step A    deep: each sample adds at most opacity A (default 0.2)\n",
+          out);
+    fputs("vdb_render's options, with its meanings:\n"
           "  --light X,Y,Z[,R,G,B]  a directional light toward X,Y,Z (repeatable; color 0.7)\n"
           "  --point-light X,Y,Z[,R,G,B]   a point light at X,Y,Z (repeatable; color 1)\n"
           "  --spot-light X,Y,Z,DX,DY,DZ[,R,G,B]   a 30 degree spot at X,Y,Z along D\n"
@@ -240,6 +245,34 @@ static const char *set_z_alpha(haze_scene *s, const char *v)
     return NULL;
 }
 
+/* AOV layers: the list replaces the scene's render.aovs. */
+static const char *set_aov(haze_scene *s, const char *v)
+{
+    haze_aovs a = s->render.aovs;
+    a.kinds = 0;
+    if (haze_aovs_add_list(&a, v, NULL) != HAZE_OK)
+        return "a list of emission, scatter, light, transmittance, tau, depth_front, "
+               "depth_back, normal, position";
+    s->render.aovs = a;
+    return NULL;
+}
+
+static const char *set_deep(haze_scene *s, const char *v)
+{
+    (void)v;
+    s->deep = true;
+    return NULL;
+}
+
+static const char *set_deep_alpha_step(haze_scene *s, const char *v)
+{
+    double x = 0.0;
+    if (!haze_cli_parse_double(v, &x) || !(x > 0.0 && x <= 1.0))
+        return "an opacity in (0, 1]";
+    s->render.deep_alpha_step = x;
+    return NULL;
+}
+
 static const char *set_estimator(haze_scene *s, const char *v)
 {
     const int e = haze_estimator_parse(v);
@@ -361,6 +394,10 @@ static const struct scene_flag {
     {"--half", false, set_half},
     {"--model", true, set_model},
     {"--sigma", true, set_sigma},
+    /* AOV layers and deep output */
+    {"--aov", true, set_aov},
+    {"--deep", false, set_deep},
+    {"--deep-alpha-step", true, set_deep_alpha_step},
     /* vdb_render's options, with its meanings (vdb_render_flags.c). */
     {"--samples", true, set_spp},
     {"--fov-axis", true, haze_cli_set_fov_axis},
