@@ -449,6 +449,8 @@ static void illustration_errors(void **state)
            "{\"volume\": {\"file\": \"a.vdb\"}, \"material\": {" TF_MATERIAL
            ", \"shading\": true, \"illustration\": {\"tone\": true}}}",
            "material.illustration.tone: takes the place of material.shading");
+}
+
 /* Knobs that set the work of a render have sane ranges (haze/ranges.h), refused at load time with
  * the key and the range; other numbers are at most 1e30 in magnitude. */
 static void knobs_outside_their_ranges_are_refused(void **state)
