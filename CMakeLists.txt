@@ -65,6 +65,7 @@ add_library(haze_core STATIC
   src/tree_transform.c
   src/sampler.c
   src/hdda.c
+  src/surface.c # isosurface hits (level sets as surfaces)
   src/shadow_extent.c
   src/light_cache.c
   # what is seen: camera, lights, materials

@@ -22,6 +22,7 @@ haze_c_test(hdda)
 haze_c_test(render)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
+haze_c_test(surface) # isosurface hits against the trilinear field
 # The core, the bridge and the CLI depend on each other one way, with no cycle (nm on the objects).
 add_test(NAME layering COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering.py
                                "$<TARGET_OBJECTS:haze_core>" "$<TARGET_OBJECTS:haze_bridge>"

@@ -14,7 +14,7 @@ import sys
 # those below it.
 LAYERS = [
     ("tree", ["src/status.c", "src/parallel.c", "src/tree", "bridge/parallel.cpp"]),
-    ("concepts", ["src/sampler.c", "src/hdda.c", "src/shadow_extent.c", "src/camera.c",
+    ("concepts", ["src/sampler.c", "src/hdda.c", "src/surface.c", "src/shadow_extent.c", "src/camera.c",
                   "src/light.c", "src/material.c", "src/blackbody.c", "src/transfer.c",
                   "src/image.c", "src/output.c", "src/exr_", "bridge/vdb_"]),
     ("integrator", ["src/integrator/", "src/light_cache.c"]),
