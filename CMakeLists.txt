@@ -86,6 +86,7 @@ add_library(haze_core STATIC
   src/integrator/reference.c
   src/integrator/ratio.c
   src/integrator/integrate.c
+  src/integrator/surface_shade.c # level sets as surfaces
   # rendering, images, scenes
   src/render.c
   src/image.c
@@ -97,6 +98,7 @@ add_library(haze_core STATIC
   src/scene/volume.c
   src/scene/material.c
   src/scene/lights.c
+  src/scene/surface.c # level sets as surfaces
   src/scene/render.c
   src/scene/load.c
 )
@@ -113,6 +115,7 @@ add_library(haze_bridge STATIC
   bridge/vdb_validate.cpp
   bridge/vdb_validate_voxels.cpp
   bridge/vdb_convert.cpp
+  bridge/vdb_fog.cpp # a level set's interior as fog
 )
 target_include_directories(haze_bridge PUBLIC ${PROJECT_SOURCE_DIR}/bridge)
 target_compile_options(haze_bridge PRIVATE ${HAZE_CXX_WARNINGS})
@@ -126,6 +129,7 @@ add_executable(haze
   src/cli/cmd_render.c
   src/cli/render_flags.c
   src/cli/render_load.c
+  src/cli/render_surface.c # level sets as surfaces
   src/cli/render_output.c
   src/cli/output_set.c
   src/cli/signals.c

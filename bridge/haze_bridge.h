@@ -63,6 +63,12 @@ typedef struct haze_vdb_load_stats {
 haze_status haze_vdb_load(const char *path, const char *grid, const haze_executor *ex,
                           haze_tree **out, haze_vdb_load_stats *stats, haze_error *err);
 
+/* As haze_vdb_load, for a level set grid turned into fog by OpenVDB's tools::sdfToFogVolume
+ * before conversion: 1 in the interior, falling linearly to 0 across the inner half of the
+ * narrow band, 0 outside (background 0). Any other grid class is an error naming it. */
+haze_status haze_vdb_load_fog(const char *path, const char *grid, const haze_executor *ex,
+                              haze_tree **out, haze_vdb_load_stats *stats, haze_error *err);
+
 /* Reads the vec3s or vec3d grid named grid (required) and converts it into three haze trees, one
  * per component (x, y, z: red, green, blue), each with the grid's topology and transform. On
  * failure no tree is left. Otherwise as haze_vdb_load. */

@@ -19,6 +19,11 @@ haze_status convert_grid(const openvdb::GridBase &grid, const char *path, const 
 haze_status convert_vec3_grid(const openvdb::GridBase &grid, const char *path,
                               const haze_executor *ex, haze_tree *out[3], haze_error *err);
 
+// Turns a level set grid (float or double) into OpenVDB's fog volume of its interior, in place
+// (tools::sdfToFogVolume); fails naming path and shown (the grid's name) for any other grid.
+haze_status sdf_to_fog(openvdb::GridBase &grid, const char *path, const char *shown,
+                       haze_error *err);
+
 // The grid's class as haze names it (haze_grid_class_name).
 haze_grid_class grid_class_of(const openvdb::GridBase &grid);
 

@@ -254,8 +254,9 @@ haze_status read_grid(const char *path, const FileLayout &layout, openvdb::io::F
 
 // haze_vdb_load (one scalar grid into out[0]) and haze_vdb_load_color (a vec3 grid into
 // out[0..2]). On failure out may hold trees; the caller destroys them.
-haze_status load_grid(const char *path, const char *grid, bool vec3, const haze_executor *ex,
-                      haze_tree **out, haze_vdb_load_stats *stats, haze_error *err)
+haze_status load_grid(const char *path, const char *grid, bool vec3, bool fog,
+                      const haze_executor *ex, haze_tree **out, haze_vdb_load_stats *stats,
+                      haze_error *err)
 {
     init_openvdb();
     FileLayout layout;
@@ -282,6 +283,9 @@ haze_status load_grid(const char *path, const char *grid, bool vec3, const haze_
     file.close();
     const double read_s = seconds_since(t0);
     const auto t1 = Clock::now();
+    if (fog && (s = haze_bridge::sdf_to_fog(
+                    *loaded, path, haze_bridge::display_name(*meta, at).c_str(), err)) != HAZE_OK)
+        return s;
     s = vec3 ? haze_bridge::convert_vec3_grid(*loaded, path, ex, out, err)
              : haze_bridge::convert_grid(*loaded, path, ex, out, err);
     if (s != HAZE_OK)
@@ -296,15 +300,16 @@ haze_status load_grid(const char *path, const char *grid, bool vec3, const haze_
 }
 
 // haze_vdb_load and haze_vdb_load_color: out[0..n-1] are trees on success, all NULL on failure.
-haze_status load_trees(const char *path, const char *grid, bool vec3, const haze_executor *ex,
-                       haze_tree **out, haze_vdb_load_stats *stats, haze_error *err)
+haze_status load_trees(const char *path, const char *grid, bool vec3, bool fog,
+                       const haze_executor *ex, haze_tree **out, haze_vdb_load_stats *stats,
+                       haze_error *err)
 {
     const int n = vec3 ? 3 : 1;
     for (int c = 0; c < n; ++c)
         out[c] = nullptr;
     haze_status s = check_file(path, err);
     if (s == HAZE_OK)
-        s = guard(path, err, [&] { return load_grid(path, grid, vec3, ex, out, stats, err); });
+        s = guard(path, err, [&] { return load_grid(path, grid, vec3, fog, ex, out, stats, err); });
     if (s != HAZE_OK)
         for (int c = 0; c < n; ++c) {
             haze_tree_destroy(out[c]);
@@ -372,14 +377,21 @@ extern "C" haze_status haze_vdb_list(const char *path, haze_vdb_grid_info **grid
 extern "C" haze_status haze_vdb_load(const char *path, const char *grid, const haze_executor *ex,
                                      haze_tree **out, haze_vdb_load_stats *stats, haze_error *err)
 {
-    return load_trees(path, grid, false, ex, out, stats, err);
+    return load_trees(path, grid, false, false, ex, out, stats, err);
+}
+
+extern "C" haze_status haze_vdb_load_fog(const char *path, const char *grid,
+                                         const haze_executor *ex, haze_tree **out,
+                                         haze_vdb_load_stats *stats, haze_error *err)
+{
+    return load_trees(path, grid, false, true, ex, out, stats, err);
 }
 
 extern "C" haze_status haze_vdb_load_color(const char *path, const char *grid,
                                            const haze_executor *ex, haze_tree *out[3],
                                            haze_vdb_load_stats *stats, haze_error *err)
 {
-    return load_trees(path, grid, true, ex, out, stats, err);
+    return load_trees(path, grid, true, false, ex, out, stats, err);
 }
 
 extern "C" haze_status haze_vdb_count(const char *path, const char *grid, haze_vdb_counts *out,

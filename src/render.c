@@ -154,7 +154,8 @@ static uint8_t *coverage_mask(const haze_volume *vol, const haze_camera *cam,
                               const haze_render_options *opts)
 {
     if (opts->integrate.traversal == HAZE_TRAVERSAL_DENSE ||
-        opts->integrate.filter == HAZE_FILTER_TRICUBIC || vol->density == NULL)
+        opts->integrate.filter == HAZE_FILTER_TRICUBIC || vol->density == NULL ||
+        vol->surface != NULL)
         return NULL;
     coverage cv = {cam, calloc((size_t)cam->width * (size_t)cam->height, 1), false};
     if (cv.mask == NULL)
@@ -291,7 +292,8 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
     memset(a, 0, sizeof *a);
     a->vol = *vol;
     a->light_count = vol->light_count;
-    const bool lit = haze_volume_scatters(vol);
+    /* A surface occludes where no density is: its shadows are traced, never mapped or cached. */
+    const bool lit = haze_volume_scatters(vol) && vol->density != NULL && vol->surface == NULL;
     if (lit && vol->shadow_extent == NULL) {
         a->extents = calloc((size_t)vol->light_count, sizeof *a->extents);
         if (a->extents == NULL)

@@ -148,10 +148,20 @@ static void cell_cubic(const float f[8], double iso, const double a[3], const do
 
 /* ---- The walk ----------------------------------------------------------------------------- */
 
+/* min and max inline (the libm calls cost more than the walk around them); NaN is dropped. */
+static inline float lesser(float a, float b)
+{
+    return b < a ? b : a;
+}
+
+static inline float greater(float a, float b)
+{
+    return b > a ? b : a;
+}
+
 /* The value range of the level-L block at origin (i, j, k) (a leaf, node or tile of its size, or
  * a coarser tile or the background around it). */
-static void block_range(walker *w, int level, int64_t i, int64_t j, int64_t k, float *lo,
-                        float *hi)
+static void block_range(walker *w, int level, int64_t i, int64_t j, int64_t k, float *lo, float *hi)
 {
     if (i > INT32_MAX || j > INT32_MAX || k > INT32_MAX || i < INT32_MIN || j < INT32_MIN ||
         k < INT32_MIN) {
@@ -173,33 +183,89 @@ static void block_range(walker *w, int level, int64_t i, int64_t j, int64_t k, f
     }
 }
 
+/* The range of a slot of an internal node: its child's min/max or its tile value. */
+static void slot_range(const haze_tree *t, int level, const uint64_t *child_mask,
+                       const haze_slot *slots, uint32_t n, float *lo, float *hi)
+{
+    if (!haze_mask_on(child_mask, n)) {
+        *lo = *hi = slots[n].value;
+    } else if (level == 1) {
+        *lo = t->leaves[slots[n].child].min;
+        *hi = t->leaves[slots[n].child].max;
+    } else {
+        *lo = t->lowers[slots[n].child].min;
+        *hi = t->lowers[slots[n].child].max;
+    }
+}
+
 /* Whether the cells of the level-L block at origin can reach the isovalue: its values and those
  * of the 7 blocks across its upper faces (which the cells' corners read) straddle it. Where they
- * do not, *side is the sign of the field there. A leaf reads its neighbors without a descent. */
+ * do not, *side is the sign of the field there. A leaf reads its neighbors without a descent, and
+ * a block inside a lower or upper node reads the node's slots for the neighbors it also holds. */
 static bool block_straddles(walker *w, int level, const int64_t origin[3], int *side)
 {
     float lo = INFINITY, hi = -INFINITY;
-    if (level == 1) {
+    const int64_t size = (int64_t)1 << level_log2[level];
+    if (level <= 2) {
         const haze_probe p = haze_accessor_probe(&w->acc, (int32_t)origin[0], (int32_t)origin[1],
                                                  (int32_t)origin[2]);
-        if (p.level == HAZE_LEVEL_LEAF) {
+        if (level == 1 && p.level == HAZE_LEVEL_LEAF) {
             lo = p.leaf->min;
             hi = p.leaf->max;
             for (int c = 0; c < 7; ++c) {
                 const haze_leaf *nb = &w->tree->leaves[p.leaf->neighbors[c]];
-                lo = fminf(lo, nb->min);
-                hi = fmaxf(hi, nb->max);
+                lo = lesser(lo, nb->min);
+                hi = greater(hi, nb->max);
             }
             goto decide;
         }
+        /* A tile whose footprint holds only its own value (tree.h: uniform_mask). */
+        if (level == 1 && p.lower != NULL &&
+            haze_mask_on(
+                p.lower->uniform_mask,
+                haze_lower_offset((int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]))) {
+            lo = hi = p.value;
+            goto decide;
+        }
+        /* The parent node holding the block, when the probe went through one. */
+        const int32_t *po = NULL;
+        const uint64_t *cm = NULL;
+        const haze_slot *slots = NULL;
+        int64_t span = 0;
+        if (level == 1 && p.lower != NULL) {
+            po = p.lower->origin;
+            cm = p.lower->child_mask;
+            slots = p.lower->slots;
+            span = 128;
+        } else if (level == 2 && p.upper != NULL) {
+            po = p.upper->origin;
+            cm = p.upper->child_mask;
+            slots = p.upper->slots;
+            span = 4096;
+        }
+        for (int c = 0; c < 8; ++c) {
+            const int64_t q[3] = {origin[0] + size * (c & 1), origin[1] + size * ((c >> 1) & 1),
+                                  origin[2] + size * (c >> 2)};
+            float a, b;
+            if (po != NULL && q[0] - po[0] < span && q[1] - po[1] < span && q[2] - po[2] < span) {
+                const uint32_t n =
+                    level == 1 ? haze_lower_offset((int32_t)q[0], (int32_t)q[1], (int32_t)q[2])
+                               : haze_upper_offset((int32_t)q[0], (int32_t)q[1], (int32_t)q[2]);
+                slot_range(w->tree, level, cm, slots, n, &a, &b);
+            } else {
+                block_range(w, level, q[0], q[1], q[2], &a, &b);
+            }
+            lo = lesser(lo, a);
+            hi = greater(hi, b);
+        }
+        goto decide;
     }
-    const int64_t size = (int64_t)1 << level_log2[level];
     for (int c = 0; c < 8; ++c) {
         float a, b;
         block_range(w, level, origin[0] + size * (c & 1), origin[1] + size * ((c >> 1) & 1),
                     origin[2] + size * (c >> 2), &a, &b);
-        lo = fminf(lo, a);
-        hi = fmaxf(hi, b);
+        lo = lesser(lo, a);
+        hi = greater(hi, b);
     }
 decide:
     w->st.blocks++;
@@ -225,10 +291,11 @@ static bool visit_cell(walker *w, const int64_t cell[3], double ta, double tb)
     float f[8];
     float lo = INFINITY, hi = -INFINITY;
     for (int n = 0; n < 8; ++n) {
-        f[n] = haze_accessor_value(&w->acc, (int32_t)(cell[0] + ((n >> 2) & 1)),
-                                   (int32_t)(cell[1] + ((n >> 1) & 1)), (int32_t)(cell[2] + (n & 1)));
-        lo = fminf(lo, f[n]);
-        hi = fmaxf(hi, f[n]);
+        f[n] =
+            haze_accessor_value(&w->acc, (int32_t)(cell[0] + ((n >> 2) & 1)),
+                                (int32_t)(cell[1] + ((n >> 1) & 1)), (int32_t)(cell[2] + (n & 1)));
+        lo = lesser(lo, f[n]);
+        hi = greater(hi, f[n]);
     }
     /* The field is a convex combination of the corners: all on one side, no crossing. */
     if ((double)lo > w->iso || (double)hi < w->iso) {
@@ -343,9 +410,9 @@ static void cell_gradient(const float f[8], const double a[3], double g[3])
     double F[8];
     for (int n = 0; n < 8; ++n)
         F[n] = f[n];
-    /* Bilinear in the other two coordinates of the differences along each axis. */
+        /* Bilinear in the other two coordinates of the differences along each axis. */
 #define BL(a00, a01, a10, a11, x, y)                                                               \
-    ((a00) * (1 - (x)) * (1 - (y)) + (a01) * (1 - (x)) * (y) + (a10) * (x) * (1 - (y)) +            \
+    ((a00) * (1 - (x)) * (1 - (y)) + (a01) * (1 - (x)) * (y) + (a10) * (x) * (1 - (y)) +           \
      (a11) * (x) * (y))
     g[0] = BL(F[4] - F[0], F[5] - F[1], F[6] - F[2], F[7] - F[3], v, s);
     g[1] = BL(F[2] - F[0], F[3] - F[1], F[6] - F[4], F[7] - F[5], u, s);

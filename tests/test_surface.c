@@ -58,9 +58,9 @@ static haze_tree *sphere_level_set(const sphere *s, const int32_t lo[3], const i
                 if (outside == 512)
                     continue;
                 if (inside == 512) {
-                    assert_int_equal(
-                        haze_tree_builder_add_tile(b, HAZE_LEVEL_LOWER, o, (float)-band, false, NULL),
-                        HAZE_OK);
+                    assert_int_equal(haze_tree_builder_add_tile(b, HAZE_LEVEL_LOWER, o,
+                                                                (float)-band, false, NULL),
+                                     HAZE_OK);
                     continue;
                 }
                 uint32_t li;
@@ -87,8 +87,7 @@ static long double ref_field(const haze_tree *t, const double p[3])
     long double sum = 0.0L;
     for (int n = 0; n < 8; ++n) {
         const int dx = n >> 2, dy = (n >> 1) & 1, dz = n & 1;
-        const long double wt =
-            (dx ? u : 1.0L - u) * (dy ? v : 1.0L - v) * (dz ? w : 1.0L - w);
+        const long double wt = (dx ? u : 1.0L - u) * (dy ? v : 1.0L - v) * (dz ? w : 1.0L - w);
         sum += wt * (long double)haze_tree_value(t, i + dx, j + dy, k + dz);
     }
     return sum;
@@ -356,7 +355,8 @@ static void test_sphere_transformed_far(void **state)
 }
 
 /* Axis-parallel rays along cell faces and edges (integer coordinates) and through cell interiors,
- * both ways on each axis, and rays that start inside the sphere (the first crossing is the exit). */
+ * both ways on each axis, and rays that start inside the sphere (the first crossing is the exit).
+ */
 static void test_axis_parallel_and_inside(void **state)
 {
     (void)state;
@@ -436,8 +436,8 @@ static void test_grazing(void **state)
          * ray (exactly across it inside a cell; the trilinear gradient kinks on cell faces). */
         const iray r = to_index(t, &ray);
         assert_true(fabsl(ref_along(t, &r, hit.t, 0.0)) < 1e-6L);
-        const double cosang = fabs(hit.normal[0] * dir[0] + hit.normal[1] * dir[1] +
-                                   hit.normal[2] * dir[2]);
+        const double cosang =
+            fabs(hit.normal[0] * dir[0] + hit.normal[1] * dir[1] + hit.normal[2] * dir[2]);
         if (!(cosang < 0.1))
             fail_msg("grazing %d: |n.d| = %g", k, cosang);
         /* Slightly further in, the chord is 1e-3 voxel or more: the reference sees it too. */

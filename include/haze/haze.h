@@ -20,6 +20,7 @@
 #include "haze/scene.h"
 #include "haze/shadow_extent.h"
 #include "haze/status.h"
+#include "haze/surface.h"
 #include "haze/transfer.h"
 #include "haze/tree.h"
 

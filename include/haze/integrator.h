@@ -18,6 +18,7 @@
 #include "haze/light.h"
 #include "haze/material.h"
 #include "haze/sampler.h"
+#include "haze/surface.h"
 #include "haze/tree.h"
 
 #ifdef __cplusplus
@@ -74,6 +75,29 @@ const char *haze_compositing_name(haze_compositing c);
 struct haze_transfer;
 struct haze_blackbody_table;
 
+/* ---- Surfaces: an isosurface drawn opaque, alone or inside the fog (docs/surfaces.md) -------- */
+
+typedef enum haze_shader {
+    HAZE_SHADER_DIFFUSE = 0, /* Lambert: color / pi times the scene's lights, shadowed */
+    HAZE_SHADER_MATTE,       /* color, unlit (a mask) */
+    HAZE_SHADER_NORMAL,      /* color times (n + 1) / 2, the world normal */
+    HAZE_SHADER_POSITION,    /* color times the world position in the grid's box, 0 to 1 */
+} haze_shader;
+
+/* "diffuse", "matte", "normal", "position": the value, or -1; the name, or "unknown". */
+int haze_shader_parse(const char *name);
+const char *haze_shader_name(haze_shader s);
+
+/* An isosurface of a grid with its shading. The grid is borrowed. */
+typedef struct haze_surface {
+    const haze_tree *grid;
+    double isovalue;
+    haze_shader shader;
+    double color[3];  /* reflectance (diffuse) or the color itself */
+    double box_lo[3]; /* position: the world box mapped to 0..1 */
+    double box_hi[3];
+} haze_surface;
+
 /* The shadow rays' march step when none is given: vdb_render's default. */
 #define HAZE_SHADOW_STEP_VOXELS 3.0
 
@@ -101,6 +125,9 @@ typedef struct haze_volume {
     /* Per light, the extent map of a directional light (shadow_extent.h) or NULL: shadow rays end
      * where their column's data ends. The array has light_count entries, or is NULL. */
     const struct haze_shadow_extent *const *shadow_extent;
+    /* An opaque isosurface, or NULL. With it, density may be NULL (a surface alone). Primary rays
+     * end at it (the fog in front is composited over its shading) and shadow rays stop at it. */
+    const haze_surface *surface;
 } haze_volume;
 
 /* Whether the volume is lit: single_scatter with at least one light (then shadows are traced or
@@ -123,16 +150,26 @@ typedef struct haze_counters {
                              * field box, so they were not traced (they see nothing) */
     uint64_t color_lookups; /* color grid reconstructions, all three channels (0 without one) */
     uint64_t shadow_rays;   /* shadow rays traced (also those that build a light cache) */
+    uint64_t surface_cells; /* cells where a ray's cubic was solved for the surface (0 without) */
 } haze_counters;
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c);
 
+/* What a primary ray found on the surface: where (hit, when found) and the shader's radiance
+ * there, before the fog in front of it (rgb of the result has that fog composited over it). */
+typedef struct haze_ray_surface {
+    bool found;
+    haze_surface_hit hit;
+    float rgb[3];
+} haze_ray_surface;
+
 typedef struct haze_ray_result {
-    float rgb[3];            /* premultiplied radiance */
-    float alpha;             /* 1 - mean transmittance */
-    float transmittance[3];  /* per channel */
-    double optical_depth[3]; /* per channel, -ln of the transmittance, in double */
-    double t_z;              /* t where alpha first reached z_alpha; < 0 when it never did */
+    float rgb[3];             /* premultiplied radiance */
+    float alpha;              /* 1 - mean transmittance */
+    float transmittance[3];   /* per channel */
+    double optical_depth[3];  /* per channel, -ln of the transmittance, in double */
+    double t_z;               /* t where alpha first reached z_alpha; < 0 when it never did */
+    haze_ray_surface surface; /* found false without a surface, or when the ray missed it */
 } haze_ray_result;
 
 /* A volume as one kind of ray integrates it: the volume (copied; the grids it points to stay

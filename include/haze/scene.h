@@ -23,6 +23,34 @@ extern "C" {
 #define HAZE_SCENE_PATH_SIZE 4096
 #define HAZE_SCENE_MAX_LIGHTS 16
 
+/* How a grid is drawn: auto (a level set as a surface, anything else as density), density as
+ * stored, fog from a level set's interior (OpenVDB's sdfToFogVolume: 1 inside fading to 0 across
+ * the narrow band, 0 outside), or the surface where the field equals an isovalue. */
+typedef enum haze_grid_use {
+    HAZE_GRID_USE_AUTO = 0,
+    HAZE_GRID_USE_DENSITY,
+    HAZE_GRID_USE_FOG,
+    HAZE_GRID_USE_SURFACE,
+} haze_grid_use;
+
+/* "auto", "density", "fog", "surface": the value, or -1; the name, or "unknown". */
+int haze_grid_use_parse(const char *name);
+const char *haze_grid_use_name(haze_grid_use u);
+
+/* What auto means for a grid of class c: surface for a level set, else density. */
+haze_grid_use haze_grid_use_resolve(haze_grid_use u, haze_grid_class c);
+
+/* A surface's isovalue and shading (the scene's "surface" section; flags --shader, --isovalue).
+ * With a file it is a second grid drawn as a surface beside the volume's fog. */
+typedef struct haze_scene_surface {
+    char file[HAZE_SCENE_PATH_SIZE]; /* "" = none: only the volume can be the surface */
+    char grid[128];                  /* "" = the loader's default */
+    double isovalue;
+    bool has_isovalue; /* given (a fog volume is drawn as a surface only at a given isovalue) */
+    haze_shader shader;
+    double color[3];
+} haze_scene_surface;
+
 typedef struct haze_scene_volume {
     char file[HAZE_SCENE_PATH_SIZE]; /* as written; relative paths are the caller's to resolve */
     char density_grid[128];          /* "" = the loader's default ("density", else first scalar) */
@@ -30,6 +58,7 @@ typedef struct haze_scene_volume {
     char emission_grid[128];         /* "" = none: emission strength per voxel */
     char color_grid[128];            /* "" = none: a vec3 grid tinting emission and albedo */
     double placement[4][4];          /* world transform applied on top of the grid's own */
+    haze_grid_use use;               /* volume.use: how the density grid is drawn */
 } haze_scene_volume;
 
 typedef struct haze_scene {
@@ -46,6 +75,7 @@ typedef struct haze_scene {
     double shadow_step_voxels; /* render.shadow_step_voxels (default 3, vdb_render's) */
     bool has_transfer;         /* material.transfer_function was given */
     haze_transfer transfer;
+    haze_scene_surface surface; /* isovalue and shading of whichever grid is the surface */
 } haze_scene;
 
 /* Defaults for every field (what a scene that only names its volume gets). */

@@ -25,12 +25,12 @@ extern "C" {
 
 /* Where a ray meets the surface. */
 typedef struct haze_surface_hit {
-    double t;               /* world distance along the ray (dir unit) */
-    double position[3];     /* world */
-    double normal[3];       /* world, unit: the trilinear field's gradient (toward larger values,
-                             * out of a level set's interior) */
-    double index_pos[3];    /* the hit in the grid's index space */
-    bool entering;          /* the field falls through the isovalue (the ray goes inside) */
+    double t;            /* world distance along the ray (dir unit) */
+    double position[3];  /* world */
+    double normal[3];    /* world, unit: the trilinear field's gradient (toward larger values,
+                          * out of a level set's interior) */
+    double index_pos[3]; /* the hit in the grid's index space */
+    bool entering;       /* the field falls through the isovalue (the ray goes inside) */
 } haze_surface_hit;
 
 /* Work counters of one or more walks. */

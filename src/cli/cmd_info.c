@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "haze/scene.h"
 #include "haze/tree.h"
 #include "haze_bridge.h"
 
@@ -21,7 +22,34 @@ typedef struct grid_report {
     float min, max, background;
     uint64_t memory_bytes, openvdb_memory_bytes;
     double read_s, convert_s;
+    const char *render_as; /* how haze render draws the grid by default: "surface", "density",
+                            * or "refused"; NULL when the grid is not loaded */
+    char render_note[200];
 } grid_report;
+
+/* How haze render draws a loaded grid by default (volume.use auto), in a word and a sentence. */
+static void describe_use(const haze_tree *t, grid_report *r)
+{
+    const haze_grid_use use = haze_grid_use_resolve(HAZE_GRID_USE_AUTO, t->grid_class);
+    if (use == HAZE_GRID_USE_SURFACE && t->active_voxel_count == 0) {
+        r->render_as = "refused";
+        snprintf(r->render_note, sizeof r->render_note,
+                 "a level set with no narrow band (no active voxels): no surface");
+    } else if (use == HAZE_GRID_USE_SURFACE) {
+        r->render_as = "surface";
+        snprintf(r->render_note, sizeof r->render_note,
+                 "surface at isovalue 0 (a level set; --use fog for its interior as fog)");
+    } else if (t->background != 0.0f) {
+        r->render_as = "refused";
+        snprintf(r->render_note, sizeof r->render_note,
+                 "not as density: its background %g would fill all space (--use surface, with "
+                 "--isovalue)",
+                 (double)t->background);
+    } else {
+        r->render_as = "density";
+        snprintf(r->render_note, sizeof r->render_note, "density");
+    }
+}
 
 static void usage(FILE *out)
 {
@@ -80,6 +108,7 @@ static haze_status fill_report(const char *path, const haze_vdb_grid_info *gi, b
         r->min = tree->active_min;
         r->max = tree->active_max;
         r->background = tree->background;
+        describe_use(tree, r);
         r->memory_bytes = haze_tree_memory_bytes(tree);
         r->openvdb_memory_bytes = st.openvdb_memory_bytes;
         r->read_s = st.read_s;
@@ -178,6 +207,10 @@ static cJSON *json_report(const grid_report *r)
         cJSON_AddNullToObject(g, "memory_bytes");
     }
     cJSON_AddNumberToObject(g, "openvdb_memory_bytes", (double)r->openvdb_memory_bytes);
+    if (r->render_as != NULL) {
+        cJSON_AddStringToObject(g, "render_as", r->render_as);
+        cJSON_AddStringToObject(g, "render_note", r->render_note);
+    }
     if (r->loaded) {
         cJSON_AddNumberToObject(g, "read_s", r->read_s);
         cJSON_AddNumberToObject(g, "convert_s", r->convert_s);
@@ -241,6 +274,8 @@ static void print_report(const grid_report *r)
     }
     print_mb("OpenVDB", r->openvdb_memory_bytes);
     printf("\n");
+    if (r->render_as != NULL)
+        printf("  render as     %s\n", r->render_note);
     const bool vec3 =
         strcmp(r->info.value_type, "vec3s") == 0 || strcmp(r->info.value_type, "vec3d") == 0;
     if (!r->loaded && vec3 && r->info.is_affine)

@@ -51,14 +51,17 @@ static void print_progress(void *ctx, int64_t done, int64_t total)
  * temporaries; haze_cli_outputs_commit makes them the files. */
 static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
                                 const haze_camera *cam, const haze_scene *scene,
-                                const char *volume_path, const haze_tree *density,
+                                const char *volume_path, const haze_cli_grids *grids,
                                 const haze_executor *ex, haze_error *err)
 {
     haze_attr attrs[HAZE_CLI_RENDER_ATTRS];
     haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
     xo.half = scene->half;
     xo.attrs = attrs;
-    xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, attrs);
+    const haze_tree *named = grids->density ? grids->density : grids->surface;
+    xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, named->name, attrs);
+    if (grids->surface != NULL)
+        xo.attr_count += haze_cli_surface_attrs(&grids->surface_desc, attrs + xo.attr_count);
     xo.executor = ex;
     haze_status s = haze_exr_write_output(img, &outputs->exr, &xo, err);
     if (s == HAZE_OK && outputs->has_png) {
@@ -104,9 +107,12 @@ int haze_cmd_render(int argc, char **argv)
     /* Load: the grids of the scene (or of the defaults around a .vdb), with the flags on top. */
     haze_camera cam;
     if (haze_cli_load_density(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
-        haze_cli_make_camera(&scene, grids.density, &cam, &err) != HAZE_OK ||
+        haze_cli_resolve_uses(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
+        haze_cli_make_camera(&scene, grids.density ? grids.density : grids.surface, &cam, &err) !=
+            HAZE_OK ||
         haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
         goto fail;
+    haze_cli_surface_finish(&scene, &cam, &grids);
     const haze_volume vol = haze_cli_volume(&grids, &scene);
 
     /* Render. */
@@ -128,7 +134,7 @@ int haze_cmd_render(int argc, char **argv)
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&outputs, img, &cam, &scene, volume_path, grids.density, &ex, &err) != HAZE_OK)
+    if (write_images(&outputs, img, &cam, &scene, volume_path, &grids, &ex, &err) != HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)

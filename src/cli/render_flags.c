@@ -2,6 +2,7 @@
  * two passes over it (check while parsing, apply after loading). */
 #include "render_flags.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -41,6 +42,11 @@ static void usage(FILE *out)
           "                         (default 0.05 per voxel length)\n"
           "  --t-min T              early termination transmittance (default 1e-4)\n"
           "  --z-alpha A            Z is where alpha first reaches A (default 0.5)\n"
+          "  --use auto|density|fog|surface   how the grid is drawn (default auto: a level set\n"
+          "                         as a surface, anything else as density)\n"
+          "  --shader diffuse|matte|normal|position   the surface's shading (default diffuse)\n"
+          "  --isovalue X           the surface where the field equals X (default 0)\n"
+          "  --surface-color R,G,B  the surface's color or reflectance (default 0.8,0.8,0.8)\n"
           "  --half                 half-float color channels (Z stays float)\n"
           "  --png FILE             sRGB preview over black\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
@@ -278,6 +284,44 @@ static const char *set_sigma(haze_scene *s, const char *v)
     return bad;
 }
 
+/* Surfaces. */
+static const char *set_use(haze_scene *s, const char *v)
+{
+    const int u = haze_grid_use_parse(v);
+    if (u < 0)
+        return "auto, density, fog or surface";
+    s->volume.use = (haze_grid_use)u;
+    return NULL;
+}
+
+static const char *set_shader(haze_scene *s, const char *v)
+{
+    const int k = haze_shader_parse(v);
+    if (k < 0)
+        return "diffuse, matte, normal or position";
+    s->surface.shader = (haze_shader)k;
+    return NULL;
+}
+
+static const char *set_isovalue(haze_scene *s, const char *v)
+{
+    double x = 0.0;
+    if (!haze_cli_parse_double(v, &x) || !isfinite(x))
+        return "a finite number";
+    s->surface.isovalue = x;
+    s->surface.has_isovalue = true;
+    return NULL;
+}
+
+static const char *set_surface_color(haze_scene *s, const char *v)
+{
+    double c[3];
+    if (!haze_cli_parse_vec3(v, c) || !(c[0] >= 0.0 && c[1] >= 0.0 && c[2] >= 0.0))
+        return "R,G,B, each >= 0";
+    memcpy(s->surface.color, c, sizeof c);
+    return NULL;
+}
+
 /* Applied in this order after the scene is loaded. */
 static const struct scene_flag {
     const char *name;
@@ -311,6 +355,11 @@ static const struct scene_flag {
     {"--half", false, set_half},
     {"--model", true, set_model},
     {"--sigma", true, set_sigma},
+    /* surfaces */
+    {"--use", true, set_use},
+    {"--shader", true, set_shader},
+    {"--isovalue", true, set_isovalue},
+    {"--surface-color", true, set_surface_color},
 };
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");

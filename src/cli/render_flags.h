@@ -8,7 +8,7 @@
 
 #include "haze/scene.h"
 
-#define HAZE_CLI_SCENE_FLAG_COUNT 30
+#define HAZE_CLI_SCENE_FLAG_COUNT 40
 
 typedef struct haze_cli_render_args {
     const char *input, *output; /* both required */

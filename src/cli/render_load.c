@@ -16,11 +16,9 @@ static double now_s(void)
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
-/* A scene's relative volume path: beside the scene file, else in the folder `volumes` beside the
- * haze executable (where the build writes the generated volumes). */
-static haze_status resolve_volume(const haze_scene *scene, char *out, size_t n, haze_error *err)
+haze_status haze_cli_resolve_path(const haze_scene *scene, const char *file, const char *key,
+                                  char *out, size_t n, haze_error *err)
 {
-    const char *file = scene->volume.file;
     if (file[0] == '/') {
         snprintf(out, n, "%s", file);
         return HAZE_OK;
@@ -43,9 +41,9 @@ static haze_status resolve_volume(const haze_scene *scene, char *out, size_t n, 
         }
     }
     return haze_fail(err, HAZE_ERR_IO,
-                     "%s: volume.file: '%s' is neither beside the scene nor among the generated "
+                     "%s: %s: '%s' is neither beside the scene nor among the generated "
                      "volumes (build/volumes)",
-                     scene->path, file);
+                     scene->path, key, file);
 }
 
 haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *scene,
@@ -56,7 +54,8 @@ haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *sc
     if (len >= 5 && strcmp(input + len - 5, ".json") == 0) {
         haze_status s = haze_scene_load(input, scene, err);
         if (s == HAZE_OK)
-            s = resolve_volume(scene, volume_path, size, err);
+            s = haze_cli_resolve_path(scene, scene->volume.file, "volume.file", volume_path, size,
+                                      err);
         if (s != HAZE_OK)
             return s;
     } else {
@@ -138,6 +137,8 @@ haze_status haze_cli_load_material(const haze_cli_render_args *args, haze_scene 
                                    haze_cli_grids *grids, haze_error *err)
 {
     haze_material *mat = &scene->material;
+    if (grids->density == NULL) /* a surface alone: no fog to shade */
+        return HAZE_OK;
     if (scene->sigma_per_voxel) {
         mat->sigma /= mean_voxel_size(grids->density);
         scene->sigma_per_voxel = false;
@@ -189,13 +190,15 @@ haze_volume haze_cli_volume(const haze_cli_grids *grids, const haze_scene *scene
                              .lights = scene->lights,
                              .light_count = scene->light_count,
                              .shadow_step_voxels = scene->shadow_step_voxels,
-                             .color = {grids->color[0], grids->color[1], grids->color[2]}};
+                             .color = {grids->color[0], grids->color[1], grids->color[2]},
+                             .surface = grids->surface ? &grids->surface_desc : NULL};
     return vol;
 }
 
 void haze_cli_grids_destroy(haze_cli_grids *grids)
 {
     haze_tree_destroy(grids->density);
+    haze_tree_destroy(grids->surface);
     haze_tree_destroy(grids->temperature);
     haze_tree_destroy(grids->emission);
     for (int c = 0; c < 3; ++c)

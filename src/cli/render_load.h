@@ -18,9 +18,17 @@ typedef struct haze_cli_grids {
     haze_tree *temperature, *emission; /* NULL unless the scene's material reads them */
     haze_tree *color[3];               /* all three or none */
     haze_blackbody_table *blackbody;   /* with the temperature grid */
+    haze_tree *surface;                /* the grid drawn as a surface, or NULL */
+    haze_surface surface_desc;         /* its isovalue and shading (grid: surface) */
     haze_vdb_load_stats stats;         /* read and conversion times, summed over the grids */
     double load_s;                     /* wall time of all loads */
 } haze_cli_grids;
+
+/* A scene's relative volume path (file, read from the scene's key): beside the scene file, else
+ * in the folder `volumes` beside the haze executable (where the build writes the generated
+ * volumes). */
+haze_status haze_cli_resolve_path(const haze_scene *scene, const char *file, const char *key,
+                                  char *out, size_t n, haze_error *err);
 
 /* Loads args->input (a .json scene, else a .vdb with the defaults) into *scene, applies the
  * flags, and writes the density volume's path to volume_path. */
@@ -31,6 +39,18 @@ haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *sc
 haze_status haze_cli_load_density(const haze_cli_render_args *args, const haze_scene *scene,
                                   const char *volume_path, const haze_executor *ex,
                                   haze_cli_grids *grids, haze_error *err);
+
+/* How the loaded density grid is drawn (volume.use, else by its class): moves it to the surface,
+ * turns a level set into fog, or refuses a density with a background (which would fill all
+ * space); loads the scene's separate surface grid; checks the surface's isovalue. Each problem
+ * is one line naming the file and the grid. (render_surface.c) */
+haze_status haze_cli_resolve_uses(const haze_cli_render_args *args, const haze_scene *scene,
+                                  const char *volume_path, const haze_executor *ex,
+                                  haze_cli_grids *grids, haze_error *err);
+
+/* With a surface and no lights in the scene, the default key light (from above the camera's left
+ * shoulder) and a dim ambient fill; the surface's position box. (render_surface.c) */
+void haze_cli_surface_finish(haze_scene *scene, const haze_camera *cam, haze_cli_grids *grids);
 
 /* The camera: the scene's, framing the density's active box where it leaves that to us. */
 haze_status haze_cli_make_camera(const haze_scene *scene, const haze_tree *density,

@@ -65,6 +65,19 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
     return na;
 }
 
+int haze_cli_surface_attrs(const haze_surface *sf, haze_attr *attrs)
+{
+    char buf[256];
+    snprintf(buf, sizeof buf, "grid '%.60s' (%s) isovalue=%g shader=%s color=%g,%g,%g",
+             sf->grid->name, haze_grid_class_name(sf->grid->grid_class), sf->isovalue,
+             haze_shader_name(sf->shader), sf->color[0], sf->color[1], sf->color[2]);
+    attr_string(&attrs[0], "haze:surface", buf);
+    attr_string(&attrs[1], "haze:coverage",
+                "A is the fraction of the pixel's rays that hit the surface (or the fog's alpha "
+                "where they miss it); Z is the nearest hit's depth");
+    return 2;
+}
+
 void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator estimator,
                            const haze_cli_render_times *t)
 {
@@ -76,6 +89,7 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"tile_intervals\":%llu,\"bad_samples\":%llu,\"temperature_lookups\":%llu,"
             "\"light_cache_lookups\":%llu,\"tentative_collisions\":%llu,"
             "\"emission_lookups\":%llu,\"color_lookups\":%llu,\"culled_rays\":%llu,"
+            "\"surface_cells\":%llu,"
             "\"estimator\":\"%s\","
             "\"load_s\":%.6f,\"read_s\":%.6f,"
             "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld}\n",
@@ -85,6 +99,7 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             (unsigned long long)c->bad_samples, (unsigned long long)c->temperature_lookups,
             (unsigned long long)c->light_cache_lookups, (unsigned long long)c->tentative,
             (unsigned long long)c->emission_lookups, (unsigned long long)c->color_lookups,
-            (unsigned long long)c->culled_rays, haze_estimator_name(estimator), t->load_s,
-            t->read_s, t->convert_s, t->render_s, t->write_s, (long long)ru.ru_maxrss * 1024);
+            (unsigned long long)c->culled_rays, (unsigned long long)c->surface_cells,
+            haze_estimator_name(estimator), t->load_s, t->read_s, t->convert_s, t->render_s,
+            t->write_s, (long long)ru.ru_maxrss * 1024);
 }

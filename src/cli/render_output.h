@@ -9,7 +9,7 @@
 #include "haze/exr.h"
 #include "haze/scene.h"
 
-#define HAZE_CLI_RENDER_ATTRS 16
+#define HAZE_CLI_RENDER_ATTRS 16 /* including haze_cli_surface_attrs' */
 
 /* Wall and phase times of a render, in seconds. */
 typedef struct haze_cli_render_times {
@@ -21,6 +21,10 @@ typedef struct haze_cli_render_times {
  * scene is the one rendered: flags applied, sigma per world unit. */
 int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *volume_path,
                           const char *grid_name, haze_attr attrs[HAZE_CLI_RENDER_ATTRS]);
+
+/* Adds the surface's attributes (haze:surface: grid, isovalue, shader, color; haze:z's meaning
+ * with a surface) to attrs; returns the count (at most 2). */
+int haze_cli_surface_attrs(const haze_surface *sf, haze_attr *attrs);
 
 /* Prints one JSON line of the counters, the estimator, the times and the peak RSS to out. */
 void haze_cli_render_stats(FILE *out, const haze_counters *counters, haze_estimator estimator,

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "estimators.h"
+#include "surface_shade.h"
 
 void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
                           const haze_integrate_options *opts)
@@ -150,11 +151,12 @@ static void write_result(const haze_ray_state *rs, haze_ray_result *out)
     out->t_z = rs->sum.z_found ? rs->sum.t_z : -1.0;
 }
 
-/* One ray through medium md; shadow is the medium of its shadow rays (NULL for a shadow ray),
- * traced by haze_medium_shadow_ray: the integrator's one recursion, bounded as lights.c says. */
-static void integrate(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
-                      double t0, double t1, double t_field_end, double u, haze_ray_result *out,
-                      haze_counters *counters)
+/* One ray through medium md's fog; shadow is the medium of its shadow rays (NULL for a shadow
+ * ray), traced by haze_medium_shadow_ray: the integrator's one recursion, bounded as lights.c
+ * says. */
+static void integrate_fog(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
+                          double t0, double t1, double t_field_end, double u, haze_ray_result *out,
+                          haze_counters *counters)
 {
     haze_counters scratch;
     memset(&scratch, 0, sizeof scratch);
@@ -186,6 +188,49 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
         for (int c = 0; c < 3; ++c)
             rs.sum.T[c] = exp(-rs.sum.tau[c]);
     write_result(&rs, out);
+}
+
+/* One ray through md: its fog alone, or with a surface the fog up to the surface's first hit and
+ * the surface's shading seen through it (a shadow ray that meets the surface is opaque). */
+static void integrate(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
+                      double t0, double t1, double t_field_end, double u, haze_ray_result *out,
+                      haze_counters *counters)
+{
+    if (md->vol.surface == NULL) {
+        integrate_fog(md, shadow, ray, t0, t1, t_field_end, u, out, counters);
+        return;
+    }
+    haze_counters scratch;
+    memset(&scratch, 0, sizeof scratch);
+    haze_counters *c = counters ? counters : &scratch;
+    haze_surface_hit hit;
+    const bool found = haze_ray_surface_hit(md, ray, t0, t1, &hit, c);
+    if (shadow == NULL && found) {
+        memset(out, 0, sizeof *out);
+        out->t_z = -1.0;
+        out->alpha = 1.0f;
+        for (int ch = 0; ch < 3; ++ch)
+            out->optical_depth[ch] = 1000.0; /* T = 0 in double, as ratio's opaque shadows */
+        c->rays++;
+        return;
+    }
+    integrate_fog(md, shadow, ray, t0, found ? hit.t : t1, t_field_end, u, out, c);
+    if (!found)
+        return;
+    double rgb[3];
+    haze_ray_surface_shade(md, shadow, haze_medium_shadow_ray, ray, &hit, u, rgb, c);
+    for (int ch = 0; ch < 3; ++ch) {
+        const double v = (double)out->rgb[ch] + (double)out->transmittance[ch] * rgb[ch];
+        out->rgb[ch] = isfinite(v) && v < 3.4e38 ? (float)v : 0.0f;
+        out->transmittance[ch] = 0.0f;
+        out->optical_depth[ch] = 1000.0;
+        out->surface.rgb[ch] = (float)rgb[ch];
+    }
+    out->alpha = 1.0f;
+    if (out->t_z < 0.0)
+        out->t_z = hit.t;
+    out->surface.found = true;
+    out->surface.hit = hit;
 }
 
 void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double t0, double t1,

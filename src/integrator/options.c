@@ -18,11 +18,23 @@ void haze_counters_add(haze_counters *sum, const haze_counters *c)
     sum->emission_lookups += c->emission_lookups;
     sum->culled_rays += c->culled_rays;
     sum->color_lookups += c->color_lookups;
+    sum->surface_cells += c->surface_cells;
 }
 
 static const char *const traversal_names[] = {"sparse", "dense"};
 static const char *const estimator_names[] = {"march", "exact", "ratio", "reference"};
 static const char *const compositing_names[] = {"front_to_back", "back_to_front"};
+static const char *const shader_names[] = {"diffuse", "matte", "normal", "position"};
+
+int haze_shader_parse(const char *name)
+{
+    return haze_enum_parse(shader_names, HAZE_ENUM_COUNT(shader_names), name);
+}
+
+const char *haze_shader_name(haze_shader s)
+{
+    return haze_enum_name(shader_names, HAZE_ENUM_COUNT(shader_names), (int)s);
+}
 
 int haze_traversal_parse(const char *name)
 {

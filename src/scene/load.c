@@ -22,6 +22,9 @@ void haze_scene_defaults(haze_scene *scene)
     const haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
     scene->render = ro;
     scene->shadow_step_voxels = HAZE_SHADOW_STEP_VOXELS;
+    /* Surfaces: a light grey diffuse at isovalue 0. */
+    scene->surface.shader = HAZE_SHADER_DIFFUSE;
+    scene->surface.color[0] = scene->surface.color[1] = scene->surface.color[2] = 0.8;
     strcpy(scene->dir, ".");
 }
 
@@ -130,8 +133,8 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
         s = scene_bad(&c, "(top level)", "an object", root);
         goto done;
     }
-    static const char *const keys[] = {"description", "volume", "camera", "material",
-                                       "render",      "lights", NULL};
+    static const char *const keys[] = {"description", "volume", "camera",  "material",
+                                       "render",      "lights", "surface", NULL};
     if ((s = scene_known_keys(&c, "", root, keys)) != HAZE_OK)
         goto done;
     if (cJSON_HasObjectItem(root, "lights") &&
@@ -157,6 +160,9 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
         goto done;
     if ((s = scene_get_object(&c, root, "material", &obj)) != HAZE_OK ||
         (obj && (s = scene_parse_material(&c, obj, scene)) != HAZE_OK))
+        goto done;
+    if ((s = scene_get_object(&c, root, "surface", &obj)) != HAZE_OK ||
+        (obj && (s = scene_parse_surface(&c, obj, scene)) != HAZE_OK))
         goto done;
     if ((s = scene_get_object(&c, root, "render", &obj)) != HAZE_OK ||
         (obj && (s = scene_parse_render(&c, obj, scene)) != HAZE_OK))

@@ -71,6 +71,10 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
 /* lights (lights.c). */
 haze_status scene_parse_lights(const scene_ctx *c, const cJSON *arr, haze_scene *scene);
 
+/* surface, and volume.use / volume.isovalue (surface.c). */
+haze_status scene_parse_surface(const scene_ctx *c, const cJSON *sf, haze_scene *scene);
+haze_status scene_parse_volume_use(const scene_ctx *c, const cJSON *v, haze_scene *scene);
+
 /* render (render.c). */
 haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene);
 
