@@ -141,7 +141,8 @@ target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)
 set_target_properties(haze PROPERTIES LINKER_LANGUAGE CXX)
 
 # ---- Procedural volumes (C++, OpenVDB) ------------------------------------------------------
-add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp)
+add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp
+                        scenes/gen/gen_level_sets.cpp) # level sets as surfaces
 target_compile_options(haze_gen PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(haze_gen PRIVATE OpenVDB::openvdb)
 

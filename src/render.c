@@ -292,9 +292,10 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
     memset(a, 0, sizeof *a);
     a->vol = *vol;
     a->light_count = vol->light_count;
-    /* A surface occludes where no density is: its shadows are traced, never mapped or cached. */
-    const bool lit = haze_volume_scatters(vol) && vol->density != NULL && vol->surface == NULL;
-    if (lit && vol->shadow_extent == NULL) {
+    /* A surface occludes where no density is: no extent maps with one (a cache's shadow rays
+     * see the surface, so its opaque depth is cached with the fog's). */
+    const bool lit = haze_volume_scatters(vol) && vol->density != NULL;
+    if (lit && vol->shadow_extent == NULL && vol->surface == NULL) {
         a->extents = calloc((size_t)vol->light_count, sizeof *a->extents);
         if (a->extents == NULL)
             return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");

@@ -42,6 +42,10 @@ target_link_libraries(test_vdb PRIVATE haze_bridge haze_core OpenVDB::openvdb TB
 add_dependencies(test_vdb volumes)
 add_test(NAME vdb COMMAND test_vdb ${HAZE_VOLUME_DIR} ${HAZE_SHARED_DATA})
 
+# Level sets drawn as surfaces through the CLI, read back with OpenImageIO; bad input.
+add_test(NAME surface_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_cli.sh
+                                  $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+
 # The command line contract.
 haze_c_test(cli ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/crashes)
 target_link_libraries(test_cli PRIVATE haze_bridge cjson)

@@ -11,8 +11,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "haze/integrator.h"
 #include "haze/surface.h"
 #include "haze/tree.h"
+#include "support/fields.h"
 #include "support/trees.h"
 
 /* ---- Level sets ------------------------------------------------------------------------------ */
@@ -574,6 +576,144 @@ static void test_plane_grazing(void **state)
     haze_tree_destroy(t);
 }
 
+/* ---- A sphere inside a uniform fog box: the closed form ------------------------------------- */
+
+typedef struct fog_scene {
+    haze_tree *sphere, *box;
+    box_ctx box_field;
+    haze_surface surface;
+    haze_light light;
+    haze_volume vol;
+} fog_scene;
+
+/* A sphere of radius 6 at the origin inside a box of density 1 over voxels [-16, 16)^3 (world =
+ * index), the absorption model with sigma 0.05: the fog only attenuates, so every ray's result
+ * is the transmittance of the trilinear field times what the surface sends. */
+static void fog_scene_init(fog_scene *fs, haze_shader shader, int z_hi)
+{
+    const sphere s = {{0.0, 0.0, 0.0}, 6.0};
+    const int32_t lo[3] = {-10, -10, -10}, hi[3] = {10, 10, 10};
+    fs->sphere = sphere_level_set(&s, lo, hi, 3.0, NULL);
+    const int32_t blo[3] = {-16, -16, -16}, bhi[3] = {16, 16, z_hi};
+    fs->box = fields_box_tree(blo, bhi, 1.0f, 0, NULL);
+    box_ctx bc = {{-16, -16, -16}, {16, 16, z_hi}, 1.0};
+    fs->box_field = bc;
+    haze_surface sf = {fs->sphere, 0.0, shader, {0.3, 0.6, 0.9}, {-6, -6, -6}, {6, 6, 6}};
+    fs->surface = sf;
+    /* Light arriving from the camera's side, travelling +z, irradiance pi. */
+    haze_light l = {HAZE_LIGHT_DIRECTIONAL,
+                    {0, 0, 1},
+                    {0, 0, 0},
+                    {3.14159265358979323846, 3.14159265358979323846, 3.14159265358979323846},
+                    0,
+                    0};
+    fs->light = l;
+    fs->vol = fields_volume(fs->box, HAZE_MODEL_ABSORPTION, 0.05);
+    fs->vol.surface = &fs->surface;
+    fs->vol.lights = &fs->light;
+    fs->vol.light_count = 1;
+}
+
+static void fog_scene_free(fog_scene *fs)
+{
+    haze_tree_destroy(fs->sphere);
+    haze_tree_destroy(fs->box);
+}
+
+/* Fog in front is composited over the surface; fog behind it changes nothing; a ray that misses
+ * the sphere sees the whole box. */
+static void test_sphere_in_fog_matte(void **state)
+{
+    (void)state;
+    fog_scene fs, deep;
+    fog_scene_init(&fs, HAZE_SHADER_MATTE, 16);
+    fog_scene_init(&deep, HAZE_SHADER_MATTE, 40); /* more fog, all of it behind the sphere */
+    const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_EXACT);
+    const haze_ray ray = {{0.3, 0.2, -40.0}, {0.0, 0.0, 1.0}};
+    haze_ray_result r, rd;
+    haze_integrate_ray(&fs.vol, &o, &ray, 0.0, HUGE_VAL, 0.5, &r, NULL);
+    haze_integrate_ray(&deep.vol, &o, &ray, 0.0, HUGE_VAL, 0.5, &rd, NULL);
+    assert_true(r.surface.found);
+    const double th = r.surface.hit.t;
+    const double T = exp(-fields_sigma_tau(fs.box, box_fn, &fs.box_field, &ray, 0.05, 0.0, th));
+    for (int c = 0; c < 3; ++c) {
+        assert_close(r.rgb[c], fs.surface.color[c] * T, 2e-6);
+        assert_close(r.surface.rgb[c], fs.surface.color[c], 1e-7);
+        assert_true(r.rgb[c] == rd.rgb[c]);
+    }
+    assert_close(r.alpha, 1.0, 0.0);
+    assert_close(r.t_z, th, 1e-12); /* the fog in front stays below alpha 0.5: Z is the hit */
+    /* Past the sphere's side: the whole box, nothing else. */
+    const haze_ray miss = {{8.0, 0.2, -40.0}, {0.0, 0.0, 1.0}};
+    haze_integrate_ray(&fs.vol, &o, &miss, 0.0, HUGE_VAL, 0.5, &r, NULL);
+    assert_false(r.surface.found);
+    const double Tm =
+        exp(-fields_sigma_tau(fs.box, box_fn, &fs.box_field, &miss, 0.05, 0.0, 200.0));
+    assert_close(r.transmittance[0], Tm, 1e-6);
+    assert_close(r.rgb[0], 0.0, 0.0);
+    fog_scene_free(&fs);
+    fog_scene_free(&deep);
+}
+
+/* The fog shadows the surface: diffuse = color / pi * E * cos * T(shadow ray through the box),
+ * seen through T(primary): both transmittances from the exact integral of the trilinear field. */
+static void test_sphere_in_fog_diffuse_shadowed(void **state)
+{
+    (void)state;
+    fog_scene fs;
+    fog_scene_init(&fs, HAZE_SHADER_DIFFUSE, 16);
+    const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_EXACT);
+    const haze_ray ray = {{1.1, -0.7, -40.0}, {0.0, 0.0, 1.0}};
+    haze_ray_result r;
+    haze_integrate_ray(&fs.vol, &o, &ray, 0.0, HUGE_VAL, 0.5, &r, NULL);
+    assert_true(r.surface.found);
+    const haze_surface_hit *h = &r.surface.hit;
+    const double Tp = exp(-fields_sigma_tau(fs.box, box_fn, &fs.box_field, &ray, 0.05, 0.0, h->t));
+    /* The shadow ray leaves 1e-3 voxel off the surface toward the light (-z). */
+    const haze_ray sr = {{h->position[0] + 1e-3 * h->normal[0],
+                          h->position[1] + 1e-3 * h->normal[1],
+                          h->position[2] + 1e-3 * h->normal[2]},
+                         {0.0, 0.0, -1.0}};
+    const double Ts = exp(-fields_sigma_tau(fs.box, box_fn, &fs.box_field, &sr, 0.05, 0.0, 200.0));
+    const double cosine = -h->normal[2];
+    assert_true(cosine > 0.9);
+    for (int c = 0; c < 3; ++c)
+        assert_close(r.rgb[c], fs.surface.color[c] * cosine * Ts * Tp, 2e-6);
+    /* Without the fog the same surface is brighter by exactly those two transmittances. */
+    haze_volume bare = fs.vol;
+    bare.density = NULL;
+    haze_ray_result rb;
+    haze_integrate_ray(&bare, &o, &ray, 0.0, HUGE_VAL, 0.5, &rb, NULL);
+    for (int c = 0; c < 3; ++c)
+        assert_close(rb.rgb[c], fs.surface.color[c] * cosine, 1e-6);
+    fog_scene_free(&fs);
+}
+
+/* The surface shadows the fog: a shadow ray from behind the sphere (as the light sees it) is
+ * opaque; one beside it has the box's closed-form transmittance. */
+static void test_sphere_shadows_fog(void **state)
+{
+    (void)state;
+    fog_scene fs;
+    fog_scene_init(&fs, HAZE_SHADER_DIFFUSE, 16);
+    const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_EXACT);
+    haze_volume sv;
+    haze_integrate_options so;
+    haze_shadow_setup(&fs.vol, &o, &sv, &so);
+    assert_true(sv.surface == &fs.surface);
+    const haze_ray behind = {{0.5, 0.5, 10.0}, {0.0, 0.0, -1.0}};
+    haze_ray_result r;
+    haze_integrate_shadow_ray(&sv, &so, &behind, 0.0, HUGE_VAL, HUGE_VAL, 0.5, &r, NULL);
+    assert_close(r.transmittance[0], 0.0, 0.0);
+    assert_true(exp(-r.optical_depth[0]) == 0.0);
+    const haze_ray beside = {{7.5, 0.5, 10.0}, {0.0, 0.0, -1.0}};
+    haze_integrate_shadow_ray(&sv, &so, &beside, 0.0, HUGE_VAL, HUGE_VAL, 0.5, &r, NULL);
+    const double T =
+        exp(-fields_sigma_tau(fs.box, box_fn, &fs.box_field, &beside, 0.05, 0.0, 200.0));
+    assert_close(exp(-r.optical_depth[0]), T, 1e-6);
+    fog_scene_free(&fs);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -585,6 +725,9 @@ int main(void)
         cmocka_unit_test(test_sphere_transformed_far),
         cmocka_unit_test(test_axis_parallel_and_inside),
         cmocka_unit_test(test_grazing),
+        cmocka_unit_test(test_sphere_in_fog_matte),
+        cmocka_unit_test(test_sphere_in_fog_diffuse_shadowed),
+        cmocka_unit_test(test_sphere_shadows_fog),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -6,6 +6,7 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Count.h>
 #include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetUtil.h>
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -291,6 +292,51 @@ void generated_volumes_are_exact(void **)
          {"cloud.vdb", "fog_sphere.vdb", "cloud_field.vdb", "tiles.vdb", "rotated_far.vdb",
           "multi.vdb", "double.vdb", "half.vdb", "root_tile.vdb", "plume.vdb", "color.vdb"})
         check_file_exact(vol(f));
+}
+
+// A level set used as fog is OpenVDB's own sdfToFogVolume of the same grid, voxel for voxel (every
+// voxel of the band and around it, and the tiles), and that is the closed form: 1 inside, 0
+// outside, -v / background across the inner half of the band.
+void level_set_fog_matches_sdf_to_fog_volume(void **)
+{
+    std::vector<std::string> files = {vol("sphere_ls.vdb")};
+    if (!g_shared.empty() && exists(g_shared + "/real/openvdb_sphere_ls.vdb"))
+        files.push_back(g_shared + "/real/openvdb_sphere_ls.vdb");
+    for (const std::string &path : files) {
+        haze_tree *t = nullptr;
+        haze_error err;
+        assert_int_equal(haze_vdb_load_fog(path.c_str(), nullptr, nullptr, &t, nullptr, &err),
+                         HAZE_OK);
+        openvdb::io::File f(path);
+        f.open(false);
+        auto sdf = openvdb::gridPtrCast<openvdb::FloatGrid>(f.readGrid(f.beginName().gridName()));
+        f.close();
+        const float bg = sdf->background();
+        auto fog = sdf->deepCopy();
+        openvdb::tools::sdfToFogVolume(*fog);
+        assert_true(t->background == 0.0f);
+        assert_int_equal(t->active_voxel_count, fog->activeVoxelCount());
+        const openvdb::CoordBBox box = sdf->evalActiveVoxelBoundingBox().expandBy(4);
+        auto sacc = sdf->getConstAccessor();
+        auto facc = fog->getConstAccessor();
+        uint64_t inside = 0, band = 0;
+        for (auto it = box.begin(); it != box.end(); ++it) {
+            const openvdb::Coord c = *it;
+            const float h = haze_tree_value(t, c.x(), c.y(), c.z());
+            if (!same_float(h, facc.getValue(c)))
+                fail_msg("%s: voxel (%d,%d,%d): haze %g, sdfToFogVolume %g", path.c_str(), c.x(),
+                         c.y(), c.z(), (double)h, (double)facc.getValue(c));
+            const float v = sacc.getValue(c);
+            const double want = v >= 0.0f ? 0.0 : std::min(1.0, (double)v / -(double)bg);
+            if (!(std::fabs((double)h - want) <= 1e-6))
+                fail_msg("%s: voxel (%d,%d,%d) sdf %g: fog %g, closed form %g", path.c_str(), c.x(),
+                         c.y(), c.z(), (double)v, (double)h, want);
+            inside += h == 1.0f;
+            band += h > 0.0f && h < 1.0f;
+        }
+        assert_true(inside > 1000 && band > 1000);
+        haze_tree_destroy(t);
+    }
 }
 
 void shared_volumes_are_exact(void **)
@@ -635,6 +681,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(generated_volumes_are_exact),
         cmocka_unit_test(shared_volumes_are_exact),
+        cmocka_unit_test(level_set_fog_matches_sdf_to_fog_volume),
         cmocka_unit_test(double_grids_round_to_float),
         cmocka_unit_test(half_grids_load_as_their_halves),
         cmocka_unit_test(default_grid_is_density_else_first_scalar),

@@ -623,7 +623,7 @@ int main(int argc, char **argv)
         write(dir + "/multi_big.vdb", big);
         write(dir + "/density_only.vdb", {big[0]});
 
-        if (!haze_gen::write_loader_volumes(dir, sphere))
+        if (!haze_gen::write_loader_volumes(dir, sphere) || !haze_gen::write_level_sets(dir))
             return 1;
     } catch (const std::exception &e) {
         std::fprintf(stderr, "haze_gen: %s\n", e.what());

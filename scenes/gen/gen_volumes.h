@@ -25,6 +25,10 @@ void write(const std::string &path, const openvdb::GridPtrVec &grids);
 // holds); false, with a message on stderr, when one cannot be written.
 bool write_loader_volumes(const std::string &dir, const openvdb::FloatGrid::Ptr &sphere);
 
+// Writes the level sets (gen_level_sets.cpp) into dir: sphere_ls.vdb, ellipsoid_ls.vdb (a
+// non-uniform transform), empty_ls.vdb (no narrow band), drop_in_smoke.vdb (a sphere in smoke).
+bool write_level_sets(const std::string &dir);
+
 } // namespace haze_gen
 
 #endif

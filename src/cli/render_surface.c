@@ -118,7 +118,7 @@ void haze_cli_surface_finish(haze_scene *scene, const haze_camera *cam, haze_cli
     }
     for (int a = 0; a < 3; ++a) {
         key->direction[a] /= sqrt(len);
-        key->color[a] = 3.14159265358979323846; /* white reflectance facing it: its color */
+        key->color[a] = 0.75 * 3.14159265358979323846; /* white facing it: 0.75 */
     }
     haze_light *fill = &scene->lights[scene->light_count++];
     memset(fill, 0, sizeof *fill);
