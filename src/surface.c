@@ -15,7 +15,9 @@ typedef struct walker {
     haze_accessor acc;
     double o[3], d[3]; /* the ray in index space; t stays the world distance */
     double iso;
-    int sign; /* sign of field - iso where the walk is (0: not known yet) */
+    int sign;                /* sign of field - iso where the walk is (0: not known yet) */
+    const haze_leaf *leaf;   /* the leaf whose cells are being walked, or NULL (a tile's cells) */
+    const haze_lower *lower; /* the lower node whose 8^3 blocks are being walked, or NULL */
     bool found;
     bool hit_in_cell; /* the hit came from a cell's cubic (hit_cell, hit_corner) */
     double t_hit;
@@ -206,9 +208,36 @@ static bool block_straddles(walker *w, int level, const int64_t origin[3], int *
 {
     float lo = INFINITY, hi = -INFINITY;
     const int64_t size = (int64_t)1 << level_log2[level];
+    if (level == 1 && w->lower != NULL) {
+        /* A block of the lower node being walked: its slot, without a descent. */
+        const haze_lower *ln = w->lower;
+        const uint32_t n =
+            haze_lower_offset((int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]);
+        if (haze_mask_on(ln->child_mask, n)) {
+            const haze_leaf *leaf = &w->tree->leaves[ln->slots[n].child];
+            w->leaf = leaf;
+            lo = leaf->min;
+            hi = leaf->max;
+            for (int c = 0; c < 7; ++c) {
+                const haze_leaf *nb = &w->tree->leaves[leaf->neighbors[c]];
+                lo = lesser(lo, nb->min);
+                hi = greater(hi, nb->max);
+            }
+            goto decide;
+        }
+        w->leaf = NULL;
+        if (haze_mask_on(ln->uniform_mask, n)) {
+            lo = hi = ln->slots[n].value;
+            goto decide;
+        }
+    }
     if (level <= 2) {
         const haze_probe p = haze_accessor_probe(&w->acc, (int32_t)origin[0], (int32_t)origin[1],
                                                  (int32_t)origin[2]);
+        if (level == 2)
+            w->lower = p.level < HAZE_LEVEL_UPPER ? p.lower : NULL;
+        if (level == 1)
+            w->leaf = p.level == HAZE_LEVEL_LEAF ? p.leaf : NULL;
         if (level == 1 && p.level == HAZE_LEVEL_LEAF) {
             lo = p.leaf->min;
             hi = p.leaf->max;
