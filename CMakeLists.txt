@@ -74,6 +74,7 @@ add_library(haze_core STATIC
   src/material.c
   src/blackbody.c
   src/transfer.c
+  src/keyframes.c
   # the integrator and its estimators
   src/integrator/options.c
   src/integrator/sample.c
@@ -101,6 +102,7 @@ add_library(haze_core STATIC
   src/scene/surface.c # level sets as surfaces
   src/scene/render.c
   src/scene/load.c
+  src/scene/animation.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
@@ -125,6 +127,7 @@ target_link_libraries(haze_bridge PUBLIC haze_core PRIVATE OpenVDB::openvdb TBB:
 add_executable(haze
   src/cli/main.c
   src/cli/args.c
+  src/cli/options.c
   src/cli/cmd_info.c
   src/cli/cmd_render.c
   src/cli/render_flags.c
@@ -134,6 +137,10 @@ add_executable(haze
   src/cli/output_set.c
   src/cli/signals.c
   src/cli/cmd_compare.c
+  src/cli/frames.c
+  src/cli/render_sequence.c
+  src/cli/cmd_farm.c
+  src/cli/farm_script.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)
@@ -142,6 +149,7 @@ set_target_properties(haze PROPERTIES LINKER_LANGUAGE CXX)
 
 # ---- Procedural volumes (C++, OpenVDB) ------------------------------------------------------
 add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp
+                        scenes/gen/gen_sequence.cpp
                         scenes/gen/gen_level_sets.cpp) # level sets as surfaces
 target_compile_options(haze_gen PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(haze_gen PRIVATE OpenVDB::openvdb)

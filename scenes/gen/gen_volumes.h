@@ -28,6 +28,9 @@ bool write_loader_volumes(const std::string &dir, const openvdb::FloatGrid::Ptr 
 // Writes the level sets (gen_level_sets.cpp) into dir: sphere_ls.vdb, ellipsoid_ls.vdb (a
 // non-uniform transform), empty_ls.vdb (no narrow band), drop_in_smoke.vdb (a sphere in smoke).
 bool write_level_sets(const std::string &dir);
+// Writes the animated puff (gen_sequence.cpp): dir/puff/puff.0001.vdb ... puff.0024.vdb, each
+// with its density and velocity ("vel"); throws on failure.
+void write_puff_sequence(const std::string &dir);
 
 } // namespace haze_gen
 
