@@ -69,6 +69,7 @@ add_library(haze_core STATIC
   src/tree_transform.c
   src/sampler.c
   src/hdda.c
+  src/surface.c # isosurface hits (level sets as surfaces)
   src/shadow_extent.c
   src/light_cache.c
   # what is seen: camera, lights, materials
@@ -92,6 +93,7 @@ add_library(haze_core STATIC
   src/integrator/reference.c
   src/integrator/ratio.c
   src/integrator/integrate.c
+  src/integrator/surface_shade.c # level sets as surfaces
   # rendering, images, scenes
   src/render.c
   src/image.c
@@ -104,6 +106,7 @@ add_library(haze_core STATIC
   src/scene/material.c
   src/scene/illustration.c # illustration effects: the scene's block
   src/scene/lights.c
+  src/scene/surface.c # level sets as surfaces
   src/scene/render.c
   src/scene/load.c
   src/scene/animation.c
@@ -128,6 +131,7 @@ add_library(haze_bridge STATIC
   bridge/vdb_validate.cpp
   bridge/vdb_validate_voxels.cpp
   bridge/vdb_convert.cpp
+  bridge/vdb_fog.cpp # a level set's interior as fog
 )
 target_include_directories(haze_bridge PUBLIC ${PROJECT_SOURCE_DIR}/bridge)
 target_compile_options(haze_bridge PRIVATE ${HAZE_CXX_WARNINGS})
@@ -145,6 +149,7 @@ add_executable(haze
   src/cli/cmd_render.c
   src/cli/render_flags.c
   src/cli/render_load.c
+  src/cli/render_surface.c # level sets as surfaces
   src/cli/render_output.c
   src/cli/output_set.c
   src/cli/signals.c
@@ -166,7 +171,8 @@ include(cmake/HazeInstall.cmake)
 # ---- Procedural volumes (C++, OpenVDB) ------------------------------------------------------
 add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp
                         scenes/gen/gen_sequence.cpp
-                        scenes/gen/gen_shapes.cpp) # gen_shapes: the illustration scenes' volume
+                        scenes/gen/gen_shapes.cpp    # the illustration scenes' volume
+                        scenes/gen/gen_level_sets.cpp) # level sets as surfaces
 target_compile_options(haze_gen PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(haze_gen PRIVATE OpenVDB::openvdb)
 

@@ -155,7 +155,8 @@ static uint8_t *coverage_mask(const haze_volume *vol, const haze_camera *cam,
                               const haze_render_options *opts)
 {
     if (opts->integrate.traversal == HAZE_TRAVERSAL_DENSE ||
-        opts->integrate.filter == HAZE_FILTER_TRICUBIC || vol->density == NULL)
+        opts->integrate.filter == HAZE_FILTER_TRICUBIC || vol->density == NULL ||
+        vol->surface != NULL)
         return NULL;
     coverage cv = {cam, calloc((size_t)cam->width * (size_t)cam->height, 1), false};
     if (cv.mask == NULL)
@@ -328,8 +329,10 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
     memset(a, 0, sizeof *a);
     a->vol = *vol;
     a->light_count = vol->light_count;
-    const bool lit = haze_volume_scatters(vol);
-    if (lit && vol->shadow_extent == NULL) {
+    /* A surface occludes where no density is: no extent maps with one (a cache's shadow rays
+     * see the surface, so its opaque depth is cached with the fog's). */
+    const bool lit = haze_volume_scatters(vol) && vol->density != NULL;
+    if (lit && vol->shadow_extent == NULL && vol->surface == NULL) {
         a->extents = calloc((size_t)vol->light_count, sizeof *a->extents);
         if (a->extents == NULL)
             return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");

@@ -26,6 +26,7 @@ haze_c_test(illustration) # illustration effects: definitions and through the in
 # AOV layers and deep output
 haze_c_test(deep)
 haze_c_test(aovs)
+haze_c_test(surface) # isosurface hits against the trilinear field
 # The core, the bridge and the CLI depend on each other one way, with no cycle (nm on the objects).
 add_test(NAME layering COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering.py
                                "$<TARGET_OBJECTS:haze_core>" "$<TARGET_OBJECTS:haze_bridge>"
@@ -44,6 +45,10 @@ target_link_libraries(test_vdb PRIVATE haze_bridge haze_core OpenVDB::openvdb TB
                       ${CMOCKA_LIBRARY})
 add_dependencies(test_vdb volumes)
 add_test(NAME vdb COMMAND test_vdb ${HAZE_VOLUME_DIR} ${HAZE_SHARED_DATA})
+
+# Level sets drawn as surfaces through the CLI, read back with OpenImageIO; bad input.
+add_test(NAME surface_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_cli.sh
+                                  $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 
 # The command line contract.
 haze_c_test(cli ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/crashes)

@@ -109,7 +109,9 @@ def deep(scene, name, est, tmp):
                     continue  # the writer's null sample of an empty line
                 real += 1
                 check(v["Z"] <= v["ZBack"] and v["Z"] >= back, f"{tag}: unsorted at {x},{y}")
-                check(0 <= v["A"] <= 1 and T * v["A"] <= STEP + 1e-6,
+                # An opaque sample (a surface, of no depth) cannot be cut: it may add more.
+                check(0 <= v["A"] <= 1 and (T * v["A"] <= STEP + 1e-6 or
+                                            (v["A"] == 1 and v["Z"] == v["ZBack"])),
                       f"{tag}: sample adds {T * v['A']} opacity at {x},{y}")
                 back = v["ZBack"]
                 for k, c in enumerate("RGBA"):

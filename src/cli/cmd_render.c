@@ -82,14 +82,17 @@ static void progress_finish(progress_state *p)
 static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
                                 const haze_deep_image *deep, const haze_camera *cam,
                                 const haze_scene *scene, const haze_cli_look *look,
-                                const char *volume_path, const haze_tree *density,
+                                const char *volume_path, const haze_cli_grids *grids,
                                 const haze_executor *ex, haze_error *err)
 {
     haze_attr attrs[HAZE_CLI_RENDER_ATTRS + 1 + HAZE_CLI_LAYER_ATTRS];
     haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
     xo.half = scene->half;
     xo.attrs = attrs;
-    xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, attrs);
+    const haze_tree *named = grids->density ? grids->density : grids->surface;
+    xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, named->name, attrs);
+    if (grids->surface != NULL)
+        xo.attr_count += haze_cli_surface_attrs(&grids->surface_desc, attrs + xo.attr_count);
     if (look->lit || look->framed || look->exposed) { /* what the default look chose */
         haze_attr *a = &attrs[xo.attr_count++];
         memset(a, 0, sizeof *a);
@@ -145,12 +148,17 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     haze_camera cam;
     haze_cli_look look;
     if (haze_cli_load_density(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
-        haze_cli_look_frame(&args, &scene, volume_path, grids.density, &look, &err) != HAZE_OK ||
-        haze_cli_make_camera(&args, &scene, grids.density, &cam, &err) != HAZE_OK)
+        haze_cli_resolve_uses(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
+        (grids.density != NULL && /* a surface alone has its own default light */
+         haze_cli_look_frame(&args, &scene, volume_path, grids.density, &look, &err) != HAZE_OK) ||
+        haze_cli_make_camera(&args, &scene, grids.density ? grids.density : grids.surface, &cam,
+                             &err) != HAZE_OK)
         goto fail;
-    haze_cli_look_light(&args, &scene, grids.density, &cam, &look);
+    if (grids.density != NULL)
+        haze_cli_look_light(&args, &scene, grids.density, &cam, &look);
     if (haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
         goto fail;
+    haze_cli_surface_finish(&scene, &cam, &grids);
     const haze_volume vol = haze_cli_volume(&grids, &scene);
 
     /* Render. */
@@ -184,8 +192,8 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&outputs, img, deep, &cam, &scene, &look, volume_path, grids.density, &ex,
-                     &err) != HAZE_OK)
+    if (write_images(&outputs, img, deep, &cam, &scene, &look, volume_path, &grids, &ex, &err) !=
+        HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)

@@ -73,6 +73,9 @@ haze_status scene_parse_illustration(const scene_ctx *c, const cJSON *il, haze_i
 /* lights (lights.c). */
 haze_status scene_parse_lights(const scene_ctx *c, const cJSON *arr, haze_scene *scene);
 
+/* surface, and volume.use / volume.isovalue (surface.c). */
+haze_status scene_parse_surface(const scene_ctx *c, const cJSON *sf, haze_scene *scene);
+haze_status scene_parse_volume_use(const scene_ctx *c, const cJSON *v, haze_scene *scene);
 /* camera.keys and lights[index].keys with their interpolation (animation.c). */
 haze_status scene_parse_camera_keys(const scene_ctx *c, const cJSON *cam, haze_scene *scene);
 haze_status scene_parse_light_keys(const scene_ctx *c, const cJSON *o, int index,
