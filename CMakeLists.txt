@@ -87,6 +87,7 @@ add_library(haze_core STATIC
   src/integrator/integrate.c
   # rendering, images, scenes
   src/render.c
+  src/work_estimate.c # the work estimate, before a render
   src/image.c
   src/output.c
   src/exr_stream.c

@@ -4,6 +4,7 @@
 
 #include "haze/light_cache.h"
 #include "haze/shadow_extent.h"
+#include "haze/work_estimate.h"
 
 #include <math.h>
 #include <stdatomic.h>
@@ -270,20 +271,6 @@ static void shadow_aids_free(shadow_aids *a)
     free(a->caches);
 }
 
-/* The light cache's factor and voxel budget: light_cache_factor 0 means automatic, the finest
- * factor from 2 that keeps the cache within max(2^18, width * height * spp) voxels. The cache
- * costs one shadow ray per voxel, so building it never dominates the image. */
-static void cache_size(const haze_camera *cam, const haze_render_options *opts, int *factor,
-                       uint64_t *max_voxels)
-{
-    uint64_t budget = (uint64_t)cam->width * (uint64_t)cam->height * (uint64_t)opts->spp;
-    if (budget < (1u << 18))
-        budget = 1u << 18;
-    const bool automatic = opts->light_cache_factor <= 0;
-    *factor = automatic ? 2 : opts->light_cache_factor;
-    *max_voxels = automatic ? budget : (uint64_t)1 << 26;
-}
-
 static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, const haze_camera *cam,
                                      const haze_render_options *opts, const haze_executor *ex,
                                      haze_error *err)
@@ -311,7 +298,7 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
             return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
         int factor;
         uint64_t max_voxels;
-        cache_size(cam, opts, &factor, &max_voxels);
+        haze_light_cache_budget(cam, opts, &factor, &max_voxels);
         for (int i = 0; i < vol->light_count; ++i) {
             if (vol->lights[i].type == HAZE_LIGHT_AMBIENT)
                 continue;

@@ -52,6 +52,10 @@ set_tests_properties(cli PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 haze_c_test(outputs ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 add_dependencies(test_outputs haze volumes)
 
+# The work estimate bounds real renders' counters; --max-work/--max-memory refuse before rendering.
+haze_c_test(work ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+add_dependencies(test_work haze volumes)
+
 # Each render flag reaches what it sets, read back from the EXR the binary writes.
 haze_c_test(render_flags ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 add_dependencies(test_render_flags haze volumes)

@@ -23,5 +23,6 @@
 #include "haze/status.h"
 #include "haze/transfer.h"
 #include "haze/tree.h"
+#include "haze/work_estimate.h"
 
 #endif

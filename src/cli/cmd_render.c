@@ -9,6 +9,7 @@
 #include "haze/exr.h"
 #include "haze/image.h"
 #include "haze/render.h"
+#include "haze/work_estimate.h"
 #include "output_set.h"
 #include "render_flags.h"
 #include "render_load.h"
@@ -109,6 +110,15 @@ int haze_cmd_render(int argc, char **argv)
         goto fail;
     const haze_volume vol = haze_cli_volume(&grids, &scene);
 
+    /* Refuse what would not finish or fit, before any pixel is allocated. */
+    haze_work_estimate estimate;
+    haze_work_estimate_compute(&vol, &cam, &scene.render, &estimate);
+    if (haze_work_estimate_check(
+            &estimate, args.max_work > 0.0 ? args.max_work : haze_work_default_max_work(),
+            args.max_memory > 0.0 ? args.max_memory : haze_work_default_max_memory(),
+            &err) != HAZE_OK)
+        goto fail;
+
     /* Render. */
     const char *names[] = {"R", "G", "B", "A", "Z"};
     if (haze_image_create(cam.width, cam.height, 5, names, &img, &err) != HAZE_OK)
@@ -132,7 +142,8 @@ int haze_cmd_render(int argc, char **argv)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)
-        haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times);
+        haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times,
+                              &estimate);
     code = 0;
 fail:
     if (code != 0)

@@ -4,6 +4,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "args.h"
@@ -46,7 +47,11 @@ static void usage(FILE *out)
           "  --half                 half-float color channels (Z stays float)\n"
           "  --png FILE             sRGB preview over black\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
-          "  --quiet                no progress bar\n",
+          "  --quiet                no progress bar\n"
+          "  --max-work SAMPLES     refuse a render estimated above this many samples\n"
+          "                         (default 1e11 per processor)\n"
+          "  --max-memory BYTES     refuse a render estimated to hold more (K, M, G, T suffixes;\n"
+          "                         default three quarters of physical memory)\n",
           out);
 }
 
@@ -349,6 +354,24 @@ static int find_scene_flag(const char *name)
     return -1;
 }
 
+/* --max-work and --max-memory: a positive number, for memory with an optional K, M, G or T
+ * (powers of 1024). NULL on success, else what was expected. */
+static const char *work_limit(const char *v, bool bytes, double *out)
+{
+    char *end = NULL;
+    double x = strtod(v, &end);
+    if (bytes && end != v && end[0] != '\0' && end[1] == '\0') {
+        const char *units = "KMGT", *u = strchr(units, end[0]);
+        for (long k = u != NULL ? u - units + 1 : 0; k > 0; --k)
+            x *= 1024.0;
+        end += u != NULL;
+    }
+    if (end == v || *end != '\0' || !(x >= 1.0) || !isfinite(x))
+        return bytes ? "a number of bytes >= 1, e.g. 8G" : "a number of samples >= 1, e.g. 1e12";
+    *out = x;
+    return NULL;
+}
+
 /* ---- The two passes ------------------------------------------------------------------------ */
 
 static bool is(const char *f, const char *name)
@@ -366,7 +389,8 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
         const int k = find_scene_flag(f);
         const bool takes_value = k >= 0 ? scene_flags[k].takes_value
                                         : is(f, "-o") || is(f, "--output") || is(f, "--grid") ||
-                                              is(f, "--png") || is(f, "--threads");
+                                              is(f, "--png") || is(f, "--threads") ||
+                                              is(f, "--max-work") || is(f, "--max-memory");
         const char *v = "";
         if (takes_value) {
             if (i + 1 >= argc) {
@@ -391,6 +415,10 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
                 args->threads = (int)threads;
             else
                 expected = "a whole number from 1 to 4096";
+        } else if (is(f, "--max-work")) { /* work limits */
+            expected = work_limit(v, false, &args->max_work);
+        } else if (is(f, "--max-memory")) {
+            expected = work_limit(v, true, &args->max_memory);
         } else if (is(f, "--stats")) {
             args->stats = true;
         } else if (is(f, "--quiet")) {

@@ -16,6 +16,7 @@ typedef struct haze_cli_render_args {
     const char *png;            /* --png, or NULL */
     int threads;                /* --threads, or 0: all cores */
     bool stats, quiet;
+    double max_work, max_memory; /* --max-work SAMPLES, --max-memory BYTES; 0: the machine's */
     /* The value of each scene flag's last use ("" for a flag without a value), NULL when not
      * given; indexed like the flag table in render_flags.c. */
     const char *scene_flags[HAZE_CLI_SCENE_FLAG_COUNT];

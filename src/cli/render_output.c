@@ -66,7 +66,7 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
 }
 
 void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator estimator,
-                           const haze_cli_render_times *t)
+                           const haze_cli_render_times *t, const haze_work_estimate *e)
 {
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
@@ -78,7 +78,11 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"emission_lookups\":%llu,\"color_lookups\":%llu,\"culled_rays\":%llu,"
             "\"estimator\":\"%s\","
             "\"load_s\":%.6f,\"read_s\":%.6f,"
-            "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld}\n",
+            "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld,"
+            "\"work_estimate\":{\"primary_rays\":%.0f,\"primary_samples\":%.0f,"
+            "\"shadow_rays\":%.0f,\"shadow_samples\":%.0f,\"cache_voxels\":%.0f,\"work\":%.0f,"
+            "\"image_bytes\":%.0f,\"cache_bytes\":%.0f,\"grid_bytes\":%.0f,"
+            "\"memory_bytes\":%.0f}}\n",
             (unsigned long long)c->rays, (unsigned long long)c->samples,
             (unsigned long long)c->shadow_samples, (unsigned long long)c->shadow_rays,
             (unsigned long long)c->nodes_visited, (unsigned long long)c->tile_intervals,
@@ -86,5 +90,7 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             (unsigned long long)c->light_cache_lookups, (unsigned long long)c->tentative,
             (unsigned long long)c->emission_lookups, (unsigned long long)c->color_lookups,
             (unsigned long long)c->culled_rays, haze_estimator_name(estimator), t->load_s,
-            t->read_s, t->convert_s, t->render_s, t->write_s, (long long)ru.ru_maxrss * 1024);
+            t->read_s, t->convert_s, t->render_s, t->write_s, (long long)ru.ru_maxrss * 1024,
+            e->primary_rays, e->primary_samples, e->shadow_rays, e->shadow_samples, e->cache_voxels,
+            e->work, e->image_bytes, e->cache_bytes, e->grid_bytes, e->memory_bytes);
 }

@@ -8,6 +8,7 @@
 #include "haze/camera.h"
 #include "haze/exr.h"
 #include "haze/scene.h"
+#include "haze/work_estimate.h"
 
 #define HAZE_CLI_RENDER_ATTRS 16
 
@@ -22,8 +23,9 @@ typedef struct haze_cli_render_times {
 int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *volume_path,
                           const char *grid_name, haze_attr attrs[HAZE_CLI_RENDER_ATTRS]);
 
-/* Prints one JSON line of the counters, the estimator, the times and the peak RSS to out. */
+/* Prints one JSON line of the counters, the estimator, the times, the peak RSS and the work
+ * estimate made before the render to out. */
 void haze_cli_render_stats(FILE *out, const haze_counters *counters, haze_estimator estimator,
-                           const haze_cli_render_times *times);
+                           const haze_cli_render_times *times, const haze_work_estimate *estimate);
 
 #endif
