@@ -448,6 +448,62 @@ static bool emit(haze_hdda *it, haze_span_kind kind, double t0, double t1, float
     return had;
 }
 
+/* Whether the 4096^3 block `cell` can see a root entry: the entry's own block or one across its
+ * upper faces holds it (the reach of the uniform test). */
+static bool near_root_entry(const haze_hdda *it, const int32_t cell[3])
+{
+    for (int e = 0; e < 8; ++e) {
+        int64_t o[3];
+        for (int a = 0; a < 3; ++a)
+            o[a] = ((int64_t)cell[a] + ((e >> a) & 1)) * 4096;
+        if (o[0] > INT32_MAX || o[1] > INT32_MAX || o[2] > INT32_MAX)
+            continue;
+        if (haze_tree_find_root(it->tree, (int32_t)o[0], (int32_t)o[1], (int32_t)o[2]) >= 0)
+            return true;
+    }
+    return false;
+}
+
+/* The root frame f at a block no root entry is near: every block up to the next one that is near
+ * an entry reads the background and is uniform, so they are one span, emitted at once (as the
+ * block-by-block walk would have merged them), and the frame moves to where the ray enters that
+ * block, or to its end. An O(root entries) search instead of a step per 4096 voxels of empty root
+ * space. Returns true when a finished span was written to *out. */
+static bool jump_root_gap(haze_hdda *it, haze_hdda_frame *f, haze_span *out)
+{
+    const haze_tree *tree = it->tree;
+    it->visited++; /* the gap, classified as one block */
+    double t_best = f->t_exit, lo_best[3] = {0, 0, 0}, hi_best[3] = {0, 0, 0};
+    for (uint32_t r = 0; r < tree->root_count; ++r) {
+        double lo[3], hi[3], a, b;
+        for (int k = 0; k < 3; ++k) {
+            lo[k] = (double)tree->roots[r].origin[k] - 4096.0;
+            hi[k] = (double)tree->roots[r].origin[k] + 4096.0;
+        }
+        if (field_range(it, lo, hi, f->t, f->t_exit, &a, &b) && a < t_best) {
+            t_best = a;
+            memcpy(lo_best, lo, sizeof lo);
+            memcpy(hi_best, hi, sizeof hi);
+        }
+    }
+    const float bg = tree->background;
+    const bool done = t_best > f->t && emit(it, bg == 0.0f ? HAZE_SPAN_EMPTY : HAZE_SPAN_TILE, f->t,
+                                            t_best, bg, bg, out);
+    f->t = t_best;
+    if (t_best < f->t_exit)
+        for (int a = 0; a < 3; ++a) {
+            /* The block the ray enters at t_best, inside the entry's reach and the frame. */
+            const double p = it->ray.origin[a] + t_best * it->ray.dir[a];
+            int32_t c = block_of(p, 3, f->lo[a], f->hi[a]);
+            const int32_t c0 = (int32_t)floor(lo_best[a] / 4096.0),
+                          c1 = (int32_t)floor(hi_best[a] / 4096.0) - 1;
+            c = c < c0 ? c0 : (c > c1 ? c1 : c);
+            f->cell[a] = c < f->lo[a] ? f->lo[a] : (c > f->hi[a] ? f->hi[a] : c);
+            f->t_next[a] = next_boundary(it, 3, a, f->cell[a], t_best);
+        }
+    return done;
+}
+
 bool haze_hdda_step(haze_hdda *it, haze_span *out)
 {
     for (;;) {
@@ -466,6 +522,15 @@ bool haze_hdda_step(haze_hdda *it, haze_span *out)
                 emit(it, HAZE_SPAN_EMPTY, a, b, 0.0f, 0.0f, out))
                 return true;
             continue;
+        }
+        if (f->level == 3 && !f->constant && isfinite(it->tree->background) &&
+            !near_root_entry(it, f->cell)) {
+            const double before = f->t;
+            if (jump_root_gap(it, f, out))
+                return true;
+            if (f->t > before || f->t >= f->t_exit)
+                continue;
+            /* No progress (the ray only grazes the entry's reach): step this block as usual. */
         }
         /* The current block's extent along the ray, then advance the frame past it. */
         int axis = 0;

@@ -30,7 +30,7 @@ void haze_sample_cell_slow(haze_accessor *acc, int32_t i, int32_t j, int32_t k, 
         return;
     }
     for (int n = 0; n < 8; ++n) {
-        /* i + 1 must not overflow: callers keep |i| < 2^30. */
+        /* i + 1 must not overflow: callers keep |i| < HAZE_SAMPLE_INDEX_LIMIT. */
         c[n] = haze_accessor_value(acc, i + (n >> 2), j + ((n >> 1) & 1), k + (n & 1));
     }
 }
@@ -61,17 +61,16 @@ static float bspline_sum(const float *v, uint32_t sx, uint32_t sy, const double 
     return (float)(wz[0] * lane[0] + wz[1] * lane[1] + wz[2] * lane[2] + wz[3] * lane[3]);
 }
 
-float haze_sample_tricubic(haze_accessor *acc, float x, float y, float z)
+/* The tricubic sum for the cell floor(p) = (fi, fj, fk) at fractions (tx, ty, tz) in [0, 1]; the
+ * footprint's corner + 11 must not overflow (|fi| < 2^31 - 12). */
+static float tricubic_at(haze_accessor *acc, int32_t fi, int32_t fj, int32_t fk, float tx, float ty,
+                         float tz)
 {
-    if (!((fabsf(x) < HAZE_SAMPLE_COORD_LIMIT) & (fabsf(y) < HAZE_SAMPLE_COORD_LIMIT) &
-          (fabsf(z) < HAZE_SAMPLE_COORD_LIMIT)))
-        return acc->tree->background;
-    const int32_t fi = haze_floor_i32(x), fj = haze_floor_i32(y), fk = haze_floor_i32(z);
     double wx[4], wy[4], wz[4];
-    bspline_weights(x - (float)fi, wx);
-    bspline_weights(y - (float)fj, wy);
-    bspline_weights(z - (float)fk, wz);
-    /* The footprint's lower corner; |corner| <= 2^30 + 1, so corner + 11 cannot overflow. */
+    bspline_weights(tx, wx);
+    bspline_weights(ty, wy);
+    bspline_weights(tz, wz);
+    /* The footprint's lower corner. */
     const int32_t i0 = fi - 1, j0 = fj - 1, k0 = fk - 1;
     const uint32_t lx = (uint32_t)i0 & 7u, ly = (uint32_t)j0 & 7u, lz = (uint32_t)k0 & 7u;
     const haze_leaf *leaf = haze_accessor_leaf(acc, i0, j0, k0);
@@ -140,6 +139,44 @@ float haze_sample_tricubic(haze_accessor *acc, float x, float y, float z)
                 v[(a << 4) | (b << 2) | c] = block[code][(xo[a] | yo[b] | zo[c]) & mask[code]];
             }
     return bspline_sum(v, 16u, 4u, wx, wy, wz);
+}
+
+float haze_sample_tricubic(haze_accessor *acc, float x, float y, float z)
+{
+    if (!((fabsf(x) < HAZE_SAMPLE_COORD_LIMIT) & (fabsf(y) < HAZE_SAMPLE_COORD_LIMIT) &
+          (fabsf(z) < HAZE_SAMPLE_COORD_LIMIT)))
+        return acc->tree->background;
+    const int32_t fi = haze_floor_i32(x), fj = haze_floor_i32(y), fk = haze_floor_i32(z);
+    return tricubic_at(acc, fi, fj, fk, x - (float)fi, y - (float)fj, z - (float)fk);
+}
+
+/* Whether p is within the double samplers' range (NaN is not). */
+static bool in_index_range(const double p[3])
+{
+    const double lim = HAZE_SAMPLE_INDEX_LIMIT;
+    return fabs(p[0]) < lim && fabs(p[1]) < lim && fabs(p[2]) < lim;
+}
+
+float haze_sample_tricubic_d(haze_accessor *acc, const double p[3])
+{
+    if (!in_index_range(p))
+        return acc->tree->background;
+    int32_t f[3];
+    float t[3];
+    for (int a = 0; a < 3; ++a) {
+        const double fl = floor(p[a]);
+        f[a] = (int32_t)fl;
+        t[a] = (float)(p[a] - fl);
+    }
+    return tricubic_at(acc, f[0], f[1], f[2], t[0], t[1], t[2]);
+}
+
+float haze_sample_nearest_d(haze_accessor *acc, const double p[3])
+{
+    if (!in_index_range(p))
+        return acc->tree->background;
+    return haze_accessor_value(acc, (int32_t)floor(p[0] + 0.5), (int32_t)floor(p[1] + 0.5),
+                               (int32_t)floor(p[2] + 0.5));
 }
 
 static float sample_filtered(haze_accessor *acc, haze_filter filter, float x, float y, float z)

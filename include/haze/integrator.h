@@ -159,7 +159,7 @@ typedef struct haze_medium {
     bool shade;                  /* classify with Blinn-Phong shading */
     bool varying;                /* properties vary inside a constant-density tile */
     bool tau_only;               /* a shadow ray that sums tau alone (T = exp(-tau) at the end) */
-    bool in_range;               /* samples within +-2^30: skip the sampler's range check */
+    bool in_range;               /* samples within HAZE_SAMPLE_INDEX_LIMIT: no range check */
     bool back_to_front;          /* march composited back to front */
 } haze_medium;
 

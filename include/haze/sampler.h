@@ -4,8 +4,10 @@
  * p reads the 8 voxels of the cell floor(p)..floor(p)+1, like OpenVDB's tools::BoxSampler; nearest
  * reads the voxel at round(p), like tools::PointSampler; tricubic is the uniform cubic B-spline
  * over the 4^3 voxels floor(p)-1..floor(p)+2 (smooth, C2, but it blurs: it reproduces linear
- * fields, not the voxel values themselves). Positions are in index space. Points outside +-2^30
- * (and NaN) return the background. Thread-safe with one accessor per thread.
+ * fields, not the voxel values themselves). Positions are in index space. The float samplers
+ * return the background outside +-2^30 (and for NaN); the double ones resolve voxels anywhere in
+ * int32's range (+-(2^31 - 16)), for grids far from the origin. Thread-safe with one accessor per
+ * thread.
  *
  * The common cases are inline: a cell inside the cached leaf, or one that crosses its upper faces
  * (read through the leaf's neighbor table, with no descent). */
@@ -33,6 +35,9 @@ const char *haze_filter_name(haze_filter f);
 
 /* Beyond this, float coordinates no longer resolve voxels and int32 conversion could overflow. */
 #define HAZE_SAMPLE_COORD_LIMIT 1073741824.0f
+
+/* The double samplers' range: floor(p) + 11 stays within int32. */
+#define HAZE_SAMPLE_INDEX_LIMIT 2147483632.0
 
 /* floor(x) as an integer for |x| < 2^30, without a libm call. */
 static inline int32_t haze_floor_i32(float x)
@@ -153,6 +158,12 @@ static inline float haze_sample_nearest(haze_accessor *acc, float x, float y, fl
  * HDDA's constant-block test (and the leaves' neighbor bounds) assume trilinear's, so a marcher
  * sampling tricubic must not skip or integrate spans in closed form on that test. */
 float haze_sample_tricubic(haze_accessor *acc, float x, float y, float z);
+
+/* Tricubic and nearest at a double index-space point: the same reconstructions, with the cell and
+ * its fractions taken in double, so they hold anywhere within +-HAZE_SAMPLE_INDEX_LIMIT (the float
+ * ones resolve a voxel only below about 2^23). Outside, or at NaN, the background. */
+float haze_sample_tricubic_d(haze_accessor *acc, const double p[3]);
+float haze_sample_nearest_d(haze_accessor *acc, const double p[3]);
 
 /* Index-space gradient of the filter's reconstruction at (x, y, z) by central differences with
  * h = 1 voxel: g[a] = (f(p + e_a) - f(p - e_a)) / 2, six samples. One voxel is the data's own

@@ -288,8 +288,8 @@ static void exact_cells(haze_ray_state *rs, double ta, double tb, int sub)
         double f = floor(p);
         if (d[a] < 0.0 && f == p)
             f -= 1.0; /* on a plane, moving down: the cell below */
-        if (!(fabs(f) < 1073741000.0))
-            return; /* beyond what float voxel coordinates resolve: the field is 0 there */
+        if (!(fabs(f) < HAZE_SAMPLE_INDEX_LIMIT))
+            return; /* beyond int32's index space (less a margin): the field is 0 there */
         ijk[a] = (int32_t)f;
         step[a] = d[a] > 0.0 ? 1 : (d[a] < 0.0 ? -1 : 0);
         t_next[a] = step[a] == 0 ? HUGE_VAL : ((double)ijk[a] + (step[a] > 0) - o[a]) / d[a];

@@ -197,7 +197,7 @@ void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integr
     md->tau_stop = o->t_min > 0.0 ? -log(o->t_min) : HUGE_VAL;
     /* Samples stay inside the clipped data box, which is [min - 1, max + 1]. */
     const haze_tree *tree = vol->density;
-    const int32_t limit = (1 << 30) - 8;
+    const int32_t limit = (int32_t)HAZE_SAMPLE_INDEX_LIMIT - 8;
     md->in_range = tree != NULL && o->filter != HAZE_FILTER_TRICUBIC;
     for (int a = 0; a < 3 && md->in_range; ++a)
         md->in_range = tree->data_bbox.min[a] > -limit && tree->data_bbox.max[a] < limit;

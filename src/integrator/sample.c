@@ -5,7 +5,7 @@
 
 double haze_sample_clean(haze_accessor *acc, const double p[3], bool in_range, bool *bad)
 {
-    const double lim = (double)HAZE_SAMPLE_COORD_LIMIT;
+    const double lim = HAZE_SAMPLE_INDEX_LIMIT;
     if (!in_range && !(fabs(p[0]) < lim && fabs(p[1]) < lim && fabs(p[2]) < lim))
         return haze_clean(acc->tree->background);
     /* floor without libm: truncate, then step down where truncation rounded up. */
@@ -28,9 +28,17 @@ static double sample_tree(haze_accessor *acc, haze_filter filter, const double p
 {
     if (filter == HAZE_FILTER_TRILINEAR)
         return haze_sample_clean(acc, p, in_range, bad);
-    const float d = filter == HAZE_FILTER_NEAREST
-                        ? haze_sample_nearest(acc, (float)p[0], (float)p[1], (float)p[2])
-                        : haze_sample_tricubic(acc, (float)p[0], (float)p[1], (float)p[2]);
+    /* Float coordinates near the origin (as always, so those renders stay bit for bit); beyond
+     * 2^20 voxels, where a float resolves no better than 1/8 voxel, double ones. */
+    const double near = 1048576.0;
+    const bool small = fabs(p[0]) < near && fabs(p[1]) < near && fabs(p[2]) < near;
+    float d;
+    if (filter == HAZE_FILTER_NEAREST)
+        d = small ? haze_sample_nearest(acc, (float)p[0], (float)p[1], (float)p[2])
+                  : haze_sample_nearest_d(acc, p);
+    else
+        d = small ? haze_sample_tricubic(acc, (float)p[0], (float)p[1], (float)p[2])
+                  : haze_sample_tricubic_d(acc, p);
     const double v = haze_clean(d);
     if (v == 0.0 && d != 0.0f)
         *bad = true;
