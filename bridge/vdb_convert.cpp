@@ -1,6 +1,9 @@
 // OpenVDB tree to haze tree. The layout itself is the C builder's; this file only walks OpenVDB.
 #include "vdb_convert.h"
 
+#include <atomic>
+#include <cfloat>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -23,11 +26,31 @@ template <typename T> float component(const openvdb::math::Vec3<T> &v, int c)
     return static_cast<float>(v[c]);
 }
 
+// Component c of a vec3 value, or a scalar, in double.
+template <typename T> double value_of(const T &v, int)
+{
+    return static_cast<double>(v);
+}
+template <typename T> double value_of(const openvdb::math::Vec3<T> &v, int c)
+{
+    return static_cast<double>(v[c]);
+}
+
+// Whether a value survives the conversion to float: a finite double beyond float's range would
+// become infinite, which the samplers read as 0 (the voxel would vanish silently).
+template <typename T> bool fits_float(const T &v, int c)
+{
+    const double x = value_of(v, c);
+    return !std::isfinite(x) || std::fabs(x) <= static_cast<double>(FLT_MAX);
+}
+
 template <typename LeafT> struct FillJob {
     std::vector<const LeafT *> source;
     std::vector<uint32_t> target;
     haze_tree_builder *builder;
-    int component; // vec3 grids: which one
+    int component;                           // vec3 grids: which one
+    std::atomic<uint64_t> overflows{0};      // values beyond float's range
+    std::atomic<int64_t> first_overflow{-1}; // a leaf holding one
 };
 
 template <typename LeafT> void fill_leaves(void *ctx, int64_t begin, int64_t end)
@@ -37,8 +60,16 @@ template <typename LeafT> void fill_leaves(void *ctx, int64_t begin, int64_t end
         const LeafT &src = *job->source[static_cast<size_t>(n)];
         haze_leaf *dst = haze_tree_builder_leaf(job->builder, job->target[static_cast<size_t>(n)]);
         const auto *values = src.buffer().data();
-        for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
+        uint64_t overflows = 0;
+        for (int v = 0; v < HAZE_LEAF_SIZE; ++v) {
             dst->values[v] = component(values[v], job->component);
+            overflows += !fits_float(values[v], job->component);
+        }
+        if (overflows > 0) {
+            job->overflows += overflows;
+            int64_t none = -1;
+            job->first_overflow.compare_exchange_strong(none, n);
+        }
         const auto &mask = src.getValueMask();
         for (int w = 0; w < HAZE_LEAF_SIZE / 64; ++w)
             dst->value_mask[w] = mask.template getWord<uint64_t>(static_cast<openvdb::Index>(w));
@@ -75,6 +106,17 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
     job.component = comp;
     job.source.reserve(counts[0]);
     job.target.reserve(counts[0]);
+    uint64_t tile_overflows = 0;
+    openvdb::Coord overflow_at;
+    double overflow_value = 0.0;
+    auto note_overflow = [&](const openvdb::Coord &c, const auto &v) {
+        if (fits_float(v, comp))
+            return;
+        if (tile_overflows++ == 0) {
+            overflow_at = c;
+            overflow_value = value_of(v, comp);
+        }
+    };
     auto add_tile = [&](haze_level level, const openvdb::Coord &c, float v, bool on) {
         if (s != HAZE_OK)
             return;
@@ -84,16 +126,23 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
         s = haze_tree_builder_add_tile(b, level, o, v, on, err);
     };
     const RootT &root = tree.root();
-    for (auto it = root.cbeginValueAll(); it && s == HAZE_OK; ++it)
+    note_overflow(openvdb::Coord(), tree.background());
+    for (auto it = root.cbeginValueAll(); it && s == HAZE_OK; ++it) {
+        note_overflow(it.getCoord(), *it);
         add_tile(HAZE_LEVEL_ROOT, it.getCoord(), component(*it, comp), it.isValueOn());
+    }
     for (auto ui = root.cbeginChildOn(); ui && s == HAZE_OK; ++ui) {
         const UpperT &upper = *ui;
-        for (auto it = upper.cbeginValueAll(); it && s == HAZE_OK; ++it)
+        for (auto it = upper.cbeginValueAll(); it && s == HAZE_OK; ++it) {
+            note_overflow(it.getCoord(), *it);
             add_tile(HAZE_LEVEL_UPPER, it.getCoord(), component(*it, comp), it.isValueOn());
+        }
         for (auto li = upper.cbeginChildOn(); li && s == HAZE_OK; ++li) {
             const LowerT &lower = *li;
-            for (auto it = lower.cbeginValueAll(); it && s == HAZE_OK; ++it)
+            for (auto it = lower.cbeginValueAll(); it && s == HAZE_OK; ++it) {
+                note_overflow(it.getCoord(), *it);
                 add_tile(HAZE_LEVEL_LOWER, it.getCoord(), component(*it, comp), it.isValueOn());
+            }
             for (auto fi = lower.cbeginChildOn(); fi && s == HAZE_OK; ++fi) {
                 const openvdb::Coord &c = fi->origin();
                 const int32_t o[3] = {c.x(), c.y(), c.z()};
@@ -117,6 +166,25 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
 
     // Voxel data, in parallel: each job writes only its own leaf.
     haze_executor_run(ex, static_cast<int64_t>(job.source.size()), 64, fill_leaves<LeafT>, &job);
+    const uint64_t overflows = tile_overflows + job.overflows.load();
+    if (overflows > 0) {
+        if (tile_overflows == 0) { // the first leaf that holds one: which voxel
+            const LeafT &leaf = *job.source[static_cast<size_t>(job.first_overflow.load())];
+            for (auto it = leaf.cbeginValueAll(); it; ++it)
+                if (!fits_float(*it, comp)) {
+                    overflow_at = it.getCoord();
+                    overflow_value = value_of(*it, comp);
+                    break;
+                }
+        }
+        haze_tree_builder_destroy(b);
+        return haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                         "%s: grid '%s': %llu value%s beyond float's range (%g at [%d, %d, %d]); "
+                         "haze renders float values, at most %g",
+                         path, grid.getName().c_str(), static_cast<unsigned long long>(overflows),
+                         overflows == 1 ? " is" : "s are", overflow_value, overflow_at.x(),
+                         overflow_at.y(), overflow_at.z(), static_cast<double>(FLT_MAX));
+    }
 
     double m[4][4];
     if (!affine_matrix(grid.transform(), m)) {

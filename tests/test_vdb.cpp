@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -543,6 +544,40 @@ void bad_inputs_give_one_line_errors(void **)
     std::remove(text.c_str());
 }
 
+// A double voxel or tile beyond float's range would load as infinity, which renders as nothing:
+// it is an error naming the grid, the count and where the first one is. The largest float loads.
+void doubles_beyond_float_are_errors(void **)
+{
+    const std::string path = vol("double_overflow.vdb");
+    for (int where = 0; where < 3; ++where) {
+        auto g = openvdb::DoubleGrid::create(0.0);
+        g->setName("density");
+        auto acc = g->getAccessor();
+        acc.setValue(openvdb::Coord(1, 2, 3), 0.5);
+        if (where == 0)
+            acc.setValue(openvdb::Coord(9, -4, 7), 1e300);
+        else if (where == 1)
+            acc.setValue(openvdb::Coord(9, -4, 7), -1e39);
+        else
+            g->tree().addTile(1, openvdb::Coord(64, 0, 0), 1e40, true);
+        openvdb::io::File(path).write({g});
+        expect_error(path, nullptr,
+                     where == 0
+                         ? "grid 'density': 1 value is beyond float's range (1e+300 at [9, -4, 7])"
+                     : where == 1 ? "(-1e+39 at [9, -4, 7])"
+                                  : "(1e+40 at [64, 0, 0])");
+    }
+    auto g = openvdb::DoubleGrid::create(0.0);
+    g->setName("density");
+    g->getAccessor().setValue(openvdb::Coord(9, -4, 7), static_cast<double>(FLT_MAX));
+    openvdb::io::File(path).write({g});
+    haze_tree *t = nullptr;
+    assert_int_equal(haze_vdb_load(path.c_str(), nullptr, nullptr, &t, nullptr, nullptr), HAZE_OK);
+    assert_true(haze_tree_value(t, 9, -4, 7) == FLT_MAX);
+    haze_tree_destroy(t);
+    std::remove(path.c_str());
+}
+
 // A file cut anywhere fails with a message (never a crash, hang or a silently partial tree).
 // Color grids: three trees named after the components, values as OpenVDB's (vec3d rounded to
 // float); a scalar grid or no name is a one-line error and leaves no tree.
@@ -641,6 +676,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(only_the_named_grid_is_read),
         cmocka_unit_test(every_layout_reads_exactly),
         cmocka_unit_test(bad_inputs_give_one_line_errors),
+        cmocka_unit_test(doubles_beyond_float_are_errors),
         cmocka_unit_test(color_grids_load_per_component),
         cmocka_unit_test(truncation_anywhere_is_an_error),
         cmocka_unit_test(listing_reads_metadata),
