@@ -1,6 +1,7 @@
-/* The work estimate against the counters of real renders (it bounds them, within a small factor
- * where the bound is tight), and haze render refusing work and memory beyond its limits before
- * anything is allocated or written. argv[1] is the haze binary, argv[2] the generated volumes. */
+/* What haze will not compute or store silently. The work estimate against the counters of real
+ * renders (it bounds them, within a small factor where the bound is tight); haze render refusing
+ * work and memory beyond its limits before anything is allocated or written; and pixel values
+ * float or half cannot hold, named. argv[1] is the haze binary, argv[2] the generated volumes. */
 #define _DEFAULT_SOURCE
 #include "support/scratch.h"
 #include "support/unit.h"
@@ -12,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "haze/exr.h"
 #include "haze/render.h"
 #include "haze/work_estimate.h"
 #include "support/fields.h"
@@ -179,6 +181,54 @@ static void render_refuses_beyond_its_limits(void **state)
         fail_msg("stderr '%s'", s->err);
 }
 
+/* Writes a scene emitting `emission` (red) per unit of fire.vdb's temperature into the scratch. */
+static const char *emission_scene(scratch *s, const char *emission)
+{
+    const char *path = scratch_at(s, "emit.json");
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fprintf(f,
+            "{\"volume\": {\"file\": \"%s/fire.vdb\", \"emission_grid\": \"temperature\"},\n"
+            " \"material\": {\"model\": \"emission_absorption\", \"emission\": [%s, 1, 1],\n"
+            "              \"emission_scale\": %s}}\n",
+            g_volumes, emission, emission);
+    fclose(f);
+    return path;
+}
+
+/* Radiance beyond float (1e30 x 1e30 per unit temperature) is an error naming a pixel, with no
+ * file written, never the black it once was; beyond half's 65504 with --half, a warning naming
+ * the file and how many values were clamped. */
+static void values_that_cannot_be_stored_are_named(void **state)
+{
+    scratch *s = *state;
+    const char *over[] = {
+        "render", emission_scene(s, "1e30"), "-o", "a.exr", "--res", "32x18", "--quiet", NULL};
+    assert_int_equal(run(s, over), 1);
+    if (strstr(s->err, "haze: render: ") != s->err || strstr(s->err, "not finite") == NULL ||
+        strstr(s->err, "is inf)") == NULL || strchr(s->err, '\n') != strrchr(s->err, '\n'))
+        fail_msg("stderr '%s'", s->err);
+    assert_int_equal(access(scratch_at(s, "a.exr"), F_OK), -1);
+    const char *half[] = {
+        "render", emission_scene(s, "1e3"), "-o", "h.exr", "--res", "32x18", "--half", "--quiet",
+        NULL};
+    assert_int_equal(run(s, half), 0);
+    if (strstr(s->err, "haze: warning: h.exr: ") != s->err ||
+        strstr(s->err, "above 65504, the largest half") == NULL)
+        fail_msg("stderr '%s'", s->err);
+    haze_image *img = NULL;
+    assert_int_equal(haze_exr_read(scratch_at(s, "h.exr"), &img, NULL), HAZE_OK);
+    float top = 0.0f;
+    for (int i = 0; i < img->width * img->height; ++i)
+        top = fmaxf(top, haze_image_channel(img, "R")[i]);
+    assert_true(top == 65504.0f); /* clamped, as the warning says */
+    haze_image_destroy(img);
+    const char *full[] = {
+        "render", emission_scene(s, "1e3"), "-o", "f.exr", "--res", "32x18", "--quiet", NULL};
+    assert_int_equal(run(s, full), 0);
+    assert_string_equal(s->err, ""); /* float holds them: nothing to say */
+}
+
 int main(int argc, char **argv)
 {
     if (argc < 3) {
@@ -191,6 +241,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(estimate_bounds_primary_samples),
         cmocka_unit_test(estimate_bounds_shadow_work),
         cmocka_unit_test_setup_teardown(render_refuses_beyond_its_limits, scratch_setup,
+                                        scratch_teardown),
+        cmocka_unit_test_setup_teardown(values_that_cannot_be_stored_are_named, scratch_setup,
                                         scratch_teardown),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -135,6 +135,8 @@ int haze_cmd_render(int argc, char **argv)
                     &prog, &err) != HAZE_OK)
         goto fail;
     times.render_s = now_s() - t_render;
+    if (haze_cli_check_image(img, scene.half, args.output, stderr, &err) != HAZE_OK)
+        goto fail;
 
     /* Write. */
     const double t_write = now_s();

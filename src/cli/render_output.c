@@ -94,3 +94,52 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             e->primary_rays, e->primary_samples, e->shadow_rays, e->shadow_samples, e->cache_voxels,
             e->work, e->image_bytes, e->cache_bytes, e->grid_bytes, e->memory_bytes);
 }
+
+/* The first offending value of R, G, B, A and how many there are: non-finite ones, or with half
+ * finite ones beyond the largest half. */
+typedef struct bad_values {
+    size_t count;
+    int channel, x, y;
+    float value;
+} bad_values;
+
+static bad_values find_bad(const haze_image *img, bool over_half)
+{
+    static const char *const names[] = {"R", "G", "B", "A"};
+    bad_values b = {0, 0, 0, 0, 0.0f};
+    const size_t n = (size_t)img->width * (size_t)img->height;
+    for (int c = 0; c < 4; ++c) {
+        const float *p = haze_image_channel(img, names[c]);
+        for (size_t i = 0; p != NULL && i < n; ++i) {
+            const bool bad = over_half ? isfinite(p[i]) && fabsf(p[i]) > 65504.0f : !isfinite(p[i]);
+            if (bad && b.count++ == 0) {
+                b.channel = c;
+                b.x = (int)(i % (size_t)img->width);
+                b.y = (int)(i / (size_t)img->width);
+                b.value = p[i];
+            }
+        }
+    }
+    return b;
+}
+
+haze_status haze_cli_check_image(const haze_image *img, bool half, const char *exr_path, FILE *warn,
+                                 haze_error *err)
+{
+    static const char *const names[] = {"R", "G", "B", "A"};
+    const bad_values nf = find_bad(img, false);
+    if (nf.count > 0)
+        return haze_fail(err, HAZE_ERR_LIMIT,
+                         "render: %zu pixel value%s not finite (%s at pixel (%d, %d) is %g): the "
+                         "emission, lights or density overflow float; scale them down",
+                         nf.count, nf.count == 1 ? " is" : "s are", names[nf.channel], nf.x, nf.y,
+                         (double)nf.value);
+    const bad_values big = half ? find_bad(img, true) : nf;
+    if (big.count > 0)
+        fprintf(warn,
+                "haze: warning: %s: %zu value%s above 65504, the largest half (%s at pixel (%d, "
+                "%d) is %g), clamped to it; render without --half to keep them\n",
+                exr_path, big.count, big.count == 1 ? " is" : "s are", names[big.channel], big.x,
+                big.y, (double)big.value);
+    return HAZE_OK;
+}

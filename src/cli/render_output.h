@@ -28,4 +28,11 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
 void haze_cli_render_stats(FILE *out, const haze_counters *counters, haze_estimator estimator,
                            const haze_cli_render_times *times, const haze_work_estimate *estimate);
 
+/* Values the EXR cannot hold. A non-finite color or alpha (the emission, lights or density
+ * overflowed float) is an error naming the first and the count; with half, finite color values
+ * beyond 65504 (the largest half, to which they are clamped) are a warning line on warn naming
+ * exr_path. */
+haze_status haze_cli_check_image(const haze_image *img, bool half, const char *exr_path, FILE *warn,
+                                 haze_error *err);
+
 #endif

@@ -141,7 +141,9 @@ static void write_result(const haze_ray_state *rs, haze_ray_result *out)
 {
     for (int c = 0; c < 3; ++c) {
         const double rgb = rs->sum.rgb[c];
-        out->rgb[c] = isfinite(rgb) && rgb < 3.4e38 ? (float)rgb : 0.0f;
+        /* Radiance beyond float stays infinite (and NaN stays NaN), never a silent 0: the caller
+         * refuses such an image (haze render names the pixel). */
+        out->rgb[c] = rgb < 3.4e38 || isnan(rgb) ? (float)rgb : INFINITY;
         out->transmittance[c] = (float)rs->sum.T[c];
         out->optical_depth[c] = rs->sum.tau[c];
     }
