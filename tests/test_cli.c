@@ -213,6 +213,79 @@ static void info_json_has_the_contract_keys(void **state)
     cJSON_Delete(root);
 }
 
+/* The one convention for numbers JSON cannot hold: the strings "inf", "-inf", "nan", each bound on
+ * its own (a finite min beside an infinite max stays a number), "nan" for both bounds of an
+ * all-NaN grid; null only for what is not known. Every number-valued key of every grid is a
+ * number, one of those strings, null, or an array of them. */
+static bool numberish(const cJSON *v)
+{
+    if (cJSON_IsNumber(v) || cJSON_IsNull(v))
+        return true;
+    if (cJSON_IsString(v))
+        return strcmp(v->valuestring, "inf") == 0 || strcmp(v->valuestring, "-inf") == 0 ||
+               strcmp(v->valuestring, "nan") == 0;
+    if (!cJSON_IsArray(v))
+        return false;
+    for (const cJSON *e = v->child; e != NULL; e = e->next)
+        if (!numberish(e))
+            return false;
+    return true;
+}
+
+static void info_json_non_finite_numbers_are_strings(void **state)
+{
+    (void)state;
+    static run_result r;
+    run(&r, "info", path_of("nonfinite.vdb"), "--json", NULL);
+    assert_int_equal(r.code, 0);
+    cJSON *root = cJSON_Parse(r.out);
+    assert_non_null(root);
+    const struct {
+        const char *grid, *min, *max, *background; /* NULL: a number, given in the next field */
+        double min_v, max_v;
+    } want[] = {
+        {"all_nan", "nan", "nan", NULL, 0, 0},
+        {"max_inf", NULL, "inf", NULL, 0.25, 0},
+        {"min_ninf", "-inf", NULL, NULL, 0, 2.0},
+        {"both_inf", "-inf", "inf", NULL, 0, 0},
+        {"nan_background", NULL, NULL, "nan", 0.25, 2.0},
+    };
+    const cJSON *grids = cJSON_GetObjectItemCaseSensitive(root, "grids");
+    assert_int_equal(cJSON_GetArraySize(grids), 5);
+    for (size_t w = 0; w < sizeof want / sizeof want[0]; ++w) {
+        const cJSON *g = NULL;
+        for (const cJSON *e = grids->child; e != NULL; e = e->next)
+            if (strcmp(cJSON_GetObjectItemCaseSensitive(e, "name")->valuestring, want[w].grid) == 0)
+                g = e;
+        assert_non_null(g);
+        const char *keys[] = {"min", "max", "background"};
+        const char *strs[] = {want[w].min, want[w].max, want[w].background};
+        const double nums[] = {want[w].min_v, want[w].max_v, 0.0};
+        for (int k = 0; k < 3; ++k) {
+            const cJSON *v = cJSON_GetObjectItemCaseSensitive(g, keys[k]);
+            if (strs[k] != NULL ? !(cJSON_IsString(v) && strcmp(v->valuestring, strs[k]) == 0)
+                                : !(cJSON_IsNumber(v) && v->valuedouble == nums[k]))
+                fail_msg("%s.%s: %s", want[w].grid, keys[k], cJSON_PrintUnformatted(v));
+        }
+        const char *number_keys[] = {"active_voxels",        "active_tiles", "leaf_nodes",
+                                     "lower_nodes",          "upper_nodes",  "root_entries",
+                                     "index_bbox",           "world_bbox",   "memory_bytes",
+                                     "openvdb_memory_bytes", "read_s",       "convert_s"};
+        for (size_t k = 0; k < sizeof number_keys / sizeof number_keys[0]; ++k)
+            if (!numberish(cJSON_GetObjectItemCaseSensitive(g, number_keys[k])))
+                fail_msg("%s.%s is not a number or inf/-inf/nan", want[w].grid, number_keys[k]);
+        const cJSON *xf = cJSON_GetObjectItemCaseSensitive(g, "transform");
+        assert_true(numberish(cJSON_GetObjectItemCaseSensitive(xf, "voxel_size")) &&
+                    numberish(cJSON_GetObjectItemCaseSensitive(xf, "index_to_world")));
+    }
+    cJSON_Delete(root);
+    /* The text form says the same. */
+    run(&r, "info", path_of("nonfinite.vdb"), NULL, NULL);
+    assert_non_null(strstr(r.out, "active values all nan (background 0)"));
+    assert_non_null(strstr(r.out, "active values 0.25 .. inf (background 0)"));
+    assert_non_null(strstr(r.out, "active values 0.25 .. 2 (background nan)"));
+}
+
 /* World bounds follow the full affine map: the rotated grid sits 1e5 units away. */
 static void info_world_bbox_uses_the_transform(void **state)
 {
@@ -813,6 +886,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(bad_files_fail_with_one_line),
         cmocka_unit_test(usage_errors_exit_2),
         cmocka_unit_test(info_json_has_the_contract_keys),
+        cmocka_unit_test(info_json_non_finite_numbers_are_strings),
         cmocka_unit_test(info_world_bbox_uses_the_transform),
         cmocka_unit_test(render_is_deterministic_and_sparse_equals_dense),
         cmocka_unit_test(render_errors),

@@ -9,6 +9,9 @@
 //   color.vdb        "density" (float) and "Cd" (vec3d): voxels with distinct components and
 //                    active 8^3 and 128^3 tiles, on the same topology
 //   truncated.vdb    the first 60% of fog_sphere.vdb
+//   nonfinite.vdb    float grids whose values are all NaN ("all_nan"), finite but one +inf
+//                    ("max_inf"), finite but one -inf ("min_ninf"), one -inf and one +inf
+//                    ("both_inf"), and a NaN background ("nan_background")
 //   names.vdb        three grids named "density" (balls of radius 4, 6, 8 voxels, values 0.25,
 //                    0.5, 1) and an unnamed one (radius 10, value 2)
 #include "gen_volumes.h"
@@ -18,6 +21,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <vector>
 
 namespace haze_gen
@@ -72,6 +76,23 @@ bool write_loader_volumes(const std::string &dir, const openvdb::FloatGrid::Ptr 
     }
     halfg->setSaveFloatAsHalf(true);
     write(dir + "/half.vdb", {halfg});
+
+    {
+        const float inf = std::numeric_limits<float>::infinity(),
+                    nan = std::numeric_limits<float>::quiet_NaN();
+        auto grid = [](const char *name, float a, float b, float background, float mid = 0.5f) {
+            auto g = openvdb::FloatGrid::create(background);
+            g->setName(name);
+            auto acc = g->getAccessor();
+            for (int x = 0; x < 4; ++x)
+                acc.setValue(Coord(x, 0, 0), x == 0 ? a : (x == 3 ? b : mid * float(x)));
+            return g;
+        };
+        write(dir + "/nonfinite.vdb",
+              {grid("all_nan", nan, nan, 0.0f, nan), grid("max_inf", 0.25f, inf, 0.0f),
+               grid("min_ninf", -inf, 2.0f, 0.0f), grid("both_inf", -inf, inf, 0.0f),
+               grid("nan_background", 0.25f, 2.0f, nan)});
+    }
 
     auto rt = fog_grid("density");
     rt->tree().addTile(3, Coord(4096, 0, 0), 0.125f, true);

@@ -122,12 +122,34 @@ static cJSON *json_ibox(const haze_ibox *b)
     return o;
 }
 
+/* Numbers in --json: finite ones as JSON numbers, the others (JSON has none) always as the
+ * strings "inf", "-inf" and "nan"; null only says a value is not known. README "haze info". */
+static cJSON *json_number(double v)
+{
+    if (isfinite(v))
+        return cJSON_CreateNumber(v);
+    return cJSON_CreateString(isnan(v) ? "nan" : (v < 0.0 ? "-inf" : "inf"));
+}
+
+static cJSON *json_numbers(const double *v, int n)
+{
+    cJSON *a = cJSON_CreateArray();
+    for (int i = 0; i < n; ++i)
+        cJSON_AddItemToArray(a, json_number(v[i]));
+    return a;
+}
+
+static void add_number(cJSON *o, const char *key, double v)
+{
+    cJSON_AddItemToObject(o, key, json_number(v));
+}
+
 static cJSON *json_report(const grid_report *r)
 {
     cJSON *g = cJSON_CreateObject();
     cJSON_AddStringToObject(g, "name", r->info.name);
     if (r->info.name_count > 1) /* several grids share the name: which one this is */
-        cJSON_AddNumberToObject(g, "index", r->info.name_index);
+        add_number(g, "index", r->info.name_index);
     cJSON_AddStringToObject(g, "type", r->info.value_type);
     cJSON_AddStringToObject(g, "class", r->info.grid_class);
     cJSON_AddBoolToObject(g, "saved_as_half", r->info.saved_as_half);
@@ -137,50 +159,47 @@ static cJSON *json_report(const grid_report *r)
     if (r->has_affine) {
         double vs[3];
         voxel_size(r->index_to_world, vs);
-        cJSON_AddItemToObject(xf, "voxel_size", cJSON_CreateDoubleArray(vs, 3));
-        cJSON_AddItemToObject(xf, "index_to_world",
-                              cJSON_CreateDoubleArray(&r->index_to_world[0][0], 16));
+        cJSON_AddItemToObject(xf, "voxel_size", json_numbers(vs, 3));
+        cJSON_AddItemToObject(xf, "index_to_world", json_numbers(&r->index_to_world[0][0], 16));
     }
     cJSON_AddBoolToObject(g, "haze_tree", r->loaded);
-    cJSON_AddNumberToObject(g, "active_voxels", (double)r->active_voxels);
-    cJSON_AddNumberToObject(g, "active_tiles", (double)r->active_tiles);
-    cJSON_AddNumberToObject(g, "leaf_nodes", r->leaf_nodes);
-    cJSON_AddNumberToObject(g, "lower_nodes", r->lower_nodes);
-    cJSON_AddNumberToObject(g, "upper_nodes", r->upper_nodes);
+    add_number(g, "active_voxels", (double)r->active_voxels);
+    add_number(g, "active_tiles", (double)r->active_tiles);
+    add_number(g, "leaf_nodes", r->leaf_nodes);
+    add_number(g, "lower_nodes", r->lower_nodes);
+    add_number(g, "upper_nodes", r->upper_nodes);
     if (r->loaded)
-        cJSON_AddNumberToObject(g, "root_entries", r->root_entries);
+        add_number(g, "root_entries", r->root_entries);
     cJSON_AddItemToObject(g, "index_bbox", json_ibox(&r->index_bbox));
     if (r->has_affine && !bbox_empty(&r->index_bbox)) {
         double lo[3], hi[3];
         haze_ibox_world_bounds(r->index_to_world, &r->index_bbox, lo, hi);
         cJSON *wb = cJSON_AddArrayToObject(g, "world_bbox");
-        cJSON_AddItemToArray(wb, cJSON_CreateDoubleArray(lo, 3));
-        cJSON_AddItemToArray(wb, cJSON_CreateDoubleArray(hi, 3));
+        cJSON_AddItemToArray(wb, json_numbers(lo, 3));
+        cJSON_AddItemToArray(wb, json_numbers(hi, 3));
     } else {
         cJSON_AddNullToObject(g, "world_bbox");
     }
-    if (r->loaded && r->active_voxels > 0 && isfinite(r->min) && isfinite(r->max)) {
-        cJSON_AddNumberToObject(g, "min", (double)r->min);
-        cJSON_AddNumberToObject(g, "max", (double)r->max);
-    } else if (r->loaded && r->active_voxels > 0) {
-        /* JSON has no infinity; say it in words. */
-        cJSON_AddStringToObject(g, "min", isnan(r->min) ? "nan" : r->min < 0 ? "-inf" : "inf");
-        cJSON_AddStringToObject(g, "max", isnan(r->max) ? "nan" : r->max < 0 ? "-inf" : "inf");
+    if (r->loaded && r->active_voxels > 0) {
+        /* min > max: no active value is a number (all NaN), so neither bound is one. */
+        const bool none = !(r->min <= r->max);
+        add_number(g, "min", none ? (double)NAN : (double)r->min);
+        add_number(g, "max", none ? (double)NAN : (double)r->max);
     } else {
         cJSON_AddNullToObject(g, "min");
         cJSON_AddNullToObject(g, "max");
     }
     if (r->loaded) {
-        cJSON_AddNumberToObject(g, "background", (double)r->background);
-        cJSON_AddNumberToObject(g, "memory_bytes", (double)r->memory_bytes);
+        add_number(g, "background", (double)r->background);
+        add_number(g, "memory_bytes", (double)r->memory_bytes);
     } else {
         cJSON_AddNullToObject(g, "background");
         cJSON_AddNullToObject(g, "memory_bytes");
     }
-    cJSON_AddNumberToObject(g, "openvdb_memory_bytes", (double)r->openvdb_memory_bytes);
+    add_number(g, "openvdb_memory_bytes", (double)r->openvdb_memory_bytes);
     if (r->loaded) {
-        cJSON_AddNumberToObject(g, "read_s", r->read_s);
-        cJSON_AddNumberToObject(g, "convert_s", r->convert_s);
+        add_number(g, "read_s", r->read_s);
+        add_number(g, "convert_s", r->convert_s);
     }
     return g;
 }
@@ -231,7 +250,9 @@ static void print_report(const grid_report *r)
                    hi[1], hi[2]);
         }
     }
-    if (r->loaded && r->active_voxels > 0)
+    if (r->loaded && r->active_voxels > 0 && !(r->min <= r->max)) /* as in --json */
+        printf("  active values all nan (background %g)\n", (double)r->background);
+    else if (r->loaded && r->active_voxels > 0)
         printf("  active values %g .. %g (background %g)\n", (double)r->min, (double)r->max,
                (double)r->background);
     printf("  memory        ");
