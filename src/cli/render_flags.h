@@ -17,6 +17,17 @@ typedef struct haze_cli_render_args {
     int threads;                /* --threads, or 0: all cores */
     bool stats, quiet;
     double max_work, max_memory; /* --max-work SAMPLES, --max-memory BYTES; 0: the machine's */
+    /* Sequences (render_sequence.h): --frames, --skip-missing, --skip-existing; frame is the one
+     * being rendered, put into a scene's volume.file pattern, when has_frame. */
+    const char *frames;
+    bool skip_missing, skip_existing;
+    int only_frame; /* --frame: render this one of the sequence's frames, when has_only_frame */
+    bool has_only_frame;
+    int frame;
+    bool has_frame;
+    /* The world bounds of every frame's density, to frame the camera once for all of them. */
+    bool has_sequence_bounds;
+    double sequence_lo[3], sequence_hi[3];
     /* The value of each scene flag's last use ("" for a flag without a value), NULL when not
      * given; indexed like the flag table in render_flags.c. */
     const char *scene_flags[HAZE_CLI_SCENE_FLAG_COUNT];
