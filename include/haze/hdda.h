@@ -6,7 +6,9 @@
  * never DDAs through empty root space, then runs an Amanatides-Woo DDA over 4096^3, 128^3, 32^3
  * and 8^3 blocks, descending where a block holds finer nodes. An upper node, lower node or 32^3
  * superblock is walked only where the ray is inside its field box (tree.h: where its trilinear
- * field can be non-zero); the rest of it is one EMPTY stretch.
+ * field can be non-zero); the rest of it is one EMPTY stretch. Root space no root entry is near
+ * (inside a data box spanning distant clusters) is not stepped block by block: the walk jumps to
+ * where the ray enters the next entry's reach, so its cost does not grow with the gap.
  *
  * Each span is one of
  *   EMPTY  the reconstructed (trilinear) field is exactly 0 on the span: skip it;
