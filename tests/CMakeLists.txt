@@ -23,9 +23,9 @@ haze_c_test(render)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
 # Grids near index +-2e9 render as at the origin, in milliseconds (a walk over empty root space
-# block by block took minutes: the timeout is the test).
+# block by block took minutes: the timeout is the test; 1 s in Release, 6 s of CPU under ASan).
 haze_c_test(far)
-set_tests_properties(far PROPERTIES TIMEOUT 20)
+set_tests_properties(far PROPERTIES TIMEOUT 60)
 # The core, the bridge and the CLI depend on each other one way, with no cycle (nm on the objects).
 add_test(NAME layering COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering.py
                                "$<TARGET_OBJECTS:haze_core>" "$<TARGET_OBJECTS:haze_bridge>"

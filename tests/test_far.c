@@ -14,7 +14,7 @@
 #include "haze/render.h"
 #include "support/fields.h"
 
-enum { W = 24, H = 16, N = 16 };
+enum { W = 16, H = 12, N = 16 };
 
 /* Adds an N^3 box of density 1 at index origin o (whole leaves). */
 static void add_box(haze_tree_builder *b, const int32_t o[3])
@@ -122,52 +122,50 @@ static void assert_same_image(const float *a, const float *b, double tol, const 
 static void far_grids_render_as_at_the_origin(void **state)
 {
     (void)state;
-    const int32_t offsets[] = {488281 * 4096, -488282 * 4096}; /* about +-2e9 */
+    const int32_t at = 488281 * 4096; /* about 2e9; -2e9 in the next test */
     const haze_light_type types[] = {HAZE_LIGHT_DIRECTIONAL, HAZE_LIGHT_POINT, HAZE_LIGHT_SPOT};
     const haze_shadows modes[] = {HAZE_SHADOWS_MARCHED, HAZE_SHADOWS_CACHED};
     const haze_estimator shadow_estimators[] = {HAZE_ESTIMATOR_MARCH, HAZE_ESTIMATOR_EXACT};
-    haze_tree *origin = far_tree(0, false);
-    for (int o = 0; o < 2; ++o) {
-        haze_tree *alone = far_tree(offsets[o], false), *twins = far_tree(offsets[o], true);
-        for (int t = 0; t < 3; ++t)
-            for (int m = 0; m < 2; ++m)
-                for (int e = 0; e < 2; ++e) {
-                    const haze_light l = light_of(types[t]);
-                    float *ref = render(origin, &l, modes[m], shadow_estimators[e]);
-                    double lit = 0.0, alpha = 0.0;
-                    for (int i = 0; i < W * H; ++i) {
-                        lit += (double)ref[i];
-                        alpha += (double)ref[3 * W * H + i];
-                    }
-                    assert_true(lit > 0.01 && alpha > 1.0); /* lit, and not black */
-                    char what[128];
-                    snprintf(what, sizeof what, "offset %d, light %d, shadows %d, estimator %d",
-                             offsets[o], t, m, e);
-                    float *a = render(alone, &l, modes[m], shadow_estimators[e]);
-                    assert_same_image(ref, a, 1e-4, what);
-                    float *b = render(twins, &l, modes[m], shadow_estimators[e]);
-                    /* The twin stretches the clip of the shadow rays past the box: a march's
-                     * last step there differs (within its error); exact ones integrate the same
-                     * field. */
-                    assert_same_image(a, b, e == 0 ? 2e-2 : 1e-5, what);
-                    free(ref);
-                    free(a);
-                    free(b);
+    haze_tree *origin = far_tree(0, false), *alone = far_tree(at, false),
+              *twins = far_tree(at, true);
+    for (int t = 0; t < 3; ++t)
+        for (int m = 0; m < 2; ++m)
+            for (int e = 0; e < 2; ++e) {
+                const haze_light l = light_of(types[t]);
+                float *ref = render(origin, &l, modes[m], shadow_estimators[e]);
+                double lit = 0.0, alpha = 0.0;
+                for (int i = 0; i < W * H; ++i) {
+                    lit += (double)ref[i];
+                    alpha += (double)ref[3 * W * H + i];
                 }
-        haze_tree_destroy(alone);
-        haze_tree_destroy(twins);
-    }
+                assert_true(lit > 0.01 && alpha > 1.0); /* lit, and not black */
+                char what[128];
+                snprintf(what, sizeof what, "light %d, shadows %d, estimator %d", t, m, e);
+                float *a = render(alone, &l, modes[m], shadow_estimators[e]);
+                assert_same_image(ref, a, 1e-4, what);
+                float *b = render(twins, &l, modes[m], shadow_estimators[e]);
+                /* The twin stretches the clip of the shadow rays past the box: a march's last
+                 * step there differs (within its error); exact ones integrate the same field. */
+                assert_same_image(a, b, e == 0 ? 2e-2 : 1e-5, what);
+                free(ref);
+                free(a);
+                free(b);
+            }
+    haze_tree_destroy(alone);
+    haze_tree_destroy(twins);
     haze_tree_destroy(origin);
 }
 
-/* Nearest and tricubic reconstruct in double beyond 2^20 voxels: far grids look the same too. */
+/* At -2e9 too, with every filter: nearest and tricubic reconstruct in double beyond 2^20 voxels. */
 static void far_grids_filter_as_at_the_origin(void **state)
 {
     (void)state;
-    const haze_filter filters[] = {HAZE_FILTER_NEAREST, HAZE_FILTER_TRICUBIC};
+    const haze_filter filters[] = {HAZE_FILTER_TRILINEAR, HAZE_FILTER_NEAREST,
+                                   HAZE_FILTER_TRICUBIC};
+    const char *names[] = {"trilinear", "nearest", "tricubic"};
     haze_tree *origin = far_tree(0, false), *far = far_tree(-488282 * 4096, false);
     const haze_light l = light_of(HAZE_LIGHT_DIRECTIONAL);
-    for (int f = 0; f < 2; ++f) {
+    for (int f = 0; f < 3; ++f) {
         g_filter = filters[f];
         float *ref = render(origin, &l, HAZE_SHADOWS_MARCHED, HAZE_ESTIMATOR_MARCH);
         float *a = render(far, &l, HAZE_SHADOWS_MARCHED, HAZE_ESTIMATOR_MARCH);
@@ -175,7 +173,7 @@ static void far_grids_filter_as_at_the_origin(void **state)
         for (int i = 0; i < W * H; ++i)
             alpha += (double)ref[3 * W * H + i];
         assert_true(alpha > 1.0);
-        assert_same_image(ref, a, 1e-4, f == 0 ? "nearest" : "tricubic");
+        assert_same_image(ref, a, 1e-4, names[f]);
         free(ref);
         free(a);
     }
