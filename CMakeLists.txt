@@ -30,8 +30,12 @@ find_package(OpenVDB REQUIRED)
 find_package(OpenEXR CONFIG REQUIRED)
 find_package(cJSON CONFIG REQUIRED)
 find_package(PNG REQUIRED)
-find_library(CMOCKA_LIBRARY cmocka REQUIRED)
-find_path(CMOCKA_INCLUDE_DIR cmocka.h REQUIRED)
+# Tests (and cmocka) only with BUILD_TESTING (on by default; -DBUILD_TESTING=OFF to package).
+include(CTest)
+if(BUILD_TESTING)
+  find_library(CMOCKA_LIBRARY cmocka REQUIRED)
+  find_path(CMOCKA_INCLUDE_DIR cmocka.h REQUIRED)
+endif()
 
 if(HAZE_SANITIZE)
   add_compile_options(-fsanitize=${HAZE_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
@@ -71,12 +75,15 @@ add_library(haze_core STATIC
   src/camera.c
   src/light.c
   src/material.c
+  src/illustration.c # illustration effects: their definitions
   src/blackbody.c
   src/transfer.c
+  src/keyframes.c
   # the integrator and its estimators
   src/integrator/options.c
   src/integrator/sample.c
   src/integrator/lights.c
+  src/integrator/illustrate.c # illustration effects on the ray's samples
   src/integrator/medium.c
   src/integrator/composite.c
   src/integrator/spans.c
@@ -96,9 +103,11 @@ add_library(haze_core STATIC
   src/scene/json.c
   src/scene/volume.c
   src/scene/material.c
+  src/scene/illustration.c # illustration effects: the scene's block
   src/scene/lights.c
   src/scene/render.c
   src/scene/load.c
+  src/scene/animation.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
@@ -123,6 +132,9 @@ add_executable(haze
   src/cli/main.c
   src/cli/args.c
   src/cli/options.c
+  src/cli/look.c
+  src/cli/look_measure.c
+  src/cli/vdb_render_flags.c
   src/cli/cmd_info.c
   src/cli/cmd_render.c
   src/cli/render_flags.c
@@ -141,8 +153,13 @@ target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)
 # The bridge is C++: link with the C++ driver so its runtime comes along.
 set_target_properties(haze PROPERTIES LINKER_LANGUAGE CXX)
 
+# ---- Install: libraries, headers, pkg-config, CMake package, man page -----------------------
+include(cmake/HazeInstall.cmake)
+
 # ---- Procedural volumes (C++, OpenVDB) ------------------------------------------------------
-add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp)
+add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp
+                        scenes/gen/gen_sequence.cpp
+                        scenes/gen/gen_shapes.cpp) # gen_shapes: the illustration scenes' volume
 target_compile_options(haze_gen PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(haze_gen PRIVATE OpenVDB::openvdb)
 
@@ -162,5 +179,6 @@ target_compile_options(bench_tree PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(bench_tree PRIVATE haze_core haze_bridge OpenVDB::openvdb TBB::tbb)
 
 # ---- Tests --------------------------------------------------------------------------------
-enable_testing()
-add_subdirectory(tests)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

@@ -22,6 +22,7 @@ haze_c_test(hdda)
 haze_c_test(render)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
+haze_c_test(illustration) # illustration effects: definitions and through the integrator
 # Grids near index +-2e9 render as at the origin, in milliseconds (a walk over empty root space
 # block by block took minutes: the timeout is the test; 1 s in Release, 6 s of CPU under ASan).
 haze_c_test(far)
@@ -51,6 +52,9 @@ target_link_libraries(test_cli PRIVATE haze_bridge cjson)
 set_target_properties(test_cli PROPERTIES LINKER_LANGUAGE CXX)
 add_dependencies(test_cli haze volumes)
 set_tests_properties(cli PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+
+# Keyframed cameras and lights: exact at keys, continuous between them.
+haze_c_test(keyframes)
 
 # Frame sequences: tokens, frame lists, the frames a folder holds (the CLI's own file, compiled in).
 haze_c_test(frames)
@@ -101,3 +105,19 @@ rm -rf "$d"
 
 # Corpus replays of the fuzz targets; the libFuzzer binaries themselves with -DHAZE_FUZZ=ON.
 add_subdirectory(fuzz)
+
+# The default look: `haze render FILE.vdb` is a lit, exposed preview on every shared and real
+# file (OpenImageIO reads the EXRs; /usr/bin/python3 has its module).
+add_test(NAME default_look COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_default_look.py
+                                   $<TARGET_FILE:haze> ${HAZE_SHARED_DATA})
+
+# The progress bar: drawn on a terminal (a pseudo-terminal), silent otherwise.
+add_test(NAME progress COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_progress.py
+                               $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+# Packaging: cmake --install into a temporary prefix, then a C program built against it with
+# pkg-config and with find_package(haze), the installed haze --version and man page.
+add_test(NAME install
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/test_install.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_COMMAND} ${CMAKE_C_COMPILER} ${PROJECT_VERSION}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/vdb/float_small.vdb "${HAZE_SANITIZE}")
+set_tests_properties(install PROPERTIES TIMEOUT 120)

@@ -8,8 +8,10 @@
 #include "haze/camera.h"
 #include "haze/exr.h"
 #include "haze/hdda.h"
+#include "haze/illustration.h"
 #include "haze/image.h"
 #include "haze/integrator.h"
+#include "haze/keyframes.h"
 #include "haze/light.h"
 #include "haze/light_cache.h"
 #include "haze/material.h"
@@ -23,6 +25,7 @@
 #include "haze/status.h"
 #include "haze/transfer.h"
 #include "haze/tree.h"
+#include "haze/version.h" /* generated from version.h.in */
 #include "haze/work_estimate.h"
 
 #endif

@@ -10,7 +10,9 @@
 #include "args.h"
 #include "haze/image.h"
 #include "haze/ranges.h"
+#include "look.h"
 #include "options.h"
+#include "vdb_render_flags.h"
 
 static void usage(FILE *out)
 {
@@ -40,12 +42,27 @@ static void usage(FILE *out)
           "  --focal MM --aperture MM   lens instead of --fov (vdb_render's -focal/-aperture)\n"
           "  --ortho WIDTH          orthographic camera, frame width in world units\n"
           "  --model absorption|emission_absorption|single_scatter|transfer_function\n"
-          "                         (lights and transfer functions come from a scene)\n"
-          "  --sigma S              extinction per unit density per world unit\n"
-          "                         (default 0.05 per voxel length)\n"
+          "                         (default for a .vdb: single_scatter, the lit preview; for\n"
+          "                         the old self-lit look: emission_absorption)\n"
+          "  --up-axis y|z          the lit preview's up axis (default: what the file says)\n"
+          "  --exposure EV          scale R, G, B by 2^EV (default for the lit preview: auto)\n"
+          "  --density-scale F      multiply sigma (chosen, given or the scene's) by F\n"
+          "  --sigma S              extinction per unit density per world unit (default: the lit\n"
+          "                         preview's from the file, else 0.05 per voxel length)\n"
           "  --t-min T              early termination transmittance (default 1e-4)\n"
           "  --z-alpha A            Z is where alpha first reaches A (default 0.5)\n"
           "  --half                 half-float color channels (Z stays float)\n"
+          "vdb_render's options, with its meanings:\n"
+          "  --light X,Y,Z[,R,G,B]  a directional light toward X,Y,Z (repeatable; color 0.7)\n"
+          "  --point-light X,Y,Z[,R,G,B]   a point light at X,Y,Z (repeatable; color 1)\n"
+          "  --spot-light X,Y,Z,DX,DY,DZ[,R,G,B]   a 30 degree spot at X,Y,Z along D\n"
+          "                         (light colors as vdb_render's; the flags replace a scene's)\n"
+          "  --absorb R,G,B --scatter R,G,B   per-voxel coefficients (0.1 and 1.5 when only\n"
+          "                         one is given): sigma_t = absorb + scatter\n"
+          "  --sigma-per-voxel S    extinction per unit density per voxel length\n"
+          "  --samples N            --spp\n"
+          "  --fov-axis x|y         --fov is across the width (x) or the height (y, default)\n"
+          "  --cutoff F             stop a ray where vdb_render's cutoff would: T < sqrt(F/3)\n"
           "  --png FILE             sRGB preview over black\n"
           "  --frames LIST          a sequence: 1-240, 1-240x2 or 1,5,9-12; paths name the frame\n"
           "                         by ####, %04d or $F4 (default: the frames the input has)\n"
@@ -349,6 +366,13 @@ static const struct scene_flag {
     {"--half", false, set_half},
     {"--model", true, set_model},
     {"--sigma", true, set_sigma},
+    /* vdb_render's options, with its meanings (vdb_render_flags.c). */
+    {"--samples", true, set_spp},
+    {"--fov-axis", true, haze_cli_set_fov_axis},
+    {"--sigma-per-voxel", true, haze_cli_set_sigma_per_voxel},
+    {"--absorb", true, haze_cli_set_absorb},
+    {"--scatter", true, haze_cli_set_scatter},
+    {"--cutoff", true, haze_cli_set_cutoff},
 };
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");
@@ -387,7 +411,13 @@ typedef enum run_flag {
     RUN_SKIP_EXISTING,
     RUN_MAX_WORK, /* work limits */
     RUN_MAX_MEMORY,
-    RUN_HELP
+    RUN_HELP,
+    RUN_UP_AXIS, /* the default look's */
+    RUN_EXPOSURE,
+    RUN_DENSITY_SCALE,
+    RUN_LIGHT, /* vdb_render's -light, and point and spot lights */
+    RUN_POINT_LIGHT,
+    RUN_SPOT_LIGHT,
 } run_flag;
 
 static const struct {
@@ -407,6 +437,14 @@ static const struct {
     {{"--max-work", 0, "a value"}, RUN_MAX_WORK}, /* work limits */
     {{"--max-memory", 0, "a value"}, RUN_MAX_MEMORY},
     {{"--help", 'h', NULL}, RUN_HELP},
+    /* The default look. */
+    {{"--up-axis", 0, "a value"}, RUN_UP_AXIS},
+    {{"--exposure", 0, "a value"}, RUN_EXPOSURE},
+    {{"--density-scale", 0, "a value"}, RUN_DENSITY_SCALE},
+    /* Lights, each use one more (they replace a scene's lights). */
+    {{"--light", 0, "a value"}, RUN_LIGHT},
+    {{"--point-light", 0, "a value"}, RUN_POINT_LIGHT},
+    {{"--spot-light", 0, "a value"}, RUN_SPOT_LIGHT},
 };
 #define RUN_FLAGS ((int)(sizeof run_flags / sizeof run_flags[0]))
 
@@ -456,13 +494,75 @@ static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_ar
         return work_limit(v, true, &args->max_memory);
     case RUN_HELP:
         break;
+    case RUN_UP_AXIS:
+        if (strcmp(v, "y") == 0)
+            args->up_axis = HAZE_CLI_UP_Y;
+        else if (strcmp(v, "z") == 0)
+            args->up_axis = HAZE_CLI_UP_Z;
+        else
+            return "y or z";
+        break;
+    case RUN_EXPOSURE:
+        if (!haze_cli_parse_double(v, &args->exposure_ev) || fabs(args->exposure_ev) > 64.0)
+            return "stops from -64 to 64";
+        args->has_exposure = true;
+        break;
+    case RUN_LIGHT:
+    case RUN_POINT_LIGHT:
+    case RUN_SPOT_LIGHT: {
+        if (args->light_count == HAZE_SCENE_MAX_LIGHTS)
+            return "at most 16 lights";
+        const haze_cli_light_flag k = kind == RUN_LIGHT         ? HAZE_CLI_LIGHT_DIRECTIONAL
+                                      : kind == RUN_POINT_LIGHT ? HAZE_CLI_LIGHT_POINT
+                                                                : HAZE_CLI_LIGHT_SPOT;
+        const char *bad = haze_cli_parse_light(k, v, &args->lights[args->light_count]);
+        if (bad != NULL)
+            return bad;
+        args->light_count++;
+        break;
+    }
+    case RUN_DENSITY_SCALE:
+        if (!haze_cli_parse_double(v, &args->density_scale) || !(args->density_scale > 0.0))
+            return "a positive factor";
+        break;
     }
     return NULL;
+}
+
+/* Flags that set one thing two ways: an error naming both, as neither may silently win. */
+static bool conflict(const haze_cli_render_args *args)
+{
+    static const char *const pairs[][2] = {
+        {"--fov", "--focal"},
+        {"--fov", "--ortho"},
+        {"--focal", "--ortho"},
+        {"--aperture", "--ortho"},
+        {"--spp", "--samples"},
+        {"--sigma", "--sigma-per-voxel"},
+        {"--sigma", "--absorb"},
+        {"--sigma", "--scatter"},
+        {"--sigma-per-voxel", "--absorb"},
+        {"--sigma-per-voxel", "--scatter"},
+        {"--t-min", "--cutoff"},
+        {"--fov-axis", "--focal"},
+    };
+    for (size_t i = 0; i < sizeof pairs / sizeof pairs[0]; ++i)
+        if (haze_cli_render_given(args, pairs[i][0]) && haze_cli_render_given(args, pairs[i][1])) {
+            fprintf(stderr, "haze render: %s and %s conflict: give one of them\n", pairs[i][0],
+                    pairs[i][1]);
+            return true;
+        }
+    if (haze_cli_render_given(args, "--fov-axis") && !haze_cli_render_given(args, "--fov")) {
+        fprintf(stderr, "haze render: --fov-axis says how to read --fov: give --fov too\n");
+        return true;
+    }
+    return false;
 }
 
 int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_render_args *args)
 {
     memset(args, 0, sizeof *args);
+    args->density_scale = 1.0;
     haze_scene_defaults(scratch);
     /* One table for getopt_long: the scene flags (at their own indices), then the run flags. */
     static const char *const needs_value = "a value";
@@ -504,6 +604,8 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
             return 2;
         }
     }
+    if (conflict(args))
+        return 2;
     if (args->input == NULL || args->output == NULL) {
         fprintf(stderr,
                 "haze render: %s (usage: haze render FILE.vdb -o OUT.exr; haze render --help)\n",
@@ -513,9 +615,28 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
     return -1;
 }
 
+static const char *flag_value(const haze_cli_render_args *args, const char *flag)
+{
+    for (int k = 0; k < SCENE_FLAGS; ++k)
+        if (strcmp(scene_flags[k].name, flag) == 0)
+            return args->scene_flags[k];
+    return NULL;
+}
+
+bool haze_cli_render_given(const haze_cli_render_args *args, const char *flag)
+{
+    return flag_value(args, flag) != NULL;
+}
+
 void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene)
 {
     for (int k = 0; k < SCENE_FLAGS; ++k)
         if (args->scene_flags[k] != NULL)
             (void)scene_flags[k].set(scene, args->scene_flags[k]); /* checked while parsing */
+    haze_cli_vdb_render_combine(scene, flag_value(args, "--fov-axis"), flag_value(args, "--absorb"),
+                                flag_value(args, "--scatter"));
+    if (args->light_count > 0) { /* the flags' lights replace the scene's */
+        memcpy(scene->lights, args->lights, (size_t)args->light_count * sizeof args->lights[0]);
+        scene->light_count = args->light_count;
+    }
 }

@@ -53,8 +53,22 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
     attr_string(&attrs[na++], "haze:estimator", buf);
     snprintf(buf, sizeof buf, "spp=%d seed=%llu", ro->spp, (unsigned long long)ro->seed);
     attr_string(&attrs[na++], "haze:sampling", buf);
-    snprintf(buf, sizeof buf, "%s sigma=%g per world unit", haze_model_name(scene->material.model),
-             scene->material.sigma);
+    int len = snprintf(buf, sizeof buf, "%s sigma=%g per world unit",
+                       haze_model_name(scene->material.model), scene->material.sigma);
+    /* The illustration effects that were on (transfer_function only), comma-separated. */
+    const haze_illustration *il = &scene->material.illustration;
+    if (scene->material.model == HAZE_MODEL_TRANSFER_FUNCTION && haze_illustration_active(il) &&
+        len > 0 && (size_t)len < sizeof buf) {
+        const bool on[5] = {il->silhouette.enabled, il->boundary.enabled, il->tone.enabled,
+                            il->distance.enabled, il->halo.enabled};
+        static const char *const names[5] = {"silhouette", "boundary", "tone", "distance", "halo"};
+        const char *sep = " illustration=";
+        for (int k = 0; k < 5; ++k)
+            if (on[k] && (size_t)len < sizeof buf) {
+                len += snprintf(buf + len, sizeof buf - (size_t)len, "%s%s", sep, names[k]);
+                sep = ",";
+            }
+    }
     attr_string(&attrs[na++], "haze:material", buf);
     snprintf(buf, sizeof buf, "%.180s grid '%.60s'", volume_path, grid_name);
     attr_string(&attrs[na++], "haze:volume", buf);
@@ -76,6 +90,7 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"tile_intervals\":%llu,\"bad_samples\":%llu,\"temperature_lookups\":%llu,"
             "\"light_cache_lookups\":%llu,\"tentative_collisions\":%llu,"
             "\"emission_lookups\":%llu,\"color_lookups\":%llu,\"culled_rays\":%llu,"
+            "\"illustrated_samples\":%llu,"
             "\"estimator\":\"%s\","
             "\"load_s\":%.6f,\"read_s\":%.6f,"
             "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld,"
@@ -89,10 +104,11 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             (unsigned long long)c->bad_samples, (unsigned long long)c->temperature_lookups,
             (unsigned long long)c->light_cache_lookups, (unsigned long long)c->tentative,
             (unsigned long long)c->emission_lookups, (unsigned long long)c->color_lookups,
-            (unsigned long long)c->culled_rays, haze_estimator_name(estimator), t->load_s,
-            t->read_s, t->convert_s, t->render_s, t->write_s, (long long)ru.ru_maxrss * 1024,
-            e->primary_rays, e->primary_samples, e->shadow_rays, e->shadow_samples, e->cache_voxels,
-            e->work, e->image_bytes, e->cache_bytes, e->grid_bytes, e->memory_bytes);
+            (unsigned long long)c->culled_rays, (unsigned long long)c->illustrated_samples,
+            haze_estimator_name(estimator), t->load_s, t->read_s, t->convert_s, t->render_s,
+            t->write_s, (long long)ru.ru_maxrss * 1024, e->primary_rays, e->primary_samples,
+            e->shadow_rays, e->shadow_samples, e->cache_voxels, e->work, e->image_bytes,
+            e->cache_bytes, e->grid_bytes, e->memory_bytes);
 }
 
 /* The first offending value of R, G, B, A and how many there are: non-finite ones, or with half
