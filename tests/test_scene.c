@@ -208,9 +208,10 @@ static void every_error_names_file_path_and_expectation(void **state)
            "render.resolution: expected [width, height], got 640");
     expect("step.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"step_voxels\": 0}}",
            "render.step_voxels: expected a number of voxels from 0.001 to 10000, got 0");
-    expect("scatter.json",
-           "{\"volume\": {\"file\": \"a\"}, \"render\": {\"scatter_step_voxels\": -1}}",
-           "render.scatter_step_voxels: expected 0 or a number of voxels from 0.001 to 10000, got -1");
+    expect(
+        "scatter.json",
+        "{\"volume\": {\"file\": \"a\"}, \"render\": {\"scatter_step_voxels\": -1}}",
+        "render.scatter_step_voxels: expected 0 or a number of voxels from 0.001 to 10000, got -1");
     expect("est.json", "{\"volume\": {\"file\": \"a\"}, \"render\": {\"estimator\": \"magic\"}}",
            "render.estimator: expected one of \"march\", \"exact\", \"ratio\", \"reference\", "
            "got \"magic\"");
@@ -449,6 +450,8 @@ static void illustration_errors(void **state)
            "{\"volume\": {\"file\": \"a.vdb\"}, \"material\": {" TF_MATERIAL
            ", \"shading\": true, \"illustration\": {\"tone\": true}}}",
            "material.illustration.tone: takes the place of material.shading");
+}
+
 /* Knobs that set the work of a render have sane ranges (haze/ranges.h), refused at load time with
  * the key and the range; other numbers are at most 1e30 in magnitude. */
 static void knobs_outside_their_ranges_are_refused(void **state)

@@ -71,8 +71,9 @@ static void usage(FILE *out)
           "  --skip-missing         render the frames whose files exist, list the others\n"
           "  --skip-existing        leave frames whose outputs exist (resumes a sequence)\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
-          "  --quiet                no progress bar\n"
-          "  --max-work SAMPLES     refuse a render estimated above this many samples\n"
+          "  --quiet                no progress bar\n",
+          out);
+    fputs("  --max-work SAMPLES     refuse a render estimated above this many samples\n"
           "                         (default 1e11 per processor)\n"
           "  --max-memory BYTES     refuse a render estimated to hold more (K, M, G, T suffixes;\n"
           "                         default three quarters of physical memory)\n",

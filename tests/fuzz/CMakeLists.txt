@@ -43,7 +43,7 @@ endif()
 # loading steps (compiled in from src/cli/, which is not a library).
 set(HAZE_FUZZ_CLI_DIR ${PROJECT_SOURCE_DIR}/src/cli)
 set(HAZE_FUZZ_RENDER_SOURCES fuzz_temp.c tiny_render.c)
-foreach(f args.c options.c frames.c render_flags.c render_load.c)
+foreach(f args.c options.c frames.c render_flags.c vdb_render_flags.c look.c look_measure.c render_load.c)
   list(APPEND HAZE_FUZZ_RENDER_SOURCES ${HAZE_FUZZ_CLI_DIR}/${f})
 endforeach()
 # name: the target (fuzz_X, corpus in corpus/X); the rest: its sources besides replay_main.c or
