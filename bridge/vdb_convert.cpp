@@ -181,7 +181,6 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
                     break;
                 }
         }
-        haze_tree_builder_destroy(b);
         return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                          "%s: grid '%s': %llu value%s beyond float's range (%g at [%d, %d, %d]); "
                          "haze renders float values, at most %g",
