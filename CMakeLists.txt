@@ -96,6 +96,7 @@ add_library(haze_core STATIC
   src/integrator/surface_shade.c # level sets as surfaces
   # rendering, images, scenes
   src/render.c
+  src/work_estimate.c # the work estimate, before a render
   src/image.c
   src/output.c
   src/exr_stream.c

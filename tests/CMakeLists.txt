@@ -27,6 +27,10 @@ haze_c_test(illustration) # illustration effects: definitions and through the in
 haze_c_test(deep)
 haze_c_test(aovs)
 haze_c_test(surface) # isosurface hits against the trilinear field
+# Grids near index +-2e9 render as at the origin, in milliseconds (a walk over empty root space
+# block by block took minutes: the timeout is the test; 1 s in Release, 6 s of CPU under ASan).
+haze_c_test(far)
+set_tests_properties(far PROPERTIES TIMEOUT 60)
 # The core, the bridge and the CLI depend on each other one way, with no cycle (nm on the objects).
 add_test(NAME layering COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering.py
                                "$<TARGET_OBJECTS:haze_core>" "$<TARGET_OBJECTS:haze_bridge>"
@@ -68,6 +72,10 @@ target_include_directories(test_frames PRIVATE ${PROJECT_SOURCE_DIR}/src)
 # What haze render writes and never overwrites, and what a signal leaves (runs the binary).
 haze_c_test(outputs ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 add_dependencies(test_outputs haze volumes)
+
+# The work estimate bounds real renders' counters; --max-work/--max-memory refuse before rendering.
+haze_c_test(work ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+add_dependencies(test_work haze volumes)
 
 # Each render flag reaches what it sets, read back from the EXR the binary writes.
 haze_c_test(render_flags ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})

@@ -20,7 +20,7 @@ LAYERS = [
                   "src/illustration.c",  # illustration effects' definitions
                   "src/aov.c", "src/deep.c"]),
     ("integrator", ["src/integrator/", "src/light_cache.c"]),
-    ("render", ["src/render.c", "src/render_aov.c"]),
+    ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c"]),
     ("scene", ["src/scene/"]),
     ("cli", ["src/cli/"]),
 ]

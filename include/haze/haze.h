@@ -30,5 +30,6 @@
 #include "haze/transfer.h"
 #include "haze/tree.h"
 #include "haze/version.h" /* generated from version.h.in */
+#include "haze/work_estimate.h"
 
 #endif

@@ -12,6 +12,7 @@
 #include "haze/exr_deep.h"
 #include "haze/image.h"
 #include "haze/render.h"
+#include "haze/work_estimate.h"
 #include "look.h"
 #include "output_set.h"
 #include "render_flags.h"
@@ -161,6 +162,15 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     haze_cli_surface_finish(&scene, &cam, &grids);
     const haze_volume vol = haze_cli_volume(&grids, &scene);
 
+    /* Refuse what would not finish or fit, before any pixel is allocated. */
+    haze_work_estimate estimate;
+    haze_work_estimate_compute(&vol, &cam, &scene.render, &estimate);
+    if (haze_work_estimate_check(
+            &estimate, args.max_work > 0.0 ? args.max_work : haze_work_default_max_work(),
+            args.max_memory > 0.0 ? args.max_memory : haze_work_default_max_memory(),
+            &err) != HAZE_OK)
+        goto fail;
+
     /* Render. */
     int aov_channels = 0;
     if (haze_cli_layers_prepare(&scene, &err) != HAZE_OK ||
@@ -189,6 +199,8 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
         progress_finish(&prog);
     haze_cli_look_expose(&args, img, &look);
     times.deep_samples = deep != NULL ? haze_deep_image_samples(deep) : 0;
+    if (haze_cli_check_image(img, scene.half, args.output, stderr, &err) != HAZE_OK)
+        goto fail;
 
     /* Write. */
     const double t_write = now_s();
@@ -197,7 +209,8 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)
-        haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times);
+        haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times,
+                              &estimate);
     code = 0;
 fail:
     if (code != 0)

@@ -4,6 +4,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "args.h"
@@ -81,6 +82,11 @@ static void usage(FILE *out)
           "  --skip-existing        leave frames whose outputs exist (resumes a sequence)\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
           "  --quiet                no progress bar\n",
+          out);
+    fputs("  --max-work SAMPLES     refuse a render estimated above this many samples\n"
+          "                         (default 1e11 per processor)\n"
+          "  --max-memory BYTES     refuse a render estimated to hold more (K, M, G, T suffixes;\n"
+          "                         default three quarters of physical memory)\n",
           out);
 }
 
@@ -457,6 +463,24 @@ static const struct scene_flag {
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");
 
+/* --max-work and --max-memory: a positive number, for memory with an optional K, M, G or T
+ * (powers of 1024). NULL on success, else what was expected. */
+static const char *work_limit(const char *v, bool bytes, double *out)
+{
+    char *end = NULL;
+    double x = strtod(v, &end);
+    if (bytes && end != v && end[0] != '\0' && end[1] == '\0') {
+        const char *units = "KMGT", *u = strchr(units, end[0]);
+        for (long k = u != NULL ? u - units + 1 : 0; k > 0; --k)
+            x *= 1024.0;
+        end += u != NULL;
+    }
+    if (end == v || *end != '\0' || !(x >= 1.0) || !isfinite(x))
+        return bytes ? "a number of bytes >= 1, e.g. 8G" : "a number of samples >= 1, e.g. 1e12";
+    *out = x;
+    return NULL;
+}
+
 /* ---- The two passes ------------------------------------------------------------------------ */
 
 /* Flags that say what to load and how to run, rather than what to render. */
@@ -471,6 +495,8 @@ typedef enum run_flag {
     RUN_FRAME,
     RUN_SKIP_MISSING,
     RUN_SKIP_EXISTING,
+    RUN_MAX_WORK, /* work limits */
+    RUN_MAX_MEMORY,
     RUN_HELP,
     RUN_UP_AXIS, /* the default look's */
     RUN_EXPOSURE,
@@ -494,6 +520,8 @@ static const struct {
     {{"--frame", 0, "a value"}, RUN_FRAME},
     {{"--skip-missing", 0, NULL}, RUN_SKIP_MISSING},
     {{"--skip-existing", 0, NULL}, RUN_SKIP_EXISTING},
+    {{"--max-work", 0, "a value"}, RUN_MAX_WORK}, /* work limits */
+    {{"--max-memory", 0, "a value"}, RUN_MAX_MEMORY},
     {{"--help", 'h', NULL}, RUN_HELP},
     /* The default look. */
     {{"--up-axis", 0, "a value"}, RUN_UP_AXIS},
@@ -546,6 +574,10 @@ static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_ar
     case RUN_SKIP_EXISTING:
         args->skip_existing = true;
         break;
+    case RUN_MAX_WORK: /* work limits */
+        return work_limit(v, false, &args->max_work);
+    case RUN_MAX_MEMORY:
+        return work_limit(v, true, &args->max_memory);
     case RUN_HELP:
         break;
     case RUN_UP_AXIS:

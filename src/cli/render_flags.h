@@ -16,6 +16,7 @@ typedef struct haze_cli_render_args {
     const char *png;            /* --png, or NULL */
     int threads;                /* --threads, or 0: all cores */
     bool stats, quiet;
+    double max_work, max_memory; /* --max-work SAMPLES, --max-memory BYTES; 0: the machine's */
     /* Sequences (render_sequence.h): --frames, --skip-missing, --skip-existing; frame is the one
      * being rendered, put into a scene's volume.file pattern, when has_frame. */
     const char *frames;

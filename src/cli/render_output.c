@@ -93,7 +93,7 @@ int haze_cli_surface_attrs(const haze_surface *sf, haze_attr *attrs)
 }
 
 void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator estimator,
-                           const haze_cli_render_times *t)
+                           const haze_cli_render_times *t, const haze_work_estimate *e)
 {
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
@@ -106,7 +106,11 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"illustrated_samples\":%llu,\"surface_cells\":%llu,"
             "\"estimator\":\"%s\",\"aov_channels\":%d,\"deep_samples\":%llu,"
             "\"load_s\":%.6f,\"read_s\":%.6f,"
-            "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld}\n",
+            "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld,"
+            "\"work_estimate\":{\"primary_rays\":%.0f,\"primary_samples\":%.0f,"
+            "\"shadow_rays\":%.0f,\"shadow_samples\":%.0f,\"cache_voxels\":%.0f,\"work\":%.0f,"
+            "\"image_bytes\":%.0f,\"cache_bytes\":%.0f,\"grid_bytes\":%.0f,"
+            "\"memory_bytes\":%.0f}}\n",
             (unsigned long long)c->rays, (unsigned long long)c->samples,
             (unsigned long long)c->shadow_samples, (unsigned long long)c->shadow_rays,
             (unsigned long long)c->nodes_visited, (unsigned long long)c->tile_intervals,
@@ -116,5 +120,56 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             (unsigned long long)c->culled_rays, (unsigned long long)c->illustrated_samples,
             (unsigned long long)c->surface_cells, haze_estimator_name(estimator), t->aov_channels,
             (unsigned long long)t->deep_samples, t->load_s, t->read_s, t->convert_s, t->render_s,
-            t->write_s, (long long)ru.ru_maxrss * 1024);
+            t->write_s, (long long)ru.ru_maxrss * 1024, e->primary_rays, e->primary_samples,
+            e->shadow_rays, e->shadow_samples, e->cache_voxels, e->work, e->image_bytes,
+            e->cache_bytes, e->grid_bytes, e->memory_bytes);
+}
+
+/* The first offending value of R, G, B, A and how many there are: non-finite ones, or with half
+ * finite ones beyond the largest half. */
+typedef struct bad_values {
+    size_t count;
+    int channel, x, y;
+    float value;
+} bad_values;
+
+static bad_values find_bad(const haze_image *img, bool over_half)
+{
+    static const char *const names[] = {"R", "G", "B", "A"};
+    bad_values b = {0, 0, 0, 0, 0.0f};
+    const size_t n = (size_t)img->width * (size_t)img->height;
+    for (int c = 0; c < 4; ++c) {
+        const float *p = haze_image_channel(img, names[c]);
+        for (size_t i = 0; p != NULL && i < n; ++i) {
+            const bool bad = over_half ? isfinite(p[i]) && fabsf(p[i]) > 65504.0f : !isfinite(p[i]);
+            if (bad && b.count++ == 0) {
+                b.channel = c;
+                b.x = (int)(i % (size_t)img->width);
+                b.y = (int)(i / (size_t)img->width);
+                b.value = p[i];
+            }
+        }
+    }
+    return b;
+}
+
+haze_status haze_cli_check_image(const haze_image *img, bool half, const char *exr_path, FILE *warn,
+                                 haze_error *err)
+{
+    static const char *const names[] = {"R", "G", "B", "A"};
+    const bad_values nf = find_bad(img, false);
+    if (nf.count > 0)
+        return haze_fail(err, HAZE_ERR_LIMIT,
+                         "render: %zu pixel value%s not finite (%s at pixel (%d, %d) is %g): the "
+                         "emission, lights or density overflow float; scale them down",
+                         nf.count, nf.count == 1 ? " is" : "s are", names[nf.channel], nf.x, nf.y,
+                         (double)nf.value);
+    const bad_values big = half ? find_bad(img, true) : nf;
+    if (big.count > 0)
+        fprintf(warn,
+                "haze: warning: %s: %zu value%s above 65504, the largest half (%s at pixel (%d, "
+                "%d) is %g), clamped to it; render without --half to keep them\n",
+                exr_path, big.count, big.count == 1 ? " is" : "s are", names[big.channel], big.x,
+                big.y, (double)big.value);
+    return HAZE_OK;
 }

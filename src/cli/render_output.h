@@ -9,6 +9,7 @@
 #include "haze/camera.h"
 #include "haze/exr.h"
 #include "haze/scene.h"
+#include "haze/work_estimate.h"
 
 #define HAZE_CLI_RENDER_ATTRS 16 /* including haze_cli_surface_attrs' */
 
@@ -29,8 +30,16 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
  * with a surface) to attrs; returns the count (at most 2). */
 int haze_cli_surface_attrs(const haze_surface *sf, haze_attr *attrs);
 
-/* Prints one JSON line of the counters, the estimator, the times and the peak RSS to out. */
+/* Prints one JSON line of the counters, the estimator, the times, the peak RSS and the work
+ * estimate made before the render to out. */
 void haze_cli_render_stats(FILE *out, const haze_counters *counters, haze_estimator estimator,
-                           const haze_cli_render_times *times);
+                           const haze_cli_render_times *times, const haze_work_estimate *estimate);
+
+/* Values the EXR cannot hold. A non-finite color or alpha (the emission, lights or density
+ * overflowed float) is an error naming the first and the count; with half, finite color values
+ * beyond 65504 (the largest half, to which they are clamped) are a warning line on warn naming
+ * exr_path. */
+haze_status haze_cli_check_image(const haze_image *img, bool half, const char *exr_path, FILE *warn,
+                                 haze_error *err);
 
 #endif
