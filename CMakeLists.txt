@@ -92,11 +92,13 @@ add_library(haze_core STATIC
   src/exr_stream.c
   src/exr_write.c
   src/exr_read.c
+  src/exr_options.c
   src/scene/json.c
   src/scene/volume.c
   src/scene/material.c
   src/scene/lights.c
   src/scene/render.c
+  src/scene/output.c
   src/scene/load.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
@@ -129,6 +131,8 @@ add_executable(haze
   src/cli/output_set.c
   src/cli/signals.c
   src/cli/cmd_compare.c
+  src/cli/compare_report.c
+  src/cli/compare_window.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)

@@ -1,5 +1,5 @@
-/* Reading OpenEXR files through its C core: the first part of a scanline or tiled (level 0)
- * file into a float image, and single header attributes. */
+/* Reading OpenEXR files through its C core: any part of a scanline or tiled (level 0) file into
+ * a float image with its windows, and single header attributes. */
 #define _POSIX_C_SOURCE 200809L
 
 #include "exr_stream.h"
@@ -102,15 +102,15 @@ static exr_result_t aim_decoder(exr_decode_pipeline_t *dec, haze_image *img, int
 }
 
 /* Decodes one chunk into img; dec is initialized on the first call. */
-static exr_result_t decode_chunk(exr_context_t ctxt, const exr_chunk_info_t *cinfo,
+static exr_result_t decode_chunk(exr_context_t ctxt, int part, const exr_chunk_info_t *cinfo,
                                  exr_decode_pipeline_t *dec, bool *dec_ready, haze_image *img,
                                  int x0, int y0)
 {
     if (x0 < 0 || y0 < 0 || cinfo->width <= 0 || cinfo->height <= 0 ||
         x0 + (int64_t)cinfo->width > img->width || y0 + (int64_t)cinfo->height > img->height)
         return EXR_ERR_INCORRECT_CHUNK;
-    exr_result_t rv = *dec_ready ? exr_decoding_update(ctxt, 0, cinfo, dec)
-                                 : exr_decoding_initialize(ctxt, 0, cinfo, dec);
+    exr_result_t rv = *dec_ready ? exr_decoding_update(ctxt, part, cinfo, dec)
+                                 : exr_decoding_initialize(ctxt, part, cinfo, dec);
     if (rv != EXR_ERR_SUCCESS)
         return rv;
     *dec_ready = true;
@@ -118,13 +118,13 @@ static exr_result_t decode_chunk(exr_context_t ctxt, const exr_chunk_info_t *cin
     /* The default routines depend on the destination layout, which is the same for every chunk,
      * but choosing again after each update is cheap and keeps no stale choice. */
     if (rv == EXR_ERR_SUCCESS)
-        rv = exr_decoding_choose_default_routines(ctxt, 0, dec);
+        rv = exr_decoding_choose_default_routines(ctxt, part, dec);
     if (rv == EXR_ERR_SUCCESS)
-        rv = exr_decoding_run(ctxt, 0, dec);
+        rv = exr_decoding_run(ctxt, part, dec);
     return rv;
 }
 
-static exr_result_t read_pixels(exr_context_t ctxt, exr_storage_t storage,
+static exr_result_t read_pixels(exr_context_t ctxt, int part, exr_storage_t storage,
                                 const exr_attr_box2i_t *dw, haze_image *img)
 {
     exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
@@ -132,20 +132,20 @@ static exr_result_t read_pixels(exr_context_t ctxt, exr_storage_t storage,
     exr_result_t rv = EXR_ERR_SUCCESS;
     if (storage == EXR_STORAGE_SCANLINE) {
         int32_t lines = 0;
-        rv = exr_get_scanlines_per_chunk(ctxt, 0, &lines);
+        rv = exr_get_scanlines_per_chunk(ctxt, part, &lines);
         if (rv == EXR_ERR_SUCCESS && lines <= 0)
             rv = EXR_ERR_INVALID_ATTR;
         for (int64_t y = dw->min.y; y <= dw->max.y && rv == EXR_ERR_SUCCESS; y += lines) {
             exr_chunk_info_t cinfo;
-            rv = exr_read_scanline_chunk_info(ctxt, 0, (int)y, &cinfo);
+            rv = exr_read_scanline_chunk_info(ctxt, part, (int)y, &cinfo);
             if (rv == EXR_ERR_SUCCESS)
-                rv = decode_chunk(ctxt, &cinfo, &dec, &dec_ready, img, 0,
+                rv = decode_chunk(ctxt, part, &cinfo, &dec, &dec_ready, img, 0,
                                   (int)((int64_t)cinfo.start_y - dw->min.y));
         }
     } else {
         /* Level 0 of a tiled file; tile (tx, ty) starts at data-window offset (tx*tw, ty*th). */
         int32_t tw = 0, th = 0;
-        rv = exr_get_tile_sizes(ctxt, 0, 0, 0, &tw, &th);
+        rv = exr_get_tile_sizes(ctxt, part, 0, 0, &tw, &th);
         if (rv == EXR_ERR_SUCCESS && (tw <= 0 || th <= 0))
             rv = EXR_ERR_INVALID_ATTR;
         const int nx = rv == EXR_ERR_SUCCESS ? (img->width + tw - 1) / tw : 0;
@@ -153,9 +153,9 @@ static exr_result_t read_pixels(exr_context_t ctxt, exr_storage_t storage,
         for (int ty = 0; ty < ny && rv == EXR_ERR_SUCCESS; ++ty)
             for (int tx = 0; tx < nx && rv == EXR_ERR_SUCCESS; ++tx) {
                 exr_chunk_info_t cinfo;
-                rv = exr_read_tile_chunk_info(ctxt, 0, tx, ty, 0, 0, &cinfo);
+                rv = exr_read_tile_chunk_info(ctxt, part, tx, ty, 0, 0, &cinfo);
                 if (rv == EXR_ERR_SUCCESS)
-                    rv = decode_chunk(ctxt, &cinfo, &dec, &dec_ready, img, tx * tw, ty * th);
+                    rv = decode_chunk(ctxt, part, &cinfo, &dec, &dec_ready, img, tx * tw, ty * th);
             }
     }
     if (dec_ready)
@@ -163,11 +163,73 @@ static exr_result_t read_pixels(exr_context_t ctxt, exr_storage_t storage,
     return rv;
 }
 
+/* The part's windows, storage and name. */
+static exr_result_t part_info(exr_context_t ctxt, int part, exr_storage_t storage,
+                              const exr_attr_box2i_t *dw, haze_exr_part_info *info)
+{
+    memset(info, 0, sizeof *info);
+    exr_attr_box2i_t disp;
+    exr_compression_t comp = EXR_COMPRESSION_NONE;
+    exr_result_t rv = exr_get_display_window(ctxt, part, &disp);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_get_compression(ctxt, part, &comp);
+    if (rv != EXR_ERR_SUCCESS)
+        return rv;
+    info->data_x0 = dw->min.x;
+    info->data_y0 = dw->min.y;
+    info->data_x1 = dw->max.x;
+    info->data_y1 = dw->max.y;
+    info->display_x0 = disp.min.x;
+    info->display_y0 = disp.min.y;
+    info->display_x1 = disp.max.x;
+    info->display_y1 = disp.max.y;
+    info->deep = storage == EXR_STORAGE_DEEP_SCANLINE || storage == EXR_STORAGE_DEEP_TILED;
+    info->compression = haze_exr_compression_from_value(comp);
+    if (storage == EXR_STORAGE_TILED || storage == EXR_STORAGE_DEEP_TILED) {
+        uint32_t tx = 0, ty = 0;
+        exr_tile_level_mode_t level;
+        exr_tile_round_mode_t round;
+        rv = exr_get_tile_descriptor(ctxt, part, &tx, &ty, &level, &round);
+        if (rv != EXR_ERR_SUCCESS)
+            return rv;
+        info->tile_width = (int)tx;
+        info->tile_height = (int)ty;
+    }
+    const char *name = NULL;
+    if (exr_get_name(ctxt, part, &name) == EXR_ERR_SUCCESS && name != NULL &&
+        strlen(name) < sizeof info->name)
+        memcpy(info->name, name, strlen(name) + 1);
+    return EXR_ERR_SUCCESS;
+}
+
+haze_status haze_exr_part_count(const char *path, int *count, haze_error *err)
+{
+    if (count == NULL)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: count is NULL", path ? path : "exr");
+    haze_exr_stream stream;
+    exr_context_t ctxt;
+    haze_status s = open_read(path, &stream, &ctxt, err);
+    if (s != HAZE_OK)
+        return s;
+    const exr_result_t rv = exr_get_count(ctxt, count);
+    s = rv == EXR_ERR_SUCCESS ? HAZE_OK
+                              : haze_exr_stream_fail(err, &stream, rv, "cannot read header");
+    close_read(&stream, &ctxt);
+    return s;
+}
+
 haze_status haze_exr_read(const char *path, haze_image **out, haze_error *err)
 {
     if (out == NULL)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: out is NULL", path ? path : "exr");
-    *out = NULL;
+    return haze_exr_read_part(path, 0, out, NULL, err);
+}
+
+haze_status haze_exr_read_part(const char *path, int part, haze_image **out,
+                               haze_exr_part_info *info, haze_error *err)
+{
+    if (out != NULL)
+        *out = NULL;
     haze_exr_stream stream;
     exr_context_t ctxt;
     haze_status s = open_read(path, &stream, &ctxt, err);
@@ -175,18 +237,35 @@ haze_status haze_exr_read(const char *path, haze_image **out, haze_error *err)
         return s;
     haze_image *img = NULL;
 
-    /* Step 1: what the first part holds, and whether a haze_image can hold it. */
+    /* Step 1: what the part holds, and whether a haze_image can hold it. */
+    int parts = 0;
+    exr_result_t rv = exr_get_count(ctxt, &parts);
+    if (rv == EXR_ERR_SUCCESS && (part < 0 || part >= parts)) {
+        s = haze_fail(err, HAZE_ERR_NOT_FOUND, "%s: no part %d (the file has %d)", path, part,
+                      parts);
+        goto fail;
+    }
     exr_storage_t storage;
     exr_attr_box2i_t dw;
     const exr_attr_chlist_t *chlist = NULL;
-    exr_result_t rv = exr_get_storage(ctxt, 0, &storage);
+    haze_exr_part_info found;
     if (rv == EXR_ERR_SUCCESS)
-        rv = exr_get_data_window(ctxt, 0, &dw);
+        rv = exr_get_storage(ctxt, part, &storage);
     if (rv == EXR_ERR_SUCCESS)
-        rv = exr_get_channels(ctxt, 0, &chlist);
+        rv = exr_get_data_window(ctxt, part, &dw);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_get_channels(ctxt, part, &chlist);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = part_info(ctxt, part, storage, &dw, &found);
     if (rv != EXR_ERR_SUCCESS) {
         s = haze_exr_stream_fail(err, &stream, rv, "cannot read header");
         goto fail;
+    }
+    if (info != NULL)
+        *info = found;
+    if (out == NULL) {
+        close_read(&stream, &ctxt);
+        return HAZE_OK;
     }
     if (storage != EXR_STORAGE_SCANLINE && storage != EXR_STORAGE_TILED) {
         s = haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: deep images are not supported", path);
@@ -221,6 +300,18 @@ haze_status haze_exr_read(const char *path, haze_image **out, haze_error *err)
             goto fail;
         }
     }
+    /* OpenEXR 3.1's core decodes FLOAT (and UINT) channels under B44 wrongly. */
+    if (found.compression == HAZE_EXR_COMPRESSION_B44 ||
+        found.compression == HAZE_EXR_COMPRESSION_B44A)
+        for (int c = 0; c < chlist->num_channels; ++c)
+            if (chlist->entries[c].pixel_type != EXR_PIXEL_HALF) {
+                s = haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                              "%s: channel '%s' is not HALF under %s compression, which "
+                              "OpenEXR 3.1's C core decodes wrong",
+                              path, chlist->entries[c].name.str,
+                              haze_exr_compression_name((haze_exr_compression)found.compression));
+                goto fail;
+            }
     haze_error create_err;
     if (haze_image_create((int)w, (int)h, chlist->num_channels, names, &img, &create_err) !=
         HAZE_OK) {
@@ -232,7 +323,7 @@ haze_status haze_exr_read(const char *path, haze_image **out, haze_error *err)
     }
 
     /* Step 2: the pixels, converted to float by the decoder. */
-    rv = read_pixels(ctxt, storage, &dw, img);
+    rv = read_pixels(ctxt, part, storage, &dw, img);
     if (rv != EXR_ERR_SUCCESS) {
         s = haze_exr_stream_fail(err, &stream, rv, "cannot read pixels");
         goto fail;

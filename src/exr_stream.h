@@ -42,6 +42,12 @@ int64_t haze_exr_stream_on_write(exr_const_context_t ctxt, void *user, const voi
 haze_status haze_exr_stream_fail(haze_error *err, const haze_exr_stream *s, exr_result_t rv,
                                  const char *what);
 
+/* The OpenEXR value of a haze compression; false outside the enum (exr_options.c). */
+bool haze_exr_compression_value(haze_exr_compression c, exr_compression_t *out);
+
+/* The haze compression of an OpenEXR value, or -1 for one haze does not name. */
+int haze_exr_compression_from_value(exr_compression_t v);
+
 /* The index of the image channel called name, or -1. */
 int haze_exr_channel_index(const haze_image *img, const char *name);
 

@@ -1,5 +1,6 @@
-/* Writing haze images as OpenEXR through its C core: one scanline part, ZIP, FLOAT or HALF
- * channels, header attributes; chunks compressed in parallel batches. */
+/* Writing haze images as OpenEXR through its C core: one scanline or tiled part with a data
+ * window inside its display window, any compression the core writes, FLOAT or HALF channels,
+ * header attributes; chunks compressed in parallel batches. */
 #define _POSIX_C_SOURCE 200809L
 
 #include "exr_stream.h"
@@ -13,11 +14,52 @@
 /* The largest finite half; finite floats beyond it are clamped so half mode never writes inf. */
 #define HALF_MAX 65504.0f
 
-/* Depth keeps FLOAT in half mode. */
+/* Depth keeps FLOAT unless every channel is half. */
 static bool is_depth(const char *name)
 {
     const size_t n = strlen(name);
     return strcmp(name, "Z") == 0 || (n >= 2 && strcmp(name + n - 2, ".Z") == 0);
+}
+
+static bool is_half(haze_exr_half half, const char *name)
+{
+    return half == HAZE_EXR_HALF_ALL || (half == HAZE_EXR_HALF_COLOR && !is_depth(name));
+}
+
+/* The storage options: a known compression and half mode, tiles of a sane size, a data window
+ * inside the display window. */
+static haze_status check_layout(const haze_image *img, const char *path,
+                                const haze_exr_options *opts, haze_error *err)
+{
+    exr_compression_t comp;
+    if (!haze_exr_compression_value(opts->compression, &comp))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: unknown compression %d", path,
+                         (int)opts->compression);
+    if ((int)opts->half < HAZE_EXR_HALF_NONE || (int)opts->half > HAZE_EXR_HALF_ALL)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: unknown half mode %d", path,
+                         (int)opts->half);
+    bool any_float = false;
+    for (int c = 0; c < img->channel_count; ++c)
+        any_float = any_float || !is_half(opts->half, img->channel_names[c]);
+    haze_error why;
+    if (haze_exr_check_compression(opts->compression, any_float, &why) != HAZE_OK)
+        return haze_fail(err, why.status, "%s: %s", path, why.message);
+    const bool tiled = opts->tile_width != 0 || opts->tile_height != 0;
+    if (tiled &&
+        (opts->tile_width < 1 || opts->tile_height < 1 || opts->tile_width > HAZE_IMAGE_MAX_SIDE ||
+         opts->tile_height > HAZE_IMAGE_MAX_SIDE))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: tiles of %dx%d (sides are 1..%d)", path,
+                         opts->tile_width, opts->tile_height, HAZE_IMAGE_MAX_SIDE);
+    const bool own = opts->display_width == 0 && opts->display_height == 0;
+    const int dw = own ? img->width : opts->display_width;
+    const int dh = own ? img->height : opts->display_height;
+    if (dw < 1 || dh < 1 || dw > HAZE_IMAGE_MAX_SIDE || dh > HAZE_IMAGE_MAX_SIDE ||
+        opts->data_x < 0 || opts->data_y < 0 || opts->data_x > dw - img->width ||
+        opts->data_y > dh - img->height)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "%s: a %dx%d image at (%d,%d) is not inside a %dx%d display window", path,
+                         img->width, img->height, opts->data_x, opts->data_y, dw, dh);
+    return HAZE_OK;
 }
 
 static haze_status check_attrs(const char *path, const haze_exr_options *opts, haze_error *err)
@@ -90,42 +132,65 @@ static exr_result_t set_attr(exr_context_t ctxt, int part, const haze_attr *a)
     return EXR_ERR_INVALID_ARGUMENT; /* check_attrs rules this out */
 }
 
-/* Copies rows [y0, y0+lines) of channel c into dst, non-finite samples as 0 and, for half
- * channels, finite samples clamped to the half range. */
-static void copy_rows(const haze_image *img, int c, int y0, int lines, bool half, float *dst)
+/* Copies the w x h block at image pixel (x0, y0) of channel c into dst (packed rows), non-finite
+ * samples as 0 and, for half channels, finite samples clamped to the half range. */
+static void copy_block(const haze_image *img, int c, int x0, int y0, int w, int h, bool half,
+                       float *dst)
 {
-    const size_t count = (size_t)lines * (size_t)img->width;
-    const float *src = img->channels[c] + (size_t)y0 * (size_t)img->width;
-    for (size_t n = 0; n < count; ++n) {
-        float v = src[n];
-        if (!isfinite(v))
-            v = 0.0f;
-        else if (half)
-            v = v > HALF_MAX ? HALF_MAX : (v < -HALF_MAX ? -HALF_MAX : v);
-        dst[n] = v;
+    for (int y = 0; y < h; ++y) {
+        const float *src = img->channels[c] + (size_t)(y0 + y) * (size_t)img->width + (size_t)x0;
+        float *row = dst + (size_t)y * (size_t)w;
+        for (int x = 0; x < w; ++x) {
+            float v = src[x];
+            if (!isfinite(v))
+                v = 0.0f;
+            else if (half)
+                v = v > HALF_MAX ? HALF_MAX : (v < -HALF_MAX ? -HALF_MAX : v);
+            row[x] = v;
+        }
     }
 }
 
-/* Header: one scanline part, required attributes, channels, caller attributes. */
+static bool is_tiled(const haze_exr_options *opts)
+{
+    return opts->tile_width > 0 && opts->tile_height > 0;
+}
+
+/* Header: one scanline or tiled part, required attributes, channels, caller attributes. */
 static exr_result_t define_header(exr_context_t ctxt, const haze_image *img,
                                   const haze_exr_options *opts, const char **what)
 {
     int part = 0;
-    exr_result_t rv = exr_add_part(ctxt, NULL, EXR_STORAGE_SCANLINE, &part);
+    exr_result_t rv =
+        exr_add_part(ctxt, NULL, is_tiled(opts) ? EXR_STORAGE_TILED : EXR_STORAGE_SCANLINE, &part);
     *what = "cannot define header";
     if (rv != EXR_ERR_SUCCESS)
         return rv;
-    /* Display and data window (0,0)-(w-1,h-1), pixel aspect 1, INCREASING_Y, ZIP. */
-    rv = exr_initialize_required_attr_simple(ctxt, part, img->width, img->height,
-                                             EXR_COMPRESSION_ZIP);
-    if (rv == EXR_ERR_SUCCESS)
-        rv = exr_set_compression(ctxt, part, EXR_COMPRESSION_ZIP);
-    if (rv == EXR_ERR_SUCCESS)
-        rv = exr_set_lineorder(ctxt, part, EXR_LINEORDER_INCREASING_Y);
+    /* The display window, the image as the data window inside it, pixel aspect 1, the screen
+     * window OpenEXR defaults to (the caller's attributes may replace it), INCREASING_Y. */
+    const bool own = opts->display_width == 0 && opts->display_height == 0;
+    exr_attr_box2i_t display, data;
+    memset(&display, 0, sizeof display);
+    display.max.x = (own ? img->width : opts->display_width) - 1;
+    display.max.y = (own ? img->height : opts->display_height) - 1;
+    data.min.x = opts->data_x;
+    data.min.y = opts->data_y;
+    data.max.x = opts->data_x + img->width - 1;
+    data.max.y = opts->data_y + img->height - 1;
+    exr_attr_v2f_t center;
+    memset(&center, 0, sizeof center);
+    exr_compression_t comp = EXR_COMPRESSION_ZIP;
+    (void)haze_exr_compression_value(opts->compression, &comp); /* checked by check_layout */
+    rv = exr_initialize_required_attr(ctxt, part, &display, &data, 1.0f, &center, 1.0f,
+                                      EXR_LINEORDER_INCREASING_Y, comp);
+    if (rv == EXR_ERR_SUCCESS && is_tiled(opts))
+        rv = exr_set_tile_descriptor(ctxt, part, (uint32_t)opts->tile_width,
+                                     (uint32_t)opts->tile_height, EXR_TILE_ONE_LEVEL,
+                                     EXR_TILE_ROUND_DOWN);
     for (int c = 0; c < img->channel_count && rv == EXR_ERR_SUCCESS; ++c) {
         const char *name = img->channel_names[c];
         const bool depth = is_depth(name);
-        const exr_pixel_type_t type = opts->half && !depth ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT;
+        const exr_pixel_type_t type = is_half(opts->half, name) ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT;
         *what = "cannot add channel";
         rv = exr_add_channel(ctxt, part, name, type,
                              depth ? EXR_PERCEPTUALLY_LINEAR : EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
@@ -149,10 +214,12 @@ static exr_result_t define_header(exr_context_t ctxt, const haze_image *img,
     return rv;
 }
 
-/* One scanline chunk, encoded (packed and compressed) apart from the others. */
+/* One chunk (scanlines or a tile), encoded (packed and compressed) apart from the others. */
 typedef struct encoded_chunk {
     exr_chunk_info_t info;
-    void *data; /* what the file stores for the chunk, malloc'd */
+    int tile_x, tile_y; /* tiled: the tile's index */
+    int x0, y0;         /* the chunk's top-left pixel in the image */
+    void *data;         /* what the file stores for the chunk, malloc'd */
     size_t size;
     exr_result_t rv;
 } encoded_chunk;
@@ -160,8 +227,8 @@ typedef struct encoded_chunk {
 typedef struct encode_job {
     exr_const_context_t ctxt;
     const haze_image *img;
-    bool half;
-    int32_t lines;
+    haze_exr_half half;
+    size_t chunk_pixels; /* the most pixels of one chunk */
     encoded_chunk *chunks;
 } encode_job;
 
@@ -184,7 +251,7 @@ static void encode_range(void *ctx, int64_t begin, int64_t end)
 {
     const encode_job *job = ctx;
     const haze_image *img = job->img;
-    const size_t plane = (size_t)job->lines * (size_t)img->width;
+    const size_t plane = job->chunk_pixels;
     float *scratch = malloc(plane * (size_t)img->channel_count * sizeof(float));
     exr_encode_pipeline_t enc = EXR_ENCODE_PIPELINE_INITIALIZER;
     bool enc_ready = false;
@@ -208,11 +275,17 @@ static void encode_range(void *ctx, int64_t begin, int64_t end)
                 break;
             }
             float *dst = scratch + plane * (size_t)c;
-            copy_rows(img, c, ch->info.start_y, ch->info.height,
-                      job->half && !is_depth(img->channel_names[c]), dst);
+            if (ch->x0 < 0 || ch->y0 < 0 || ch->x0 + (int64_t)ch->info.width > img->width ||
+                ch->y0 + (int64_t)ch->info.height > img->height ||
+                (size_t)ch->info.width * (size_t)ch->info.height > plane) {
+                rv = EXR_ERR_INCORRECT_CHUNK;
+                break;
+            }
+            copy_block(img, c, ch->x0, ch->y0, ch->info.width, ch->info.height,
+                       is_half(job->half, img->channel_names[c]), dst);
             cc->encode_from_ptr = (const uint8_t *)dst;
             cc->user_pixel_stride = (int32_t)sizeof(float);
-            cc->user_line_stride = (int32_t)(sizeof(float) * (size_t)img->width);
+            cc->user_line_stride = (int32_t)(sizeof(float) * (size_t)ch->info.width);
             cc->user_data_type = EXR_PIXEL_FLOAT;
             cc->user_bytes_per_element = (int16_t)sizeof(float);
         }
@@ -235,21 +308,50 @@ static void encode_range(void *ctx, int64_t begin, int64_t end)
 /* Raw bytes of the chunks encoded in one batch, unless the options say otherwise. */
 #define BATCH_BYTES ((size_t)64 << 20)
 
-/* Encodes the scanline chunks in batches, in parallel through ex (compression is most of a
- * write), and writes each batch in file order. */
-static exr_result_t write_chunks(exr_context_t ctxt, const haze_image *img, bool half,
-                                 const haze_executor *ex, size_t batch_bytes, const char **what)
+/* Chunk i's info and its place in the image: scanline blocks of `lines` rows from the data
+ * window's top, or tiles row by row (INCREASING_Y order). */
+static exr_result_t chunk_info(exr_context_t ctxt, const haze_exr_options *opts, int64_t i,
+                               int32_t lines, int tiles_x, encoded_chunk *ch)
+{
+    memset(ch, 0, sizeof *ch);
+    if (!is_tiled(opts)) {
+        ch->y0 = (int)(i * lines);
+        return exr_write_scanline_chunk_info(ctxt, 0, opts->data_y + ch->y0, &ch->info);
+    }
+    ch->tile_x = (int)(i % tiles_x);
+    ch->tile_y = (int)(i / tiles_x);
+    ch->x0 = ch->tile_x * opts->tile_width;
+    ch->y0 = ch->tile_y * opts->tile_height;
+    return exr_write_tile_chunk_info(ctxt, 0, ch->tile_x, ch->tile_y, 0, 0, &ch->info);
+}
+
+/* Encodes the chunks in batches, in parallel through ex (compression is most of a write), and
+ * writes each batch in file order. */
+static exr_result_t write_chunks(exr_context_t ctxt, const haze_image *img,
+                                 const haze_exr_options *opts, const char **what)
 {
     int32_t lines = 0;
     *what = "cannot write pixels";
-    exr_result_t rv = exr_get_scanlines_per_chunk(ctxt, 0, &lines);
-    if (rv != EXR_ERR_SUCCESS)
-        return rv;
-    if (lines < 1)
-        return EXR_ERR_INVALID_ARGUMENT;
-    const int64_t total = ((int64_t)img->height + lines - 1) / lines;
-    const size_t chunk_bytes =
-        (size_t)lines * (size_t)img->width * (size_t)img->channel_count * sizeof(float);
+    exr_result_t rv = EXR_ERR_SUCCESS;
+    int64_t total = 0;
+    int tiles_x = 0;
+    size_t chunk_pixels = 0;
+    if (is_tiled(opts)) {
+        tiles_x = (img->width + opts->tile_width - 1) / opts->tile_width;
+        const int tiles_y = (img->height + opts->tile_height - 1) / opts->tile_height;
+        total = (int64_t)tiles_x * tiles_y;
+        chunk_pixels = (size_t)opts->tile_width * (size_t)opts->tile_height;
+    } else {
+        rv = exr_get_scanlines_per_chunk(ctxt, 0, &lines);
+        if (rv != EXR_ERR_SUCCESS)
+            return rv;
+        if (lines < 1)
+            return EXR_ERR_INVALID_ARGUMENT;
+        total = ((int64_t)img->height + lines - 1) / lines;
+        chunk_pixels = (size_t)lines * (size_t)img->width;
+    }
+    const size_t chunk_bytes = chunk_pixels * (size_t)img->channel_count * sizeof(float);
+    const size_t batch_bytes = opts->batch_bytes;
     int64_t batch = (int64_t)((batch_bytes > 0 ? batch_bytes : BATCH_BYTES) /
                               (chunk_bytes > 0 ? chunk_bytes : 1));
     if (batch < 1)
@@ -259,23 +361,23 @@ static exr_result_t write_chunks(exr_context_t ctxt, const haze_image *img, bool
     encoded_chunk *chunks = calloc((size_t)batch, sizeof *chunks);
     if (chunks == NULL)
         return EXR_ERR_OUT_OF_MEMORY;
-    encode_job job = {ctxt, img, half, lines, chunks};
+    encode_job job = {ctxt, img, opts->half, chunk_pixels, chunks};
     for (int64_t first = 0; first < total && rv == EXR_ERR_SUCCESS; first += batch) {
         const int64_t n = total - first < batch ? total - first : batch;
-        for (int64_t i = 0; i < n && rv == EXR_ERR_SUCCESS; ++i) {
-            memset(&chunks[i], 0, sizeof chunks[i]);
-            rv =
-                exr_write_scanline_chunk_info(ctxt, 0, (int)((first + i) * lines), &chunks[i].info);
-        }
+        for (int64_t i = 0; i < n && rv == EXR_ERR_SUCCESS; ++i)
+            rv = chunk_info(ctxt, opts, first + i, lines, tiles_x, &chunks[i]);
         if (rv != EXR_ERR_SUCCESS)
             break;
-        haze_executor_run(ex, n, 1, encode_range, &job);
+        haze_executor_run(opts->executor, n, 1, encode_range, &job);
         for (int64_t i = 0; i < n; ++i) {
+            const encoded_chunk *ch = &chunks[i];
             if (rv == EXR_ERR_SUCCESS)
-                rv = chunks[i].rv;
+                rv = ch->rv;
             if (rv == EXR_ERR_SUCCESS)
-                rv = exr_write_scanline_chunk(ctxt, 0, chunks[i].info.start_y, chunks[i].data,
-                                              chunks[i].size);
+                rv = is_tiled(opts)
+                         ? exr_write_tile_chunk(ctxt, 0, ch->tile_x, ch->tile_y, 0, 0, ch->data,
+                                                ch->size)
+                         : exr_write_scanline_chunk(ctxt, 0, ch->info.start_y, ch->data, ch->size);
             free(chunks[i].data);
             chunks[i].data = NULL;
         }
@@ -293,7 +395,8 @@ static haze_status exr_inputs(const haze_image *img, const char *path,
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: no image or no channels to write", path);
     if (*opts == NULL)
         *opts = &defaults;
-    return check_attrs(path, *opts, err);
+    const haze_status s = check_layout(img, path, *opts, err);
+    return s == HAZE_OK ? check_attrs(path, *opts, err) : s;
 }
 
 haze_status haze_exr_write_output(const haze_image *img, haze_output *out,
@@ -316,7 +419,7 @@ haze_status haze_exr_write_output(const haze_image *img, haze_output *out,
     if (rv == EXR_ERR_SUCCESS)
         rv = define_header(ctxt, img, opts, &what);
     if (rv == EXR_ERR_SUCCESS)
-        rv = write_chunks(ctxt, img, opts->half, opts->executor, opts->batch_bytes, &what);
+        rv = write_chunks(ctxt, img, opts, &what);
     if (rv == EXR_ERR_SUCCESS) {
         /* finish writes the chunk offset table; its failure means a broken file. */
         what = "cannot finish file";

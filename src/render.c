@@ -21,6 +21,11 @@ double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
     return haze_unit_double(h);
 }
 
+bool haze_pixel_region_is_whole(const haze_pixel_region *r)
+{
+    return r->x0 == 0 && r->y0 == 0 && r->x1 == 0 && r->y1 == 0;
+}
+
 static const char *const shadows_names[] = {"marched", "cached"};
 
 int haze_shadows_parse(const char *name)
@@ -175,7 +180,8 @@ typedef struct render_job {
     haze_integrator integrator; /* prepared once, read by every tile */
     const haze_camera *cam;
     const haze_render_options *opts;
-    float *r, *g, *b, *a, *z;
+    float *r, *g, *b, *a, *z; /* the region's pixels, row by row */
+    haze_pixel_region region; /* the pixels rendered, in the camera's image */
     int tiles_x;
     haze_counters *tile_counters;
     atomic_llong pixels_done;
@@ -217,7 +223,8 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         }
     }
     const double inv = 1.0 / o->spp;
-    const size_t i = (size_t)pixel;
+    const haze_pixel_region *rg = &job->region;
+    const size_t i = (size_t)(y - rg->y0) * (size_t)(rg->x1 - rg->x0) + (size_t)(x - rg->x0);
     job->r[i] = (float)(rgb[0] * inv);
     job->g[i] = (float)(rgb[1] * inv);
     job->b[i] = (float)(rgb[2] * inv);
@@ -233,9 +240,10 @@ static void render_tiles(void *ctx, int64_t begin, int64_t end)
         const int tx = (int)(t % job->tiles_x), ty = (int)(t / job->tiles_x);
         haze_counters *c = &job->tile_counters[t];
         memset(c, 0, sizeof *c);
-        const int x0 = tx * ts, y0 = ty * ts;
-        const int x1 = x0 + ts < job->cam->width ? x0 + ts : job->cam->width;
-        const int y1 = y0 + ts < job->cam->height ? y0 + ts : job->cam->height;
+        const haze_pixel_region *rg = &job->region;
+        const int x0 = rg->x0 + tx * ts, y0 = rg->y0 + ty * ts;
+        const int x1 = x0 + ts < rg->x1 ? x0 + ts : rg->x1;
+        const int y1 = y0 + ts < rg->y1 ? y0 + ts : rg->y1;
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x)
                 render_pixel(job, x, y, c);
@@ -339,11 +347,23 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                          "render: step must be a positive number of voxels");
     if (opts->tile_size < 1)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: tile size must be positive");
-    if (img->width != cam->width || img->height != cam->height)
-        return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: image is %dx%d, camera %dx%d",
-                         img->width, img->height, cam->width, cam->height);
+    haze_pixel_region rg = opts->region;
+    if (haze_pixel_region_is_whole(&rg)) {
+        rg.x1 = cam->width;
+        rg.y1 = cam->height;
+    } else if (rg.x0 < 0 || rg.y0 < 0 || rg.x0 >= rg.x1 || rg.y0 >= rg.y1 || rg.x1 > cam->width ||
+               rg.y1 > cam->height) {
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "render: region %d,%d,%d,%d is empty or not inside the %dx%d image", rg.x0,
+                         rg.y0, rg.x1, rg.y1, cam->width, cam->height);
+    }
+    if (img->width != rg.x1 - rg.x0 || img->height != rg.y1 - rg.y0)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: image is %dx%d, camera %dx%d%s",
+                         img->width, img->height, rg.x1 - rg.x0, rg.y1 - rg.y0,
+                         haze_pixel_region_is_whole(&opts->region) ? "" : " in its region");
     render_job job;
     memset(&job, 0, sizeof job);
+    job.region = rg;
     job.cam = cam;
     job.opts = opts;
     job.r = haze_image_channel(img, "R");
@@ -355,14 +375,14 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         return haze_fail(err, HAZE_ERR_INVALID_ARG,
                          "render: image needs channels R, G, B, A and Z");
     const int ts = opts->tile_size;
-    job.tiles_x = (cam->width + ts - 1) / ts;
-    const int tiles_y = (cam->height + ts - 1) / ts;
+    job.tiles_x = (rg.x1 - rg.x0 + ts - 1) / ts;
+    const int tiles_y = (rg.y1 - rg.y0 + ts - 1) / ts;
     const int64_t tiles = (int64_t)job.tiles_x * tiles_y;
     job.tile_counters = calloc((size_t)tiles, sizeof *job.tile_counters);
     if (job.tile_counters == NULL)
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
     atomic_init(&job.pixels_done, 0);
-    job.pixels_total = (int64_t)cam->width * cam->height;
+    job.pixels_total = (int64_t)(rg.x1 - rg.x0) * (rg.y1 - rg.y0);
     job.progress = progress;
     job.progress_ctx = progress_ctx;
 

@@ -32,29 +32,45 @@ typedef enum haze_shadows {
 int haze_shadows_parse(const char *name);
 const char *haze_shadows_name(haze_shadows s);
 
+/* A rectangle of pixels: corners x0, y0 (inclusive) to x1, y1 (exclusive), row 0 at the top.
+ * All zero: the whole image. */
+typedef struct haze_pixel_region {
+    int x0, y0, x1, y1;
+} haze_pixel_region;
+
+/* Whether r is all zero (the whole image). */
+bool haze_pixel_region_is_whole(const haze_pixel_region *r);
+
 typedef struct haze_render_options {
     int spp;       /* rays per pixel, >= 1 */
     uint64_t seed; /* jitter seed */
     haze_integrate_options integrate;
     int tile_size; /* pixels per tile side */
     haze_shadows shadows;
-    int light_cache_factor; /* cached: density voxels per cache voxel (a power of two, >= 1), or
-                             * 0: automatic, the finest with about one cache voxel per primary ray
-                             */
-    bool pixel_center;      /* spp > 1: every ray through the pixel center (no antialiasing), so
-                             * only the estimator's own randomness differs between rays */
+    int light_cache_factor;   /* cached: density voxels per cache voxel (a power of two, >= 1), or
+                               * 0: automatic, the finest with about one cache voxel per primary ray
+                               */
+    bool pixel_center;        /* spp > 1: every ray through the pixel center (no antialiasing), so
+                               * only the estimator's own randomness differs between rays */
+    haze_pixel_region region; /* the pixels rendered (all zero: every pixel) */
 } haze_render_options;
 
 #define HAZE_RENDER_OPTIONS_DEFAULT                                                                \
     {                                                                                              \
-        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false                   \
+        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false,                  \
+        {                                                                                          \
+            0, 0, 0, 0                                                                             \
+        }                                                                                          \
     }
 
 /* Called from worker threads after each tile with the number of pixels done so far (atomic).
  * May be NULL. */
 typedef void (*haze_progress_fn)(void *ctx, int64_t pixels_done, int64_t pixels_total);
 
-/* Renders vol through cam into img (which must be cam's size and have channels R, G, B, A, Z).
+/* Renders vol through cam into img (which must have channels R, G, B, A, Z and be cam's size,
+ * or with a region that region's size: then img holds only the region's pixels, each exactly as
+ * a whole-image render makes it, since everything random and every budget (light caches) hangs
+ * on the full image's pixel indices and size).
  * ex NULL renders serially. counters (may be NULL) receive the totals. With cached shadows and a
  * single_scatter volume with lights, each shadow-casting light's cache is built first (through
  * ex) and freed after: with light_cache_factor 0 at the finest factor (from 2) that keeps it

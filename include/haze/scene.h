@@ -10,6 +10,7 @@
 #include <stdbool.h>
 
 #include "haze/camera.h"
+#include "haze/exr.h"
 #include "haze/light.h"
 #include "haze/material.h"
 #include "haze/render.h"
@@ -40,7 +41,11 @@ typedef struct haze_scene {
     haze_material material;
     bool sigma_per_voxel; /* material.sigma was given per voxel length ("sigma_per_voxel") */
     haze_render_options render;
-    bool half;
+    /* How the EXR stores the image: render.half, render.compression, render.tiled (0, 0:
+     * scanlines). */
+    haze_exr_half half;
+    haze_exr_compression compression;
+    int tile_width, tile_height;
     haze_light lights[HAZE_SCENE_MAX_LIGHTS];
     int light_count;
     double shadow_step_voxels; /* render.shadow_step_voxels (default 3, vdb_render's) */

@@ -1,6 +1,9 @@
-/* haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] [--scale S]: how far two
- * images are apart, per channel. A measurement: the exit code is 0 whatever the difference. */
-#include <cjson/cJSON.h>
+/* haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] [--scale S]
+ * [--warn T] [--fail T]: how far two images are apart, per part and channel, over the union of
+ * their data windows (compare_window.h). Without thresholds a measurement (exit 0 whatever the
+ * difference); with them a test whose exit code says which threshold the largest difference
+ * passed, ordered as idiff's: 0 ok, 3 warn, 4 fail (idiff's 1 and 2 are our runtime and usage
+ * errors). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -8,27 +11,32 @@
 
 #include "args.h"
 #include "cli.h"
+#include "compare_report.h"
+#include "compare_window.h"
 #include "haze/exr.h"
 #include "haze/image.h"
 
-#define MAX_COMPARED HAZE_IMAGE_MAX_CHANNELS
-#define UNDEFINED ((double)NAN) /* a figure over no pixels */
-
-/* What one channel's comparison found. Errors are taken over the pixels where both samples are
- * finite; each mean over the finite samples of its own image. */
-typedef struct channel_stats {
-    char name[HAZE_IMAGE_NAME_SIZE];
-    double sum_sq, max_abs, sum_a, sum_b;
-    size_t compared, finite_a, finite_b, over_1e3, over_1e2;
-} channel_stats;
+/* Exit codes of a comparison with thresholds (1 and 2 are runtime and usage errors). */
+#define EXIT_WARN 3
+#define EXIT_FAIL 4
 
 static void usage(FILE *out)
 {
     fputs("usage: haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
           "[--scale S]\n"
+          "                    [--warn T] [--fail T]\n"
           "  Per channel: RMSE, max |A-B|, the mean of each image, and the fraction of pixels\n"
-          "  whose |A-B| exceeds 1e-3 and 1e-2. Images must have the same size. NaN and inf\n"
-          "  samples are counted and left out, never propagated.\n"
+          "  whose |A-B| exceeds 1e-3 and 1e-2. NaN and inf samples are counted and left out,\n"
+          "  never propagated.\n"
+          "  Windows: the display windows must be the same; pixels are compared over the union\n"
+          "  of the two data windows, a sample outside its file's data window counting as 0\n"
+          "  (transparent black), as oiiotool --diff does. Scanline and tiled files alike.\n"
+          "  Parts: single-part files are compared part to part; multi-part files part by part\n"
+          "  of the same name, and both must have the same part names (else an error).\n"
+          "  --warn T, --fail T  thresholds on the largest |A-B| over every compared channel\n"
+          "                   and part (a pixel finite in one file only exceeds any): exit 0\n"
+          "                   when within them, 3 above --warn, 4 above --fail (1 is a runtime\n"
+          "                   error, 2 a usage error). Without them the exit is 0.\n"
           "  --channels LIST  channels to compare (default: those of R,G,B,A in both files)\n"
           "  --json           one JSON object, with rgb_rmse (R,G,B pooled) and alpha_rmse\n"
           "  --diff OUT.png   heat map of the luminance of |A-B| over R,G,B (black, red, yellow,\n"
@@ -59,189 +67,11 @@ static bool parse_channels(const char *list, char names[][HAZE_IMAGE_NAME_SIZE],
     }
 }
 
-static void accumulate(channel_stats *s, const float *a, const float *b, size_t n)
-{
-    for (size_t i = 0; i < n; ++i) {
-        const bool fa = isfinite(a[i]), fb = isfinite(b[i]);
-        if (fa) {
-            s->finite_a++;
-            s->sum_a += (double)a[i];
-        }
-        if (fb) {
-            s->finite_b++;
-            s->sum_b += (double)b[i];
-        }
-        if (!fa || !fb)
-            continue;
-        const double e = fabs((double)a[i] - (double)b[i]);
-        s->compared++;
-        s->sum_sq += e * e;
-        if (e > s->max_abs)
-            s->max_abs = e;
-        s->over_1e3 += e > 1e-3;
-        s->over_1e2 += e > 1e-2;
-    }
-}
-
-static double ratio(double num, size_t den)
-{
-    return den > 0 ? num / (double)den : UNDEFINED;
-}
-
-/* RMSE pooled over the named channels, NAN when any is missing or nothing was compared. */
-static double pooled_rmse(const channel_stats *s, int count, const char *const *names, int k)
-{
-    double sum = 0.0;
-    size_t n = 0;
-    for (int j = 0; j < k; ++j) {
-        int found = -1;
-        for (int i = 0; i < count; ++i)
-            if (strcmp(s[i].name, names[j]) == 0)
-                found = i;
-        if (found < 0)
-            return UNDEFINED;
-        sum += s[found].sum_sq;
-        n += s[found].compared;
-    }
-    return sqrt(ratio(sum, n));
-}
-
-static void json_number(cJSON *o, const char *key, double v)
-{
-    /* JSON has no NaN: an undefined figure (nothing compared) is null. */
-    if (isfinite(v))
-        cJSON_AddNumberToObject(o, key, v);
-    else
-        cJSON_AddNullToObject(o, key);
-}
-
-static bool print_json(const char *path_a, const char *path_b, const haze_image *a,
-                       const channel_stats *s, int count, double rgb_rmse, double alpha_rmse)
-{
-    cJSON *root = cJSON_CreateObject();
-    cJSON_AddStringToObject(root, "a", path_a);
-    cJSON_AddStringToObject(root, "b", path_b);
-    cJSON_AddNumberToObject(root, "width", a->width);
-    cJSON_AddNumberToObject(root, "height", a->height);
-    cJSON *chans = cJSON_AddObjectToObject(root, "channels");
-    for (int i = 0; i < count; ++i) {
-        cJSON *c = cJSON_AddObjectToObject(chans, s[i].name);
-        json_number(c, "rmse", sqrt(ratio(s[i].sum_sq, s[i].compared)));
-        json_number(c, "max_abs", s[i].compared > 0 ? s[i].max_abs : UNDEFINED);
-        json_number(c, "mean_a", ratio(s[i].sum_a, s[i].finite_a));
-        json_number(c, "mean_b", ratio(s[i].sum_b, s[i].finite_b));
-        json_number(c, "frac_over_1e-3", ratio((double)s[i].over_1e3, s[i].compared));
-        json_number(c, "frac_over_1e-2", ratio((double)s[i].over_1e2, s[i].compared));
-        const size_t pixels = (size_t)a->width * (size_t)a->height;
-        cJSON_AddNumberToObject(c, "nonfinite_a", (double)(pixels - s[i].finite_a));
-        cJSON_AddNumberToObject(c, "nonfinite_b", (double)(pixels - s[i].finite_b));
-        cJSON_AddNumberToObject(c, "compared", (double)s[i].compared);
-    }
-    json_number(root, "rgb_rmse", rgb_rmse);
-    json_number(root, "alpha_rmse", alpha_rmse);
-    char *text = cJSON_PrintUnformatted(root);
-    cJSON_Delete(root);
-    if (text == NULL)
-        return false;
-    puts(text);
-    cJSON_free(text);
-    return true;
-}
-
-static void print_table(const char *path_a, const char *path_b, const haze_image *a,
-                        const channel_stats *s, int count, double rgb_rmse, double alpha_rmse)
-{
-    const size_t pixels = (size_t)a->width * (size_t)a->height;
-    printf("%s vs %s: %dx%d, %zu pixels\n", path_a, path_b, a->width, a->height, pixels);
-    printf("%-10s %12s %12s %12s %12s %9s %9s %8s %8s\n", "channel", "rmse", "max_abs", "mean_a",
-           "mean_b", ">1e-3", ">1e-2", "bad_a", "bad_b");
-    for (int i = 0; i < count; ++i)
-        printf("%-10s %12.6g %12.6g %12.6g %12.6g %9.6f %9.6f %8zu %8zu\n", s[i].name,
-               sqrt(ratio(s[i].sum_sq, s[i].compared)),
-               s[i].compared > 0 ? s[i].max_abs : UNDEFINED, ratio(s[i].sum_a, s[i].finite_a),
-               ratio(s[i].sum_b, s[i].finite_b), ratio((double)s[i].over_1e3, s[i].compared),
-               ratio((double)s[i].over_1e2, s[i].compared), pixels - s[i].finite_a,
-               pixels - s[i].finite_b);
-    if (isfinite(rgb_rmse))
-        printf("rgb rmse %.6g\n", rgb_rmse);
-    if (isfinite(alpha_rmse))
-        printf("alpha rmse %.6g\n", alpha_rmse);
-}
-
-/* The heat map: luminance of |A-B| over R,G,B (Rec. 709 weights) when all three are compared,
- * else the mean |A-B| over the compared channels; times scale, through black-red-yellow-white.
- * The PNG writer sRGB-encodes, which lifts small differences into view. */
-static haze_status write_diff(const char *path, const haze_image *a, const haze_image *b,
-                              char names[][HAZE_IMAGE_NAME_SIZE], int count, bool have_scale,
-                              double scale, haze_error *err)
-{
-    const size_t n = (size_t)a->width * (size_t)a->height;
-    static const char *const rgb[3] = {"R", "G", "B"};
-    static const double luma[3] = {0.2126, 0.7152, 0.0722};
-    const float *ca[MAX_COMPARED], *cb[MAX_COMPARED];
-    double weight[MAX_COMPARED];
-    int used = 0;
-    bool have_rgb = true;
-    for (int j = 0; j < 3; ++j) {
-        bool found = false;
-        for (int i = 0; i < count; ++i)
-            found = found || strcmp(names[i], rgb[j]) == 0;
-        have_rgb = have_rgb && found;
-    }
-    for (int i = 0; i < count; ++i) {
-        double w = have_rgb ? 0.0 : 1.0 / count;
-        for (int j = 0; j < 3 && have_rgb; ++j)
-            if (strcmp(names[i], rgb[j]) == 0)
-                w = luma[j];
-        if (w == 0.0)
-            continue;
-        ca[used] = haze_image_channel(a, names[i]);
-        cb[used] = haze_image_channel(b, names[i]);
-        weight[used++] = w;
-    }
-    haze_image *map = NULL;
-    haze_status s = haze_image_create(a->width, a->height, 3, rgb, &map, err);
-    if (s != HAZE_OK)
-        return s;
-    float *out[3] = {map->channels[0], map->channels[1], map->channels[2]};
-    /* First the difference itself into R (NaN marks a non-finite input), then the colors. */
-    double largest = 0.0;
-    for (size_t p = 0; p < n; ++p) {
-        double v = 0.0;
-        bool bad = false;
-        for (int i = 0; i < used; ++i) {
-            bad = bad || !isfinite(ca[i][p]) || !isfinite(cb[i][p]);
-            v += weight[i] * fabs((double)ca[i][p] - (double)cb[i][p]);
-        }
-        out[0][p] = bad ? NAN : (float)v;
-        if (!bad && v > largest)
-            largest = v;
-    }
-    const double gain = have_scale ? scale : (largest > 0.0 ? 1.0 / largest : 1.0);
-    for (size_t p = 0; p < n; ++p) {
-        if (isnan(out[0][p])) {
-            out[0][p] = 1.0f;
-            out[1][p] = 0.0f;
-            out[2][p] = 1.0f;
-            continue;
-        }
-        double v = gain * (double)out[0][p];
-        v = v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v);
-        for (int c = 0; c < 3; ++c) {
-            const double x = 3.0 * v - (double)c;
-            out[c][p] = (float)(x < 0.0 ? 0.0 : (x > 1.0 ? 1.0 : x));
-        }
-    }
-    s = haze_png_write(map, path, NULL, err);
-    haze_image_destroy(map);
-    return s;
-}
-
 typedef struct compare_args {
     const char *path[2];
     const char *diff; /* --diff PNG, or NULL */
-    bool json, have_list, have_scale;
-    double scale;
+    bool json, have_list, have_scale, have_warn, have_fail;
+    double scale, warn, fail;                       /* --scale, --warn, --fail */
     char names[MAX_COMPARED][HAZE_IMAGE_NAME_SIZE]; /* --channels */
     int count;
 } compare_args;
@@ -255,8 +85,9 @@ static int parse_args(int argc, char **argv, compare_args *a)
     for (int i = 1; i < argc; ++i) {
         const char *f = argv[i];
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        const bool takes_value =
-            strcmp(f, "--channels") == 0 || strcmp(f, "--diff") == 0 || strcmp(f, "--scale") == 0;
+        const bool takes_value = strcmp(f, "--channels") == 0 || strcmp(f, "--diff") == 0 ||
+                                 strcmp(f, "--scale") == 0 || strcmp(f, "--warn") == 0 ||
+                                 strcmp(f, "--fail") == 0;
         if (takes_value && v == NULL) {
             fprintf(stderr, "haze compare: %s needs a value\n", f);
             return 2;
@@ -281,6 +112,16 @@ static int parse_args(int argc, char **argv, compare_args *a)
             }
             a->have_scale = true;
             ++i;
+        } else if (strcmp(f, "--warn") == 0 || strcmp(f, "--fail") == 0) {
+            const bool warn = strcmp(f, "--warn") == 0;
+            double t = 0.0;
+            if (!haze_cli_parse_double(v, &t) || !(t >= 0.0) || !isfinite(t)) {
+                fprintf(stderr, "haze compare: %s '%s': expected a number >= 0\n", f, v);
+                return 2;
+            }
+            *(warn ? &a->warn : &a->fail) = t;
+            *(warn ? &a->have_warn : &a->have_fail) = true;
+            ++i;
         } else if (strcmp(f, "--json") == 0) {
             a->json = true;
         } else if (strcmp(f, "--help") == 0 || strcmp(f, "-h") == 0) {
@@ -302,29 +143,85 @@ static int parse_args(int argc, char **argv, compare_args *a)
         usage(stderr);
         return 2;
     }
+    if (a->have_warn && a->have_fail && a->warn > a->fail) {
+        fprintf(stderr, "haze compare: --warn %g is above --fail %g\n", a->warn, a->fail);
+        return 2;
+    }
     return -1;
 }
 
-/* The channels: as listed (each must be in both files), else R,G,B,A where both have them. */
-static haze_status pick_channels(compare_args *a, haze_image *const img[2], haze_error *err)
+/* A part's channels into names: as listed (each must be in both files), else R,G,B,A where
+ * both have them. where names the part in messages ("" for single-part files). */
+static haze_status pick_channels(const compare_args *a, haze_image *const img[2], const char *where,
+                                 char names[][HAZE_IMAGE_NAME_SIZE], int *count, haze_error *err)
 {
+    *count = 0;
     if (a->have_list) {
-        for (int i = 0; i < a->count; ++i)
+        for (int i = 0; i < a->count; ++i) {
             for (int k = 0; k < 2; ++k)
                 if (haze_image_channel(img[k], a->names[i]) == NULL)
-                    return haze_fail(err, HAZE_ERR_NOT_FOUND, "%s: no channel '%s'", a->path[k],
-                                     a->names[i]);
+                    return haze_fail(err, HAZE_ERR_NOT_FOUND, "%s: %sno channel '%s'", a->path[k],
+                                     where, a->names[i]);
+            memcpy(names[(*count)++], a->names[i], HAZE_IMAGE_NAME_SIZE);
+        }
         return HAZE_OK;
     }
     static const char *const rgba[4] = {"R", "G", "B", "A"};
     for (int j = 0; j < 4; ++j)
         if (haze_image_channel(img[0], rgba[j]) != NULL &&
             haze_image_channel(img[1], rgba[j]) != NULL)
-            snprintf(a->names[a->count++], HAZE_IMAGE_NAME_SIZE, "%s", rgba[j]);
-    if (a->count == 0)
+            snprintf(names[(*count)++], HAZE_IMAGE_NAME_SIZE, "%s", rgba[j]);
+    if (*count == 0)
         return haze_fail(err, HAZE_ERR_NOT_FOUND,
-                         "%s: shares none of R, G, B, A with %s (name channels with --channels)",
-                         a->path[1], a->path[0]);
+                         "%s: %sshares none of R, G, B, A with %s (name channels with --channels)",
+                         a->path[1], where, a->path[0]);
+    return HAZE_OK;
+}
+
+#define MAX_PARTS 64
+
+/* Which part of B goes with each part of A: part to part for two single-part files, else by
+ * name, and then both files must hold the same names. */
+static haze_status match_parts(const char *const path[2], int *pairs, int pair[][2],
+                               char names[][64], haze_error *err)
+{
+    int count[2];
+    haze_exr_part_info info[2][MAX_PARTS];
+    for (int k = 0; k < 2; ++k) {
+        haze_status s = haze_exr_part_count(path[k], &count[k], err);
+        if (s == HAZE_OK && count[k] > MAX_PARTS)
+            s = haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: %d parts (haze compare reads up to %d)",
+                          path[k], count[k], MAX_PARTS);
+        for (int p = 0; p < count[k] && s == HAZE_OK; ++p)
+            s = haze_exr_read_part(path[k], p, NULL, &info[k][p], err);
+        if (s != HAZE_OK)
+            return s;
+    }
+    if (count[0] == 1 && count[1] == 1) {
+        *pairs = 1;
+        pair[0][0] = pair[0][1] = 0;
+        names[0][0] = '\0';
+        return HAZE_OK;
+    }
+    if (count[0] != count[1])
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "%s: %d parts, %s has %d: multi-part files are compared part by part of "
+                         "the same name",
+                         path[1], count[1], path[0], count[0]);
+    for (int p = 0; p < count[0]; ++p) {
+        int q = 0;
+        while (q < count[1] && strcmp(info[0][p].name, info[1][q].name) != 0)
+            ++q;
+        if (info[0][p].name[0] == '\0' || q == count[1])
+            return haze_fail(err, HAZE_ERR_NOT_FOUND,
+                             "%s: no part named '%s' (part %d of %s): multi-part files are "
+                             "compared part by part of the same name",
+                             path[1], info[0][p].name, p, path[0]);
+        pair[p][0] = p;
+        pair[p][1] = q;
+        memcpy(names[p], info[0][p].name, sizeof info[0][p].name);
+    }
+    *pairs = count[0];
     return HAZE_OK;
 }
 
@@ -338,47 +235,79 @@ int haze_cmd_compare(int argc, char **argv)
 
     haze_error err = {0};
     haze_image *img[2] = {NULL, NULL};
+    static compare_part parts[MAX_PARTS];
+    int pair[MAX_PARTS][2];
+    char part_names[MAX_PARTS][64];
+    int part_count = 0;
     int code = 1;
-    for (int k = 0; k < 2; ++k)
-        if (haze_exr_read(path[k], &img[k], &err) != HAZE_OK)
+    if (match_parts(path, &part_count, pair, part_names, &err) != HAZE_OK)
+        goto fail;
+    const bool multipart = part_names[0][0] != '\0';
+    if (multipart && a.diff != NULL) {
+        haze_fail(&err, HAZE_ERR_INVALID_ARG,
+                  "%s: --diff draws one image, and these files have %d parts", path[0], part_count);
+        goto fail;
+    }
+    compare_verdict v = {0.0, 0, NULL};
+    for (int k = 0; k < part_count; ++k) {
+        compare_part *p = &parts[k];
+        memset(p, 0, sizeof *p);
+        snprintf(p->name, sizeof p->name, "%s", part_names[k]);
+        char where[96] = "";
+        if (multipart)
+            snprintf(where, sizeof where, "part '%.63s': ", p->name);
+        if (haze_cli_compare_read_pair(path, pair[k], img, p->window, &err) != HAZE_OK)
             goto fail;
-    if (img[0]->width != img[1]->width || img[0]->height != img[1]->height) {
-        haze_fail(&err, HAZE_ERR_INVALID_ARG, "%s: size %dx%d differs from %dx%d of %s", path[1],
-                  img[1]->width, img[1]->height, img[0]->width, img[0]->height, path[0]);
-        goto fail;
+        char names[MAX_COMPARED][HAZE_IMAGE_NAME_SIZE];
+        if (pick_channels(&a, img, where, names, &p->count, &err) != HAZE_OK)
+            goto fail;
+        p->width = img[0]->width;
+        p->height = img[0]->height;
+        const size_t n = (size_t)p->width * (size_t)p->height;
+        for (int i = 0; i < p->count; ++i) {
+            channel_stats *s = &p->stats[i];
+            memcpy(s->name, names[i], sizeof s->name);
+            haze_cli_compare_accumulate(s, haze_image_channel(img[0], names[i]),
+                                        haze_image_channel(img[1], names[i]), n);
+            if (s->compared > 0 && s->max_abs > v.max_abs)
+                v.max_abs = s->max_abs;
+            v.nonfinite_mismatch += s->nonfinite_mismatch;
+        }
+        haze_cli_compare_finish_part(p);
+        if (a.diff != NULL && haze_cli_compare_write_diff(a.diff, img[0], img[1], names, p->count,
+                                                          a.have_scale, a.scale, &err) != HAZE_OK)
+            goto fail;
+        haze_image_destroy(img[0]);
+        haze_image_destroy(img[1]);
+        img[0] = img[1] = NULL;
     }
-    if (pick_channels(&a, img, &err) != HAZE_OK)
-        goto fail;
 
-    channel_stats stats[MAX_COMPARED];
-    memset(stats, 0, sizeof stats);
-    const size_t n = (size_t)img[0]->width * (size_t)img[0]->height;
-    for (int i = 0; i < a.count; ++i) {
-        memcpy(stats[i].name, a.names[i], sizeof stats[i].name);
-        accumulate(&stats[i], haze_image_channel(img[0], a.names[i]),
-                   haze_image_channel(img[1], a.names[i]), n);
+    /* Thresholds: a sample finite in one file only is further apart than any. */
+    const double worst = v.nonfinite_mismatch > 0 ? HUGE_VAL : v.max_abs;
+    code = 0;
+    if (a.have_warn || a.have_fail) {
+        v.verdict = "ok";
+        if (a.have_fail && worst > a.fail) {
+            v.verdict = "fail";
+            code = EXIT_FAIL;
+        } else if (a.have_warn && worst > a.warn) {
+            v.verdict = "warn";
+            code = EXIT_WARN;
+        }
     }
-    static const char *const rgb[3] = {"R", "G", "B"};
-    static const char *const alpha[1] = {"A"};
-    const double rgb_rmse = pooled_rmse(stats, a.count, rgb, 3);
-    const double alpha_rmse = pooled_rmse(stats, a.count, alpha, 1);
-
-    if (a.diff != NULL && write_diff(a.diff, img[0], img[1], a.names, a.count, a.have_scale,
-                                     a.scale, &err) != HAZE_OK)
-        goto fail;
     if (a.json) {
-        if (!print_json(path[0], path[1], img[0], stats, a.count, rgb_rmse, alpha_rmse)) {
+        if (!haze_cli_compare_print_json(path[0], path[1], parts, part_count, multipart, &v)) {
             haze_fail(&err, HAZE_ERR_OUT_OF_MEMORY, "compare: out of memory printing JSON");
+            code = 1;
             goto fail;
         }
     } else {
-        print_table(path[0], path[1], img[0], stats, a.count, rgb_rmse, alpha_rmse);
+        haze_cli_compare_print_table(path[0], path[1], parts, part_count, multipart, &v);
     }
-    code = 0;
+    return code;
 fail:
-    if (code != 0)
-        fprintf(stderr, "haze: %s\n", err.message);
+    fprintf(stderr, "haze: %s\n", err.message);
     haze_image_destroy(img[0]);
     haze_image_destroy(img[1]);
-    return code;
+    return 1;
 }

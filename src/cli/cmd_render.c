@@ -2,6 +2,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include <stdatomic.h>
 #include <stdio.h>
+#include <string.h>
+#include <strings.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -47,24 +49,122 @@ static void print_progress(void *ctx, int64_t done, int64_t total)
     fflush(stderr);
 }
 
-/* Writes the EXR (with the header attributes) and the optional PNG preview into the set's
- * temporaries; haze_cli_outputs_commit makes them the files. */
+/* -o's type, from its extension (any case). */
+typedef enum output_type { OUTPUT_UNKNOWN, OUTPUT_EXR, OUTPUT_PNG } output_type;
+
+static output_type output_type_of(const char *path)
+{
+    const char *dot = strrchr(path, '.');
+    if (dot == NULL || strchr(dot, '/') != NULL)
+        return OUTPUT_UNKNOWN;
+    return strcasecmp(dot, ".exr") == 0
+               ? OUTPUT_EXR
+               : (strcasecmp(dot, ".png") == 0 ? OUTPUT_PNG : OUTPUT_UNKNOWN);
+}
+
+/* Usage errors of the output: -o's type, EXR-only flags on a PNG. Checked after the refusals
+ * to overwrite what is not a regular file or an input (those name the bigger danger), before
+ * any work. */
+static haze_status check_output_flags(const haze_cli_render_args *args, const haze_scene *scene,
+                                      haze_error *err)
+{
+    const output_type type = output_type_of(args->output);
+    if (type == OUTPUT_UNKNOWN)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "-o '%s': the extension says what to write: .exr (OpenEXR) or .png "
+                         "(8-bit sRGB preview)",
+                         args->output);
+    static const char *const exr_only[] = {"--half", "--compression", "--tiled"};
+    for (int i = 0; type == OUTPUT_PNG && i < 3; ++i)
+        if (haze_cli_render_flag(args, exr_only[i]) != NULL)
+            return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                             "%s applies to EXR output, and -o '%s' is a PNG", exr_only[i],
+                             args->output);
+    /* A compression the core cannot write for these channels (Z is FLOAT unless --half all). */
+    haze_error why;
+    if (type == OUTPUT_EXR &&
+        haze_exr_check_compression(scene->compression, scene->half != HAZE_EXR_HALF_ALL, &why) !=
+            HAZE_OK) {
+        const bool flag = haze_cli_render_flag(args, "--compression") != NULL;
+        /* why reads "compression NAME: reason". */
+        return flag ? haze_fail(err, why.status, "--%s", why.message)
+                    : haze_fail(err, why.status, "%s: render.%s", scene->path, why.message);
+    }
+    return HAZE_OK;
+}
+
+/* A region must lie inside the final image (flags may change both): a flag's is a usage error
+ * (2), a scene's a bad scene (1). Returns -1 to go on. */
+static int check_region(const haze_cli_render_args *args, const haze_scene *scene)
+{
+    const haze_pixel_region *r = &scene->render.region;
+    const int w = scene->camera.width, h = scene->camera.height;
+    if (haze_pixel_region_is_whole(r) || (r->x1 <= w && r->y1 <= h))
+        return -1;
+    const char *flag = haze_cli_render_flag(args, "--region");
+    if (flag != NULL) {
+        fprintf(stderr, "haze render: --region '%s': outside the %dx%d image\n", flag, w, h);
+        return 2;
+    }
+    fprintf(stderr, "haze: %s: render.region [%d, %d, %d, %d]: outside the %dx%d image\n",
+            scene->path, r->x0, r->y0, r->x1, r->y1, w, h);
+    return 1;
+}
+
+/* The PNG of a region: the whole frame, black and transparent outside the region. */
+static haze_status png_frame(const haze_image *img, const haze_camera *cam,
+                             const haze_pixel_region *r, haze_image **out, haze_error *err)
+{
+    const char *names[HAZE_IMAGE_MAX_CHANNELS];
+    for (int c = 0; c < img->channel_count; ++c)
+        names[c] = img->channel_names[c];
+    haze_status s = haze_image_create(cam->width, cam->height, img->channel_count, names, out, err);
+    for (int c = 0; c < img->channel_count && s == HAZE_OK; ++c)
+        for (int y = 0; y < img->height; ++y)
+            memcpy((*out)->channels[c] + (size_t)(r->y0 + y) * (size_t)cam->width + (size_t)r->x0,
+                   img->channels[c] + (size_t)y * (size_t)img->width,
+                   sizeof(float) * (size_t)img->width);
+    return s;
+}
+
+/* Writes -o (an EXR with the header attributes, or a PNG) and the optional PNG preview into the
+ * set's temporaries; haze_cli_outputs_commit makes them the files. */
 static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
                                 const haze_camera *cam, const haze_scene *scene,
-                                const char *volume_path, const haze_tree *density,
+                                const haze_cli_render_args *args, const haze_tree *density,
                                 const haze_executor *ex, haze_error *err)
 {
-    haze_attr attrs[HAZE_CLI_RENDER_ATTRS];
-    haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
-    xo.half = scene->half;
-    xo.attrs = attrs;
-    xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, attrs);
-    xo.executor = ex;
-    haze_status s = haze_exr_write_output(img, &outputs->exr, &xo, err);
-    if (s == HAZE_OK && outputs->has_png) {
-        const float black[3] = {0.0f, 0.0f, 0.0f};
-        s = haze_png_write_output(img, &outputs->png, black, err);
+    const haze_pixel_region *r = &scene->render.region;
+    const bool whole = haze_pixel_region_is_whole(r);
+    const float black[3] = {0.0f, 0.0f, 0.0f};
+    haze_status s = HAZE_OK;
+    haze_image *frame = NULL; /* a region's PNG */
+    if (!whole && (outputs->has_png || output_type_of(args->output) == OUTPUT_PNG))
+        s = png_frame(img, cam, r, &frame, err);
+    const haze_image *png = frame != NULL ? frame : img;
+    if (s == HAZE_OK && output_type_of(args->output) == OUTPUT_PNG) {
+        s = haze_png_write_output(png, &outputs->exr, black, err);
+    } else if (s == HAZE_OK) {
+        haze_attr attrs[HAZE_CLI_RENDER_ATTRS];
+        haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
+        xo.half = scene->half;
+        xo.compression = scene->compression;
+        xo.tile_width = scene->tile_width;
+        xo.tile_height = scene->tile_height;
+        if (!whole) {
+            xo.display_width = cam->width;
+            xo.display_height = cam->height;
+            xo.data_x = r->x0;
+            xo.data_y = r->y0;
+        }
+        xo.attrs = attrs;
+        xo.attr_count = haze_cli_render_attrs(cam, scene, args->input, density->name, attrs);
+        xo.executor = ex;
+        s = haze_exr_write_output(img, &outputs->exr, &xo, err);
     }
+    if (s == HAZE_OK && outputs->has_png)
+        s = haze_png_write_output(png, &outputs->png, black, err);
+    haze_image_destroy(frame);
     return s == HAZE_OK ? haze_cli_outputs_commit(outputs, err) : s;
 }
 
@@ -97,9 +197,22 @@ int haze_cmd_render(int argc, char **argv)
     char volume_path[HAZE_SCENE_PATH_SIZE];
     if (check_inputs(&args, NULL, &err) != HAZE_OK ||
         haze_cli_load_scene(&args, &scene, volume_path, sizeof volume_path, &err) != HAZE_OK ||
-        check_inputs(&args, volume_path, &err) != HAZE_OK ||
-        haze_cli_outputs_open(&outputs, &args, &err) != HAZE_OK)
+        check_inputs(&args, volume_path, &err) != HAZE_OK)
         goto fail;
+    const int region_code = check_region(&args, &scene);
+    if (region_code >= 0) {
+        haze_image_destroy(img);
+        return region_code;
+    }
+    if (haze_cli_outputs_open(&outputs, &args, &err) != HAZE_OK)
+        goto fail;
+    if (check_output_flags(&args, &scene, &err) != HAZE_OK) {
+        code = err.status == HAZE_ERR_UNSUPPORTED &&
+                       haze_cli_render_flag(&args, "--compression") == NULL
+                   ? 1
+                   : 2;
+        goto fail;
+    }
 
     /* Load: the grids of the scene (or of the defaults around a .vdb), with the flags on top. */
     haze_camera cam;
@@ -111,7 +224,11 @@ int haze_cmd_render(int argc, char **argv)
 
     /* Render. */
     const char *names[] = {"R", "G", "B", "A", "Z"};
-    if (haze_image_create(cam.width, cam.height, 5, names, &img, &err) != HAZE_OK)
+    const haze_pixel_region *region = &scene.render.region;
+    const bool whole = haze_pixel_region_is_whole(region);
+    if (haze_image_create(whole ? cam.width : region->x1 - region->x0,
+                          whole ? cam.height : region->y1 - region->y0, 5, names, &img,
+                          &err) != HAZE_OK)
         goto fail;
     progress_state prog;
     prog.t0 = now_s();
@@ -128,7 +245,7 @@ int haze_cmd_render(int argc, char **argv)
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&outputs, img, &cam, &scene, volume_path, grids.density, &ex, &err) != HAZE_OK)
+    if (write_images(&outputs, img, &cam, &scene, &args, grids.density, &ex, &err) != HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)

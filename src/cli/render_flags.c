@@ -41,7 +41,17 @@ static void usage(FILE *out)
           "                         (default 0.05 per voxel length)\n"
           "  --t-min T              early termination transmittance (default 1e-4)\n"
           "  --z-alpha A            Z is where alpha first reaches A (default 0.5)\n"
-          "  --half                 half-float color channels (Z stays float)\n"
+          "  --half [color|all|none]   half-float channels: color (what --half alone means;\n"
+          "                         Z stays float), all (Z too) or none (default)\n"
+          "  -o OUT.exr|OUT.png     the extension picks the output type\n"
+          "  --compression NAME     EXR compression: zip (default), none, rle, zips, piz,\n"
+          "                         pxr24, b44, b44a, dwaa, dwab (the last four are lossy on\n"
+          "                         half channels, pxr24 on float ones)\n"
+          "  --tiled N|WxH          tiled EXR with N x N (or W x H) pixel tiles\n"
+          "  --region X0,Y0,X1,Y1   render only these pixels (corners, X1 and Y1 exclusive,\n"
+          "                         row 0 at the top): the EXR's data window inside the full\n"
+          "                         image, each pixel as a full render makes it; the camera\n"
+          "                         and its framing do not change (this is not a crop)\n"
           "  --png FILE             sRGB preview over black\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
           "  --quiet                no progress bar\n",
@@ -254,10 +264,62 @@ static const char *set_pixel_center(haze_scene *s, const char *v)
     return NULL;
 }
 
+/* ---- Output flags: the region and how the EXR stores it ---------------------------------- */
+
 static const char *set_half(haze_scene *s, const char *v)
 {
-    (void)v;
-    s->half = true;
+    const int h = v[0] == '\0' ? HAZE_EXR_HALF_COLOR : haze_exr_half_parse(v);
+    if (h < 0)
+        return "color, all or none";
+    s->half = (haze_exr_half)h;
+    return NULL;
+}
+
+static const char *set_compression(haze_scene *s, const char *v)
+{
+    const int c = haze_exr_compression_parse(v);
+    if (c < 0)
+        return "none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa or dwab";
+    s->compression = (haze_exr_compression)c;
+    return NULL;
+}
+
+static const char *set_tiled(haze_scene *s, const char *v)
+{
+    long w = 0, h = 0;
+    if (strchr(v, 'x') == NULL) {
+        if (!haze_cli_parse_long(v, 1, HAZE_IMAGE_MAX_SIDE, &w))
+            return "a tile side N or WxH, from 1 to 65536";
+        h = w;
+    } else if (haze_cli_parse_size(v, HAZE_IMAGE_MAX_SIDE, &w, &h) != HAZE_CLI_SIZE_OK) {
+        return "a tile side N or WxH, from 1 to 65536";
+    }
+    s->tile_width = (int)w;
+    s->tile_height = (int)h;
+    return NULL;
+}
+
+static const char *set_region(haze_scene *s, const char *v)
+{
+    static const char *const expected =
+        "X0,Y0,X1,Y1 with 0 <= X0 < X1 and 0 <= Y0 < Y1 (pixel corners, X1 and Y1 exclusive)";
+    long c[4] = {0, 0, 0, 0};
+    const char *p = v;
+    for (int i = 0; i < 4; ++i) {
+        const char *end = i < 3 ? strchr(p, ',') : p + strlen(p);
+        char buf[16];
+        if (end == NULL || (size_t)(end - p) >= sizeof buf)
+            return expected;
+        memcpy(buf, p, (size_t)(end - p));
+        buf[end - p] = '\0';
+        if (!haze_cli_parse_long(buf, 0, HAZE_IMAGE_MAX_SIDE, &c[i]))
+            return expected;
+        p = end + 1;
+    }
+    if (c[0] >= c[2] || c[1] >= c[3])
+        return expected;
+    const haze_pixel_region r = {(int)c[0], (int)c[1], (int)c[2], (int)c[3]};
+    s->render.region = r;
     return NULL;
 }
 
@@ -308,7 +370,11 @@ static const struct scene_flag {
     {"--shadow-step", true, set_shadow_step},
     {"--scatter-step", true, set_scatter_step},
     {"--pixel-center", false, set_pixel_center},
-    {"--half", false, set_half},
+    {"--half", false, set_half}, /* takes color|all|none when one follows */
+    /* output flags */
+    {"--compression", true, set_compression},
+    {"--tiled", true, set_tiled},
+    {"--region", true, set_region},
     {"--model", true, set_model},
     {"--sigma", true, set_sigma},
 };
@@ -342,6 +408,9 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
                                         : is(f, "-o") || is(f, "--output") || is(f, "--grid") ||
                                               is(f, "--png") || is(f, "--threads");
         const char *v = "";
+        /* --half alone means color; a half mode right after it is its value. */
+        if (is(f, "--half") && i + 1 < argc && haze_exr_half_parse(argv[i + 1]) >= 0)
+            v = argv[++i];
         if (takes_value) {
             if (i + 1 >= argc) {
                 fprintf(stderr, "haze render: %s needs a value\n", f);
@@ -391,6 +460,12 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
         return 2;
     }
     return -1;
+}
+
+const char *haze_cli_render_flag(const haze_cli_render_args *args, const char *name)
+{
+    const int k = find_scene_flag(name);
+    return k >= 0 ? args->scene_flags[k] : NULL;
 }
 
 void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene)

@@ -8,7 +8,7 @@
 
 #include "haze/scene.h"
 
-#define HAZE_CLI_SCENE_FLAG_COUNT 30
+#define HAZE_CLI_SCENE_FLAG_COUNT 32
 
 typedef struct haze_cli_render_args {
     const char *input, *output; /* both required */
@@ -25,6 +25,9 @@ typedef struct haze_cli_render_args {
  * into *scratch. Returns -1 to go on, else the exit code: 0 after --help (usage on stdout), 2 on
  * a usage error (one line, or the usage, on stderr). */
 int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_render_args *args);
+
+/* The value of scene flag name's last use ("" without a value), NULL when it was not given. */
+const char *haze_cli_render_flag(const haze_cli_render_args *args, const char *name);
 
 /* Writes the given scene flags into scene, in the table's order (--fov before --focal, which
  * wins), whatever their order on the command line. */

@@ -22,7 +22,7 @@ static void attr_float(haze_attr *a, const char *name, float value)
     attr(a, name, HAZE_ATTR_FLOAT)->v.f = value;
 }
 
-int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *volume_path,
+int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *input,
                           const char *grid_name, haze_attr attrs[HAZE_CLI_RENDER_ATTRS])
 {
     const haze_render_options *ro = &scene->render;
@@ -56,8 +56,13 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
     snprintf(buf, sizeof buf, "%s sigma=%g per world unit", haze_model_name(scene->material.model),
              scene->material.sigma);
     attr_string(&attrs[na++], "haze:material", buf);
-    snprintf(buf, sizeof buf, "%.180s grid '%.60s'", volume_path, grid_name);
+    /* Names as the user wrote them, never this machine's absolute paths: the input as given on
+     * the command line, the volume as the scene names it. */
+    const char *volume = scene->path[0] != '\0' ? scene->volume.file : input;
+    snprintf(buf, sizeof buf, "%.180s grid '%.60s'", volume, grid_name);
     attr_string(&attrs[na++], "haze:volume", buf);
+    snprintf(buf, sizeof buf, "%.250s", input);
+    attr_string(&attrs[na++], "haze:input", buf);
     snprintf(buf, sizeof buf,
              "camera-space depth where alpha first reaches %g; %g where it never does", io->z_alpha,
              (double)HAZE_Z_FAR);

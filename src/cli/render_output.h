@@ -17,9 +17,10 @@ typedef struct haze_cli_render_times {
 } haze_cli_render_times;
 
 /* Fills attrs with the camera (worldToCamera, screenWindowCenter/Width, fov, projection) and what
- * was rendered (estimator and its options, sampling, material, volume, Z); returns the count. The
- * scene is the one rendered: flags applied, sigma per world unit. */
-int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *volume_path,
+ * was rendered (estimator and its options, sampling, material, the volume as the scene names it,
+ * the input as given, Z); returns the count. The scene is the one rendered: flags applied, sigma
+ * per world unit. */
+int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *input,
                           const char *grid_name, haze_attr attrs[HAZE_CLI_RENDER_ATTRS]);
 
 /* Prints one JSON line of the counters, the estimator, the times and the peak RSS to out. */

@@ -52,24 +52,12 @@ static haze_status parse_resolution(const scene_ctx *c, const cJSON *r, haze_sce
 
 haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene)
 {
-    static const char *const keys[] = {"resolution",
-                                       "spp",
-                                       "step_voxels",
-                                       "estimator",
-                                       "traversal",
-                                       "filter",
-                                       "seed",
-                                       "t_min",
-                                       "z_alpha",
-                                       "half",
-                                       "shadow_step_voxels",
-                                       "shadows",
-                                       "light_cache_factor",
-                                       "compositing",
-                                       "reference_subdivisions",
-                                       "shadow_estimator",
-                                       "scatter_step_voxels",
-                                       NULL};
+    static const char *const keys[] = {
+        "resolution", "spp", "step_voxels", "estimator", "traversal", "filter", "seed", "t_min",
+        "z_alpha", "half", "shadow_step_voxels", "shadows", "light_cache_factor", "compositing",
+        "reference_subdivisions", "shadow_estimator", "scatter_step_voxels",
+        /* output keys (output.c) */
+        "compression", "tiled", "region", NULL};
     static const scene_enum estimators = {haze_estimator_parse, estimator_name};
     static const scene_enum traversals = {haze_traversal_parse, traversal_name};
     static const scene_enum filters = {haze_filter_parse, filter_name};
@@ -134,11 +122,7 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
         s = scene_get_enum(c, r, "render", "filter", &filters, &filt);
     o->integrate.traversal = (haze_traversal)trav;
     o->integrate.filter = (haze_filter)filt;
-    const cJSON *half = cJSON_GetObjectItemCaseSensitive(r, "half");
-    if (s == HAZE_OK && half != NULL) {
-        if (!cJSON_IsBool(half))
-            return scene_bad(c, "render.half", "true or false", half);
-        scene->half = cJSON_IsTrue(half);
-    }
+    if (s == HAZE_OK)
+        s = scene_parse_output(c, r, scene);
     return s;
 }

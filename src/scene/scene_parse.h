@@ -74,4 +74,7 @@ haze_status scene_parse_lights(const scene_ctx *c, const cJSON *arr, haze_scene 
 /* render (render.c). */
 haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene);
 
+/* render's output keys: half, compression, tiled, region (output.c). */
+haze_status scene_parse_output(const scene_ctx *c, const cJSON *r, haze_scene *scene);
+
 #endif
