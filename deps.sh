@@ -11,6 +11,7 @@ packages=(cmake make g++ pkg-config
           libcmocka-dev                                       # unit tests under CTest
           python3 binutils                                    # tests/layering.py reads the objects with nm
           libclang-rt-14-dev                                  # clang's sanitizer and libFuzzer runtimes
+          openimageio-tools python3-openimageio python3-numpy # EXR output and compare tests: an independent reader
           "$@")
 missing=()
 for p in "${packages[@]}"; do

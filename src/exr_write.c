@@ -192,8 +192,12 @@ static exr_result_t define_header(exr_context_t ctxt, const haze_image *img,
         const bool depth = is_depth(name);
         const exr_pixel_type_t type = is_half(opts->half, name) ? EXR_PIXEL_HALF : EXR_PIXEL_FLOAT;
         *what = "cannot add channel";
+        /* pLinear is a hint only B44 acts on: it re-encodes such channels for display-range
+         * values, which ruins depths (1000 comes back near 90), so under B44 none has it. */
+        const bool b44 = comp == EXR_COMPRESSION_B44 || comp == EXR_COMPRESSION_B44A;
         rv = exr_add_channel(ctxt, part, name, type,
-                             depth ? EXR_PERCEPTUALLY_LINEAR : EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
+                             depth && !b44 ? EXR_PERCEPTUALLY_LINEAR : EXR_PERCEPTUALLY_LOGARITHMIC,
+                             1, 1);
     }
     /* Names over 31 characters need the long-name flag; set it only then, so files stay
      * readable by old readers whenever they can. */

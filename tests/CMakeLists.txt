@@ -20,6 +20,8 @@ haze_c_test(image)
 haze_c_test(output)
 haze_c_test(hdda)
 haze_c_test(render)
+# Regions and EXR windows, tiles, compressions and half modes (haze's own reader).
+haze_c_test(region)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
 # The core, the bridge and the CLI depend on each other one way, with no cycle (nm on the objects).
@@ -60,6 +62,11 @@ add_dependencies(test_render_flags haze volumes)
 # the EXR bytes).
 add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $<TARGET_FILE:haze>
                               ${HAZE_VOLUME_DIR})
+
+# Regions, output types, compressions, half modes, tiles and header names of haze render, read by
+# OpenImageIO (Debian's /usr/bin/python3 has python3-openimageio; the first python3 on PATH may not).
+add_test(NAME exr_outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_exr_outputs.py
+                                  $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR} ${PROJECT_SOURCE_DIR}/scenes)
 
 # Every bundled scene renders (bash; the volumes come from the build's volumes/ folder).
 add_test(NAME scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scenes.sh $<TARGET_FILE:haze>
