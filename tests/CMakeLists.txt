@@ -68,6 +68,12 @@ add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $
 add_test(NAME exr_outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_exr_outputs.py
                                   $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR} ${PROJECT_SOURCE_DIR}/scenes)
 
+# `haze compare` on data windows, multi-part and tiled files and its --warn/--fail exit codes,
+# against oiiotool --diff on the same pairs.
+add_test(NAME compare_windows COMMAND /usr/bin/python3
+                              ${CMAKE_CURRENT_SOURCE_DIR}/test_compare_windows.py
+                              $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+
 # Every bundled scene renders (bash; the volumes come from the build's volumes/ folder).
 add_test(NAME scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scenes.sh $<TARGET_FILE:haze>
                              ${PROJECT_SOURCE_DIR}/scenes)
