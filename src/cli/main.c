@@ -16,6 +16,7 @@ static void usage(FILE *out)
           "       haze info FILE.vdb [--grid NAME] [--json]\n"
           "       haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
           "[--scale S]\n"
+          "                    [--warn T] [--fail T]   (haze compare --help)\n"
           "       haze --help\n",
           out);
 }

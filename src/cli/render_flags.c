@@ -10,7 +10,7 @@
 
 static void usage(FILE *out)
 {
-    fputs("usage: haze render FILE.vdb -o OUT.exr [options]\n"
+    fputs("usage: haze render FILE.vdb|SCENE.json -o OUT.exr|OUT.png [options]\n"
           "  --grid NAME            density grid (default: 'density', else the first scalar grid)\n"
           "                         NAME[N]: the N-th of several grids named NAME, from 0\n"
           "  --res WxH              image size (default 640x360)\n"
