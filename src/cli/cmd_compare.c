@@ -15,6 +15,7 @@
 #include "compare_window.h"
 #include "haze/exr.h"
 #include "haze/image.h"
+#include "options.h"
 
 /* Exit codes of a comparison with thresholds (1 and 2 are runtime and usage errors). */
 #define EXIT_WARN 3
@@ -82,17 +83,26 @@ static int parse_args(int argc, char **argv, compare_args *a)
 {
     memset(a, 0, sizeof *a);
     a->scale = 1.0;
-    for (int i = 1; i < argc; ++i) {
-        const char *f = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        const bool takes_value = strcmp(f, "--channels") == 0 || strcmp(f, "--diff") == 0 ||
-                                 strcmp(f, "--scale") == 0 || strcmp(f, "--warn") == 0 ||
-                                 strcmp(f, "--fail") == 0;
-        if (takes_value && v == NULL) {
-            fprintf(stderr, "haze compare: %s needs a value\n", f);
+    enum { OPT_CHANNELS, OPT_DIFF, OPT_SCALE, OPT_JSON, OPT_HELP, OPT_WARN, OPT_FAIL };
+    static const haze_cli_option table[] = {
+        [OPT_CHANNELS] = {"--channels", 0, "a value"},
+        [OPT_DIFF] = {"--diff", 0, "a value"},
+        [OPT_SCALE] = {"--scale", 0, "a value"},
+        [OPT_JSON] = {"--json", 0, NULL},
+        [OPT_HELP] = {"--help", 'h', NULL},
+        [OPT_WARN] = {"--warn", 0, "a value"},
+        [OPT_FAIL] = {"--fail", 0, "a value"},
+    };
+    haze_cli_options p;
+    haze_cli_options_begin(&p, "haze compare", argc, argv, table, 7);
+    for (;;) {
+        const char *v = "";
+        const int k = haze_cli_options_next(&p, &v);
+        if (k == HAZE_CLI_OPT_END)
+            break;
+        if (k == HAZE_CLI_OPT_ERROR)
             return 2;
-        }
-        if (strcmp(f, "--channels") == 0) {
+        if (k == OPT_CHANNELS) {
             if (!parse_channels(v, a->names, &a->count)) {
                 fprintf(stderr,
                         "haze compare: --channels '%s': expected distinct names separated by "
@@ -101,41 +111,35 @@ static int parse_args(int argc, char **argv, compare_args *a)
                 return 2;
             }
             a->have_list = true;
-            ++i;
-        } else if (strcmp(f, "--diff") == 0) {
+        } else if (k == OPT_DIFF) {
             a->diff = v;
-            ++i;
-        } else if (strcmp(f, "--scale") == 0) {
+        } else if (k == OPT_SCALE) {
             if (!haze_cli_parse_double(v, &a->scale) || !(a->scale > 0.0)) {
                 fprintf(stderr, "haze compare: --scale '%s': expected a positive number\n", v);
                 return 2;
             }
             a->have_scale = true;
-            ++i;
-        } else if (strcmp(f, "--warn") == 0 || strcmp(f, "--fail") == 0) {
-            const bool warn = strcmp(f, "--warn") == 0;
+        } else if (k == OPT_WARN || k == OPT_FAIL) {
+            const bool warn = k == OPT_WARN;
             double t = 0.0;
             if (!haze_cli_parse_double(v, &t) || !(t >= 0.0) || !isfinite(t)) {
-                fprintf(stderr, "haze compare: %s '%s': expected a number >= 0\n", f, v);
+                fprintf(stderr, "haze compare: %s '%s': expected a number >= 0\n",
+                        warn ? "--warn" : "--fail", v);
                 return 2;
             }
             *(warn ? &a->warn : &a->fail) = t;
             *(warn ? &a->have_warn : &a->have_fail) = true;
-            ++i;
-        } else if (strcmp(f, "--json") == 0) {
+        } else if (k == OPT_JSON) {
             a->json = true;
-        } else if (strcmp(f, "--help") == 0 || strcmp(f, "-h") == 0) {
+        } else if (k == OPT_HELP) {
             usage(stdout);
             return 0;
-        } else if (f[0] == '-' && f[1] != '\0') {
-            fprintf(stderr, "haze compare: unknown option '%s'\n", f);
-            return 2;
         } else if (a->path[0] == NULL) {
-            a->path[0] = f;
+            a->path[0] = v;
         } else if (a->path[1] == NULL) {
-            a->path[1] = f;
+            a->path[1] = v;
         } else {
-            fprintf(stderr, "haze compare: more than two images given ('%s')\n", f);
+            fprintf(stderr, "haze compare: more than two images given ('%s')\n", v);
             return 2;
         }
     }
