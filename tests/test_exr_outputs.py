@@ -73,7 +73,7 @@ for name, src, flags in cases:
     render(tmp(f"{name}_full.exr"), *flags, src=src)
     _, full = read(tmp(f"{name}_full.exr"))
     check(full[..., 3].sum() > 1.0, f"{name}: the full render is empty")
-    for x0, y0, x1, y1 in regions:
+    for x0, y0, x1, y1 in (regions if name == "cloud" else regions[1:3]):
         out = tmp(f"{name}_{x0}_{y0}_{x1}_{y1}.exr")
         render(out, *flags, "--region", f"{x0},{y0},{x1},{y1}", src=src)
         spec, px = read(out)

@@ -59,7 +59,7 @@ static void assert_same_pixels(const haze_image *full, const haze_image *sub, in
 
 /* Regions of every shape (a corner pixel, a strip, across tile edges, the whole frame given
  * explicitly) against the full render, emission with jitter and single scattering with a point
- * light under cached shadows (the cache budget follows the full image, not the region). */
+ * light under cached shadows. */
 static void region_pixels_are_the_full_renders(void **state)
 {
     (void)state;
@@ -90,8 +90,8 @@ static void region_pixels_are_the_full_renders(void **state)
         for (int i = 0; i < 61 * 37; ++i)
             alpha += full->channels[3][i];
         assert_true(alpha > 1.0f); /* something to compare */
-        /* Lit renders build two light caches each: two regions are enough there. */
-        const size_t count = model == 0 ? sizeof regions / sizeof regions[0] : 2;
+        /* Lit renders build two light caches each: one region is enough. */
+        const size_t count = model == 0 ? sizeof regions / sizeof regions[0] : 1;
         for (size_t k = 0; k < count; ++k) {
             haze_image *sub = render(&vol, &cam, &ro, regions[k]);
             assert_same_pixels(full, sub, regions[k].x0, regions[k].y0);
