@@ -102,6 +102,7 @@ add_library(haze_core STATIC
   src/exr_stream.c
   src/exr_write.c
   src/exr_read.c
+  src/exr_options.c
   src/scene/json.c
   src/scene/volume.c
   src/scene/material.c
@@ -109,6 +110,7 @@ add_library(haze_core STATIC
   src/scene/lights.c
   src/scene/surface.c # level sets as surfaces
   src/scene/render.c
+  src/scene/output.c
   src/scene/load.c
   src/scene/animation.c
   # AOV layers and deep output
@@ -155,6 +157,8 @@ add_executable(haze
   src/cli/output_set.c
   src/cli/signals.c
   src/cli/cmd_compare.c
+  src/cli/compare_report.c
+  src/cli/compare_window.c
   src/cli/frames.c
   src/cli/render_sequence.c
   src/cli/cmd_farm.c

@@ -20,6 +20,8 @@ haze_c_test(image)
 haze_c_test(output)
 haze_c_test(hdda)
 haze_c_test(render)
+# Regions and EXR windows, tiles, compressions and half modes (haze's own reader).
+haze_c_test(region)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
 haze_c_test(illustration) # illustration effects: definitions and through the integrator
@@ -85,6 +87,17 @@ add_dependencies(test_render_flags haze volumes)
 # the EXR bytes).
 add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $<TARGET_FILE:haze>
                               ${HAZE_VOLUME_DIR})
+
+# Regions, output types, compressions, half modes, tiles and header names of haze render, read by
+# OpenImageIO (Debian's /usr/bin/python3 has python3-openimageio; the first python3 on PATH may not).
+add_test(NAME exr_outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_exr_outputs.py
+                                  $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR} ${PROJECT_SOURCE_DIR}/scenes)
+
+# `haze compare` on data windows, multi-part and tiled files and its --warn/--fail exit codes,
+# against oiiotool --diff on the same pairs.
+add_test(NAME compare_windows COMMAND /usr/bin/python3
+                              ${CMAKE_CURRENT_SOURCE_DIR}/test_compare_windows.py
+                              $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 
 # Frame sequences end to end: patterns, --frames, missing and existing frames, one camera (bash;
 # oiiotool reads the camera from the headers).

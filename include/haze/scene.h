@@ -11,6 +11,7 @@
 
 #include "haze/aov.h"
 #include "haze/camera.h"
+#include "haze/exr.h"
 #include "haze/keyframes.h"
 #include "haze/light.h"
 #include "haze/material.h"
@@ -85,7 +86,11 @@ typedef struct haze_scene {
     haze_material material;
     bool sigma_per_voxel; /* material.sigma was given per voxel length ("sigma_per_voxel") */
     haze_render_options render;
-    bool half;
+    /* How the EXR stores the image: render.half, render.compression, render.tiled (0, 0:
+     * scanlines). */
+    haze_exr_half half;
+    haze_exr_compression compression;
+    int tile_width, tile_height;
     haze_light lights[HAZE_SCENE_MAX_LIGHTS];
     int light_count;
     /* Each light's AOV layer (light.<group>): its "group", else its "name", else "" (its index). */

@@ -17,7 +17,7 @@ static void usage(FILE *out)
         "Usage: haze render FILE.vdb|SCENE.json -o OUT.exr [options]\n"
         "  or:  haze info FILE.vdb [--grid NAME] [--json]\n"
         "  or:  haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
-        "[--scale S]\n"
+        "[--scale S] [--warn T] [--fail T]\n"
         "  or:  haze farm slurm INPUT -o OUT [options] [-- render options]\n"
         "  or:  haze --help | --version\n\n"
         "Renders OpenVDB volumes to OpenEXR images; haze COMMAND --help describes each command.\n",

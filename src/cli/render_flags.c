@@ -16,7 +16,7 @@
 
 static void usage(FILE *out)
 {
-    fputs("usage: haze render FILE.vdb -o OUT.exr [options]\n"
+    fputs("usage: haze render FILE.vdb|SCENE.json -o OUT.exr|OUT.png [options]\n"
           "  --grid NAME            density grid (default: 'density', else the first scalar grid)\n"
           "                         NAME[N]: the N-th of several grids named NAME, from 0\n"
           "  --res WxH              image size (default 640x360)\n"
@@ -56,7 +56,17 @@ static void usage(FILE *out)
           "  --shader diffuse|matte|normal|position   the surface's shading (default diffuse)\n"
           "  --isovalue X           the surface where the field equals X (default 0)\n"
           "  --surface-color R,G,B  the surface's color or reflectance (default 0.8,0.8,0.8)\n"
-          "  --half                 half-float color channels (Z stays float)\n"
+          "  --half [color|all|none]   half-float channels: color (what --half alone means;\n"
+          "                         Z stays float), all (Z too) or none (default)\n"
+          "  -o OUT.exr|OUT.png     the extension picks the output type\n"
+          "  --compression NAME     EXR compression: zip (default), none, rle, zips, piz\n"
+          "                         (lossless), pxr24 (float to 24 bits), b44, b44a (lossy,\n"
+          "                         with --half all); OpenEXR 3.1 cannot write dwaa, dwab\n"
+          "  --tiled N|WxH          tiled EXR with N x N (or W x H) pixel tiles\n"
+          "  --region X0,Y0,X1,Y1   render only these pixels (corners, X1 and Y1 exclusive,\n"
+          "                         row 0 at the top): the EXR's data window inside the full\n"
+          "                         image, each pixel as a full render makes it; the camera\n"
+          "                         and its framing do not change (this is not a crop)\n"
           "  --aov NAME[,NAME...]   AOV layers: emission, scatter, light (one per light group),\n"
           "                         transmittance, tau, depth_front, depth_back, normal, position\n"
           "  --deep                 deep EXR of volumetric samples (also: -o OUT.deep.exr)\n"
@@ -348,10 +358,62 @@ static const char *set_pixel_center(haze_scene *s, const char *v)
     return NULL;
 }
 
+/* ---- Output flags: the region and how the EXR stores it ---------------------------------- */
+
 static const char *set_half(haze_scene *s, const char *v)
 {
-    (void)v;
-    s->half = true;
+    const int h = v[0] == '\0' ? HAZE_EXR_HALF_COLOR : haze_exr_half_parse(v);
+    if (h < 0)
+        return "color, all or none";
+    s->half = (haze_exr_half)h;
+    return NULL;
+}
+
+static const char *set_compression(haze_scene *s, const char *v)
+{
+    const int c = haze_exr_compression_parse(v);
+    if (c < 0)
+        return "none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa or dwab";
+    s->compression = (haze_exr_compression)c;
+    return NULL;
+}
+
+static const char *set_tiled(haze_scene *s, const char *v)
+{
+    long w = 0, h = 0;
+    if (strchr(v, 'x') == NULL) {
+        if (!haze_cli_parse_long(v, 1, HAZE_IMAGE_MAX_SIDE, &w))
+            return "a tile side N or WxH, from 1 to 65536";
+        h = w;
+    } else if (haze_cli_parse_size(v, HAZE_IMAGE_MAX_SIDE, &w, &h) != HAZE_CLI_SIZE_OK) {
+        return "a tile side N or WxH, from 1 to 65536";
+    }
+    s->tile_width = (int)w;
+    s->tile_height = (int)h;
+    return NULL;
+}
+
+static const char *set_region(haze_scene *s, const char *v)
+{
+    static const char *const expected =
+        "X0,Y0,X1,Y1 with 0 <= X0 < X1 and 0 <= Y0 < Y1 (pixel corners, X1 and Y1 exclusive)";
+    long c[4] = {0, 0, 0, 0};
+    const char *p = v;
+    for (int i = 0; i < 4; ++i) {
+        const char *end = i < 3 ? strchr(p, ',') : p + strlen(p);
+        char buf[16];
+        if (end == NULL || (size_t)(end - p) >= sizeof buf)
+            return expected;
+        memcpy(buf, p, (size_t)(end - p));
+        buf[end - p] = '\0';
+        if (!haze_cli_parse_long(buf, 0, HAZE_IMAGE_MAX_SIDE, &c[i]))
+            return expected;
+        p = end + 1;
+    }
+    if (c[0] >= c[2] || c[1] >= c[3])
+        return expected;
+    const haze_pixel_region r = {(int)c[0], (int)c[1], (int)c[2], (int)c[3]};
+    s->render.region = r;
     return NULL;
 }
 
@@ -440,7 +502,11 @@ static const struct scene_flag {
     {"--shadow-step", true, set_shadow_step},
     {"--scatter-step", true, set_scatter_step},
     {"--pixel-center", false, set_pixel_center},
-    {"--half", false, set_half},
+    {"--half", false, set_half}, /* takes color|all|none when one follows */
+    /* output flags */
+    {"--compression", true, set_compression},
+    {"--tiled", true, set_tiled},
+    {"--region", true, set_region},
     {"--model", true, set_model},
     {"--sigma", true, set_sigma},
     /* AOV layers and deep output */
@@ -479,6 +545,15 @@ static const char *work_limit(const char *v, bool bytes, double *out)
         return bytes ? "a number of bytes >= 1, e.g. 8G" : "a number of samples >= 1, e.g. 1e12";
     *out = x;
     return NULL;
+}
+
+/* The index of the scene flag called name, or -1. */
+static int find_scene_flag(const char *name)
+{
+    for (int k = 0; k < SCENE_FLAGS; ++k)
+        if (strcmp(name, scene_flags[k].name) == 0)
+            return k;
+    return -1;
 }
 
 /* ---- The two passes ------------------------------------------------------------------------ */
@@ -660,6 +735,8 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
         table[SCENE_FLAGS + r] = run_flags[r].option;
     haze_cli_options p;
     haze_cli_options_begin(&p, "haze render", argc, argv, table, SCENE_FLAGS + RUN_FLAGS);
+    const int half_flag = find_scene_flag("--half");
+    bool half_pending = false; /* the last argument was --half */
     for (;;) {
         const char *v = "";
         const int k = haze_cli_options_next(&p, &v);
@@ -668,13 +745,22 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
         if (k == HAZE_CLI_OPT_ERROR)
             return 2;
         if (k == HAZE_CLI_OPT_OPERAND) {
+            /* --half alone means color; a half mode right after it is its value. */
+            if (half_pending && !p.scanned && haze_exr_half_parse(v) >= 0) {
+                (void)set_half(scratch, v);
+                args->scene_flags[half_flag] = v;
+                half_pending = false;
+                continue;
+            }
             if (args->input != NULL) {
                 fprintf(stderr, "haze render: more than one input given ('%s')\n", v);
                 return 2;
             }
             args->input = v;
+            half_pending = false;
             continue;
         }
+        half_pending = k == half_flag;
         const char *expected = NULL;
         if (k < SCENE_FLAGS) {
             expected = scene_flags[k].set(scratch, v);
@@ -712,6 +798,11 @@ static const char *flag_value(const haze_cli_render_args *args, const char *flag
 bool haze_cli_render_given(const haze_cli_render_args *args, const char *flag)
 {
     return flag_value(args, flag) != NULL;
+}
+
+const char *haze_cli_render_flag(const haze_cli_render_args *args, const char *name)
+{
+    return flag_value(args, name);
 }
 
 void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene)

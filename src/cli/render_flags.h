@@ -48,6 +48,9 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
 /* Whether the scene flag named (e.g. "--sigma") was given. */
 bool haze_cli_render_given(const haze_cli_render_args *args, const char *flag);
 
+/* The value of scene flag name's last use ("" without a value), NULL when it was not given. */
+const char *haze_cli_render_flag(const haze_cli_render_args *args, const char *name);
+
 /* Writes the given scene flags into scene, in the table's order (--fov before --focal, which
  * wins), whatever their order on the command line. */
 void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene);
