@@ -164,6 +164,7 @@ add_executable(haze
   src/cli/cmd_farm.c
   src/cli/farm_script.c
   src/cli/render_layers.c # AOV layers and deep output
+  src/cli/cmd_merge.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)

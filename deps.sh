@@ -13,6 +13,7 @@ packages=(cmake make g++ pkg-config
           libclang-rt-14-dev                                  # clang's sanitizer and libFuzzer runtimes
           help2man man-db                                     # the man page haze.1, and man -l in its test
           openimageio-tools                                   # oiiotool: an independent EXR reader in tests
+          slurmctld slurmd slurm-client munge                 # the farm test's single-node Slurm cluster
           python3-openimageio python3-numpy openexr           # OpenImageIO's Python reader (default look, AOV/deep tests), exrheader
           "$@")
 missing=()

@@ -338,41 +338,24 @@ fail:
     return s;
 }
 
-haze_status haze_exr_read_attr(const char *path, const char *name, haze_attr *out, haze_error *err)
+/* An attribute as haze holds it; HAZE_ERR_UNSUPPORTED for a type haze_attr cannot hold or a
+ * string longer than 255 bytes. */
+static haze_status convert_attr(const char *path, const exr_attribute_t *a, haze_attr *out,
+                                haze_error *err)
 {
-    if (name == NULL || out == NULL)
-        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: attribute name or output is NULL",
-                         path ? path : "exr");
+    const char *name = a->name;
     if (strlen(name) >= sizeof out->name)
-        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: attribute name '%.40s...' is too long",
-                         path ? path : "exr", name);
-    haze_exr_stream stream;
-    exr_context_t ctxt;
-    haze_status s = open_read(path, &stream, &ctxt, err);
-    if (s != HAZE_OK)
-        return s;
-
-    const exr_attribute_t *a = NULL;
-    const exr_result_t rv = exr_get_attribute_by_name(ctxt, 0, name, &a);
-    if (rv == EXR_ERR_NO_ATTR_BY_NAME || (rv == EXR_ERR_SUCCESS && a == NULL)) {
-        s = haze_fail(err, HAZE_ERR_NOT_FOUND, "%s: no attribute '%s'", path, name);
-        goto done;
-    }
-    if (rv != EXR_ERR_SUCCESS) {
-        s = haze_exr_stream_fail(err, &stream, rv, "cannot read attribute");
-        goto done;
-    }
+        return haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: attribute name '%.40s...' is too long",
+                         path, name);
     haze_attr v;
     memset(&v, 0, sizeof v);
     memcpy(v.name, name, strlen(name) + 1);
     switch (a->type) {
     case EXR_ATTR_STRING:
-        if (a->string->length < 0 || (size_t)a->string->length >= sizeof v.v.s) {
-            s = haze_fail(err, HAZE_ERR_UNSUPPORTED,
-                          "%s: attribute '%s' is a string of %d bytes (haze holds %zu)", path, name,
-                          (int)a->string->length, sizeof v.v.s - 1);
-            goto done;
-        }
+        if (a->string->length < 0 || (size_t)a->string->length >= sizeof v.v.s)
+            return haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                             "%s: attribute '%s' is a string of %d bytes (haze holds %zu)", path,
+                             name, (int)a->string->length, sizeof v.v.s - 1);
         v.type = HAZE_ATTR_STRING;
         memcpy(v.v.s, a->string->str, (size_t)a->string->length);
         v.v.s[a->string->length] = '\0';
@@ -395,15 +378,111 @@ haze_status haze_exr_read_attr(const char *path, const char *name, haze_attr *ou
         memcpy(v.v.m44, a->m44f->m, sizeof v.v.m44);
         break;
     default:
-        s = haze_fail(err, HAZE_ERR_UNSUPPORTED,
-                      "%s: attribute '%s' has type '%s', which haze_attr cannot hold", path, name,
-                      a->type_name ? a->type_name : "?");
-        goto done;
+        return haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                         "%s: attribute '%s' has type '%s', which haze_attr cannot hold", path,
+                         name, a->type_name ? a->type_name : "?");
     }
     *out = v;
-    s = HAZE_OK;
+    return HAZE_OK;
+}
 
-done:
+haze_status haze_exr_read_attr(const char *path, const char *name, haze_attr *out, haze_error *err)
+{
+    if (name == NULL || out == NULL)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: attribute name or output is NULL",
+                         path ? path : "exr");
+    if (strlen(name) >= sizeof out->name)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: attribute name '%.40s...' is too long",
+                         path ? path : "exr", name);
+    haze_exr_stream stream;
+    exr_context_t ctxt;
+    haze_status s = open_read(path, &stream, &ctxt, err);
+    if (s != HAZE_OK)
+        return s;
+    const exr_attribute_t *a = NULL;
+    const exr_result_t rv = exr_get_attribute_by_name(ctxt, 0, name, &a);
+    if (rv == EXR_ERR_NO_ATTR_BY_NAME || (rv == EXR_ERR_SUCCESS && a == NULL))
+        s = haze_fail(err, HAZE_ERR_NOT_FOUND, "%s: no attribute '%s'", path, name);
+    else if (rv != EXR_ERR_SUCCESS)
+        s = haze_exr_stream_fail(err, &stream, rv, "cannot read attribute");
+    else
+        s = convert_attr(path, a, out, err);
+    close_read(&stream, &ctxt);
+    return s;
+}
+
+/* The attributes OpenEXR's writer sets itself from the options: not copied back. */
+static bool structural(const char *name)
+{
+    static const char *const names[] = {
+        "channels", "compression", "dataWindow", "displayWindow", "lineOrder", "pixelAspectRatio",
+        "tiles",    "chunkCount",  "name",       "type",          "version",   NULL};
+    for (int i = 0; names[i] != NULL; ++i)
+        if (strcmp(name, names[i]) == 0)
+            return true;
+    return false;
+}
+
+/* Depth channels, which HAZE_EXR_HALF_COLOR keeps FLOAT (as the writer decides). */
+static bool is_depth(const char *name)
+{
+    const size_t n = strlen(name);
+    return strcmp(name, "Z") == 0 || (n > 2 && strcmp(name + n - 2, ".Z") == 0);
+}
+
+/* The half mode that stores every channel as chlist says, or -1. */
+static int half_mode(const exr_attr_chlist_t *chlist)
+{
+    bool color_half = true, color_float = true, depth_half = true, depth_float = true;
+    for (int c = 0; c < chlist->num_channels; ++c) {
+        const exr_pixel_type_t t = chlist->entries[c].pixel_type;
+        const bool depth = is_depth(chlist->entries[c].name.str);
+        bool *half = depth ? &depth_half : &color_half, *flt = depth ? &depth_float : &color_float;
+        *half = *half && t == EXR_PIXEL_HALF;
+        *flt = *flt && t == EXR_PIXEL_FLOAT;
+    }
+    if (color_float && depth_float)
+        return HAZE_EXR_HALF_NONE;
+    if (color_half && depth_float)
+        return HAZE_EXR_HALF_COLOR;
+    if (color_half && depth_half)
+        return HAZE_EXR_HALF_ALL;
+    return -1;
+}
+
+haze_status haze_exr_read_header(const char *path, haze_exr_header *out, haze_error *err)
+{
+    memset(out, 0, sizeof *out);
+    haze_exr_stream stream;
+    exr_context_t ctxt;
+    haze_status s = open_read(path, &stream, &ctxt, err);
+    if (s != HAZE_OK)
+        return s;
+    int32_t count = 0;
+    const exr_attr_chlist_t *chlist = NULL;
+    exr_result_t rv = exr_get_attribute_count(ctxt, 0, &count);
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_get_channels(ctxt, 0, &chlist);
+    if (rv != EXR_ERR_SUCCESS)
+        s = haze_exr_stream_fail(err, &stream, rv, "cannot read the header");
+    const int half = s == HAZE_OK ? half_mode(chlist) : 0;
+    if (s == HAZE_OK && half < 0)
+        s = haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                      "%s: its channels are stored half and float as no --half mode does", path);
+    out->half = (haze_exr_half)(half < 0 ? 0 : half);
+    for (int32_t i = 0; i < count && s == HAZE_OK; ++i) {
+        const exr_attribute_t *a = NULL;
+        rv = exr_get_attribute_by_index(ctxt, 0, EXR_ATTR_LIST_FILE_ORDER, i, &a);
+        if (rv != EXR_ERR_SUCCESS || a == NULL) {
+            s = haze_exr_stream_fail(err, &stream, rv, "cannot read the header");
+        } else if (!structural(a->name)) {
+            if (out->attr_count == HAZE_EXR_HEADER_MAX_ATTRS)
+                s = haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: more than %d attributes", path,
+                              HAZE_EXR_HEADER_MAX_ATTRS);
+            else
+                s = convert_attr(path, a, &out->attrs[out->attr_count++], err);
+        }
+    }
     close_read(&stream, &ctxt);
     return s;
 }

@@ -104,6 +104,16 @@ add_test(NAME compare_windows COMMAND /usr/bin/python3
 add_test(NAME sequence COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sequence.sh
                                $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 
+# haze merge: regions back into the whole render, byte for byte, for every storage (bash).
+add_test(NAME merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_merge.sh $<TARGET_FILE:haze>
+                            ${HAZE_VOLUME_DIR})
+
+# haze farm slurm on a single-node Slurm cluster the test starts and stops (root; skipped, 77,
+# without it): 3 frames x 2 regions, byte for byte the local render; reruns; no Slurm.
+add_test(NAME farm_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_farm_slurm.sh
+                                 $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+set_tests_properties(farm_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE)
+
 # Every bundled scene renders (bash; the volumes come from the build's volumes/ folder).
 add_test(NAME scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scenes.sh $<TARGET_FILE:haze>
                              ${PROJECT_SOURCE_DIR}/scenes)

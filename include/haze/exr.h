@@ -155,6 +155,21 @@ haze_status haze_exr_read_part(const char *path, int part, haze_image **out,
  * 255 bytes. Thread-safe. */
 haze_status haze_exr_read_attr(const char *path, const char *name, haze_attr *out, haze_error *err);
 
+/* A part's header as haze writes it back: the attributes of part 0 other than those OpenEXR's
+ * writer sets from the options (channels, compression, windows, line order, pixel aspect ratio,
+ * tiles, ...), in file order, and the half mode its channel types are. */
+#define HAZE_EXR_HEADER_MAX_ATTRS 64
+typedef struct haze_exr_header {
+    haze_attr attrs[HAZE_EXR_HEADER_MAX_ATTRS];
+    int attr_count;
+    haze_exr_half half;
+} haze_exr_header;
+
+/* Reads path's header into *out (about 20 KB: not for the stack of a worker thread). An
+ * attribute haze_attr cannot hold, or channel types no half mode gives, is
+ * HAZE_ERR_UNSUPPORTED naming it. Thread-safe. */
+haze_status haze_exr_read_header(const char *path, haze_exr_header *out, haze_error *err);
+
 #ifdef __cplusplus
 }
 #endif

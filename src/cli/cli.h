@@ -6,5 +6,6 @@ int haze_cmd_info(int argc, char **argv);
 int haze_cmd_render(int argc, char **argv);
 int haze_cmd_compare(int argc, char **argv);
 int haze_cmd_farm(int argc, char **argv);
+int haze_cmd_merge(int argc, char **argv);
 
 #endif

@@ -15,6 +15,7 @@
 #include "args.h"
 #include "cli.h"
 #include "farm_script.h"
+#include "haze/exr.h"
 #include "options.h"
 #include "render_flags.h"
 #include "render_load.h"
@@ -207,8 +208,16 @@ static bool has_flag(char **flags, int n, const char *name)
     return false;
 }
 
+static bool lossy(haze_exr_compression c)
+{
+    return c == HAZE_EXR_COMPRESSION_PXR24 || c == HAZE_EXR_COMPRESSION_B44 ||
+           c == HAZE_EXR_COMPRESSION_B44A || c == HAZE_EXR_COMPRESSION_DWAA ||
+           c == HAZE_EXR_COMPRESSION_DWAB;
+}
+
 /* The image size every frame has: the scene of the first frame with the flags on top. */
-static int image_size(const haze_cli_render_args *rargs, int frame, int *width, int *height)
+static int image_size(const haze_cli_render_args *rargs, int frame, int *width, int *height,
+                      haze_exr_compression *compression)
 {
     static haze_scene scene; /* large (paths) */
     static char input[HAZE_SCENE_PATH_SIZE], volume[HAZE_SCENE_PATH_SIZE];
@@ -225,6 +234,7 @@ static int image_size(const haze_cli_render_args *rargs, int frame, int *width, 
     }
     *width = scene.camera.width;
     *height = scene.camera.height;
+    *compression = scene.compression;
     return 0;
 }
 
@@ -331,6 +341,14 @@ static int farm(const farm_args *fa, char **render_flags, int render_flag_count)
         fprintf(stderr, "haze farm: --frame and --region are the farm's to give each task\n");
         return 2;
     }
+    const size_t in_len = strlen(fa->input);
+    const bool vdb = !(in_len >= 5 && strcmp(fa->input + in_len - 5, ".json") == 0);
+    if (fa->regions > 1 && vdb && !has_flag(render_flags, render_flag_count, "--exposure") &&
+        !has_flag(render_flags, render_flag_count, "--model")) {
+        fprintf(stderr, "haze farm: --regions on a .vdb's default look: give --exposure EV after "
+                        "-- (the auto-exposure reads the whole frame, which no region has)\n");
+        return 2;
+    }
     if (fa->regions > 1 && has_flag(render_flags, render_flag_count, "--png")) {
         fprintf(stderr, "haze farm: --png with --regions: a preview of each region is not merged; "
                         "make PNGs from the merged EXRs\n");
@@ -352,10 +370,12 @@ static int farm(const farm_args *fa, char **render_flags, int render_flag_count)
     }
     char *list = code == 0 ? frame_list(&plan.all) : NULL;
     int width = 0, height = 0;
+    haze_exr_compression compression = HAZE_EXR_COMPRESSION_ZIP;
     if (code == 0 && plan.todo.count == 0) {
         printf("haze farm: nothing to render: every frame's output exists\n");
     } else if (code == 0) {
-        code = list == NULL ? 1 : image_size(&rargs, plan.todo.frame[0], &width, &height);
+        code = list == NULL ? 1
+                            : image_size(&rargs, plan.todo.frame[0], &width, &height, &compression);
         if (code == 0 && fa->regions > height) {
             fprintf(stderr, "haze farm: --regions %ld: more than the image's %d rows\n",
                     fa->regions, height);
@@ -391,23 +411,28 @@ static int farm(const farm_args *fa, char **render_flags, int render_flag_count)
             }
             snprintf(logs, sizeof logs, "%s/logs", dir);
             snprintf(script, sizeof script, "%s/job.sh", dir);
-            const haze_cli_farm_job job = {.haze = exe,
-                                           .cwd = cwd,
-                                           .input = fa->input,
-                                           .output = fa->output,
-                                           .render_flags = render_flags,
-                                           .render_flag_count = render_flag_count,
-                                           .frames = plan.todo.frame,
-                                           .frame_count = plan.todo.count,
-                                           .frame_list = list,
-                                           .regions = (int)fa->regions,
-                                           .width = width,
-                                           .height = height,
-                                           .job_name = fa->job_name,
-                                           .partition = fa->partition,
-                                           .log_dir = logs,
-                                           .time_minutes = (int)fa->time_minutes,
-                                           .cpus_per_task = (int)fa->cpus};
+            haze_cli_farm_job job = {.haze = exe,
+                                     .cwd = cwd,
+                                     .input = fa->input,
+                                     .output = fa->output,
+                                     .render_flags = render_flags,
+                                     .render_flag_count = render_flag_count,
+                                     .frames = plan.todo.frame,
+                                     .frame_count = plan.todo.count,
+                                     .frame_list = list,
+                                     .regions = (int)fa->regions,
+                                     .width = width,
+                                     .height = height,
+                                     .job_name = fa->job_name,
+                                     .partition = fa->partition,
+                                     .log_dir = logs,
+                                     .time_minutes = (int)fa->time_minutes,
+                                     .cpus_per_task = (int)fa->cpus,
+                                     .merge_compression = NULL};
+            /* Lossy compression applied twice would differ from a whole render: the parts are
+             * written losslessly (zip) and the merge applies it, once. */
+            if (fa->regions > 1 && lossy(compression))
+                job.merge_compression = haze_exr_compression_name(compression);
             if (code == 0)
                 code = make_dir(dir);
             if (code == 0)

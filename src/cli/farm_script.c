@@ -79,6 +79,11 @@ static void functions(const haze_cli_farm_job *job, FILE *out)
         quoted(out, job->render_flags[i]);
     }
     fputs(" \"$@\"\n}\n", out);
+    if (job->merge_compression != NULL)
+        fprintf(out, "part_flags='--compression zip'\nmerge_flags='--compression %s'\n",
+                job->merge_compression);
+    else
+        fputs("part_flags=''\nmerge_flags=''\n", out);
     fputs("# whole FRAME OUTPUT\n"
           "whole() {\n"
           "  if [ -f \"$2\" ]; then echo \"frame $1: $2 exists\"; return 0; fi\n"
@@ -89,12 +94,13 @@ static void functions(const haze_cli_farm_job *job, FILE *out)
           "  local frame=$1 final=$2 box=$3 part=$4\n"
           "  shift 4\n"
           "  if [ -f \"$final\" ]; then echo \"frame $frame: $final exists\"; return 0; fi\n"
-          "  [ -f \"$part\" ] || render --frame \"$frame\" --region \"$box\" -o \"$part\"\n"
+          "  [ -f \"$part\" ] || render --frame \"$frame\" --region \"$box\" -o \"$part\" "
+          "$part_flags\n"
           "  exec 9>>\"$final.lock\"\n"
           "  flock 9\n"
           "  [ ! -f \"$final\" ] || return 0\n"
           "  for p in \"$@\"; do [ -f \"$p\" ] || return 0; done\n"
-          "  \"$haze\" merge \"$@\" -o \"$final\"\n"
+          "  \"$haze\" merge \"$@\" -o \"$final\" $merge_flags\n"
           "  rm -f \"$@\" \"$final.lock\"\n"
           "}\n",
           out);

@@ -24,6 +24,9 @@ typedef struct haze_cli_farm_job {
     int width, height;      /* the image, to cut the bands */
     const char *job_name, *partition, *log_dir; /* partition may be NULL */
     int time_minutes, cpus_per_task;            /* 0: Slurm's default */
+    /* With regions: a lossy compression the parts are not written with (they are zip) and the
+     * merge applies, so it is applied once, as in a whole render; NULL for lossless ones. */
+    const char *merge_compression;
 } haze_cli_farm_job;
 
 /* The task count: frames times regions. */

@@ -19,6 +19,7 @@ static void usage(FILE *out)
         "  or:  haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
         "[--scale S] [--warn T] [--fail T]\n"
         "  or:  haze farm slurm INPUT -o OUT [options] [-- render options]\n"
+        "  or:  haze merge PART.exr... -o OUT.exr [--compression NAME]\n"
         "  or:  haze --help | --version\n\n"
         "Renders OpenVDB volumes to OpenEXR images; haze COMMAND --help describes each command.\n",
         out);
@@ -73,6 +74,8 @@ int main(int argc, char **argv)
         return haze_cmd_compare(argc - 1, argv + 1);
     if (strcmp(cmd, "farm") == 0)
         return haze_cmd_farm(argc - 1, argv + 1);
+    if (strcmp(cmd, "merge") == 0)
+        return haze_cmd_merge(argc - 1, argv + 1);
     fprintf(stderr, "haze: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;
