@@ -16,7 +16,7 @@ extern "C" {
     X(HAZE_ERR_IO, "cannot read or write file")                                                    \
     X(HAZE_ERR_PARSE, "malformed input")                                                           \
     X(HAZE_ERR_NOT_FOUND, "not found")                                                             \
-    X(HAZE_ERR_UNSUPPORTED, "unsupported feature")                                                \
+    X(HAZE_ERR_UNSUPPORTED, "unsupported feature")                                                 \
     X(HAZE_ERR_LIMIT, "over a work or memory limit")
 
 typedef enum haze_status {

@@ -14,7 +14,6 @@ bool haze_ray_surface_hit(const haze_medium *md, const haze_ray *ray, double t0,
  * (ambient unshadowed) through a shadow ray of the shadow medium from just off the surface. */
 void haze_ray_surface_shade(const haze_medium *md, const haze_medium *shadow,
                             haze_shadow_ray_fn trace_shadow, const haze_ray *ray,
-                            const haze_surface_hit *hit, double u, double rgb[3],
-                            haze_counters *c);
+                            const haze_surface_hit *hit, double u, double rgb[3], haze_counters *c);
 
 #endif
