@@ -438,7 +438,7 @@ static void cell_gradient(const float f[8], const double a[3], double g[3])
     s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
     double F[8];
     for (int n = 0; n < 8; ++n)
-        F[n] = f[n];
+        F[n] = (double)f[n];
         /* Bilinear in the other two coordinates of the differences along each axis. */
 #define BL(a00, a01, a10, a11, x, y)                                                               \
     ((a00) * (1 - (x)) * (1 - (y)) + (a01) * (1 - (x)) * (y) + (a10) * (x) * (1 - (y)) +           \
