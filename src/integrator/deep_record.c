@@ -51,7 +51,6 @@ static void split(haze_deep_record *r, double ta, double tb, const double C[3], 
     const int pieces = (int)n;
     const double keep = pow(T1 / T0, 1.0 / n); /* 1 - a_p */
     const double ap = 1.0 - keep;
-    double T = T0;
     for (int i = 0; i < pieces; ++i) {
         haze_deep_sample s;
         s.z = (float)(ta + (tb - ta) * i / n);
@@ -60,7 +59,6 @@ static void split(haze_deep_record *r, double ta, double tb, const double C[3], 
             s.rgba[c] = (float)(C[c] / T0 * ap / a);
         s.rgba[3] = (float)ap;
         haze_deep_samples_push(r->out, &s);
-        T *= keep;
     }
 }
 
