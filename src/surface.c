@@ -400,11 +400,15 @@ static bool walk(walker *w, int level, const int64_t lo[3], const int64_t hi[3],
                 if (visit_cell(w, cell, t, t_exit))
                     return true;
             } else {
-                const int64_t origin[3] = {cell[0] << lg, cell[1] << lg, cell[2] << lg};
+                /* Multiplied, not shifted: cells have negative coordinates. */
+                const int64_t scale = (int64_t)1 << lg;
+                const int64_t origin[3] = {cell[0] * scale, cell[1] * scale, cell[2] * scale};
                 int side = 0;
                 if (block_straddles(w, level, origin, &side)) {
                     const int sub = lg - level_log2[level - 1];
-                    const int64_t clo[3] = {cell[0] << sub, cell[1] << sub, cell[2] << sub};
+                    const int64_t sub_scale = (int64_t)1 << sub;
+                    const int64_t clo[3] = {cell[0] * sub_scale, cell[1] * sub_scale,
+                                            cell[2] * sub_scale};
                     const int64_t chi[3] = {clo[0] + (1 << sub) - 1, clo[1] + (1 << sub) - 1,
                                             clo[2] + (1 << sub) - 1};
                     if (walk(w, level - 1, clo, chi, t, t_exit))
