@@ -341,8 +341,7 @@ static int farm(const farm_args *fa, char **render_flags, int render_flag_count)
         fprintf(stderr, "haze farm: --frame and --region are the farm's to give each task\n");
         return 2;
     }
-    const size_t in_len = strlen(fa->input);
-    const bool vdb = !(in_len >= 5 && strcmp(fa->input + in_len - 5, ".json") == 0);
+    const bool vdb = !haze_cli_is_scene_file(fa->input);
     if (fa->regions > 1 && vdb && !has_flag(render_flags, render_flag_count, "--exposure") &&
         !has_flag(render_flags, render_flag_count, "--model")) {
         fprintf(stderr, "haze farm: --regions on a .vdb's default look: give --exposure EV after "

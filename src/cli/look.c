@@ -10,6 +10,7 @@
 #include <strings.h>
 
 #include "haze_bridge.h"
+#include "render_load.h"
 
 #define PI 3.14159265358979323846
 #define AZIMUTH_DEG 30.0   /* the view turns this far from the side toward the camera's right */
@@ -197,8 +198,7 @@ haze_status haze_cli_look_frame(const haze_cli_render_args *args, haze_scene *sc
                                 haze_cli_look *look, haze_error *err)
 {
     memset(look, 0, sizeof *look);
-    const size_t len = strlen(args->input);
-    const bool vdb = !(len >= 5 && strcmp(args->input + len - 5, ".json") == 0);
+    const bool vdb = !haze_cli_is_scene_file(args->input);
     look->lit = vdb && scene->material.model == HAZE_MODEL_SINGLE_SCATTER;
     look->framed = vdb && (look->lit || args->up_axis != HAZE_CLI_UP_AUTO);
     if (look->lit && density->grid_class == HAZE_GRID_LEVEL_SET)

@@ -48,12 +48,17 @@ haze_status haze_cli_resolve_path(const haze_scene *scene, const char *file, con
                      scene->path, key, file);
 }
 
+bool haze_cli_is_scene_file(const char *path)
+{
+    const size_t len = strlen(path);
+    return len >= 5 && strcmp(path + len - 5, ".json") == 0;
+}
+
 haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *scene,
                                 char *volume_path, size_t size, haze_error *err)
 {
     const char *input = args->input;
-    const size_t len = strlen(input);
-    if (len >= 5 && strcmp(input + len - 5, ".json") == 0) {
+    if (haze_cli_is_scene_file(input)) {
         haze_status s = haze_scene_load(input, scene, err);
         if (s == HAZE_OK && args->has_frame)
             haze_scene_at_frame(scene, args->frame);

@@ -30,6 +30,10 @@ typedef struct haze_cli_grids {
 haze_status haze_cli_resolve_path(const haze_scene *scene, const char *file, const char *key,
                                   char *out, size_t n, haze_error *err);
 
+/* Whether path names a scene file (it ends in .json) rather than a volume: how every command
+ * reads its input. */
+bool haze_cli_is_scene_file(const char *path);
+
 /* Loads args->input (a .json scene, else a .vdb with the defaults) into *scene, applies the
  * flags, and writes the density volume's path to volume_path. */
 haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *scene,

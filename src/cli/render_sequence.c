@@ -16,6 +16,7 @@
 #include "haze/scene.h"
 #include "haze/tree.h"
 #include "haze_bridge.h"
+#include "render_load.h"
 
 /* The paths of one frame, and its arguments pointing at them. */
 typedef struct frame_paths {
@@ -41,12 +42,6 @@ static double now_s(void)
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
-static bool ends_with(const char *s, const char *tail)
-{
-    const size_t n = strlen(s), m = strlen(tail);
-    return n >= m && strcmp(s + n - m, tail) == 0;
-}
-
 static bool is_regular(const char *path)
 {
     struct stat st;
@@ -62,10 +57,10 @@ static int find_source(const haze_cli_render_args *args, sequence *seq)
         snprintf(seq->grid, sizeof seq->grid, "%s", args->grid);
     if (haze_cli_frames_is_pattern(args->input)) {
         snprintf(seq->source, sizeof seq->source, "%s", args->input);
-        seq->volumes = !ends_with(args->input, ".json");
+        seq->volumes = !haze_cli_is_scene_file(args->input);
         return 0;
     }
-    if (!ends_with(args->input, ".json"))
+    if (!haze_cli_is_scene_file(args->input))
         return 0;
     haze_scene *scene = malloc(sizeof *scene);
     if (scene == NULL) {
@@ -135,7 +130,7 @@ static int check_outputs(const haze_cli_render_args *args, const sequence *seq, 
             return 2;
         }
     /* A .vdb without a token is one volume: rendering it at many frames gives one picture. */
-    if (count > 1 && seq->source[0] == '\0' && !ends_with(args->input, ".json")) {
+    if (count > 1 && seq->source[0] == '\0' && !haze_cli_is_scene_file(args->input)) {
         fprintf(stderr,
                 "haze render: %s names no frame (####, %%04d or $F4), but %zu frames were asked "
                 "for\n",
