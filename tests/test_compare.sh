@@ -5,21 +5,7 @@
 set -euo pipefail
 haze=$1
 volumes=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
-# The number after "key": in a JSON line (the first match).
-field() {
-  perl -ne 'if (/"\Q'"$1"'\E":(-?[0-9.eE+-]+|null)/) { print "$1\n"; exit }' "$2"
-}
-# Succeeds when awk evaluates the condition true, e.g. check_num "$x > 1e-3".
-check_num() {
-  awk "BEGIN { exit !($1) }"
-}
+source "$(dirname "$0")/support/lib.sh"
 
 render() { # out.exr [flags]: the default cloud at 48x27
   local out=$1
@@ -122,8 +108,4 @@ check_num "$v - sqrt(0.025) < 1e-7 && sqrt(0.025) - $v < 1e-7" ||
   fail "rgb_rmse '$v', expected sqrt(0.025)"
 if grep -qi nan "$tmp/bad.json"; then fail "NaN leaked into the JSON"; fi
 
-if [ "$failures" -ne 0 ]; then
-  echo "$failures check(s) failed"
-  exit 1
-fi
-echo "compare: all checks passed"
+finish compare

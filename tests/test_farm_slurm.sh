@@ -10,12 +10,8 @@ set -uo pipefail
 haze=$1
 volumes=$2
 here=$(cd "$(dirname "$0")" && pwd)
-tmp=$(mktemp -d)
-cleanup() {
-  bash "$here/slurm_cluster.sh" down "$tmp/cluster" >/dev/null 2>&1
-  rm -rf "$tmp"
-}
-trap cleanup EXIT
+source "$here/support/lib.sh"
+on_exit() { bash "$here/slurm_cluster.sh" down "$tmp/cluster" >/dev/null 2>&1; }
 conf=$(timeout 60 bash "$here/slurm_cluster.sh" up "$tmp/cluster")
 rc=$?
 if [ $rc -eq 77 ]; then
@@ -24,11 +20,6 @@ if [ $rc -eq 77 ]; then
 fi
 [ $rc -eq 0 ] || { echo "FAIL: the Slurm cluster did not start (exit $rc)"; exit 1; }
 export SLURM_CONF=$conf
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 mkdir "$tmp/work" && cd "$tmp/work" || exit 1
 cp "$volumes/fog_sphere.vdb" smoke.0001.vdb
 cp "$volumes/cloud.vdb" smoke.0002.vdb
@@ -76,8 +67,4 @@ PATH=/nonexistent "$haze" farm slurm 'smoke.####.vdb' -o 'farm/h.####.exr' -- "$
 [ $? -eq 1 ] && grep -q "cannot run sbatch: No such file or directory (is Slurm installed?" \
   submit.txt || fail "no Slurm: $(cat submit.txt)"
 
-if [ "$failures" -ne 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "farm_slurm: all passed"
+finish farm_slurm

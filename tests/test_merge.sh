@@ -8,14 +8,8 @@
 set -uo pipefail
 haze=$1
 volumes=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+source "$(dirname "$0")/support/lib.sh"
 cd "$tmp" || exit 1
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 render() { # out [flags]
   local out=$1
   shift
@@ -87,8 +81,4 @@ expect 2 "--compression 'lzw'" top.exr bottom.exr -o out.exr --compression lzw
 "$haze" merge top.exr bottom.exr -o out.exr && cmp -s out.exr whole.exr ||
   fail "the good pair after the bad ones"
 
-if [ "$failures" -ne 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "merge: all passed"
+finish merge

@@ -5,27 +5,20 @@
 set -euo pipefail
 haze=$1
 scenes=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
+source "$(dirname "$0")/support/lib.sh"
 count=0
-field() {
-  perl -ne 'if (/"\Q'"$1"'\E":([0-9]+)/) { print "$1\n"; exit }' "$2"
-}
 for scene in "$scenes"/*.json; do
   name=$(basename "$scene" .json)
   count=$((count + 1))
   if ! "$haze" render "$scene" -o "$tmp/$name.exr" --png "$tmp/$name.png" --res 48x36 --quiet \
     --stats 2>"$tmp/$name.stats"; then
-    echo "FAIL: $name: $(cat "$tmp/$name.stats")"
-    failures=$((failures + 1))
+    fail "$name: $(cat "$tmp/$name.stats")"
     continue
   fi
   rays=$(field rays "$tmp/$name.stats")
   culled=$(field culled_rays "$tmp/$name.stats")
   if [[ ! -s "$tmp/$name.exr" || ! -s "$tmp/$name.png" || "$culled" -ge "$rays" ]]; then
-    echo "FAIL: $name: no image, or nothing in view (rays $rays, culled $culled)"
-    failures=$((failures + 1))
+    fail "$name: no image, or nothing in view (rays $rays, culled $culled)"
     continue
   fi
   # The illustration effects are applied in their scenes (and the EXR's haze:material says which)
@@ -34,14 +27,12 @@ for scene in "$scenes"/*.json; do
   said=$(grep -ac "illustration=" "$tmp/$name.exr" || true)
   if { [[ $name == illustrate_* ]] && { [[ ! $illustrated -gt 0 ]] || [[ $said == 0 ]]; }; } ||
     { [[ $name != illustrate_* ]] && { [[ $illustrated != 0 ]] || [[ $said != 0 ]]; }; }; then
-    echo "FAIL: $name: illustrated_samples $illustrated"
-    failures=$((failures + 1))
+    fail "$name: illustrated_samples $illustrated"
   else
     echo "ok: $name ($rays rays, $culled culled, $illustrated illustrated)"
   fi
 done
 if [[ $count -lt 8 ]]; then
-  echo "FAIL: only $count bundled scenes found in $scenes"
-  failures=$((failures + 1))
+  fail "only $count bundled scenes found in $scenes"
 fi
-exit $((failures > 0))
+finish scenes

@@ -8,23 +8,8 @@
 set -uo pipefail
 haze=$1
 volumes=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+source "$(dirname "$0")/support/lib.sh"
 cd "$tmp" || exit 1
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
-# expect CODE NEEDLE CMD...: exit code CODE and NEEDLE on stderr.
-expect() {
-  local code=$1 needle=$2
-  shift 2
-  "$@" >out.txt 2>err.txt
-  local rc=$?
-  [ "$rc" -eq "$code" ] || fail "$* exited $rc, not $code: $(cat err.txt)"
-  grep -qF -- "$needle" err.txt || fail "$*: stderr lacks '$needle': $(cat err.txt)"
-}
 flags=(--res 40x24 --quiet)
 fresh() { # a folder with smoke.0001/2/3/5.vdb, all the same sphere
   rm -rf seq && mkdir seq
@@ -160,8 +145,4 @@ same_pixels seq/orbit.0005.exr seq/still.exr || fail "the orbit at its key diffe
 same_pixels seq/orbit.0003.exr seq/still.exr && fail "the orbit between keys is the still"
 same_pixels seq/orbit.0003.exr seq/orbit.0001.exr && fail "the orbit does not move"
 
-if [ "$failures" -ne 0 ]; then
-  echo "$failures failure(s)"
-  exit 1
-fi
-echo "sequence: all passed"
+finish sequence

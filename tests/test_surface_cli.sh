@@ -8,9 +8,8 @@
 set -euo pipefail
 haze=$1
 vols=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
+source "$(dirname "$0")/support/lib.sh"
+fail() { echo "FAIL: $*"; exit 1; } # this suite stops at its first failure
 
 "$haze" render "$vols/sphere_ls.vdb" -o "$tmp/d.exr" --quiet --res 64x64 --ortho 3 \
   --eye 0,0,5 --lookat 0,0,0 || fail "default render"
