@@ -157,3 +157,7 @@ add_test(NAME install
                  ${CMAKE_COMMAND} ${CMAKE_C_COMPILER} ${PROJECT_VERSION}
                  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/vdb/float_small.vdb "${HAZE_SANITIZE}")
 set_tests_properties(install PROPERTIES TIMEOUT 120)
+
+# A clean build has no CTest cost data, so -j would start the longest suites last and wait on
+# them alone at the end: these start first.
+set_tests_properties(layers cli aovs render merge render_flags sequence region PROPERTIES COST 100)

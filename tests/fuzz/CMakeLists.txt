@@ -100,3 +100,5 @@ endif()
 haze_fuzz_target(fuzz_exr fuzz_exr.c fuzz_temp.c)
 haze_fuzz_target(fuzz_render fuzz_render.c ${HAZE_FUZZ_RENDER_SOURCES})
 haze_fuzz_target(fuzz_cli fuzz_cli.c ${HAZE_FUZZ_RENDER_SOURCES})
+# The CLI corpus is the longest replay under the sanitizers: CTest starts it early.
+set_tests_properties(fuzz_cli_replay PROPERTIES COST 100)
