@@ -98,6 +98,10 @@ add_library(haze_core STATIC
   src/scene/lights.c
   src/scene/render.c
   src/scene/load.c
+  # error budget: probes, the budget's choice, its scene keys
+  src/probe.c
+  src/budget.c
+  src/scene/budget.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
@@ -129,6 +133,8 @@ add_executable(haze
   src/cli/output_set.c
   src/cli/signals.c
   src/cli/cmd_compare.c
+  # error budget: the render's choice
+  src/cli/render_budget.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)

@@ -270,11 +270,9 @@ static void shadow_aids_free(shadow_aids *a)
     free(a->caches);
 }
 
-/* The light cache's factor and voxel budget: light_cache_factor 0 means automatic, the finest
- * factor from 2 that keeps the cache within max(2^18, width * height * spp) voxels. The cache
- * costs one shadow ray per voxel, so building it never dominates the image. */
-static void cache_size(const haze_camera *cam, const haze_render_options *opts, int *factor,
-                       uint64_t *max_voxels)
+/* Automatic caches cost one shadow ray per voxel, so building one never dominates the image. */
+void haze_render_light_cache_size(const haze_camera *cam, const haze_render_options *opts,
+                                  int *factor, uint64_t *max_voxels)
 {
     uint64_t budget = (uint64_t)cam->width * (uint64_t)cam->height * (uint64_t)opts->spp;
     if (budget < (1u << 18))
@@ -311,7 +309,7 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
             return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
         int factor;
         uint64_t max_voxels;
-        cache_size(cam, opts, &factor, &max_voxels);
+        haze_render_light_cache_size(cam, opts, &factor, &max_voxels);
         for (int i = 0; i < vol->light_count; ++i) {
             if (vol->lights[i].type == HAZE_LIGHT_AMBIENT)
                 continue;

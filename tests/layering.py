@@ -18,7 +18,7 @@ LAYERS = [
                   "src/light.c", "src/material.c", "src/blackbody.c", "src/transfer.c",
                   "src/image.c", "src/output.c", "src/exr_", "bridge/vdb_"]),
     ("integrator", ["src/integrator/", "src/light_cache.c"]),
-    ("render", ["src/render.c"]),
+    ("render", ["src/render.c", "src/probe.c", "src/budget.c"]),
     ("scene", ["src/scene/"]),
     ("cli", ["src/cli/"]),
 ]

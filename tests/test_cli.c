@@ -722,13 +722,15 @@ static void unused_work_is_zero(void **state)
           " \"lights\": [{\"type\": \"directional\", \"direction\": [1, -1, 0]}]}\n",
           f);
     fclose(f);
-    st = render_stats(scene, none);
+    const char *fixed[] = {"--res", "48x48", "--quality", "fixed", NULL}; /* marched shadows */
+    st = render_stats(scene, fixed);
     assert_true(num(st, "shadow_samples") > 0.0);
     assert_true(num(st, "light_cache_lookups") == 0.0);
     cJSON_Delete(st);
     /* exact lights the ray at every quadrature node; with --scatter-step on a lattice: fewer
      * shadow samples, the same alpha, and the step in the header. */
-    const char *exact_nodes[] = {"--res", "48x48", "--estimator", "exact", NULL};
+    const char *exact_nodes[] = {"--res",          "48x48", "--estimator", "exact",
+                                 "--scatter-step", "0",     NULL};
     const char *exact_step[] = {"--res",          "48x48", "--estimator", "exact",
                                 "--scatter-step", "2",     NULL};
     st = render_stats(scene, exact_nodes);

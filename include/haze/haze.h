@@ -5,6 +5,7 @@
 #define HAZE_HAZE_H
 
 #include "haze/blackbody.h"
+#include "haze/budget.h"
 #include "haze/camera.h"
 #include "haze/exr.h"
 #include "haze/hdda.h"
@@ -15,6 +16,7 @@
 #include "haze/material.h"
 #include "haze/output.h"
 #include "haze/parallel.h"
+#include "haze/probe.h"
 #include "haze/render.h"
 #include "haze/sampler.h"
 #include "haze/scene.h"

@@ -65,6 +65,12 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                         haze_counters *counters, haze_progress_fn progress, void *progress_ctx,
                         haze_error *err);
 
+/* The factor and voxel budget haze_render builds light caches with for cam and opts:
+ * light_cache_factor 0 means automatic, the finest factor from 2 that keeps the cache within
+ * max(2^18, width * height * spp) voxels; else that factor, doubled only past 2^26 voxels. */
+void haze_render_light_cache_size(const haze_camera *cam, const haze_render_options *opts,
+                                  int *factor, uint64_t *max_voxels);
+
 /* A uniform double in [0, 1) from a hash of (seed, a, b, c). Pure; thread-safe. */
 double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c);
 

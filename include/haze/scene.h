@@ -9,6 +9,7 @@
 
 #include <stdbool.h>
 
+#include "haze/budget.h"
 #include "haze/camera.h"
 #include "haze/light.h"
 #include "haze/material.h"
@@ -44,6 +45,9 @@ typedef struct haze_scene {
     haze_light lights[HAZE_SCENE_MAX_LIGHTS];
     int light_count;
     double shadow_step_voxels; /* render.shadow_step_voxels (default 3, vdb_render's) */
+    double max_error;          /* render.quality / render.max_error: the error budget (budget.h),
+                                * 0 for the fixed defaults; HAZE_BUDGET_PREVIEW when absent */
+    unsigned pinned;           /* HAZE_PIN_* of the render keys given, which the budget keeps */
     bool has_transfer;         /* material.transfer_function was given */
     haze_transfer transfer;
 } haze_scene;

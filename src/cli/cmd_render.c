@@ -10,6 +10,7 @@
 #include "haze/image.h"
 #include "haze/render.h"
 #include "output_set.h"
+#include "render_budget.h"
 #include "render_flags.h"
 #include "render_load.h"
 #include "render_output.h"
@@ -52,13 +53,14 @@ static void print_progress(void *ctx, int64_t done, int64_t total)
 static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
                                 const haze_camera *cam, const haze_scene *scene,
                                 const char *volume_path, const haze_tree *density,
-                                const haze_executor *ex, haze_error *err)
+                                const haze_budget_result *budget, const haze_executor *ex,
+                                haze_error *err)
 {
     haze_attr attrs[HAZE_CLI_RENDER_ATTRS];
     haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
     xo.half = scene->half;
     xo.attrs = attrs;
-    xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, attrs);
+    xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, budget, attrs);
     xo.executor = ex;
     haze_status s = haze_exr_write_output(img, &outputs->exr, &xo, err);
     if (s == HAZE_OK && outputs->has_png) {
@@ -85,10 +87,13 @@ int haze_cmd_render(int argc, char **argv)
     const int usage_code = haze_cli_render_parse(argc, argv, &scene, &args);
     if (usage_code >= 0)
         return usage_code;
+    if (haze_cli_budget_check_flags(&args) >= 0)
+        return 2;
     haze_error err = {0};
     haze_cli_grids grids = {0};
     haze_image *img = NULL;
     haze_cli_output_set outputs = {0};
+    haze_budget_result budget = {0};
     int code = 1;
     haze_cli_signals_install();
     const haze_executor ex = haze_tbb_executor(args.threads);
@@ -107,7 +112,15 @@ int haze_cmd_render(int argc, char **argv)
         haze_cli_make_camera(&scene, grids.density, &cam, &err) != HAZE_OK ||
         haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
         goto fail;
-    const haze_volume vol = haze_cli_volume(&grids, &scene);
+    /* The error budget chooses what the flags and the scene left open. */
+    const double t_budget = now_s();
+    const haze_volume probed = haze_cli_volume(&grids, &scene);
+    if (haze_cli_budget_apply(&args, &scene, &probed, &cam, &ex, &budget, &err) != HAZE_OK)
+        goto fail;
+    const double budget_s = now_s() - t_budget;
+    haze_volume vol = haze_cli_volume(&grids, &scene);
+    if (budget.light_caches != NULL)
+        vol.light_cache = (const haze_tree *const *)budget.light_caches;
 
     /* Render. */
     const char *names[] = {"R", "G", "B", "A", "Z"};
@@ -125,14 +138,16 @@ int haze_cmd_render(int argc, char **argv)
                     &prog, &err) != HAZE_OK)
         goto fail;
     times.render_s = now_s() - t_render;
+    times.budget_s = budget_s;
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&outputs, img, &cam, &scene, volume_path, grids.density, &ex, &err) != HAZE_OK)
+    if (write_images(&outputs, img, &cam, &scene, volume_path, grids.density, &budget, &ex, &err) !=
+        HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)
-        haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times);
+        haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times, &budget);
     code = 0;
 fail:
     if (code != 0)
@@ -141,6 +156,7 @@ fail:
     if (haze_cli_signals_caught() != 0)
         code = 128 + haze_cli_signals_caught(); /* the files are complete, or were removed */
     haze_image_destroy(img);
+    haze_budget_result_free(&budget);
     haze_cli_grids_destroy(&grids);
     return code;
 }

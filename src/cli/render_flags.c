@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "args.h"
+#include "haze/budget.h"
 #include "haze/image.h"
 
 static void usage(FILE *out)
@@ -15,7 +16,11 @@ static void usage(FILE *out)
           "                         NAME[N]: the N-th of several grids named NAME, from 0\n"
           "  --res WxH              image size (default 640x360)\n"
           "  --spp N                rays per pixel (default 1)\n"
-          "  --step VOXELS          march step in voxels (default 0.5)\n"
+          "  --quality draft|preview|final|fixed   error budget (default preview): haze picks\n"
+          "                         estimator, steps and shadows itself; fixed: march step 0.5\n"
+          "  --max-error E          error budget as an RGB RMSE against `reference`\n"
+          "                         (draft 1e-2, preview 2e-3, final 5e-4); the flags below win\n"
+          "  --step VOXELS          march step in voxels (default: from the budget)\n"
           "  --traversal sparse|dense\n"
           "  --estimator NAME       march (default), exact, ratio or reference\n"
           "  --reference-subdivisions N   reference: quadrature pieces per voxel cell (8)\n"
@@ -278,6 +283,17 @@ static const char *set_sigma(haze_scene *s, const char *v)
     return bad;
 }
 
+/* Error budget: --quality and --max-error (budget.h). */
+static const char *set_quality(haze_scene *s, const char *v)
+{
+    return haze_quality_parse(v, &s->max_error) ? NULL : "draft, preview, final or fixed";
+}
+
+static const char *set_max_error(haze_scene *s, const char *v)
+{
+    return positive(v, &s->max_error, "a positive RGB RMSE");
+}
+
 /* Applied in this order after the scene is loaded. */
 static const struct scene_flag {
     const char *name;
@@ -311,6 +327,9 @@ static const struct scene_flag {
     {"--half", false, set_half},
     {"--model", true, set_model},
     {"--sigma", true, set_sigma},
+    /* error budget */
+    {"--quality", true, set_quality},
+    {"--max-error", true, set_max_error},
 };
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");
@@ -398,4 +417,10 @@ void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene)
     for (int k = 0; k < SCENE_FLAGS; ++k)
         if (args->scene_flags[k] != NULL)
             (void)scene_flags[k].set(scene, args->scene_flags[k]); /* checked while parsing */
+}
+
+bool haze_cli_render_flag_given(const haze_cli_render_args *args, const char *name)
+{
+    const int k = find_scene_flag(name);
+    return k >= 0 && args->scene_flags[k] != NULL;
 }

@@ -30,4 +30,7 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
  * wins), whatever their order on the command line. */
 void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene);
 
+/* Whether the scene flag name (e.g. "--step") was given. */
+bool haze_cli_render_flag_given(const haze_cli_render_args *args, const char *name);
+
 #endif

@@ -1,6 +1,8 @@
 /* haze render's header attributes and --stats line. */
 #include "render_output.h"
 
+#include "render_budget.h"
+
 #include <string.h>
 #include <sys/resource.h>
 
@@ -23,7 +25,8 @@ static void attr_float(haze_attr *a, const char *name, float value)
 }
 
 int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *volume_path,
-                          const char *grid_name, haze_attr attrs[HAZE_CLI_RENDER_ATTRS])
+                          const char *grid_name, const haze_budget_result *budget,
+                          haze_attr attrs[HAZE_CLI_RENDER_ATTRS])
 {
     const haze_render_options *ro = &scene->render;
     haze_integrate_options resolved = ro->integrate; /* zero-means-default fields as rendered */
@@ -51,6 +54,8 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
              haze_estimator_name((haze_estimator)(io->shadow_estimator - 1)),
              io->scatter_step_voxels);
     attr_string(&attrs[na++], "haze:estimator", buf);
+    haze_cli_budget_text(budget, buf, sizeof buf);
+    attr_string(&attrs[na++], "haze:budget", buf);
     snprintf(buf, sizeof buf, "spp=%d seed=%llu", ro->spp, (unsigned long long)ro->seed);
     attr_string(&attrs[na++], "haze:sampling", buf);
     snprintf(buf, sizeof buf, "%s sigma=%g per world unit", haze_model_name(scene->material.model),
@@ -66,7 +71,7 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
 }
 
 void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator estimator,
-                           const haze_cli_render_times *t)
+                           const haze_cli_render_times *t, const haze_budget_result *budget)
 {
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
@@ -78,7 +83,8 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"emission_lookups\":%llu,\"color_lookups\":%llu,\"culled_rays\":%llu,"
             "\"estimator\":\"%s\","
             "\"load_s\":%.6f,\"read_s\":%.6f,"
-            "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld}\n",
+            "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"budget_s\":%.6f,"
+            "\"peak_rss_bytes\":%lld,",
             (unsigned long long)c->rays, (unsigned long long)c->samples,
             (unsigned long long)c->shadow_samples, (unsigned long long)c->shadow_rays,
             (unsigned long long)c->nodes_visited, (unsigned long long)c->tile_intervals,
@@ -86,5 +92,8 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             (unsigned long long)c->light_cache_lookups, (unsigned long long)c->tentative,
             (unsigned long long)c->emission_lookups, (unsigned long long)c->color_lookups,
             (unsigned long long)c->culled_rays, haze_estimator_name(estimator), t->load_s,
-            t->read_s, t->convert_s, t->render_s, t->write_s, (long long)ru.ru_maxrss * 1024);
+            t->read_s, t->convert_s, t->render_s, t->write_s, t->budget_s,
+            (long long)ru.ru_maxrss * 1024);
+    haze_cli_budget_json(out, budget);
+    fputs("}\n", out);
 }

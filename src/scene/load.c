@@ -22,6 +22,7 @@ void haze_scene_defaults(haze_scene *scene)
     const haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
     scene->render = ro;
     scene->shadow_step_voxels = HAZE_SHADOW_STEP_VOXELS;
+    scene->max_error = HAZE_BUDGET_PREVIEW;
     strcpy(scene->dir, ".");
 }
 

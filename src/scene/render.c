@@ -69,6 +69,8 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
                                        "reference_subdivisions",
                                        "shadow_estimator",
                                        "scatter_step_voxels",
+                                       "quality",
+                                       "max_error",
                                        NULL};
     static const scene_enum estimators = {haze_estimator_parse, estimator_name};
     static const scene_enum traversals = {haze_traversal_parse, traversal_name};
@@ -134,6 +136,8 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
         s = scene_get_enum(c, r, "render", "filter", &filters, &filt);
     o->integrate.traversal = (haze_traversal)trav;
     o->integrate.filter = (haze_filter)filt;
+    if (s == HAZE_OK)
+        s = scene_parse_budget(c, r, scene);
     const cJSON *half = cJSON_GetObjectItemCaseSensitive(r, "half");
     if (s == HAZE_OK && half != NULL) {
         if (!cJSON_IsBool(half))

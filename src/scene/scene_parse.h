@@ -74,4 +74,8 @@ haze_status scene_parse_lights(const scene_ctx *c, const cJSON *arr, haze_scene 
 /* render (render.c). */
 haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene);
 
+/* render.quality and render.max_error (the error budget), and the pins of the render keys the
+ * budget must keep (budget.c). */
+haze_status scene_parse_budget(const scene_ctx *c, const cJSON *r, haze_scene *scene);
+
 #endif

@@ -1,0 +1,80 @@
+/* haze render's error budget: pins from flags and scene keys, the choice, and how it is reported.
+ */
+#include "render_budget.h"
+
+#include <string.h>
+
+/* The flags that fix what the budget would otherwise choose. */
+static const struct {
+    const char *flag;
+    unsigned pin;
+} flag_pins[] = {{"--estimator", HAZE_PIN_ESTIMATOR},
+                 {"--step", HAZE_PIN_STEP},
+                 {"--shadow-estimator", HAZE_PIN_SHADOW_ESTIMATOR},
+                 {"--shadows", HAZE_PIN_SHADOWS},
+                 {"--light-cache-factor", HAZE_PIN_LIGHT_CACHE_FACTOR},
+                 {"--shadow-step", HAZE_PIN_SHADOW_STEP},
+                 {"--scatter-step", HAZE_PIN_SCATTER_STEP}};
+
+int haze_cli_budget_check_flags(const haze_cli_render_args *args)
+{
+    if (haze_cli_render_flag_given(args, "--quality") &&
+        haze_cli_render_flag_given(args, "--max-error")) {
+        fprintf(stderr, "haze render: --quality and --max-error: give one, not both\n");
+        return 2;
+    }
+    return -1;
+}
+
+haze_status haze_cli_budget_apply(const haze_cli_render_args *args, haze_scene *scene,
+                                  const haze_volume *vol, const haze_camera *cam,
+                                  const haze_executor *ex, haze_budget_result *res, haze_error *err)
+{
+    unsigned pinned = scene->pinned;
+    for (size_t i = 0; i < sizeof flag_pins / sizeof flag_pins[0]; ++i)
+        if (haze_cli_render_flag_given(args, flag_pins[i].flag))
+            pinned |= flag_pins[i].pin;
+    haze_config c = {scene->render, scene->shadow_step_voxels};
+    if (scene->max_error == 0.0) {
+        memset(res, 0, sizeof *res);
+        res->met = true;
+        haze_config_describe(&c, haze_volume_scatters(vol), res->chosen, sizeof res->chosen);
+        return HAZE_OK;
+    }
+    const haze_status s = haze_budget_choose(vol, cam, scene->max_error, pinned, ex, &c, res, err);
+    if (s == HAZE_OK) {
+        scene->render = c.render;
+        scene->shadow_step_voxels = c.shadow_step_voxels;
+    }
+    return s;
+}
+
+static const char *level_name(double max_error)
+{
+    const char *name = haze_quality_name(max_error);
+    return name != NULL ? name : "max-error";
+}
+
+void haze_cli_budget_json(FILE *out, const haze_budget_result *r)
+{
+    fprintf(out,
+            "\"budget\":{\"quality\":\"%s\",\"max_error\":%g,\"calibrated\":%s,\"met\":%s,"
+            "\"predicted_rgb_rmse\":%g,\"predicted_work\":%.6g,\"probe\":\"%dx%d\","
+            "\"trials\":%d,\"calibrate_s\":%.6f,\"chosen\":\"%s\"}",
+            level_name(r->max_error), r->max_error, r->calibrated ? "true" : "false",
+            r->met ? "true" : "false", r->predicted_error, r->predicted_work, r->probe_width,
+            r->probe_height, r->trials, r->calibrate_s, r->chosen);
+}
+
+void haze_cli_budget_text(const haze_budget_result *r, char *buf, size_t size)
+{
+    if (r->max_error == 0.0)
+        snprintf(buf, size, "fixed (no budget): %s", r->chosen);
+    else if (!r->calibrated)
+        snprintf(buf, size, "%s rgb_rmse<=%g: %s (the only candidate)", level_name(r->max_error),
+                 r->max_error, r->chosen);
+    else
+        snprintf(buf, size, "%s rgb_rmse<=%g: %s, probe rmse %.3g on %dx%d (%d trials)%s",
+                 level_name(r->max_error), r->max_error, r->chosen, r->predicted_error,
+                 r->probe_width, r->probe_height, r->trials, r->met ? "" : ", budget not met");
+}
