@@ -133,8 +133,10 @@ add_executable(haze
   src/cli/output_set.c
   src/cli/signals.c
   src/cli/cmd_compare.c
-  # error budget: the render's choice
+  # error budget: the render's choice and haze error-report
   src/cli/render_budget.c
+  src/cli/cmd_error_report.c
+  src/cli/plot.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)

@@ -5,5 +5,6 @@
 int haze_cmd_info(int argc, char **argv);
 int haze_cmd_render(int argc, char **argv);
 int haze_cmd_compare(int argc, char **argv);
+int haze_cmd_error_report(int argc, char **argv);
 
 #endif

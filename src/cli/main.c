@@ -16,6 +16,7 @@ static void usage(FILE *out)
           "       haze info FILE.vdb [--grid NAME] [--json]\n"
           "       haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
           "[--scale S]\n"
+          "       haze error-report FILE.vdb|SCENE.json [--budget E] [--csv F] [--plot F.png]\n"
           "       haze --help\n",
           out);
 }
@@ -63,6 +64,8 @@ int main(int argc, char **argv)
         return haze_cmd_render(argc - 1, argv + 1);
     if (strcmp(cmd, "compare") == 0)
         return haze_cmd_compare(argc - 1, argv + 1);
+    if (strcmp(cmd, "error-report") == 0)
+        return haze_cmd_error_report(argc - 1, argv + 1);
     fprintf(stderr, "haze: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;
