@@ -59,10 +59,11 @@ static const family families[] = {
 };
 #define FAMILY_COUNT ((int)(sizeof families / sizeof families[0]))
 
-/* Knob ladders from cheap to accurate, in steps of sqrt(2). The scatter step ends at 0: a shadow
+/* Knob ladders from cheap to accurate, in steps of sqrt(2), from 4 voxels: a coarser step can step
+ * over thin features that a probe of few pixels may not see. The scatter step ends at 0: a shadow
  * ray at every quadrature node. */
-static const double march_steps[] = {8,     5.657, 4,     2.828, 2,     1.414, 1,
-                                     0.707, 0.5,   0.354, 0.25,  0.177, 0.125};
+static const double march_steps[] = {4,   2.828, 2,    1.414, 1,     0.707,
+                                     0.5, 0.354, 0.25, 0.177, 0.125, 0.088};
 static const double scatter_steps[] = {4, 2.828, 2, 1.414, 1, 0.707, 0.5, 0};
 #define RUNGS_MAX 13
 #define FIT_COARSE 2.0 /* the two knobs every free family is measured at first */
@@ -155,7 +156,7 @@ static haze_status measure(search *s, const haze_config *k, int rung, haze_error
     const haze_status st = haze_probe_image_measure(s->probe, &probe_config, &r, err);
     if (st != HAZE_OK)
         return st;
-    s->error[rung] = r.rgb_rmse;
+    s->error[rung] = r.error;
     s->work[rung] = r.work * (double)s->spp;
     s->measured[rung] = true;
     ++s->trials;

@@ -22,7 +22,7 @@ int64_t haze_probe_pixels(int width, int height)
 {
     const int64_t full = (int64_t)width * height;
     int64_t n = full / 64;
-    n = n < 2304 ? 2304 : n > 9216 ? 9216 : n;
+    n = n < 4096 ? 4096 : n > 16384 ? 16384 : n;
     return n < full ? n : full;
 }
 
@@ -60,12 +60,12 @@ haze_status haze_probe_image_init(haze_probe_image *p, const haze_volume *vol,
     p->full_spp = base->render.spp;
     p->ex = ex;
     /* The same view at fewer pixels: the camera maps pixels through width and height, so only
-     * they change (the aspect is kept to within a pixel). */
+     * they change (within max_pixels, the aspect kept to within a pixel). */
     const double full = (double)cam->width * (double)cam->height;
     if (full > (double)max_pixels) {
         const double k = sqrt((double)max_pixels / full);
-        p->cam.width = (int)fmax(1.0, floor(cam->width * k + 0.5));
-        p->cam.height = (int)fmax(1.0, floor(cam->height * k + 0.5));
+        p->cam.width = (int)fmax(1.0, floor(cam->width * k));
+        p->cam.height = (int)fmax(1.0, floor(cam->height * k));
     }
     haze_render_options ro = base->render;
     ro.spp = 1;
@@ -85,21 +85,21 @@ haze_status haze_probe_image_init(haze_probe_image *p, const haze_volume *vol,
     return s;
 }
 
-/* RGB RMSE of img against the reference, the three channels pooled. */
-static double rgb_rmse(const haze_image *ref, const haze_image *img)
+/* RMSE of img against the reference over the channels named, pooled. */
+static double rmse(const haze_image *ref, const haze_image *img, const char *const *names,
+                   int count)
 {
-    static const char *const rgb[3] = {"R", "G", "B"};
     const size_t n = (size_t)ref->width * (size_t)ref->height;
     double sum = 0.0;
-    for (int c = 0; c < 3; ++c) {
-        const float *a = haze_image_channel(ref, rgb[c]);
-        const float *b = haze_image_channel(img, rgb[c]);
+    for (int c = 0; c < count; ++c) {
+        const float *a = haze_image_channel(ref, names[c]);
+        const float *b = haze_image_channel(img, names[c]);
         for (size_t i = 0; i < n; ++i) {
             const double d = (double)a[i] - (double)b[i];
             sum += d * d;
         }
     }
-    return sqrt(sum / (3.0 * (double)n));
+    return sqrt(sum / ((double)count * (double)n));
 }
 
 static void free_caches(haze_probe_image *p)
@@ -171,7 +171,10 @@ haze_status haze_probe_image_measure(haze_probe_image *p, const haze_config *c,
         s = render_probe(p, &vol, &c->render, &img, &out->counters, err);
     out->probe_s = now_s() - t0;
     if (s == HAZE_OK) {
-        out->rgb_rmse = rgb_rmse(p->reference, img);
+        static const char *const rgb[3] = {"R", "G", "B"}, *const alpha[1] = {"A"};
+        out->rgb_rmse = rmse(p->reference, img, rgb, 3);
+        out->alpha_rmse = rmse(p->reference, img, alpha, 1);
+        out->error = fmax(out->rgb_rmse, out->alpha_rmse);
         const double scale = (double)p->full.width * (double)p->full.height /
                              ((double)p->cam.width * (double)p->cam.height);
         out->work = haze_work_units(&out->counters) * scale;

@@ -22,6 +22,8 @@ haze_c_test(hdda)
 haze_c_test(render)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
+# error budget: probes rank configurations, the budget meets its error, pins stay
+haze_c_test(budget)
 # The core, the bridge and the CLI depend on each other one way, with no cycle (nm on the objects).
 add_test(NAME layering COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering.py
                                "$<TARGET_OBJECTS:haze_core>" "$<TARGET_OBJECTS:haze_bridge>"
@@ -60,6 +62,10 @@ add_dependencies(test_render_flags haze volumes)
 # the EXR bytes).
 add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $<TARGET_FILE:haze>
                               ${HAZE_VOLUME_DIR})
+
+# error budget: haze render --quality/--max-error and haze error-report end to end (bash).
+add_test(NAME error_budget COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_error_budget.sh
+                                   $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 
 # Every bundled scene renders (bash; the volumes come from the build's volumes/ folder).
 add_test(NAME scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scenes.sh $<TARGET_FILE:haze>

@@ -1,6 +1,7 @@
 /* haze/budget.h: an error budget instead of knobs.
  *
- * Given a budget, an RGB RMSE against the `reference` estimator, haze_budget_choose picks the
+ * Given a budget, an RMSE against the `reference` estimator (of RGB, and of alpha too: the larger
+ * of the two must be within it), haze_budget_choose picks the
  * estimator, march step, shadow estimator, shadow step, scatter step and light cache of a render
  * itself: it measures a few candidate configurations on a probe of the render's view (probe.h),
  * fits how each family's error scales with its knob, and takes the configuration of least
@@ -51,7 +52,7 @@ typedef struct haze_budget_result {
     bool calibrated;        /* false: there was one candidate, taken without measuring */
     bool met;               /* a candidate measured within the budget (else the reference) */
     double max_error;       /* the budget */
-    double predicted_error; /* the chosen configuration's RMSE on the probe */
+    double predicted_error; /* the chosen configuration's error (haze_probe_result) on the probe */
     double predicted_work;  /* its work units on the full image */
     int probe_width, probe_height;
     int trials;         /* configurations measured */

@@ -2,7 +2,8 @@
  *
  * A probe is the render's view at a small size (the same camera, fewer pixels, one ray through
  * each pixel center) together with its `reference` image. Each configuration rendered on it gets
- * its RGB RMSE against that reference (R, G and B pooled, as `haze compare` computes it) and its
+ * its RGB and alpha RMSE against that reference (R, G and B pooled, as `haze compare` computes
+ * it; the budget bounds the larger, so absorption-only renders, all alpha, are bounded too) and its
  * work: the render's counters weighted by what each costs (haze_work_units), scaled from the
  * probe's pixels to the full image's. Work is a deterministic count, so what is chosen from it
  * does not depend on the machine, its load or the number of threads. docs/budget.md has the model.
@@ -44,14 +45,16 @@ typedef struct haze_probe_image {
 } haze_probe_image;
 
 typedef struct haze_probe_result {
-    double rgb_rmse;        /* against the probe's reference */
+    double rgb_rmse;        /* against the probe's reference, R, G and B pooled */
+    double alpha_rmse;      /* of A */
+    double error;           /* the larger of the two: what a budget bounds */
     double work;            /* predicted work units of the full image at c's spp */
     double probe_s;         /* wall time of the probe's render */
     haze_counters counters; /* the probe's render, light caches included */
 } haze_probe_result;
 
-/* The probe's pixel count for a render of width x height: a 64th of the image, within 2304 and
- * 9216 pixels, never more than the image. */
+/* The probe's pixel count for a render of width x height: a 64th of the image, within 4096 and
+ * 16384 pixels, never more than the image. */
 int64_t haze_probe_pixels(int width, int height);
 
 /* Makes the probe of vol seen through cam with at most max_pixels pixels (same aspect), and

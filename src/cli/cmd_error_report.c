@@ -200,8 +200,8 @@ static void mark_front(report *rep)
         a->front = !a->budget;
         for (int j = 0; j < rep->count && a->front; ++j) {
             const row *b = &rep->rows[j];
-            if (j != i && !b->budget && b->r.work <= a->r.work && b->r.rgb_rmse <= a->r.rgb_rmse &&
-                (b->r.work < a->r.work || b->r.rgb_rmse < a->r.rgb_rmse))
+            if (j != i && !b->budget && b->r.work <= a->r.work && b->r.error <= a->r.error &&
+                (b->r.work < a->r.work || b->r.error < a->r.error))
                 a->front = false;
         }
     }
@@ -213,7 +213,7 @@ static const row *best_within(const report *rep, double level)
     const row *best = NULL;
     for (int i = 0; i < rep->count; ++i) {
         const row *r = &rep->rows[i];
-        if (!r->budget && r->r.rgb_rmse <= level && (best == NULL || r->r.work < best->r.work))
+        if (!r->budget && r->r.error <= level && (best == NULL || r->r.work < best->r.work))
             best = r;
     }
     return best;
@@ -232,25 +232,26 @@ static void print_table(const report *rep, const char *input, const haze_probe_i
 {
     printf("error report: %s at %dx%d, RGB RMSE against reference (%.2f s)\n", input,
            probe->cam.width, probe->cam.height, probe->reference_s);
-    printf("%-22s %-44s %11s %11s %9s %s\n", "family", "knob", "rgb_rmse", "work", "time_s",
-           "front");
+    printf("%-22s %-44s %10s %10s %10s %9s %s\n", "family", "knob", "rgb_rmse", "alpha_rmse",
+           "work", "time_s", "front");
     for (int i = 0; i < rep->count; ++i) {
         const row *r = &rep->rows[i];
-        printf("%-22s %-44s %11.3e %11.4g %9.4f %s\n", r->family, r->knob, r->r.rgb_rmse, r->r.work,
-               r->r.probe_s, r->front ? "*" : "");
+        printf("%-22s %-44s %10.3e %10.3e %10.4g %9.4f %s\n", r->family, r->knob, r->r.rgb_rmse,
+               r->r.alpha_rmse, r->r.work, r->r.probe_s, r->front ? "*" : "");
     }
-    printf("\ncheapest within each error level (least work):\n");
+    printf("\ncheapest within each error level (least work; rmse: the larger of RGB and "
+           "alpha):\n");
     for (int l = 0; l < rep->level_count; ++l) {
         char name[16];
         const row *b = best_within(rep, rep->levels[l]);
         level_name(rep->levels[l], name, sizeof name);
         if (b == NULL)
-            printf("  %-8s rgb_rmse <= %-8g none of the sweep (the budget falls back to "
+            printf("  %-8s rmse <= %-8g none of the sweep (the budget falls back to "
                    "reference)\n",
                    name, rep->levels[l]);
         else
-            printf("  %-8s rgb_rmse <= %-8g %s %s (rmse %.3e, work %.4g)\n", name, rep->levels[l],
-                   b->family, b->knob, b->r.rgb_rmse, b->r.work);
+            printf("  %-8s rmse <= %-8g %s %s (rmse %.3e, work %.4g)\n", name, rep->levels[l],
+                   b->family, b->knob, b->r.error, b->r.work);
     }
 }
 
@@ -262,19 +263,21 @@ static haze_status write_csv(const report *rep, const char *path, haze_error *er
     if (f == NULL)
         return haze_fail(err, HAZE_ERR_IO, "%s: cannot write", path);
     fputs("family,knob,knob_value,estimator,shadow_estimator,shadows,step_voxels,"
-          "shadow_step_voxels,scatter_step_voxels,spp,rgb_rmse,work,time_s,front,budget\n",
+          "shadow_step_voxels,scatter_step_voxels,spp,rgb_rmse,alpha_rmse,work,time_s,front,"
+          "budget\n",
           f);
     for (int i = 0; i < rep->count; ++i) {
         const row *r = &rep->rows[i];
         const haze_integrate_options *o = &r->config.render.integrate;
         haze_integrate_options resolved = *o;
         haze_integrate_options_resolve(&resolved);
-        fprintf(f, "%s,\"%s\",%g,%s,%s,%s,%g,%g,%g,%d,%.6e,%.6e,%.6f,%d,%d\n", r->family, r->knob,
-                r->knob_value, haze_estimator_name(o->estimator),
+        fprintf(f, "%s,\"%s\",%g,%s,%s,%s,%g,%g,%g,%d,%.6e,%.6e,%.6e,%.6f,%d,%d\n", r->family,
+                r->knob, r->knob_value, haze_estimator_name(o->estimator),
                 haze_estimator_name((haze_estimator)(resolved.shadow_estimator - 1)),
                 haze_shadows_name(r->config.render.shadows), o->step_voxels,
                 r->config.shadow_step_voxels, o->scatter_step_voxels, r->config.render.spp,
-                r->r.rgb_rmse, r->r.work, r->r.probe_s, r->front ? 1 : 0, r->budget ? 1 : 0);
+                r->r.rgb_rmse, r->r.alpha_rmse, r->r.work, r->r.probe_s, r->front ? 1 : 0,
+                r->budget ? 1 : 0);
     }
     if (fclose(f) != 0 || rename(tmp, path) != 0) {
         remove(tmp);
@@ -303,11 +306,11 @@ static haze_status write_plot(const report *rep, const char *path, haze_error *e
         haze_cli_series *s = &series[k];
         if (s->count < HAZE_CLI_PLOT_MAX_POINTS) {
             s->x[s->count] = r->r.probe_s;
-            s->y[s->count] = r->r.rgb_rmse;
+            s->y[s->count] = r->r.error;
             ++s->count;
         }
     }
-    return haze_cli_plot_loglog(path, series, n, "time (s)", "rgb rmse", err);
+    return haze_cli_plot_loglog(path, series, n, "time (s)", "rmse (rgb, alpha)", err);
 }
 
 /* ---- The command ---------------------------------------------------------------------------- */

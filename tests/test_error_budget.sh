@@ -1,0 +1,114 @@
+#!/usr/bin/env bash
+# CTest `error_budget`: the `haze render` error budget flags and `haze error-report` end to end:
+# exit codes and one-line errors, the CSV's columns, the plot, the report's ranking on constant
+# tiles (exact's error against the reference, there the closed form, is ~0), and the budget's
+# choice in --stats and in the EXR header (read back with OpenImageIO).
+# usage: test_error_budget.sh HAZE VOLUME_DIR
+set -euo pipefail
+haze=$1
+volumes=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+failures=0
+fail() {
+  echo "FAIL: $*"
+  failures=$((failures + 1))
+}
+check_num() {
+  awk "BEGIN { exit !($1) }"
+}
+# expect CODE MESSAGE CMD...: exit CODE and, unless MESSAGE is empty, one stderr line holding it.
+expect() {
+  local code=$1 msg=$2
+  shift 2
+  set +e
+  "$@" >"$tmp/out" 2>"$tmp/err"
+  local got=$?
+  set -e
+  [ "$got" -eq "$code" ] || fail "$*: exit $got, expected $code ($(head -c 300 "$tmp/err"))"
+  if [ -n "$msg" ]; then
+    grep -qF -- "$msg" "$tmp/err" || fail "$*: stderr lacks '$msg': $(head -c 300 "$tmp/err")"
+    [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "$*: stderr is not one line"
+  fi
+}
+
+# 1. Usage and bad input.
+expect 2 "" "$haze" error-report
+grep -q "usage: haze error-report" "$tmp/err" || fail "no usage without an input"
+expect 0 "" "$haze" error-report --help
+grep -q "usage: haze error-report" "$tmp/out" || fail "--help: no usage on stdout"
+expect 2 "--budget 'tiny'" "$haze" error-report "$volumes/cloud.vdb" --budget tiny
+expect 2 "--budget '-1'" "$haze" error-report "$volumes/cloud.vdb" --budget -1
+expect 2 "-o: the report writes --csv and --plot" "$haze" error-report "$volumes/cloud.vdb" -o x.exr
+expect 2 "--csv needs a value" "$haze" error-report "$volumes/cloud.vdb" --csv
+expect 1 "$tmp/missing.vdb" "$haze" error-report "$tmp/missing.vdb" --csv "$tmp/m.csv" \
+  --plot "$tmp/m.png"
+[ ! -e "$tmp/m.csv" ] && [ ! -e "$tmp/m.png" ] || fail "a failed report left files"
+printf 'not a vdb' >"$tmp/bad.vdb"
+expect 1 "$tmp/bad.vdb" "$haze" error-report "$tmp/bad.vdb" --csv "$tmp/m.csv" --plot "$tmp/m.png"
+[ ! -e "$tmp/m.csv" ] || fail "a failed report left a CSV"
+expect 2 "--quality and --max-error" "$haze" render "$volumes/cloud.vdb" -o "$tmp/x.exr" \
+  --quality final --max-error 1e-3
+expect 2 "--quality 'best'" "$haze" render "$volumes/cloud.vdb" -o "$tmp/x.exr" --quality best
+expect 2 "--max-error '0'" "$haze" render "$volumes/cloud.vdb" -o "$tmp/x.exr" --max-error 0
+echo '{"volume": {"file": "'"$volumes"'/cloud.vdb"}, "render": {"quality": "best"}}' >"$tmp/q.json"
+expect 1 "render.quality" "$haze" render "$tmp/q.json" -o "$tmp/x.exr"
+echo '{"volume": {"file": "'"$volumes"'/cloud.vdb"}, "render": {"quality": "final",
+  "max_error": 1e-3}}' >"$tmp/q.json"
+expect 1 "give one, not both" "$haze" render "$tmp/q.json" -o "$tmp/x.exr"
+[ ! -e "$tmp/x.exr" ] || fail "a refused render wrote its output"
+
+# 2. The report on constant tiles: the CSV's columns, exact's error ~0, march's error falling with
+# its step, every level named, and a PNG.
+expect 0 "" "$haze" error-report "$volumes/tiles.vdb" --res 40x24 --budget 1e-3 \
+  --csv "$tmp/r.csv" --plot "$tmp/r.png" --threads 2
+header="family,knob,knob_value,estimator,shadow_estimator,shadows,step_voxels,shadow_step_voxels,"
+header+="scatter_step_voxels,spp,rgb_rmse,alpha_rmse,work,time_s,front,budget"
+[ "$(head -1 "$tmp/r.csv")" = "$header" ] || fail "CSV header: $(head -1 "$tmp/r.csv")"
+col() { # the value of column NAME in the row whose family and knob_value are given
+  awk -F, -v f="$1" -v k="$2" -v c="$3" 'NR == 1 { for (i = 1; i <= NF; ++i) n[$i] = i; next }
+    $1 == f && $3 == k { print $(n[c]); exit }' "$tmp/r.csv"
+}
+e=$(col exact 0 rgb_rmse)
+a=$(col exact 0 alpha_rmse)
+check_num "$e < 1e-6 && $a < 1e-6" || fail "exact on tiles: rmse $e, alpha $a, expected ~0"
+prev=1
+for s in 4 2 1 0.5 0.25; do
+  v=$(col march "$s" alpha_rmse)
+  check_num "$v <= $prev" || fail "march step $s: alpha rmse $v above the coarser step's $prev"
+  prev=$v
+done
+check_num "$(col march 4 alpha_rmse) > 10 * $(col march 0.25 alpha_rmse)" ||
+  fail "march's error does not fall with its step"
+[ "$(grep -c ',1$' "$tmp/r.csv")" -eq 4 ] || fail "expected 4 budget rows (3 levels and 1e-3)"
+for level in draft preview final budget; do
+  grep -qE "^  $level +rmse <=" "$tmp/out" || fail "the report names no best for $level"
+done
+[ "$(head -c 8 "$tmp/r.png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] ||
+  fail "the plot is not a PNG"
+
+# 3. The budget in --stats and the header; fixed is the old default; pinned flags stay.
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/b.exr" --res 64x36 --quiet --stats \
+  --quality final 2>"$tmp/stats"
+grep -q '"budget":{"quality":"final","max_error":0.0005,"calibrated":true,"met":true' \
+  "$tmp/stats" || fail "--stats lacks the budget: $(cat "$tmp/stats")"
+grep -q '"budget_s":' "$tmp/stats" || fail "--stats lacks budget_s"
+/usr/bin/python3 - "$tmp/b.exr" <<'PY' || fail "haze:budget missing from the EXR header"
+import sys
+import OpenImageIO as oiio
+spec = oiio.ImageInput.open(sys.argv[1]).spec()
+text = spec.getattribute("haze:budget")
+assert text and text.startswith("final rgb_rmse<=0.0005: march step"), text
+PY
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/f.exr" --res 64x36 --quiet --quality fixed
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/o.exr" --res 64x36 --quiet --estimator march \
+  --step 0.5
+"$haze" compare "$tmp/f.exr" "$tmp/o.exr" | grep -q "rgb rmse 0$" ||
+  fail "--quality fixed is not march at step 0.5"
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/p.exr" --res 64x36 --quiet --stats \
+  --estimator march --step 0.7 2>"$tmp/stats"
+grep -q '"calibrated":false' "$tmp/stats" && grep -q '"chosen":"march step 0.7"' "$tmp/stats" ||
+  fail "pinned estimator and step were not kept: $(cat "$tmp/stats")"
+
+[ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }
+echo "error_budget: all passed"
