@@ -189,45 +189,70 @@ static int predicted_rung(const search *s, const double *knobs, int n, double ta
     return n - 1;
 }
 
-/* The cheapest rung of f measured within target, or -1; a fixed knob is measured once. */
+/* Measures rung i of f on the probe. */
+static haze_status measure_rung(search *s, const family *f, const haze_config *c, unsigned pinned,
+                                bool lit, const double *knobs, int i, haze_error *err)
+{
+    const haze_config k = candidate(f, c, pinned, lit, knobs[i]);
+    return measure(s, &k, i, err);
+}
+
+/* The cheapest rung of f measured within target, or -1. A fixed knob is measured once. Else the
+ * rung at FIT_COARSE: within target, coarser rungs follow while they stay within; over it, once
+ * FIT_FINE is measured too, the fitted power law predicts the rung to try, and finer ones follow
+ * until one is within. Rungs finer than one whose work is already above bound (the least work
+ * within target found so far) can only cost more, so they are not measured. */
 static haze_status search_family(search *s, const family *f, const haze_config *c, unsigned pinned,
-                                 bool lit, double target, int *best, haze_config *chosen,
-                                 haze_error *err)
+                                 bool lit, double target, double bound, int *best,
+                                 haze_config *chosen, haze_error *err)
 {
     const double *knobs;
     const int n = ladder(f, &knobs);
     *best = -1;
     haze_status st = HAZE_OK;
+    int i = 0;
     if (knob_fixed(f, pinned, lit)) {
-        *chosen = candidate(f, c, pinned, lit, knobs[0]);
-        if ((st = measure(s, chosen, 0, err)) == HAZE_OK && s->error[0] <= target)
-            *best = 0;
-        return st;
-    }
-    const int i1 = rung_of(knobs, n, FIT_COARSE), i2 = rung_of(knobs, n, FIT_FINE);
-    haze_config k1 = candidate(f, c, pinned, lit, knobs[i1]);
-    haze_config k2 = candidate(f, c, pinned, lit, knobs[i2]);
-    if ((st = measure(s, &k1, i1, err)) != HAZE_OK || (st = measure(s, &k2, i2, err)) != HAZE_OK)
-        return st;
-    /* From the predicted rung, finer until one is within target; then, if the rung above it was
-     * never measured and the prediction was conservative, one coarser. */
-    int i = predicted_rung(s, knobs, n, target);
-    for (int tries = 0; i < n && tries < 5; ++i, ++tries) {
-        haze_config k = candidate(f, c, pinned, lit, knobs[i]);
-        if ((st = measure(s, &k, i, err)) != HAZE_OK)
+        if ((st = measure_rung(s, f, c, pinned, lit, knobs, 0, err)) != HAZE_OK)
             return st;
-        if (s->error[i] <= target)
-            break;
+    } else {
+        i = rung_of(knobs, n, FIT_COARSE);
+        if ((st = measure_rung(s, f, c, pinned, lit, knobs, i, err)) != HAZE_OK)
+            return st;
+        if (s->error[i] <= target) {
+            while (i > 0) {
+                if ((st = measure_rung(s, f, c, pinned, lit, knobs, i - 1, err)) != HAZE_OK)
+                    return st;
+                if (s->error[i - 1] > target)
+                    break;
+                --i;
+            }
+        } else if (s->work[i] < bound) {
+            const int fine = rung_of(knobs, n, FIT_FINE);
+            if ((st = measure_rung(s, f, c, pinned, lit, knobs, fine, err)) != HAZE_OK)
+                return st;
+            i = predicted_rung(s, knobs, n, target);
+            for (int tries = 0; i < n && tries < 5; ++i, ++tries) {
+                if (i > 0 && s->measured[i - 1] && s->work[i - 1] >= bound)
+                    return HAZE_OK;
+                if ((st = measure_rung(s, f, c, pinned, lit, knobs, i, err)) != HAZE_OK)
+                    return st;
+                if (s->error[i] <= target)
+                    break;
+            }
+            if (i >= n)
+                return HAZE_OK;
+            /* Far within: the rung above, if never measured, may be within too. */
+            if (s->error[i] <= target && i > 0 && !s->measured[i - 1] &&
+                s->error[i] < 0.5 * target) {
+                if ((st = measure_rung(s, f, c, pinned, lit, knobs, i - 1, err)) != HAZE_OK)
+                    return st;
+                if (s->error[i - 1] <= target)
+                    --i;
+            }
+        }
     }
-    if (i >= n || s->error[i] > target)
+    if (s->error[i] > target)
         return HAZE_OK;
-    if (i > 0 && !s->measured[i - 1] && s->error[i] < 0.5 * target) {
-        haze_config k = candidate(f, c, pinned, lit, knobs[i - 1]);
-        if ((st = measure(s, &k, i - 1, err)) != HAZE_OK)
-            return st;
-        if (s->error[i - 1] <= target)
-            --i;
-    }
     *best = i;
     *chosen = candidate(f, c, pinned, lit, knobs[i]);
     return HAZE_OK;
@@ -302,7 +327,7 @@ haze_status haze_budget_choose(const haze_volume *vol, const haze_camera *cam, d
         s.spp = c->render.spp;
         int rung = -1;
         haze_config k;
-        st = search_family(&s, &families[f], c, pinned, lit, target, &rung, &k, err);
+        st = search_family(&s, &families[f], c, pinned, lit, target, best_work, &rung, &k, err);
         res->trials += s.trials;
         for (int i = 0; i < RUNGS_MAX; ++i)
             if (s.measured[i] && s.error[i] < closest_error) {
