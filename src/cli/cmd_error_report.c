@@ -329,7 +329,7 @@ static haze_status run(const report_args *ra, const haze_cli_render_args *args, 
     if (s == HAZE_OK)
         s = haze_cli_load_density(args, scene, volume_path, &ex, &grids, err);
     if (s == HAZE_OK)
-        s = haze_cli_make_camera(scene, grids.density, &cam, err);
+        s = haze_cli_make_camera(args, scene, grids.density, &cam, err);
     if (s == HAZE_OK)
         s = haze_cli_load_material(args, scene, volume_path, &ex, &grids, err);
     const haze_volume vol = haze_cli_volume(&grids, scene);

@@ -66,6 +66,8 @@ int main(int argc, char **argv)
         return haze_cmd_compare(argc - 1, argv + 1);
     if (strcmp(cmd, "error-report") == 0)
         return haze_cmd_error_report(argc - 1, argv + 1);
+    if (strcmp(cmd, "farm") == 0)
+        return haze_cmd_farm(argc - 1, argv + 1);
     fprintf(stderr, "haze: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;
