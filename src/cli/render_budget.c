@@ -59,7 +59,7 @@ void haze_cli_budget_json(FILE *out, const haze_budget_result *r)
 {
     fprintf(out,
             "\"budget\":{\"quality\":\"%s\",\"max_error\":%g,\"calibrated\":%s,\"met\":%s,"
-            "\"predicted_rgb_rmse\":%g,\"predicted_work\":%.6g,\"probe\":\"%dx%d\","
+            "\"predicted_error\":%g,\"predicted_work\":%.6g,\"probe\":\"%dx%d\","
             "\"trials\":%d,\"calibrate_s\":%.6f,\"chosen\":\"%s\"}",
             level_name(r->max_error), r->max_error, r->calibrated ? "true" : "false",
             r->met ? "true" : "false", r->predicted_error, r->predicted_work, r->probe_width,
@@ -74,7 +74,7 @@ void haze_cli_budget_text(const haze_budget_result *r, char *buf, size_t size)
         snprintf(buf, size, "%s rgb_rmse<=%g: %s (the only candidate)", level_name(r->max_error),
                  r->max_error, r->chosen);
     else
-        snprintf(buf, size, "%s rgb_rmse<=%g: %s, probe rmse %.3g on %dx%d (%d trials)%s",
+        snprintf(buf, size, "%s rgb_rmse<=%g: %s, probe error %.3g on %dx%d (%d trials)%s",
                  level_name(r->max_error), r->max_error, r->chosen, r->predicted_error,
                  r->probe_width, r->probe_height, r->trials, r->met ? "" : ", budget not met");
 }

@@ -19,11 +19,11 @@ static void usage(FILE *out)
           "  --spp N                rays per pixel (default 1)\n"
           "  --quality draft|preview|final|fixed   error budget (default preview): haze picks\n"
           "                         estimator, steps and shadows itself; fixed: march step 0.5\n"
-          "  --max-error E          error budget as an RGB RMSE against `reference`\n"
+          "  --max-error E          error budget: RMSE of RGB and of alpha against `reference`\n"
           "                         (draft 1e-2, preview 2e-3, final 5e-4); the flags below win\n"
           "  --step VOXELS          march step in voxels (default: from the budget)\n"
           "  --traversal sparse|dense\n"
-          "  --estimator NAME       march (default), exact, ratio or reference\n"
+          "  --estimator NAME       march, exact, ratio or reference (default: the budget's)\n"
           "  --reference-subdivisions N   reference: quadrature pieces per voxel cell (8)\n"
           "  --filter trilinear|nearest|tricubic\n"
           "  --shadows marched|cached   shadow rays per sample, or a per-light cache volume\n"
@@ -298,7 +298,7 @@ static const char *set_quality(haze_scene *s, const char *v)
 
 static const char *set_max_error(haze_scene *s, const char *v)
 {
-    return positive(v, &s->max_error, "a positive RGB RMSE");
+    return positive(v, &s->max_error, "a positive RMSE");
 }
 
 /* Applied in this order after the scene is loaded. */
