@@ -210,11 +210,16 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
     openvdb::io::File file(path);
     file.open(false);
     openvdb::GridPtrVecPtr meta = file.readAllGridMetadata();
+    const openvdb::MetaMap::Ptr file_meta = file.getMetadata();
     file.close();
+    const openvdb::Metadata::Ptr creator = file_meta ? (*file_meta)["creator"] : nullptr;
+    const std::string creator_text = creator ? creator->str() : std::string();
     const size_t n = meta->size();
     auto *out = static_cast<haze_vdb_grid_info *>(std::calloc(n ? n : 1, sizeof **grids));
     if (out == nullptr)
         return out_of_memory(path, err);
+    // Owned until handed back: OpenVDB may throw below (a nearly singular transform).
+    std::unique_ptr<haze_vdb_grid_info, void (*)(void *)> owned(out, std::free);
     for (size_t i = 0; i < n; ++i) {
         const openvdb::GridBase &g = *(*meta)[i];
         copy_str(out[i].name, sizeof out[i].name, g.getName());
@@ -228,11 +233,12 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
         size_t name_count = 1;
         out[i].name_index = static_cast<int>(haze_bridge::name_index(*meta, i, &name_count));
         out[i].name_count = static_cast<int>(name_count);
+        copy_str(out[i].creator, sizeof out[i].creator, creator_text);
         if (out[i].is_affine)
             (void)haze_bridge::affine_matrix(g.transform(), out[i].index_to_world);
         file_bbox(g, &out[i]);
     }
-    *grids = out;
+    *grids = owned.release();
     *count = static_cast<int>(n);
     return HAZE_OK;
 }

@@ -24,6 +24,7 @@ haze_c_test(scene)
 haze_c_test(shadow_extent)
 # error budget: probes rank configurations, the budget meets its error, pins stay
 haze_c_test(budget)
+haze_c_test(illustration) # illustration effects: definitions and through the integrator
 # The core, the bridge and the CLI depend on each other one way, with no cycle (nm on the objects).
 add_test(NAME layering COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering.py
                                "$<TARGET_OBJECTS:haze_core>" "$<TARGET_OBJECTS:haze_bridge>"
@@ -49,6 +50,9 @@ target_link_libraries(test_cli PRIVATE haze_bridge cjson)
 set_target_properties(test_cli PROPERTIES LINKER_LANGUAGE CXX)
 add_dependencies(test_cli haze volumes)
 set_tests_properties(cli PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+
+# Keyframed cameras and lights: exact at keys, continuous between them.
+haze_c_test(keyframes)
 
 # Frame sequences: tokens, frame lists, the frames a folder holds (the CLI's own file, compiled in).
 haze_c_test(frames)
@@ -98,3 +102,19 @@ rm -rf "$d"
 
 # Corpus replays of the fuzz targets; the libFuzzer binaries themselves with -DHAZE_FUZZ=ON.
 add_subdirectory(fuzz)
+
+# The default look: `haze render FILE.vdb` is a lit, exposed preview on every shared and real
+# file (OpenImageIO reads the EXRs; /usr/bin/python3 has its module).
+add_test(NAME default_look COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_default_look.py
+                                   $<TARGET_FILE:haze> ${HAZE_SHARED_DATA})
+
+# The progress bar: drawn on a terminal (a pseudo-terminal), silent otherwise.
+add_test(NAME progress COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_progress.py
+                               $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+# Packaging: cmake --install into a temporary prefix, then a C program built against it with
+# pkg-config and with find_package(haze), the installed haze --version and man page.
+add_test(NAME install
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/test_install.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_COMMAND} ${CMAKE_C_COMPILER} ${PROJECT_VERSION}
+                 ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/vdb/float_small.vdb "${HAZE_SANITIZE}")
+set_tests_properties(install PROPERTIES TIMEOUT 120)

@@ -9,14 +9,17 @@
 #include "haze/camera.h"
 #include "haze/exr.h"
 #include "haze/hdda.h"
+#include "haze/illustration.h"
 #include "haze/image.h"
 #include "haze/integrator.h"
+#include "haze/keyframes.h"
 #include "haze/light.h"
 #include "haze/light_cache.h"
 #include "haze/material.h"
 #include "haze/output.h"
 #include "haze/parallel.h"
 #include "haze/probe.h"
+#include "haze/ranges.h"
 #include "haze/render.h"
 #include "haze/sampler.h"
 #include "haze/scene.h"
@@ -24,5 +27,6 @@
 #include "haze/status.h"
 #include "haze/transfer.h"
 #include "haze/tree.h"
+#include "haze/version.h" /* generated from version.h.in */
 
 #endif

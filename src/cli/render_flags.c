@@ -2,13 +2,17 @@
  * two passes over it (check while parsing, apply after loading). */
 #include "render_flags.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "args.h"
 #include "haze/budget.h"
 #include "haze/image.h"
+#include "haze/ranges.h"
+#include "look.h"
 #include "options.h"
+#include "vdb_render_flags.h"
 
 static void usage(FILE *out)
 {
@@ -16,12 +20,15 @@ static void usage(FILE *out)
           "  --grid NAME            density grid (default: 'density', else the first scalar grid)\n"
           "                         NAME[N]: the N-th of several grids named NAME, from 0\n"
           "  --res WxH              image size (default 640x360)\n"
-          "  --spp N                rays per pixel (default 1)\n"
-          "  --quality draft|preview|final|fixed   error budget (default preview): haze picks\n"
+          "  --spp N                rays per pixel (default 1)\n",
+          out);
+    /* error budget */
+    fputs("  --quality draft|preview|final|fixed   error budget (default preview): haze picks\n"
           "                         estimator, steps and shadows itself; fixed: march step 0.5\n"
           "  --max-error E          error budget: RMSE of RGB and of alpha against `reference`\n"
-          "                         (draft 1e-2, preview 2e-3, final 5e-4); the flags below win\n"
-          "  --step VOXELS          march step in voxels (default: from the budget)\n"
+          "                         (draft 1e-2, preview 2e-3, final 5e-4); the flags below win\n",
+          out);
+    fputs("  --step VOXELS          march step in voxels (default: from the budget)\n"
           "  --traversal sparse|dense\n"
           "  --estimator NAME       march, exact, ratio or reference (default: the budget's)\n"
           "  --reference-subdivisions N   reference: quadrature pieces per voxel cell (8)\n"
@@ -42,12 +49,27 @@ static void usage(FILE *out)
           "  --focal MM --aperture MM   lens instead of --fov (vdb_render's -focal/-aperture)\n"
           "  --ortho WIDTH          orthographic camera, frame width in world units\n"
           "  --model absorption|emission_absorption|single_scatter|transfer_function\n"
-          "                         (lights and transfer functions come from a scene)\n"
-          "  --sigma S              extinction per unit density per world unit\n"
-          "                         (default 0.05 per voxel length)\n"
+          "                         (default for a .vdb: single_scatter, the lit preview; for\n"
+          "                         the old self-lit look: emission_absorption)\n"
+          "  --up-axis y|z          the lit preview's up axis (default: what the file says)\n"
+          "  --exposure EV          scale R, G, B by 2^EV (default for the lit preview: auto)\n"
+          "  --density-scale F      multiply sigma (chosen, given or the scene's) by F\n"
+          "  --sigma S              extinction per unit density per world unit (default: the lit\n"
+          "                         preview's from the file, else 0.05 per voxel length)\n"
           "  --t-min T              early termination transmittance (default 1e-4)\n"
           "  --z-alpha A            Z is where alpha first reaches A (default 0.5)\n"
           "  --half                 half-float color channels (Z stays float)\n"
+          "vdb_render's options, with its meanings:\n"
+          "  --light X,Y,Z[,R,G,B]  a directional light toward X,Y,Z (repeatable; color 0.7)\n"
+          "  --point-light X,Y,Z[,R,G,B]   a point light at X,Y,Z (repeatable; color 1)\n"
+          "  --spot-light X,Y,Z,DX,DY,DZ[,R,G,B]   a 30 degree spot at X,Y,Z along D\n"
+          "                         (light colors as vdb_render's; the flags replace a scene's)\n"
+          "  --absorb R,G,B --scatter R,G,B   per-voxel coefficients (0.1 and 1.5 when only\n"
+          "                         one is given): sigma_t = absorb + scatter\n"
+          "  --sigma-per-voxel S    extinction per unit density per voxel length\n"
+          "  --samples N            --spp\n"
+          "  --fov-axis x|y         --fov is across the width (x) or the height (y, default)\n"
+          "  --cutoff F             stop a ray where vdb_render's cutoff would: T < sqrt(F/3)\n"
           "  --png FILE             sRGB preview over black\n"
           "  --frames LIST          a sequence: 1-240, 1-240x2 or 1,5,9-12; paths name the frame\n"
           "                         by ####, %04d or $F4 (default: the frames the input has)\n"
@@ -64,12 +86,14 @@ static void usage(FILE *out)
 
 typedef const char *(*scene_flag_fn)(haze_scene *s, const char *v);
 
-/* A positive number through *out; NULL on success, else expected. */
+/* A positive number (at most HAZE_NUMBER_MAX) through *out; NULL on success, else expected. */
 static const char *positive(const char *v, double *out, const char *expected)
 {
     double x = 0.0;
     if (!haze_cli_parse_double(v, &x) || !(x > 0.0))
         return expected;
+    if (x > HAZE_NUMBER_MAX)
+        return HAZE_NUMBER_RANGE;
     *out = x;
     return NULL;
 }
@@ -95,6 +119,8 @@ static const char *set_res(haze_scene *s, const char *v)
     case HAZE_CLI_SIZE_OK:
         break;
     }
+    if ((long long)w * h > HAZE_IMAGE_MAX_PIXELS)
+        return "WxH of at most 268435456 pixels (16384x16384)";
     s->camera.width = (int)w;
     s->camera.height = (int)h;
     return NULL;
@@ -128,19 +154,32 @@ static const char *set_ortho(haze_scene *s, const char *v)
     return bad;
 }
 
+/* X,Y,Z, each at most HAZE_NUMBER_MAX in magnitude, through out. */
+static const char *vec3(const char *v, double out[3])
+{
+    double x[3];
+    if (!haze_cli_parse_vec3(v, x))
+        return "X,Y,Z";
+    for (int a = 0; a < 3; ++a)
+        if (!(fabs(x[a]) <= HAZE_NUMBER_MAX))
+            return "X,Y,Z of magnitude at most 1e30";
+    memcpy(out, x, sizeof x);
+    return NULL;
+}
+
 static const char *set_eye(haze_scene *s, const char *v)
 {
-    return haze_cli_parse_vec3(v, s->camera.eye) ? NULL : "X,Y,Z";
+    return vec3(v, s->camera.eye);
 }
 
 static const char *set_lookat(haze_scene *s, const char *v)
 {
-    return haze_cli_parse_vec3(v, s->camera.lookat) ? NULL : "X,Y,Z";
+    return vec3(v, s->camera.lookat);
 }
 
 static const char *set_up(haze_scene *s, const char *v)
 {
-    return haze_cli_parse_vec3(v, s->camera.up) ? NULL : "X,Y,Z";
+    return vec3(v, s->camera.up);
 }
 
 static const char *set_spp(haze_scene *s, const char *v)
@@ -157,9 +196,20 @@ static const char *set_seed(haze_scene *s, const char *v)
     return NULL;
 }
 
+/* A march step in voxels within HAZE_STEP_VOXELS_MIN..MAX (or 0 when zero_ok) through *out. */
+static const char *step_voxels(const char *v, bool zero_ok, double *out)
+{
+    double x = 0.0;
+    if (!haze_cli_parse_double(v, &x) ||
+        !((x >= HAZE_STEP_VOXELS_MIN && x <= HAZE_STEP_VOXELS_MAX) || (zero_ok && x == 0.0)))
+        return zero_ok ? "0 or " HAZE_STEP_VOXELS_RANGE : HAZE_STEP_VOXELS_RANGE;
+    *out = x;
+    return NULL;
+}
+
 static const char *set_step(haze_scene *s, const char *v)
 {
-    return positive(v, &s->render.integrate.step_voxels, "a positive number of voxels");
+    return step_voxels(v, false, &s->render.integrate.step_voxels);
 }
 
 static const char *set_traversal(haze_scene *s, const char *v)
@@ -247,16 +297,12 @@ static const char *set_compositing(haze_scene *s, const char *v)
 
 static const char *set_shadow_step(haze_scene *s, const char *v)
 {
-    return positive(v, &s->shadow_step_voxels, "a positive number of voxels");
+    return step_voxels(v, false, &s->shadow_step_voxels);
 }
 
 static const char *set_scatter_step(haze_scene *s, const char *v)
 {
-    double x = 0.0;
-    if (!haze_cli_parse_double(v, &x) || !(x >= 0.0))
-        return "a number of voxels >= 0";
-    s->render.integrate.scatter_step_voxels = x;
-    return NULL;
+    return step_voxels(v, true, &s->render.integrate.scatter_step_voxels);
 }
 
 static const char *set_pixel_center(haze_scene *s, const char *v)
@@ -337,6 +383,13 @@ static const struct scene_flag {
     /* error budget */
     {"--quality", true, set_quality},
     {"--max-error", true, set_max_error},
+    /* vdb_render's options, with its meanings (vdb_render_flags.c). */
+    {"--samples", true, set_spp},
+    {"--fov-axis", true, haze_cli_set_fov_axis},
+    {"--sigma-per-voxel", true, haze_cli_set_sigma_per_voxel},
+    {"--absorb", true, haze_cli_set_absorb},
+    {"--scatter", true, haze_cli_set_scatter},
+    {"--cutoff", true, haze_cli_set_cutoff},
 };
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");
@@ -355,7 +408,13 @@ typedef enum run_flag {
     RUN_FRAME,
     RUN_SKIP_MISSING,
     RUN_SKIP_EXISTING,
-    RUN_HELP
+    RUN_HELP,
+    RUN_UP_AXIS, /* the default look's */
+    RUN_EXPOSURE,
+    RUN_DENSITY_SCALE,
+    RUN_LIGHT, /* vdb_render's -light, and point and spot lights */
+    RUN_POINT_LIGHT,
+    RUN_SPOT_LIGHT,
 } run_flag;
 
 static const struct {
@@ -373,6 +432,14 @@ static const struct {
     {{"--skip-missing", 0, NULL}, RUN_SKIP_MISSING},
     {{"--skip-existing", 0, NULL}, RUN_SKIP_EXISTING},
     {{"--help", 'h', NULL}, RUN_HELP},
+    /* The default look. */
+    {{"--up-axis", 0, "a value"}, RUN_UP_AXIS},
+    {{"--exposure", 0, "a value"}, RUN_EXPOSURE},
+    {{"--density-scale", 0, "a value"}, RUN_DENSITY_SCALE},
+    /* Lights, each use one more (they replace a scene's lights). */
+    {{"--light", 0, "a value"}, RUN_LIGHT},
+    {{"--point-light", 0, "a value"}, RUN_POINT_LIGHT},
+    {{"--spot-light", 0, "a value"}, RUN_SPOT_LIGHT},
 };
 #define RUN_FLAGS ((int)(sizeof run_flags / sizeof run_flags[0]))
 
@@ -418,13 +485,75 @@ static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_ar
         break;
     case RUN_HELP:
         break;
+    case RUN_UP_AXIS:
+        if (strcmp(v, "y") == 0)
+            args->up_axis = HAZE_CLI_UP_Y;
+        else if (strcmp(v, "z") == 0)
+            args->up_axis = HAZE_CLI_UP_Z;
+        else
+            return "y or z";
+        break;
+    case RUN_EXPOSURE:
+        if (!haze_cli_parse_double(v, &args->exposure_ev) || fabs(args->exposure_ev) > 64.0)
+            return "stops from -64 to 64";
+        args->has_exposure = true;
+        break;
+    case RUN_LIGHT:
+    case RUN_POINT_LIGHT:
+    case RUN_SPOT_LIGHT: {
+        if (args->light_count == HAZE_SCENE_MAX_LIGHTS)
+            return "at most 16 lights";
+        const haze_cli_light_flag k = kind == RUN_LIGHT         ? HAZE_CLI_LIGHT_DIRECTIONAL
+                                      : kind == RUN_POINT_LIGHT ? HAZE_CLI_LIGHT_POINT
+                                                                : HAZE_CLI_LIGHT_SPOT;
+        const char *bad = haze_cli_parse_light(k, v, &args->lights[args->light_count]);
+        if (bad != NULL)
+            return bad;
+        args->light_count++;
+        break;
+    }
+    case RUN_DENSITY_SCALE:
+        if (!haze_cli_parse_double(v, &args->density_scale) || !(args->density_scale > 0.0))
+            return "a positive factor";
+        break;
     }
     return NULL;
+}
+
+/* Flags that set one thing two ways: an error naming both, as neither may silently win. */
+static bool conflict(const haze_cli_render_args *args)
+{
+    static const char *const pairs[][2] = {
+        {"--fov", "--focal"},
+        {"--fov", "--ortho"},
+        {"--focal", "--ortho"},
+        {"--aperture", "--ortho"},
+        {"--spp", "--samples"},
+        {"--sigma", "--sigma-per-voxel"},
+        {"--sigma", "--absorb"},
+        {"--sigma", "--scatter"},
+        {"--sigma-per-voxel", "--absorb"},
+        {"--sigma-per-voxel", "--scatter"},
+        {"--t-min", "--cutoff"},
+        {"--fov-axis", "--focal"},
+    };
+    for (size_t i = 0; i < sizeof pairs / sizeof pairs[0]; ++i)
+        if (haze_cli_render_given(args, pairs[i][0]) && haze_cli_render_given(args, pairs[i][1])) {
+            fprintf(stderr, "haze render: %s and %s conflict: give one of them\n", pairs[i][0],
+                    pairs[i][1]);
+            return true;
+        }
+    if (haze_cli_render_given(args, "--fov-axis") && !haze_cli_render_given(args, "--fov")) {
+        fprintf(stderr, "haze render: --fov-axis says how to read --fov: give --fov too\n");
+        return true;
+    }
+    return false;
 }
 
 int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_render_args *args)
 {
     memset(args, 0, sizeof *args);
+    args->density_scale = 1.0;
     haze_scene_defaults(scratch);
     /* One table for getopt_long: the scene flags (at their own indices), then the run flags. */
     static const char *const needs_value = "a value";
@@ -466,6 +595,8 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
             return 2;
         }
     }
+    if (conflict(args))
+        return 2;
     if (args->input == NULL || args->output == NULL) {
         fprintf(stderr,
                 "haze render: %s (usage: haze render FILE.vdb -o OUT.exr; haze render --help)\n",
@@ -475,11 +606,30 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
     return -1;
 }
 
+static const char *flag_value(const haze_cli_render_args *args, const char *flag)
+{
+    for (int k = 0; k < SCENE_FLAGS; ++k)
+        if (strcmp(scene_flags[k].name, flag) == 0)
+            return args->scene_flags[k];
+    return NULL;
+}
+
+bool haze_cli_render_given(const haze_cli_render_args *args, const char *flag)
+{
+    return flag_value(args, flag) != NULL;
+}
+
 void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene)
 {
     for (int k = 0; k < SCENE_FLAGS; ++k)
         if (args->scene_flags[k] != NULL)
             (void)scene_flags[k].set(scene, args->scene_flags[k]); /* checked while parsing */
+    haze_cli_vdb_render_combine(scene, flag_value(args, "--fov-axis"), flag_value(args, "--absorb"),
+                                flag_value(args, "--scatter"));
+    if (args->light_count > 0) { /* the flags' lights replace the scene's */
+        memcpy(scene->lights, args->lights, (size_t)args->light_count * sizeof args->lights[0]);
+        scene->light_count = args->light_count;
+    }
 }
 
 bool haze_cli_render_flag_given(const haze_cli_render_args *args, const char *name)

@@ -2,6 +2,8 @@
  * transfer function. */
 #include "scene_parse.h"
 
+#include "haze/ranges.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -40,7 +42,8 @@ static haze_status parse_shading(const scene_ctx *c, const cJSON *o, haze_shadin
     if (!cJSON_IsObject(o))
         return scene_bad(c, path, "true, false or an object", o);
     haze_status s = scene_known_keys(c, path, o, keys);
-    double v[4] = {sh->ambient, sh->diffuse, sh->specular, sh->shininess};
+    double v[4] = {(double)sh->ambient, (double)sh->diffuse, (double)sh->specular,
+                   (double)sh->shininess};
     for (int i = 0; i < 3 && s == HAZE_OK; ++i)
         s = scene_get_number(c, o, path, keys[i], 0.0, false, HUGE_VAL, true,
                              "a non-negative number", &v[i]);
@@ -127,6 +130,7 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
                                        "shading",
                                        "opacity_step_voxels",
                                        "emission_scale",
+                                       "illustration",
                                        NULL};
     static const scene_enum models = {haze_model_parse, model_name};
     haze_material *mat = &scene->material;
@@ -151,15 +155,16 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
                              &mat->sigma);
         scene->sigma_per_voxel = true;
     }
-    double a[3] = {mat->absorption[0], mat->absorption[1], mat->absorption[2]};
-    double e[3] = {mat->emission[0], mat->emission[1], mat->emission[2]};
+    double a[3] = {(double)mat->absorption[0], (double)mat->absorption[1],
+                   (double)mat->absorption[2]};
+    double e[3] = {(double)mat->emission[0], (double)mat->emission[1], (double)mat->emission[2]};
     if (s == HAZE_OK)
         s = scene_get_vec3(c, m, "material", "absorption", 0.0,
                            "an array of 3 non-negative numbers", a);
     if (s == HAZE_OK)
         s = scene_get_vec3(c, m, "material", "emission", 0.0, "an array of 3 non-negative numbers",
                            e);
-    double al[3] = {mat->albedo[0], mat->albedo[1], mat->albedo[2]};
+    double al[3] = {(double)mat->albedo[0], (double)mat->albedo[1], (double)mat->albedo[2]};
     if (s == HAZE_OK)
         s = scene_get_vec3(c, m, "material", "albedo", 0.0, "an array of 3 numbers in [0, 1]", al);
     for (int k = 0; k < 3 && s == HAZE_OK; ++k)
@@ -169,7 +174,7 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
             return scene_bad(c, p, "an array of 3 numbers in [0, 1]",
                              cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(m, "albedo"), k));
         }
-    double g = mat->phase_g;
+    double g = (double)mat->phase_g;
     if (s == HAZE_OK)
         s = scene_get_number(c, m, "material", "phase_g", -1.0, true, 1.0, true,
                              "a Henyey-Greenstein asymmetry in (-1, 1)", &g);
@@ -180,8 +185,9 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
         mat->albedo[k] = (float)al[k];
     }
     if (s == HAZE_OK)
-        s = scene_get_number(c, m, "material", "opacity_step_voxels", 0.0, true, HUGE_VAL, true,
-                             "a positive number of voxels", &mat->opacity_step_voxels);
+        s = scene_get_number(c, m, "material", "opacity_step_voxels", HAZE_STEP_VOXELS_MIN, false,
+                             HAZE_STEP_VOXELS_MAX, false, HAZE_STEP_VOXELS_RANGE,
+                             &mat->opacity_step_voxels);
     if (s == HAZE_OK)
         s = scene_get_number(c, m, "material", "emission_scale", 0.0, false, HUGE_VAL, true,
                              "a non-negative radiance per grid unit", &mat->emission_scale);
@@ -195,6 +201,20 @@ haze_status scene_parse_material(const scene_ctx *c, const cJSON *m, haze_scene 
     if (s == HAZE_OK && obj != NULL) {
         s = parse_transfer(c, obj, &scene->transfer);
         scene->has_transfer = s == HAZE_OK;
+    }
+    obj = cJSON_GetObjectItemCaseSensitive(m, "illustration");
+    if (s == HAZE_OK && obj != NULL)
+        s = scene_parse_illustration(c, obj, &mat->illustration);
+    if (s == HAZE_OK && haze_illustration_active(&mat->illustration)) {
+        if (mat->model != HAZE_MODEL_TRANSFER_FUNCTION)
+            return haze_fail(c->err, HAZE_ERR_PARSE,
+                             "%s: material.illustration: needs the transfer_function model, not %s",
+                             c->file, haze_model_name(mat->model));
+        if (mat->illustration.tone.enabled && mat->shading.enabled)
+            return haze_fail(c->err, HAZE_ERR_PARSE,
+                             "%s: material.illustration.tone: takes the place of material.shading "
+                             "(Blinn-Phong); give one of them",
+                             c->file);
     }
     if (s == HAZE_OK && mat->model == HAZE_MODEL_TRANSFER_FUNCTION && !scene->has_transfer)
         return scene_bad(c, "material.transfer_function",
