@@ -87,8 +87,9 @@ done
 [ "$(head -c 8 "$tmp/r.png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] ||
   fail "the plot is not a PNG"
 
-# 3. The budget in --stats and the header; fixed is the old default; pinned flags stay.
-"$haze" render "$volumes/cloud.vdb" -o "$tmp/b.exr" --res 64x36 --quiet --stats \
+# 3. The budget in --stats and the header; fixed is the old default; pinned flags stay (self-lit:
+# the default look's light would leave shadows to choose).
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/b.exr" --res 64x36 --model emission_absorption --quiet --stats \
   --quality final 2>"$tmp/stats"
 grep -q '"budget":{"quality":"final","max_error":0.0005,"calibrated":true,"met":true' \
   "$tmp/stats" || fail "--stats lacks the budget: $(cat "$tmp/stats")"
@@ -100,12 +101,12 @@ spec = oiio.ImageInput.open(sys.argv[1]).spec()
 text = spec.getattribute("haze:budget")
 assert text and text.startswith("final rgb_rmse<=0.0005: march step"), text
 PY
-"$haze" render "$volumes/cloud.vdb" -o "$tmp/f.exr" --res 64x36 --quiet --quality fixed
-"$haze" render "$volumes/cloud.vdb" -o "$tmp/o.exr" --res 64x36 --quiet --estimator march \
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/f.exr" --res 64x36 --model emission_absorption --quiet --quality fixed
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/o.exr" --res 64x36 --model emission_absorption --quiet --estimator march \
   --step 0.5
 "$haze" compare "$tmp/f.exr" "$tmp/o.exr" | grep -q "rgb rmse 0$" ||
   fail "--quality fixed is not march at step 0.5"
-"$haze" render "$volumes/cloud.vdb" -o "$tmp/p.exr" --res 64x36 --quiet --stats \
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/p.exr" --res 64x36 --model emission_absorption --quiet --stats \
   --estimator march --step 0.7 2>"$tmp/stats"
 grep -q '"calibrated":false' "$tmp/stats" && grep -q '"chosen":"march step 0.7"' "$tmp/stats" ||
   fail "pinned estimator and step were not kept: $(cat "$tmp/stats")"

@@ -10,6 +10,7 @@
 #include "args.h"
 #include "cli.h"
 #include "haze/budget.h"
+#include "look.h"
 #include "plot.h"
 #include "render_flags.h"
 #include "render_load.h"
@@ -328,8 +329,14 @@ static haze_status run(const report_args *ra, const haze_cli_render_args *args, 
     haze_status s = haze_cli_load_scene(args, scene, volume_path, sizeof volume_path, err);
     if (s == HAZE_OK)
         s = haze_cli_load_density(args, scene, volume_path, &ex, &grids, err);
+    /* The same look as haze render: framing, then the default light of a .vdb. */
+    haze_cli_look look;
+    if (s == HAZE_OK)
+        s = haze_cli_look_frame(args, scene, volume_path, grids.density, &look, err);
     if (s == HAZE_OK)
         s = haze_cli_make_camera(args, scene, grids.density, &cam, err);
+    if (s == HAZE_OK)
+        haze_cli_look_light(args, scene, grids.density, &cam, &look);
     if (s == HAZE_OK)
         s = haze_cli_load_material(args, scene, volume_path, &ex, &grids, err);
     const haze_volume vol = haze_cli_volume(&grids, scene);
