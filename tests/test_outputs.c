@@ -265,7 +265,7 @@ static void refuses_two_outputs_on_one_file(void **state)
 }
 
 /* A render that takes seconds: the refusals below must come before it, in well under one. */
-#define SLOW_RENDER "--res", "2000x2000", "--step", "0.02", "--quiet"
+#define SLOW_RENDER "--res", "2000x2000", "--step", "0.02", "--quality", "fixed", "--quiet"
 
 static void unwritable_places_fail_before_the_render(void **state)
 {
@@ -297,8 +297,8 @@ static void a_set_of_outputs_is_all_or_nothing(void **state)
 {
     scratch *s = *state;
     copy_cloud(s);
-    const char *a[] = {"render", "copy.vdb", "-o",     "a.exr", "--png",   "a.png",
-                       "--res",  "200x150",  "--step", "0.05",  "--quiet", NULL};
+    const char *a[] = {"render",  "copy.vdb", "-o",   "a.exr",     "--png", "a.png",   "--res",
+                       "200x150", "--step",   "0.05", "--quality", "fixed", "--quiet", NULL};
     const pid_t pid = start(s, a);
     const bool early = wait_for_temporaries(s->dir, 2);
     const int made = mkdir(scratch_at(s, "a.png"), 0700);
