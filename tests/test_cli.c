@@ -418,11 +418,14 @@ static void render_rotated_far_grid(void **state)
     snprintf(vdb, sizeof vdb, "%s", path_of("rotated_far.vdb"));
     snprintf(o1, sizeof o1, "%s", path_of("cli_far_sparse.exr"));
     snprintf(o2, sizeof o2, "%s", path_of("cli_far_dense.exr"));
-    const char *a[] = {"render", vdb, "-o", o1, "--res", "64x48", "--quiet", NULL};
+    /* --quality fixed: the budget counts a dense walk's extra work and could choose another step.
+     */
+    const char *a[] = {"render", vdb,       "-o",        o1,      "--res",
+                       "64x48",  "--quiet", "--quality", "fixed", NULL};
     run_argv(&r, a);
     assert_int_equal(r.code, 0);
-    const char *b[] = {"render", vdb,       "-o",          o2,      "--res",
-                       "64x48",  "--quiet", "--traversal", "dense", NULL};
+    const char *b[] = {"render",  vdb,           "-o",    o2,          "--res", "64x48",
+                       "--quiet", "--traversal", "dense", "--quality", "fixed", NULL};
     run_argv(&r, b);
     assert_int_equal(r.code, 0);
     haze_image *s1 = read_exr(o1), *s2 = read_exr(o2);
