@@ -69,6 +69,7 @@ add_library(haze_core STATIC
   src/tree_transform.c
   src/sampler.c
   src/hdda.c
+  src/surface.c # isosurface hits (level sets as surfaces)
   src/shadow_extent.c
   src/light_cache.c
   # what is seen: camera, lights, materials
@@ -92,25 +93,37 @@ add_library(haze_core STATIC
   src/integrator/reference.c
   src/integrator/ratio.c
   src/integrator/integrate.c
+  src/integrator/surface_shade.c # level sets as surfaces
   # rendering, images, scenes
   src/render.c
+  src/work_estimate.c # the work estimate, before a render
   src/image.c
   src/output.c
   src/exr_stream.c
   src/exr_write.c
   src/exr_read.c
+  src/exr_options.c
   src/scene/json.c
   src/scene/volume.c
   src/scene/material.c
   src/scene/illustration.c # illustration effects: the scene's block
   src/scene/lights.c
+  src/scene/surface.c # level sets as surfaces
   src/scene/render.c
+  src/scene/output.c
   src/scene/load.c
   # error budget: probes, the budget's choice, its scene keys
   src/probe.c
   src/budget.c
   src/scene/budget.c
   src/scene/animation.c
+  # AOV layers and deep output
+  src/aov.c
+  src/render_aov.c
+  src/deep.c
+  src/exr_deep.c
+  src/exr_deep_read.c
+  src/integrator/deep_record.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
@@ -125,6 +138,7 @@ add_library(haze_bridge STATIC
   bridge/vdb_validate.cpp
   bridge/vdb_validate_voxels.cpp
   bridge/vdb_convert.cpp
+  bridge/vdb_fog.cpp # a level set's interior as fog
 )
 target_include_directories(haze_bridge PUBLIC ${PROJECT_SOURCE_DIR}/bridge)
 target_compile_options(haze_bridge PRIVATE ${HAZE_CXX_WARNINGS})
@@ -142,6 +156,7 @@ add_executable(haze
   src/cli/cmd_render.c
   src/cli/render_flags.c
   src/cli/render_load.c
+  src/cli/render_surface.c # level sets as surfaces
   src/cli/render_output.c
   src/cli/output_set.c
   src/cli/signals.c
@@ -150,10 +165,14 @@ add_executable(haze
   src/cli/render_budget.c
   src/cli/cmd_error_report.c
   src/cli/plot.c
+  src/cli/compare_report.c
+  src/cli/compare_window.c
   src/cli/frames.c
   src/cli/render_sequence.c
   src/cli/cmd_farm.c
   src/cli/farm_script.c
+  src/cli/render_layers.c # AOV layers and deep output
+  src/cli/cmd_merge.c
 )
 target_compile_options(haze PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze PRIVATE haze_core haze_bridge cjson)
@@ -166,7 +185,8 @@ include(cmake/HazeInstall.cmake)
 # ---- Procedural volumes (C++, OpenVDB) ------------------------------------------------------
 add_executable(haze_gen scenes/gen/gen_volumes.cpp scenes/gen/gen_loader_volumes.cpp
                         scenes/gen/gen_sequence.cpp
-                        scenes/gen/gen_shapes.cpp) # gen_shapes: the illustration scenes' volume
+                        scenes/gen/gen_shapes.cpp    # the illustration scenes' volume
+                        scenes/gen/gen_level_sets.cpp) # level sets as surfaces
 target_compile_options(haze_gen PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(haze_gen PRIVATE OpenVDB::openvdb)
 

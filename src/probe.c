@@ -10,6 +10,7 @@
 #include <time.h>
 
 #include "haze/light_cache.h"
+#include "haze/work_estimate.h"
 
 static double now_s(void)
 {
@@ -33,15 +34,21 @@ double haze_work_units(const haze_counters *c)
            8.0 * (double)(c->rays - c->culled_rays) + 4.0 * (double)c->shadow_rays;
 }
 
-/* Renders c's options into a fresh R, G, B, A, Z image of the probe's size. */
+/* Renders c's options into a fresh R, G, B, A, Z image of the probe's size: the whole probe
+ * view (a region of the full render picks nothing here, so every region of a frame gets the same
+ * choice), without AOV layers or deep samples. */
 static haze_status render_probe(const haze_probe_image *p, const haze_volume *vol,
                                 const haze_render_options *o, haze_image **out,
                                 haze_counters *counters, haze_error *err)
 {
     const char *names[] = {"R", "G", "B", "A", "Z"};
+    haze_render_options ro = *o;
+    memset(&ro.aovs, 0, sizeof ro.aovs);
+    memset(&ro.region, 0, sizeof ro.region);
+    ro.deep = NULL;
     haze_status s = haze_image_create(p->cam.width, p->cam.height, 5, names, out, err);
     if (s == HAZE_OK)
-        s = haze_render(vol, &p->cam, o, p->ex, *out, counters, NULL, NULL, err);
+        s = haze_render(vol, &p->cam, &ro, p->ex, *out, counters, NULL, NULL, err);
     if (s != HAZE_OK) {
         haze_image_destroy(*out);
         *out = NULL;
@@ -138,7 +145,7 @@ static haze_status build_caches(haze_probe_image *p, const haze_volume *vol, con
     full.spp = p->full_spp;
     int factor = 0;
     uint64_t max_voxels = 0;
-    haze_render_light_cache_size(&p->full, &full, &factor, &max_voxels);
+    haze_light_cache_budget(&p->full, &full, &factor, &max_voxels);
     for (int i = 0; i < vol->light_count; ++i) {
         if (vol->lights[i].type == HAZE_LIGHT_AMBIENT)
             continue;

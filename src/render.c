@@ -4,12 +4,14 @@
 
 #include "haze/light_cache.h"
 #include "haze/shadow_extent.h"
+#include "haze/work_estimate.h"
 
 #include <math.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "render_aov.h"
 #include "splitmix64.h"
 
 double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
@@ -19,6 +21,11 @@ double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
     h = haze_splitmix64_mix(h ^ (b + 0x85ebca77c2b2ae63ull));
     h = haze_splitmix64_mix(h ^ (c + 0x27d4eb2f165667c5ull));
     return haze_unit_double(h);
+}
+
+bool haze_pixel_region_is_whole(const haze_pixel_region *r)
+{
+    return r->x0 == 0 && r->y0 == 0 && r->x1 == 0 && r->y1 == 0;
 }
 
 static const char *const shadows_names[] = {"marched", "cached"};
@@ -154,7 +161,8 @@ static uint8_t *coverage_mask(const haze_volume *vol, const haze_camera *cam,
                               const haze_render_options *opts)
 {
     if (opts->integrate.traversal == HAZE_TRAVERSAL_DENSE ||
-        opts->integrate.filter == HAZE_FILTER_TRICUBIC || vol->density == NULL)
+        opts->integrate.filter == HAZE_FILTER_TRICUBIC || vol->density == NULL ||
+        vol->surface != NULL)
         return NULL;
     coverage cv = {cam, calloc((size_t)cam->width * (size_t)cam->height, 1), false};
     if (cv.mask == NULL)
@@ -175,15 +183,41 @@ typedef struct render_job {
     haze_integrator integrator; /* prepared once, read by every tile */
     const haze_camera *cam;
     const haze_render_options *opts;
-    float *r, *g, *b, *a, *z;
+    float *r, *g, *b, *a, *z; /* the region's pixels, row by row */
+    haze_pixel_region region; /* the pixels rendered, in the camera's image */
     int tiles_x;
     haze_counters *tile_counters;
     atomic_llong pixels_done;
     int64_t pixels_total;
     haze_progress_fn progress;
     void *progress_ctx;
-    const uint8_t *trace; /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
+    const uint8_t *trace;    /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
+    const haze_aov_job *aov; /* NULL: no AOV layers */
+    atomic_bool deep_failed; /* a pixel's deep samples did not fit in memory */
 } render_job;
+
+/* The pixel's one ray with its deep samples, their t turned into camera depth. */
+static void deep_ray(render_job *job, const haze_ray *ray, double u, int x, int y,
+                     haze_ray_result *res, haze_counters *c)
+{
+    const haze_render_options *o = job->opts;
+    haze_deep_samples list = {NULL, 0, 0, 0};
+    const double step =
+        o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
+    haze_integrator_ray_deep(&job->integrator, ray, 0.0, HUGE_VAL, u, step, &list, res, c);
+    for (size_t k = 0; k < list.count; ++k) {
+        float *zs[2] = {&list.items[k].z, &list.items[k].z_back};
+        for (int e = 0; e < 2; ++e) {
+            double p[3];
+            for (int a = 0; a < 3; ++a)
+                p[a] = ray->origin[a] + (double)*zs[e] * ray->dir[a];
+            *zs[e] = (float)haze_camera_depth(job->cam, p);
+        }
+    }
+    if (list.failed || !haze_deep_image_set(o->deep, x, y, list.items, list.count))
+        atomic_store(&job->deep_failed, true);
+    free(list.items);
+}
 
 static void render_pixel(render_job *job, int x, int y, haze_counters *c)
 {
@@ -193,6 +227,9 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     const int spp = job->trace == NULL || job->trace[pixel] ? o->spp : 0;
     c->rays += (uint64_t)(o->spp - spp);
     c->culled_rays += (uint64_t)(o->spp - spp);
+    haze_aov_sums aov_sums;
+    if (job->aov != NULL)
+        haze_aov_sums_clear(&aov_sums);
     for (int s = 0; s < spp; ++s) {
         double px = x + 0.5, py = y + 0.5;
         if (o->spp > 1 && !o->pixel_center) {
@@ -203,7 +240,12 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         haze_ray ray;
         haze_camera_ray(job->cam, px, py, &ray);
         haze_ray_result res;
-        haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
+        if (o->deep != NULL)
+            deep_ray(job, &ray, u, x, y, &res, c);
+        else
+            haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
+        if (job->aov != NULL)
+            haze_aov_job_ray(job->aov, &ray, u, &res, &aov_sums, c);
         for (int ch = 0; ch < 3; ++ch)
             rgb[ch] += (double)res.rgb[ch];
         alpha += (double)res.alpha;
@@ -217,12 +259,15 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         }
     }
     const double inv = 1.0 / o->spp;
-    const size_t i = (size_t)pixel;
+    const haze_pixel_region *rg = &job->region;
+    const size_t i = (size_t)(y - rg->y0) * (size_t)(rg->x1 - rg->x0) + (size_t)(x - rg->x0);
     job->r[i] = (float)(rgb[0] * inv);
     job->g[i] = (float)(rgb[1] * inv);
     job->b[i] = (float)(rgb[2] * inv);
     job->a[i] = (float)(alpha * inv);
     job->z[i] = z < (double)HAZE_Z_FAR ? (float)z : HAZE_Z_FAR;
+    if (job->aov != NULL) /* a culled pixel (spp 0) stores the empty values: 0, T 1 */
+        haze_aov_job_store(job->aov, i, &aov_sums, spp);
 }
 
 static void render_tiles(void *ctx, int64_t begin, int64_t end)
@@ -233,9 +278,10 @@ static void render_tiles(void *ctx, int64_t begin, int64_t end)
         const int tx = (int)(t % job->tiles_x), ty = (int)(t / job->tiles_x);
         haze_counters *c = &job->tile_counters[t];
         memset(c, 0, sizeof *c);
-        const int x0 = tx * ts, y0 = ty * ts;
-        const int x1 = x0 + ts < job->cam->width ? x0 + ts : job->cam->width;
-        const int y1 = y0 + ts < job->cam->height ? y0 + ts : job->cam->height;
+        const haze_pixel_region *rg = &job->region;
+        const int x0 = rg->x0 + tx * ts, y0 = rg->y0 + ty * ts;
+        const int x1 = x0 + ts < rg->x1 ? x0 + ts : rg->x1;
+        const int y1 = y0 + ts < rg->y1 ? y0 + ts : rg->y1;
         long long work = 1; /* a tile's work: its traced pixels, and one for the tile itself */
         for (int y = y0; y < y1; ++y)
             for (int x = x0; x < x1; ++x) {
@@ -271,18 +317,6 @@ static void shadow_aids_free(shadow_aids *a)
     free(a->caches);
 }
 
-/* Automatic caches cost one shadow ray per voxel, so building one never dominates the image. */
-void haze_render_light_cache_size(const haze_camera *cam, const haze_render_options *opts,
-                                  int *factor, uint64_t *max_voxels)
-{
-    uint64_t budget = (uint64_t)cam->width * (uint64_t)cam->height * (uint64_t)opts->spp;
-    if (budget < (1u << 18))
-        budget = 1u << 18;
-    const bool automatic = opts->light_cache_factor <= 0;
-    *factor = automatic ? 2 : opts->light_cache_factor;
-    *max_voxels = automatic ? budget : (uint64_t)1 << 26;
-}
-
 static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, const haze_camera *cam,
                                      const haze_render_options *opts, const haze_executor *ex,
                                      haze_error *err)
@@ -290,8 +324,10 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
     memset(a, 0, sizeof *a);
     a->vol = *vol;
     a->light_count = vol->light_count;
-    const bool lit = haze_volume_scatters(vol);
-    if (lit && vol->shadow_extent == NULL) {
+    /* A surface occludes where no density is: no extent maps with one (a cache's shadow rays
+     * see the surface, so its opaque depth is cached with the fog's). */
+    const bool lit = haze_volume_scatters(vol) && vol->density != NULL;
+    if (lit && vol->shadow_extent == NULL && vol->surface == NULL) {
         a->extents = calloc((size_t)vol->light_count, sizeof *a->extents);
         if (a->extents == NULL)
             return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
@@ -310,7 +346,7 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
             return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
         int factor;
         uint64_t max_voxels;
-        haze_render_light_cache_size(cam, opts, &factor, &max_voxels);
+        haze_light_cache_budget(cam, opts, &factor, &max_voxels);
         for (int i = 0; i < vol->light_count; ++i) {
             if (vol->lights[i].type == HAZE_LIGHT_AMBIENT)
                 continue;
@@ -338,11 +374,30 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                          "render: step must be a positive number of voxels");
     if (opts->tile_size < 1)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: tile size must be positive");
-    if (img->width != cam->width || img->height != cam->height)
-        return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: image is %dx%d, camera %dx%d",
-                         img->width, img->height, cam->width, cam->height);
+    if (opts->deep != NULL &&
+        (opts->spp != 1 || opts->integrate.estimator == HAZE_ESTIMATOR_RATIO ||
+         opts->deep->width != cam->width || opts->deep->height != cam->height ||
+         !haze_pixel_region_is_whole(&opts->region)))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "render: deep output needs spp 1, an estimator other than ratio, the "
+                         "camera's size and no region");
+    haze_pixel_region rg = opts->region;
+    if (haze_pixel_region_is_whole(&rg)) {
+        rg.x1 = cam->width;
+        rg.y1 = cam->height;
+    } else if (rg.x0 < 0 || rg.y0 < 0 || rg.x0 >= rg.x1 || rg.y0 >= rg.y1 || rg.x1 > cam->width ||
+               rg.y1 > cam->height) {
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "render: region %d,%d,%d,%d is empty or not inside the %dx%d image", rg.x0,
+                         rg.y0, rg.x1, rg.y1, cam->width, cam->height);
+    }
+    if (img->width != rg.x1 - rg.x0 || img->height != rg.y1 - rg.y0)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "render: image is %dx%d, camera %dx%d%s",
+                         img->width, img->height, rg.x1 - rg.x0, rg.y1 - rg.y0,
+                         haze_pixel_region_is_whole(&opts->region) ? "" : " in its region");
     render_job job;
     memset(&job, 0, sizeof job);
+    job.region = rg;
     job.cam = cam;
     job.opts = opts;
     job.r = haze_image_channel(img, "R");
@@ -354,14 +409,15 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         return haze_fail(err, HAZE_ERR_INVALID_ARG,
                          "render: image needs channels R, G, B, A and Z");
     const int ts = opts->tile_size;
-    job.tiles_x = (cam->width + ts - 1) / ts;
-    const int tiles_y = (cam->height + ts - 1) / ts;
+    job.tiles_x = (rg.x1 - rg.x0 + ts - 1) / ts;
+    const int tiles_y = (rg.y1 - rg.y0 + ts - 1) / ts;
     const int64_t tiles = (int64_t)job.tiles_x * tiles_y;
     job.tile_counters = calloc((size_t)tiles, sizeof *job.tile_counters);
     if (job.tile_counters == NULL)
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory");
     atomic_init(&job.pixels_done, 0);
-    job.pixels_total = (int64_t)cam->width * cam->height;
+    atomic_init(&job.deep_failed, false);
+    job.pixels_total = (int64_t)(rg.x1 - rg.x0) * (rg.y1 - rg.y0);
     job.progress = progress;
     job.progress_ctx = progress_ctx;
 
@@ -373,6 +429,20 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         return s;
     }
     haze_integrator_init(&job.integrator, &aids.vol, &opts->integrate);
+    haze_aov_job *aov = NULL;
+    if (opts->aovs.kinds != 0) {
+        aov = malloc(sizeof *aov);
+        const haze_status as = aov == NULL
+                                   ? haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory")
+                                   : haze_aov_job_init(aov, &aids.vol, opts, cam, img, err);
+        if (as != HAZE_OK) {
+            free(aov);
+            shadow_aids_free(&aids);
+            free(job.tile_counters);
+            return as;
+        }
+        job.aov = aov;
+    }
     uint8_t *trace = coverage_mask(&aids.vol, cam, opts);
     job.trace = trace;
     /* Progress counts work, not pixels: culled pixels cost next to nothing, so counting them
@@ -382,6 +452,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         job.pixels_total += trace == NULL || trace[i];
     haze_executor_run(ex, tiles, 1, render_tiles, &job);
     free(trace);
+    free(aov);
     if (counters) {
         *counters = aids.counters;
         for (int64_t t = 0; t < tiles; ++t)
@@ -389,5 +460,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     }
     shadow_aids_free(&aids);
     free(job.tile_counters);
+    if (atomic_load(&job.deep_failed))
+        return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "render: out of memory for deep samples");
     return HAZE_OK;
 }

@@ -3,7 +3,8 @@ function(haze_c_test name)
   cmake_parse_arguments(T "" "" "ARGS" ${ARGN})
   add_executable(test_${name} test_${name}.c support/trees.c support/fields.c support/scratch.c)
   target_include_directories(test_${name} PRIVATE ${CMOCKA_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
-  target_compile_options(test_${name} PRIVATE ${HAZE_C_WARNINGS})
+  # Tests compare float results with double expectations on purpose; the core keeps the check.
+  target_compile_options(test_${name} PRIVATE ${HAZE_C_WARNINGS} -Wno-double-promotion)
   target_link_libraries(test_${name} PRIVATE haze_core ${CMOCKA_LIBRARY})
   add_test(NAME ${name} COMMAND test_${name} ${T_ARGS})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
@@ -20,11 +21,21 @@ haze_c_test(image)
 haze_c_test(output)
 haze_c_test(hdda)
 haze_c_test(render)
+# Regions and EXR windows, tiles, compressions and half modes (haze's own reader).
+haze_c_test(region)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
 # error budget: probes rank configurations, the budget meets its error, pins stay
 haze_c_test(budget)
 haze_c_test(illustration) # illustration effects: definitions and through the integrator
+# AOV layers and deep output
+haze_c_test(deep)
+haze_c_test(aovs)
+haze_c_test(surface) # isosurface hits against the trilinear field
+# Grids near index +-2e9 render as at the origin, in milliseconds (a walk over empty root space
+# block by block took minutes: the timeout is the test; 1 s in Release, 6 s of CPU under ASan).
+haze_c_test(far)
+set_tests_properties(far PROPERTIES TIMEOUT 60)
 # The core, the bridge and the CLI depend on each other one way, with no cycle (nm on the objects).
 add_test(NAME layering COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/layering.py
                                "$<TARGET_OBJECTS:haze_core>" "$<TARGET_OBJECTS:haze_bridge>"
@@ -43,6 +54,10 @@ target_link_libraries(test_vdb PRIVATE haze_bridge haze_core OpenVDB::openvdb TB
                       ${CMOCKA_LIBRARY})
 add_dependencies(test_vdb volumes)
 add_test(NAME vdb COMMAND test_vdb ${HAZE_VOLUME_DIR} ${HAZE_SHARED_DATA})
+
+# Level sets drawn as surfaces through the CLI, read back with OpenImageIO; bad input.
+add_test(NAME surface_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_surface_cli.sh
+                                  $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 
 # The command line contract.
 haze_c_test(cli ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/crashes)
@@ -63,6 +78,10 @@ target_include_directories(test_frames PRIVATE ${PROJECT_SOURCE_DIR}/src)
 haze_c_test(outputs ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 add_dependencies(test_outputs haze volumes)
 
+# The work estimate bounds real renders' counters; --max-work/--max-memory refuse before rendering.
+haze_c_test(work ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+add_dependencies(test_work haze volumes)
+
 # Each render flag reaches what it sets, read back from the EXR the binary writes.
 haze_c_test(render_flags ARGS $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 add_dependencies(test_render_flags haze volumes)
@@ -75,14 +94,39 @@ add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $
 # error budget: haze render --quality/--max-error and haze error-report end to end (bash).
 add_test(NAME error_budget COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_error_budget.sh
                                    $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+# Regions, output types, compressions, half modes, tiles and header names of haze render, read by
+# OpenImageIO (Debian's /usr/bin/python3 has python3-openimageio; the first python3 on PATH may not).
+add_test(NAME exr_outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_exr_outputs.py
+                                  $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR} ${PROJECT_SOURCE_DIR}/scenes)
+
+# `haze compare` on data windows, multi-part and tiled files and its --warn/--fail exit codes,
+# against oiiotool --diff on the same pairs.
+add_test(NAME compare_windows COMMAND /usr/bin/python3
+                              ${CMAKE_CURRENT_SOURCE_DIR}/test_compare_windows.py
+                              $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+
 # Frame sequences end to end: patterns, --frames, missing and existing frames, one camera (bash;
 # oiiotool reads the camera from the headers).
 add_test(NAME sequence COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sequence.sh
                                $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 
+# haze merge: regions back into the whole render, byte for byte, for every storage (bash).
+add_test(NAME merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_merge.sh $<TARGET_FILE:haze>
+                            ${HAZE_VOLUME_DIR})
+
+# haze farm slurm on a single-node Slurm cluster the test starts and stops (root; skipped, 77,
+# without it): 3 frames x 2 regions, byte for byte the local render; reruns; no Slurm.
+add_test(NAME farm_slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_farm_slurm.sh
+                                 $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+set_tests_properties(farm_slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 400 RUN_SERIAL TRUE)
+
 # Every bundled scene renders (bash; the volumes come from the build's volumes/ folder).
 add_test(NAME scenes COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_scenes.sh $<TARGET_FILE:haze>
                              ${PROJECT_SOURCE_DIR}/scenes)
+# AOV layers and deep output of every bundled scene, read by OpenImageIO (its Python module is
+# Debian's, for /usr/bin/python3).
+add_test(NAME layers COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_layers.py
+                             $<TARGET_FILE:haze> ${PROJECT_SOURCE_DIR}/scenes)
 
 # Every tool answers -h and --help with usage on stdout and exit 0, writing nothing (haze_gen once
 # took -h for its output folder), and refuses an unknown option with exit 2.

@@ -14,12 +14,14 @@ import sys
 # those below it.
 LAYERS = [
     ("tree", ["src/status.c", "src/parallel.c", "src/tree", "bridge/parallel.cpp"]),
-    ("concepts", ["src/sampler.c", "src/hdda.c", "src/shadow_extent.c", "src/camera.c",
+    ("concepts", ["src/sampler.c", "src/hdda.c", "src/surface.c", "src/shadow_extent.c", "src/camera.c",
                   "src/light.c", "src/material.c", "src/blackbody.c", "src/transfer.c", "src/keyframes.c",
                   "src/image.c", "src/output.c", "src/exr_", "bridge/vdb_",
-                  "src/illustration.c"]),  # illustration effects' definitions
+                  "src/illustration.c",  # illustration effects' definitions
+                  "src/aov.c", "src/deep.c"]),
     ("integrator", ["src/integrator/", "src/light_cache.c"]),
-    ("render", ["src/render.c", "src/probe.c", "src/budget.c"]),
+    ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c",
+                "src/probe.c", "src/budget.c"]),  # error budget
     ("scene", ["src/scene/"]),
     ("cli", ["src/cli/"]),
 ]

@@ -8,7 +8,8 @@ A frame passes when (measured on the EXR's R, G, B, A):
     (any of R, G, B >= 1), and at most 5% are clipped,
   - every value is finite;
 and the auto-exposure put the 97th luminance percentile of the covered pixels at 0.8.
-A level set is refused with one line (it holds distances, not density).
+A level set is drawn as its surface (its own default light, no exposure): it must not be blank,
+black or clipped either, and the header says it is a surface.
 
 usage: test_default_look.py HAZE SHARED_DATA_DIR
 """
@@ -41,6 +42,8 @@ def read(path):
     px = inp.read_image(0, 0, 0, spec.nchannels, "float")
     look = spec.getattribute("haze:look")
     material = spec.getattribute("haze:material")
+    if spec.getattribute("haze:surface") is not None:
+        look = "surface: " + spec.getattribute("haze:surface")
     inp.close()
     names = list(spec.channelnames)
     chans = {n: px[:, :, names.index(n)].ravel().tolist() for n in ("R", "G", "B", "A")}
@@ -77,12 +80,6 @@ def main():
         name = os.path.basename(vdb)[:-4]
         out = os.path.join(tmp, name + ".exr")
         r = render(haze, vdb, out)
-        if "level set" in r.stderr:
-            check(r.returncode == 1 and r.stderr.count("\n") == 1 and vdb in r.stderr,
-                  f"{name}: a level set is one line, exit 1: {r.returncode} {r.stderr!r}")
-            check(not os.path.exists(out), f"{name}: refused, yet wrote {out}")
-            print(f"{name:28} refused: level set")
-            continue
         check(r.returncode == 0, f"{name}: exit {r.returncode}: {r.stderr.strip()}")
         if r.returncode != 0:
             continue
@@ -94,6 +91,8 @@ def main():
         check(m["covered"] >= 0.003, f"{name}: covers {m['covered']:.3f} of the frame")
         check(m["good"] >= 0.6, f"{name}: only {m['good']:.3f} of the covered pixels are exposed")
         check(m["clipped"] <= 0.05, f"{name}: {m['clipped']:.3f} of the covered pixels clip")
+        if look is not None and look.startswith("surface: "):
+            continue  # a level set: the surface's own light, not the fog's exposure
         check(abs(m["p97"] - 0.8) < 0.02, f"{name}: 97th percentile {m['p97']:.4f}, not 0.8")
         check(look is not None and look.startswith("lit preview") and "exposure" in look,
               f"{name}: haze:look is {look!r}")

@@ -6,10 +6,12 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/Count.h>
 #include <openvdb/tools/Interpolation.h>
+#include <openvdb/tools/LevelSetUtil.h>
 
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -293,6 +295,51 @@ void generated_volumes_are_exact(void **)
         check_file_exact(vol(f));
 }
 
+// A level set used as fog is OpenVDB's own sdfToFogVolume of the same grid, voxel for voxel (every
+// voxel of the band and around it, and the tiles), and that is the closed form: 1 inside, 0
+// outside, -v / background across the inner half of the band.
+void level_set_fog_matches_sdf_to_fog_volume(void **)
+{
+    std::vector<std::string> files = {vol("sphere_ls.vdb")};
+    if (!g_shared.empty() && exists(g_shared + "/real/openvdb_sphere_ls.vdb"))
+        files.push_back(g_shared + "/real/openvdb_sphere_ls.vdb");
+    for (const std::string &path : files) {
+        haze_tree *t = nullptr;
+        haze_error err;
+        assert_int_equal(haze_vdb_load_fog(path.c_str(), nullptr, nullptr, &t, nullptr, &err),
+                         HAZE_OK);
+        openvdb::io::File f(path);
+        f.open(false);
+        auto sdf = openvdb::gridPtrCast<openvdb::FloatGrid>(f.readGrid(f.beginName().gridName()));
+        f.close();
+        const float bg = sdf->background();
+        auto fog = sdf->deepCopy();
+        openvdb::tools::sdfToFogVolume(*fog);
+        assert_true(t->background == 0.0f);
+        assert_int_equal(t->active_voxel_count, fog->activeVoxelCount());
+        const openvdb::CoordBBox box = sdf->evalActiveVoxelBoundingBox().expandBy(4);
+        auto sacc = sdf->getConstAccessor();
+        auto facc = fog->getConstAccessor();
+        uint64_t inside = 0, band = 0;
+        for (auto it = box.begin(); it != box.end(); ++it) {
+            const openvdb::Coord c = *it;
+            const float h = haze_tree_value(t, c.x(), c.y(), c.z());
+            if (!same_float(h, facc.getValue(c)))
+                fail_msg("%s: voxel (%d,%d,%d): haze %g, sdfToFogVolume %g", path.c_str(), c.x(),
+                         c.y(), c.z(), (double)h, (double)facc.getValue(c));
+            const float v = sacc.getValue(c);
+            const double want = v >= 0.0f ? 0.0 : std::min(1.0, (double)v / -(double)bg);
+            if (!(std::fabs((double)h - want) <= 1e-6))
+                fail_msg("%s: voxel (%d,%d,%d) sdf %g: fog %g, closed form %g", path.c_str(), c.x(),
+                         c.y(), c.z(), (double)v, (double)h, want);
+            inside += h == 1.0f;
+            band += h > 0.0f && h < 1.0f;
+        }
+        assert_true(inside > 1000 && band > 1000);
+        haze_tree_destroy(t);
+    }
+}
+
 void shared_volumes_are_exact(void **)
 {
     const char *files[] = {"sphere_fog.vdb",
@@ -543,6 +590,40 @@ void bad_inputs_give_one_line_errors(void **)
     std::remove(text.c_str());
 }
 
+// A double voxel or tile beyond float's range would load as infinity, which renders as nothing:
+// it is an error naming the grid, the count and where the first one is. The largest float loads.
+void doubles_beyond_float_are_errors(void **)
+{
+    const std::string path = vol("double_overflow.vdb");
+    for (int where = 0; where < 3; ++where) {
+        auto g = openvdb::DoubleGrid::create(0.0);
+        g->setName("density");
+        auto acc = g->getAccessor();
+        acc.setValue(openvdb::Coord(1, 2, 3), 0.5);
+        if (where == 0)
+            acc.setValue(openvdb::Coord(9, -4, 7), 1e300);
+        else if (where == 1)
+            acc.setValue(openvdb::Coord(9, -4, 7), -1e39);
+        else
+            g->tree().addTile(1, openvdb::Coord(64, 0, 0), 1e40, true);
+        openvdb::io::File(path).write({g});
+        expect_error(path, nullptr,
+                     where == 0
+                         ? "grid 'density': 1 value is beyond float's range (1e+300 at [9, -4, 7])"
+                     : where == 1 ? "(-1e+39 at [9, -4, 7])"
+                                  : "(1e+40 at [64, 0, 0])");
+    }
+    auto g = openvdb::DoubleGrid::create(0.0);
+    g->setName("density");
+    g->getAccessor().setValue(openvdb::Coord(9, -4, 7), static_cast<double>(FLT_MAX));
+    openvdb::io::File(path).write({g});
+    haze_tree *t = nullptr;
+    assert_int_equal(haze_vdb_load(path.c_str(), nullptr, nullptr, &t, nullptr, nullptr), HAZE_OK);
+    assert_true(haze_tree_value(t, 9, -4, 7) == FLT_MAX);
+    haze_tree_destroy(t);
+    std::remove(path.c_str());
+}
+
 // A file cut anywhere fails with a message (never a crash, hang or a silently partial tree).
 // Color grids: three trees named after the components, values as OpenVDB's (vec3d rounded to
 // float); a scalar grid or no name is a one-line error and leaves no tree.
@@ -635,12 +716,14 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(generated_volumes_are_exact),
         cmocka_unit_test(shared_volumes_are_exact),
+        cmocka_unit_test(level_set_fog_matches_sdf_to_fog_volume),
         cmocka_unit_test(double_grids_round_to_float),
         cmocka_unit_test(half_grids_load_as_their_halves),
         cmocka_unit_test(default_grid_is_density_else_first_scalar),
         cmocka_unit_test(only_the_named_grid_is_read),
         cmocka_unit_test(every_layout_reads_exactly),
         cmocka_unit_test(bad_inputs_give_one_line_errors),
+        cmocka_unit_test(doubles_beyond_float_are_errors),
         cmocka_unit_test(color_grids_load_per_component),
         cmocka_unit_test(truncation_anywhere_is_an_error),
         cmocka_unit_test(listing_reads_metadata),

@@ -4,10 +4,13 @@
 #ifndef HAZE_HAZE_H
 #define HAZE_HAZE_H
 
+#include "haze/aov.h"
 #include "haze/blackbody.h"
 #include "haze/budget.h"
 #include "haze/camera.h"
+#include "haze/deep.h"
 #include "haze/exr.h"
+#include "haze/exr_deep.h"
 #include "haze/hdda.h"
 #include "haze/illustration.h"
 #include "haze/image.h"
@@ -25,8 +28,10 @@
 #include "haze/scene.h"
 #include "haze/shadow_extent.h"
 #include "haze/status.h"
+#include "haze/surface.h"
 #include "haze/transfer.h"
 #include "haze/tree.h"
 #include "haze/version.h" /* generated from version.h.in */
+#include "haze/work_estimate.h"
 
 #endif

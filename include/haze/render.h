@@ -11,7 +11,9 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "haze/aov.h"
 #include "haze/camera.h"
+#include "haze/deep.h"
 #include "haze/image.h"
 #include "haze/integrator.h"
 #include "haze/parallel.h"
@@ -32,22 +34,38 @@ typedef enum haze_shadows {
 int haze_shadows_parse(const char *name);
 const char *haze_shadows_name(haze_shadows s);
 
+/* A rectangle of pixels: corners x0, y0 (inclusive) to x1, y1 (exclusive), row 0 at the top.
+ * All zero: the whole image. */
+typedef struct haze_pixel_region {
+    int x0, y0, x1, y1;
+} haze_pixel_region;
+
+/* Whether r is all zero (the whole image). */
+bool haze_pixel_region_is_whole(const haze_pixel_region *r);
+
 typedef struct haze_render_options {
     int spp;       /* rays per pixel, >= 1 */
     uint64_t seed; /* jitter seed */
     haze_integrate_options integrate;
     int tile_size; /* pixels per tile side */
     haze_shadows shadows;
-    int light_cache_factor; /* cached: density voxels per cache voxel (a power of two, >= 1), or
-                             * 0: automatic, the finest with about one cache voxel per primary ray
-                             */
-    bool pixel_center;      /* spp > 1: every ray through the pixel center (no antialiasing), so
-                             * only the estimator's own randomness differs between rays */
+    int light_cache_factor;   /* cached: density voxels per cache voxel (a power of two, >= 1), or
+                               * 0: automatic, the finest with about one cache voxel per primary ray
+                               */
+    bool pixel_center;        /* spp > 1: every ray through the pixel center (no antialiasing), so
+                               * only the estimator's own randomness differs between rays */
+    haze_aovs aovs;           /* AOV layers (aov.h); their channels must be in the image */
+    haze_deep_image *deep;    /* not NULL: each pixel's deep samples go here (spp 1; not ratio) */
+    double deep_alpha_step;   /* deep: at most this opacity added per sample (0: the default) */
+    haze_pixel_region region; /* the pixels rendered (all zero: every pixel) */
 } haze_render_options;
 
 #define HAZE_RENDER_OPTIONS_DEFAULT                                                                \
     {                                                                                              \
-        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false                   \
+        1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false, {0}, NULL, 0.0,  \
+        {                                                                                          \
+            0, 0, 0, 0                                                                             \
+        }                                                                                          \
     }
 
 /* Called from worker threads after each tile with the work done so far out of the total
@@ -55,7 +73,10 @@ typedef struct haze_render_options {
  * tiles, which cost next to nothing, do not make the rate look higher than it is. May be NULL. */
 typedef void (*haze_progress_fn)(void *ctx, int64_t pixels_done, int64_t pixels_total);
 
-/* Renders vol through cam into img (which must be cam's size and have channels R, G, B, A, Z).
+/* Renders vol through cam into img (which must have channels R, G, B, A, Z and be cam's size,
+ * or with a region that region's size: then img holds only the region's pixels, each exactly as
+ * a whole-image render makes it, since everything random and every budget (light caches) hangs
+ * on the full image's pixel indices and size).
  * ex NULL renders serially. counters (may be NULL) receive the totals. With cached shadows and a
  * single_scatter volume with lights, each shadow-casting light's cache is built first (through
  * ex) and freed after: with light_cache_factor 0 at the finest factor (from 2) that keeps it
@@ -65,12 +86,6 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                         const haze_render_options *opts, const haze_executor *ex, haze_image *img,
                         haze_counters *counters, haze_progress_fn progress, void *progress_ctx,
                         haze_error *err);
-
-/* The factor and voxel budget haze_render builds light caches with for cam and opts:
- * light_cache_factor 0 means automatic, the finest factor from 2 that keeps the cache within
- * max(2^18, width * height * spp) voxels; else that factor, doubled only past 2^26 voxels. */
-void haze_render_light_cache_size(const haze_camera *cam, const haze_render_options *opts,
-                                  int *factor, uint64_t *max_voxels);
 
 /* A uniform double in [0, 1) from a hash of (seed, a, b, c). Pure; thread-safe. */
 double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c);

@@ -3,17 +3,22 @@
 #include <stdatomic.h>
 #include <stdio.h>
 #include <string.h>
+#include <strings.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "cli.h"
+#include "haze/deep.h"
 #include "haze/exr.h"
+#include "haze/exr_deep.h"
 #include "haze/image.h"
 #include "haze/render.h"
+#include "haze/work_estimate.h"
 #include "look.h"
 #include "output_set.h"
 #include "render_budget.h"
 #include "render_flags.h"
+#include "render_layers.h"
 #include "render_load.h"
 #include "render_output.h"
 #include "render_sequence.h"
@@ -75,32 +80,136 @@ static void progress_finish(progress_state *p)
         draw_progress(p, atomic_load(&p->done));
 }
 
-/* Writes the EXR (with the header attributes) and the optional PNG preview into the set's
- * temporaries; haze_cli_outputs_commit makes them the files. */
-static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
-                                const haze_camera *cam, const haze_scene *scene,
-                                const haze_cli_look *look, const char *volume_path,
-                                const haze_tree *density, const haze_budget_result *budget,
-                                const haze_executor *ex, haze_error *err)
+/* -o's type, from its extension (any case). */
+typedef enum output_type { OUTPUT_UNKNOWN, OUTPUT_EXR, OUTPUT_PNG } output_type;
+
+static output_type output_type_of(const char *path)
 {
-    haze_attr attrs[HAZE_CLI_RENDER_ATTRS + 1];
-    haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
-    xo.half = scene->half;
-    xo.attrs = attrs;
-    xo.attr_count = haze_cli_render_attrs(cam, scene, volume_path, density->name, budget, attrs);
-    if (look->lit || look->framed || look->exposed) { /* what the default look chose */
-        haze_attr *a = &attrs[xo.attr_count++];
-        memset(a, 0, sizeof *a);
-        snprintf(a->name, sizeof a->name, "haze:look");
-        a->type = HAZE_ATTR_STRING;
-        haze_cli_look_describe(look, scene, a->v.s, sizeof a->v.s);
+    const char *dot = strrchr(path, '.');
+    if (dot == NULL || strchr(dot, '/') != NULL)
+        return OUTPUT_UNKNOWN;
+    return strcasecmp(dot, ".exr") == 0
+               ? OUTPUT_EXR
+               : (strcasecmp(dot, ".png") == 0 ? OUTPUT_PNG : OUTPUT_UNKNOWN);
+}
+
+/* Usage errors of the output: -o's type, EXR-only flags on a PNG. Checked after the refusals
+ * to overwrite what is not a regular file or an input (those name the bigger danger), before
+ * any work. */
+static haze_status check_output_flags(const haze_cli_render_args *args, const haze_scene *scene,
+                                      haze_error *err)
+{
+    const output_type type = output_type_of(args->output);
+    if (type == OUTPUT_UNKNOWN)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "-o '%s': the extension says what to write: .exr (OpenEXR) or .png "
+                         "(8-bit sRGB preview)",
+                         args->output);
+    static const char *const exr_only[] = {"--half", "--compression", "--tiled"};
+    for (int i = 0; type == OUTPUT_PNG && i < 3; ++i)
+        if (haze_cli_render_flag(args, exr_only[i]) != NULL)
+            return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                             "%s applies to EXR output, and -o '%s' is a PNG", exr_only[i],
+                             args->output);
+    /* A compression the core cannot write for these channels (Z is FLOAT unless --half all). */
+    haze_error why;
+    if (type == OUTPUT_EXR &&
+        haze_exr_check_compression(scene->compression, scene->half != HAZE_EXR_HALF_ALL, &why) !=
+            HAZE_OK) {
+        const bool flag = haze_cli_render_flag(args, "--compression") != NULL;
+        /* why reads "compression NAME: reason". */
+        return flag ? haze_fail(err, why.status, "--%s", why.message)
+                    : haze_fail(err, why.status, "%s: render.%s", scene->path, why.message);
     }
-    xo.executor = ex;
-    haze_status s = haze_exr_write_output(img, &outputs->exr, &xo, err);
-    if (s == HAZE_OK && outputs->has_png) {
-        const float black[3] = {0.0f, 0.0f, 0.0f};
-        s = haze_png_write_output(img, &outputs->png, black, err);
+    return HAZE_OK;
+}
+
+/* A region must lie inside the final image (flags may change both): a flag's is a usage error
+ * (2), a scene's a bad scene (1). Returns -1 to go on. */
+static int check_region(const haze_cli_render_args *args, const haze_scene *scene)
+{
+    const haze_pixel_region *r = &scene->render.region;
+    const int w = scene->camera.width, h = scene->camera.height;
+    if (haze_pixel_region_is_whole(r) || (r->x1 <= w && r->y1 <= h))
+        return -1;
+    const char *flag = haze_cli_render_flag(args, "--region");
+    if (flag != NULL) {
+        fprintf(stderr, "haze render: --region '%s': outside the %dx%d image\n", flag, w, h);
+        return 2;
     }
+    fprintf(stderr, "haze: %s: render.region [%d, %d, %d, %d]: outside the %dx%d image\n",
+            scene->path, r->x0, r->y0, r->x1, r->y1, w, h);
+    return 1;
+}
+
+/* The PNG of a region: the whole frame, black and transparent outside the region. */
+static haze_status png_frame(const haze_image *img, const haze_camera *cam,
+                             const haze_pixel_region *r, haze_image **out, haze_error *err)
+{
+    const char *names[HAZE_IMAGE_MAX_CHANNELS];
+    for (int c = 0; c < img->channel_count; ++c)
+        names[c] = img->channel_names[c];
+    haze_status s = haze_image_create(cam->width, cam->height, img->channel_count, names, out, err);
+    for (int c = 0; c < img->channel_count && s == HAZE_OK; ++c)
+        for (int y = 0; y < img->height; ++y)
+            memcpy((*out)->channels[c] + (size_t)(r->y0 + y) * (size_t)cam->width + (size_t)r->x0,
+                   img->channels[c] + (size_t)y * (size_t)img->width,
+                   sizeof(float) * (size_t)img->width);
+    return s;
+}
+
+/* Writes -o (an EXR with the header attributes, or a PNG) and the optional PNG preview into the
+ * set's temporaries; haze_cli_outputs_commit makes them the files. */
+static haze_status write_images(haze_cli_output_set *outputs, const haze_image *img,
+                                const haze_deep_image *deep, const haze_camera *cam,
+                                const haze_scene *scene, const haze_cli_look *look,
+                                const haze_cli_render_args *args, const haze_cli_grids *grids,
+                                const haze_budget_result *budget, const haze_executor *ex,
+                                haze_error *err)
+{
+    const haze_pixel_region *r = &scene->render.region;
+    const bool whole = haze_pixel_region_is_whole(r);
+    const float black[3] = {0.0f, 0.0f, 0.0f};
+    haze_status s = HAZE_OK;
+    haze_image *frame = NULL; /* a region's PNG */
+    if (!whole && (outputs->has_png || output_type_of(args->output) == OUTPUT_PNG))
+        s = png_frame(img, cam, r, &frame, err);
+    const haze_image *png = frame != NULL ? frame : img;
+    if (s == HAZE_OK && output_type_of(args->output) == OUTPUT_PNG) {
+        s = haze_png_write_output(png, &outputs->exr, black, err);
+    } else if (s == HAZE_OK) {
+        haze_attr attrs[HAZE_CLI_RENDER_ATTRS + 1 + HAZE_CLI_LAYER_ATTRS];
+        haze_exr_options xo = HAZE_EXR_OPTIONS_DEFAULT;
+        xo.half = scene->half;
+        xo.compression = scene->compression;
+        xo.tile_width = scene->tile_width;
+        xo.tile_height = scene->tile_height;
+        if (!whole) {
+            xo.display_width = cam->width;
+            xo.display_height = cam->height;
+            xo.data_x = r->x0;
+            xo.data_y = r->y0;
+        }
+        xo.attrs = attrs;
+        const haze_tree *named = grids->density ? grids->density : grids->surface;
+        xo.attr_count = haze_cli_render_attrs(cam, scene, args->input, named->name, budget, attrs);
+        if (grids->surface != NULL)
+            xo.attr_count += haze_cli_surface_attrs(&grids->surface_desc, attrs + xo.attr_count);
+        if (look->lit || look->framed || look->exposed) { /* what the default look chose */
+            haze_attr *a = &attrs[xo.attr_count++];
+            memset(a, 0, sizeof *a);
+            snprintf(a->name, sizeof a->name, "haze:look");
+            a->type = HAZE_ATTR_STRING;
+            haze_cli_look_describe(look, scene, a->v.s, sizeof a->v.s);
+        }
+        xo.attr_count += haze_cli_layers_attrs(scene, attrs + xo.attr_count);
+        xo.executor = ex;
+        s = deep != NULL ? haze_exr_write_deep_output(deep, &outputs->exr, &xo, err)
+                         : haze_exr_write_output(img, &outputs->exr, &xo, err);
+    }
+    if (s == HAZE_OK && outputs->has_png)
+        s = haze_png_write_output(png, &outputs->png, black, err);
+    haze_image_destroy(frame);
     return s == HAZE_OK ? haze_cli_outputs_commit(outputs, err) : s;
 }
 
@@ -123,6 +232,7 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     haze_error err = {0};
     haze_cli_grids grids = {0};
     haze_image *img = NULL;
+    haze_deep_image *deep = NULL;
     haze_cli_output_set outputs = {0};
     haze_budget_result budget = {0};
     int code = 1;
@@ -133,20 +243,38 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     char volume_path[HAZE_SCENE_PATH_SIZE];
     if (check_inputs(&args, NULL, &err) != HAZE_OK ||
         haze_cli_load_scene(&args, &scene, volume_path, sizeof volume_path, &err) != HAZE_OK ||
-        check_inputs(&args, volume_path, &err) != HAZE_OK ||
-        haze_cli_outputs_open(&outputs, &args, &err) != HAZE_OK)
+        check_inputs(&args, volume_path, &err) != HAZE_OK)
         goto fail;
+    const int region_code = check_region(&args, &scene);
+    if (region_code >= 0) {
+        haze_image_destroy(img);
+        return region_code;
+    }
+    if (haze_cli_outputs_open(&outputs, &args, &err) != HAZE_OK)
+        goto fail;
+    if (check_output_flags(&args, &scene, &err) != HAZE_OK) {
+        code = err.status == HAZE_ERR_UNSUPPORTED &&
+                       haze_cli_render_flag(&args, "--compression") == NULL
+                   ? 1
+                   : 2;
+        goto fail;
+    }
 
     /* Load: the grids of the scene (or of the defaults around a .vdb), with the flags on top. */
     haze_camera cam;
     haze_cli_look look;
     if (haze_cli_load_density(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
-        haze_cli_look_frame(&args, &scene, volume_path, grids.density, &look, &err) != HAZE_OK ||
-        haze_cli_make_camera(&args, &scene, grids.density, &cam, &err) != HAZE_OK)
+        haze_cli_resolve_uses(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
+        (grids.density != NULL && /* a surface alone has its own default light */
+         haze_cli_look_frame(&args, &scene, volume_path, grids.density, &look, &err) != HAZE_OK) ||
+        haze_cli_make_camera(&args, &scene, grids.density ? grids.density : grids.surface, &cam,
+                             &err) != HAZE_OK)
         goto fail;
-    haze_cli_look_light(&args, &scene, grids.density, &cam, &look);
+    if (grids.density != NULL)
+        haze_cli_look_light(&args, &scene, grids.density, &cam, &look);
     if (haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
         goto fail;
+    haze_cli_surface_finish(&scene, &cam, &grids);
     /* The error budget chooses what the flags and the scene left open. */
     const double t_budget = now_s();
     const haze_volume probed = haze_cli_volume(&grids, &scene);
@@ -157,16 +285,38 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     if (budget.light_caches != NULL)
         vol.light_cache = (const haze_tree *const *)budget.light_caches;
 
-    /* Render. */
-    const char *names[] = {"R", "G", "B", "A", "Z"};
-    if (haze_image_create(cam.width, cam.height, 5, names, &img, &err) != HAZE_OK)
+    /* Refuse what would not finish or fit, before any pixel is allocated. */
+    haze_work_estimate estimate;
+    haze_work_estimate_compute(&vol, &cam, &scene.render, &estimate);
+    if (haze_work_estimate_check(
+            &estimate, args.max_work > 0.0 ? args.max_work : haze_work_default_max_work(),
+            args.max_memory > 0.0 ? args.max_memory : haze_work_default_max_memory(),
+            &err) != HAZE_OK)
         goto fail;
+
+    /* Render. */
+    const haze_pixel_region *region = &scene.render.region;
+    const bool whole = haze_pixel_region_is_whole(region);
+    int aov_channels = 0;
+    if (haze_cli_layers_prepare(&scene, &err) != HAZE_OK ||
+        haze_cli_layers_image(&scene, whole ? cam.width : region->x1 - region->x0,
+                              whole ? cam.height : region->y1 - region->y0, &img, &aov_channels,
+                              &err) != HAZE_OK)
+        goto fail;
+    if (haze_cli_layers_deep(&scene, args.output, cam.width, cam.height, &deep, &err) != HAZE_OK) {
+        if (err.status == HAZE_ERR_INVALID_ARG)
+            code = 2; /* flags that do not go together */
+        goto fail;
+    }
+    scene.render.deep = deep;
     progress_state prog = {.t0 = now_s(), .last_percent = -1, .busy = ATOMIC_FLAG_INIT};
     atomic_init(&prog.done, 0);
     const bool show = !args.quiet && isatty(STDERR_FILENO);
     haze_counters counters;
-    haze_cli_render_times times = {
-        .load_s = grids.load_s, .read_s = grids.stats.read_s, .convert_s = grids.stats.convert_s};
+    haze_cli_render_times times = {.load_s = grids.load_s,
+                                   .read_s = grids.stats.read_s,
+                                   .convert_s = grids.stats.convert_s,
+                                   .aov_channels = aov_channels};
     const double t_render = now_s();
     if (haze_render(&vol, &cam, &scene.render, &ex, img, &counters, show ? print_progress : NULL,
                     &prog, &err) != HAZE_OK)
@@ -176,15 +326,19 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     if (show)
         progress_finish(&prog);
     haze_cli_look_expose(&args, img, &look);
+    times.deep_samples = deep != NULL ? haze_deep_image_samples(deep) : 0;
+    if (haze_cli_check_image(img, scene.half, args.output, stderr, &err) != HAZE_OK)
+        goto fail;
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&outputs, img, &cam, &scene, &look, volume_path, grids.density, &budget, &ex,
-                     &err) != HAZE_OK)
+    if (write_images(&outputs, img, deep, &cam, &scene, &look, &args, &grids, &budget, &ex, &err) !=
+        HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)
-        haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times, &budget);
+        haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times,
+                              &estimate, &budget);
     code = 0;
 fail:
     if (code != 0)
@@ -194,6 +348,7 @@ fail:
         code = 128 + haze_cli_signals_caught(); /* the files are complete, or were removed */
     haze_image_destroy(img);
     haze_budget_result_free(&budget);
+    haze_deep_image_destroy(deep);
     haze_cli_grids_destroy(&grids);
     return code;
 }

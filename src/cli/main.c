@@ -17,9 +17,10 @@ static void usage(FILE *out)
         "Usage: haze render FILE.vdb|SCENE.json -o OUT.exr [options]\n"
         "  or:  haze info FILE.vdb [--grid NAME] [--json]\n"
         "  or:  haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
-        "[--scale S]\n"
+        "[--scale S] [--warn T] [--fail T]\n"
         "  or:  haze error-report FILE.vdb|SCENE.json [--budget E] [--csv F] [--plot F.png]\n"
         "  or:  haze farm slurm INPUT -o OUT [options] [-- render options]\n"
+        "  or:  haze merge PART.exr... -o OUT.exr [--compression NAME]\n"
         "  or:  haze --help | --version\n\n"
         "Renders OpenVDB volumes to OpenEXR images; haze COMMAND --help describes each command.\n",
         out);
@@ -76,6 +77,8 @@ int main(int argc, char **argv)
         return haze_cmd_error_report(argc - 1, argv + 1);
     if (strcmp(cmd, "farm") == 0)
         return haze_cmd_farm(argc - 1, argv + 1);
+    if (strcmp(cmd, "merge") == 0)
+        return haze_cmd_merge(argc - 1, argv + 1);
     fprintf(stderr, "haze: unknown command '%s'\n", cmd);
     usage(stderr);
     return 2;

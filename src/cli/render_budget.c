@@ -35,7 +35,8 @@ haze_status haze_cli_budget_apply(const haze_cli_render_args *args, haze_scene *
         if (haze_cli_render_flag_given(args, flag_pins[i].flag))
             pinned |= flag_pins[i].pin;
     haze_config c = {scene->render, scene->shadow_step_voxels};
-    if (scene->max_error == 0.0) {
+    /* A surface alone has no estimator to choose: it renders as it would without a budget. */
+    if (scene->max_error == 0.0 || vol->density == NULL) {
         memset(res, 0, sizeof *res);
         res->met = true;
         haze_config_describe(&c, haze_volume_scatters(vol), res->chosen, sizeof res->chosen);

@@ -4,6 +4,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "args.h"
@@ -16,7 +17,7 @@
 
 static void usage(FILE *out)
 {
-    fputs("usage: haze render FILE.vdb -o OUT.exr [options]\n"
+    fputs("usage: haze render FILE.vdb|SCENE.json -o OUT.exr|OUT.png [options]\n"
           "  --grid NAME            density grid (default: 'density', else the first scalar grid)\n"
           "                         NAME[N]: the N-th of several grids named NAME, from 0\n"
           "  --res WxH              image size (default 640x360)\n"
@@ -58,8 +59,28 @@ static void usage(FILE *out)
           "                         preview's from the file, else 0.05 per voxel length)\n"
           "  --t-min T              early termination transmittance (default 1e-4)\n"
           "  --z-alpha A            Z is where alpha first reaches A (default 0.5)\n"
-          "  --half                 half-float color channels (Z stays float)\n"
-          "vdb_render's options, with its meanings:\n"
+          "  --use auto|density|fog|surface   how the grid is drawn (default auto: a level set\n"
+          "                         as a surface, anything else as density)\n"
+          "  --shader diffuse|matte|normal|position   the surface's shading (default diffuse)\n"
+          "  --isovalue X           the surface where the field equals X (default 0)\n"
+          "  --surface-color R,G,B  the surface's color or reflectance (default 0.8,0.8,0.8)\n"
+          "  --half [color|all|none]   half-float channels: color (what --half alone means;\n"
+          "                         Z stays float), all (Z too) or none (default)\n"
+          "  -o OUT.exr|OUT.png     the extension picks the output type\n"
+          "  --compression NAME     EXR compression: zip (default), none, rle, zips, piz\n"
+          "                         (lossless), pxr24 (float to 24 bits), b44, b44a (lossy,\n"
+          "                         with --half all); OpenEXR 3.1 cannot write dwaa, dwab\n"
+          "  --tiled N|WxH          tiled EXR with N x N (or W x H) pixel tiles\n"
+          "  --region X0,Y0,X1,Y1   render only these pixels (corners, X1 and Y1 exclusive,\n"
+          "                         row 0 at the top): the EXR's data window inside the full\n"
+          "                         image, each pixel as a full render makes it; the camera\n"
+          "                         and its framing do not change (this is not a crop)\n"
+          "  --aov NAME[,NAME...]   AOV layers: emission, scatter, light (one per light group),\n"
+          "                         transmittance, tau, depth_front, depth_back, normal, position\n"
+          "  --deep                 deep EXR of volumetric samples (also: -o OUT.deep.exr)\n"
+          "  --deep-alpha-step A    deep: each sample adds at most opacity A (default 0.2)\n",
+          out);
+    fputs("vdb_render's options, with its meanings:\n"
           "  --light X,Y,Z[,R,G,B]  a directional light toward X,Y,Z (repeatable; color 0.7)\n"
           "  --point-light X,Y,Z[,R,G,B]   a point light at X,Y,Z (repeatable; color 1)\n"
           "  --spot-light X,Y,Z,DX,DY,DZ[,R,G,B]   a 30 degree spot at X,Y,Z along D\n"
@@ -79,6 +100,11 @@ static void usage(FILE *out)
           "  --skip-existing        leave frames whose outputs exist (resumes a sequence)\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
           "  --quiet                no progress bar\n",
+          out);
+    fputs("  --max-work SAMPLES     refuse a render estimated above this many samples\n"
+          "                         (default 1e11 per processor)\n"
+          "  --max-memory BYTES     refuse a render estimated to hold more (K, M, G, T suffixes;\n"
+          "                         default three quarters of physical memory)\n",
           out);
 }
 
@@ -248,6 +274,34 @@ static const char *set_z_alpha(haze_scene *s, const char *v)
     return NULL;
 }
 
+/* AOV layers: the list replaces the scene's render.aovs. */
+static const char *set_aov(haze_scene *s, const char *v)
+{
+    haze_aovs a = s->render.aovs;
+    a.kinds = 0;
+    if (haze_aovs_add_list(&a, v, NULL) != HAZE_OK)
+        return "a list of emission, scatter, light, transmittance, tau, depth_front, "
+               "depth_back, normal, position";
+    s->render.aovs = a;
+    return NULL;
+}
+
+static const char *set_deep(haze_scene *s, const char *v)
+{
+    (void)v;
+    s->deep = true;
+    return NULL;
+}
+
+static const char *set_deep_alpha_step(haze_scene *s, const char *v)
+{
+    double x = 0.0;
+    if (!haze_cli_parse_double(v, &x) || !(x > 0.0 && x <= 1.0))
+        return "an opacity in (0, 1]";
+    s->render.deep_alpha_step = x;
+    return NULL;
+}
+
 static const char *set_estimator(haze_scene *s, const char *v)
 {
     const int e = haze_estimator_parse(v);
@@ -312,10 +366,62 @@ static const char *set_pixel_center(haze_scene *s, const char *v)
     return NULL;
 }
 
+/* ---- Output flags: the region and how the EXR stores it ---------------------------------- */
+
 static const char *set_half(haze_scene *s, const char *v)
 {
-    (void)v;
-    s->half = true;
+    const int h = v[0] == '\0' ? HAZE_EXR_HALF_COLOR : haze_exr_half_parse(v);
+    if (h < 0)
+        return "color, all or none";
+    s->half = (haze_exr_half)h;
+    return NULL;
+}
+
+static const char *set_compression(haze_scene *s, const char *v)
+{
+    const int c = haze_exr_compression_parse(v);
+    if (c < 0)
+        return "none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa or dwab";
+    s->compression = (haze_exr_compression)c;
+    return NULL;
+}
+
+static const char *set_tiled(haze_scene *s, const char *v)
+{
+    long w = 0, h = 0;
+    if (strchr(v, 'x') == NULL) {
+        if (!haze_cli_parse_long(v, 1, HAZE_IMAGE_MAX_SIDE, &w))
+            return "a tile side N or WxH, from 1 to 65536";
+        h = w;
+    } else if (haze_cli_parse_size(v, HAZE_IMAGE_MAX_SIDE, &w, &h) != HAZE_CLI_SIZE_OK) {
+        return "a tile side N or WxH, from 1 to 65536";
+    }
+    s->tile_width = (int)w;
+    s->tile_height = (int)h;
+    return NULL;
+}
+
+static const char *set_region(haze_scene *s, const char *v)
+{
+    static const char *const expected =
+        "X0,Y0,X1,Y1 with 0 <= X0 < X1 and 0 <= Y0 < Y1 (pixel corners, X1 and Y1 exclusive)";
+    long c[4] = {0, 0, 0, 0};
+    const char *p = v;
+    for (int i = 0; i < 4; ++i) {
+        const char *end = i < 3 ? strchr(p, ',') : p + strlen(p);
+        char buf[16];
+        if (end == NULL || (size_t)(end - p) >= sizeof buf)
+            return expected;
+        memcpy(buf, p, (size_t)(end - p));
+        buf[end - p] = '\0';
+        if (!haze_cli_parse_long(buf, 0, HAZE_IMAGE_MAX_SIDE, &c[i]))
+            return expected;
+        p = end + 1;
+    }
+    if (c[0] >= c[2] || c[1] >= c[3])
+        return expected;
+    const haze_pixel_region r = {(int)c[0], (int)c[1], (int)c[2], (int)c[3]};
+    s->render.region = r;
     return NULL;
 }
 
@@ -345,6 +451,44 @@ static const char *set_quality(haze_scene *s, const char *v)
 static const char *set_max_error(haze_scene *s, const char *v)
 {
     return positive(v, &s->max_error, "a positive RMSE");
+}
+
+/* Surfaces. */
+static const char *set_use(haze_scene *s, const char *v)
+{
+    const int u = haze_grid_use_parse(v);
+    if (u < 0)
+        return "auto, density, fog or surface";
+    s->volume.use = (haze_grid_use)u;
+    return NULL;
+}
+
+static const char *set_shader(haze_scene *s, const char *v)
+{
+    const int k = haze_shader_parse(v);
+    if (k < 0)
+        return "diffuse, matte, normal or position";
+    s->surface.shader = (haze_shader)k;
+    return NULL;
+}
+
+static const char *set_isovalue(haze_scene *s, const char *v)
+{
+    double x = 0.0;
+    if (!haze_cli_parse_double(v, &x) || !isfinite(x))
+        return "a finite number";
+    s->surface.isovalue = x;
+    s->surface.has_isovalue = true;
+    return NULL;
+}
+
+static const char *set_surface_color(haze_scene *s, const char *v)
+{
+    double c[3];
+    if (!haze_cli_parse_vec3(v, c) || !(c[0] >= 0.0 && c[1] >= 0.0 && c[2] >= 0.0))
+        return "R,G,B, each >= 0";
+    memcpy(s->surface.color, c, sizeof c);
+    return NULL;
 }
 
 /* Applied in this order after the scene is loaded. */
@@ -377,12 +521,20 @@ static const struct scene_flag {
     {"--shadow-step", true, set_shadow_step},
     {"--scatter-step", true, set_scatter_step},
     {"--pixel-center", false, set_pixel_center},
-    {"--half", false, set_half},
+    {"--half", false, set_half}, /* takes color|all|none when one follows */
+    /* output flags */
+    {"--compression", true, set_compression},
+    {"--tiled", true, set_tiled},
+    {"--region", true, set_region},
     {"--model", true, set_model},
     {"--sigma", true, set_sigma},
     /* error budget */
     {"--quality", true, set_quality},
     {"--max-error", true, set_max_error},
+    /* AOV layers and deep output */
+    {"--aov", true, set_aov},
+    {"--deep", false, set_deep},
+    {"--deep-alpha-step", true, set_deep_alpha_step},
     /* vdb_render's options, with its meanings (vdb_render_flags.c). */
     {"--samples", true, set_spp},
     {"--fov-axis", true, haze_cli_set_fov_axis},
@@ -390,9 +542,41 @@ static const struct scene_flag {
     {"--absorb", true, haze_cli_set_absorb},
     {"--scatter", true, haze_cli_set_scatter},
     {"--cutoff", true, haze_cli_set_cutoff},
+    /* surfaces */
+    {"--use", true, set_use},
+    {"--shader", true, set_shader},
+    {"--isovalue", true, set_isovalue},
+    {"--surface-color", true, set_surface_color},
 };
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");
+
+/* --max-work and --max-memory: a positive number, for memory with an optional K, M, G or T
+ * (powers of 1024). NULL on success, else what was expected. */
+static const char *work_limit(const char *v, bool bytes, double *out)
+{
+    char *end = NULL;
+    double x = strtod(v, &end);
+    if (bytes && end != v && end[0] != '\0' && end[1] == '\0') {
+        const char *units = "KMGT", *u = strchr(units, end[0]);
+        for (long k = u != NULL ? u - units + 1 : 0; k > 0; --k)
+            x *= 1024.0;
+        end += u != NULL;
+    }
+    if (end == v || *end != '\0' || !(x >= 1.0) || !isfinite(x))
+        return bytes ? "a number of bytes >= 1, e.g. 8G" : "a number of samples >= 1, e.g. 1e12";
+    *out = x;
+    return NULL;
+}
+
+/* The index of the scene flag called name, or -1. */
+static int find_scene_flag(const char *name)
+{
+    for (int k = 0; k < SCENE_FLAGS; ++k)
+        if (strcmp(name, scene_flags[k].name) == 0)
+            return k;
+    return -1;
+}
 
 /* ---- The two passes ------------------------------------------------------------------------ */
 
@@ -408,6 +592,8 @@ typedef enum run_flag {
     RUN_FRAME,
     RUN_SKIP_MISSING,
     RUN_SKIP_EXISTING,
+    RUN_MAX_WORK, /* work limits */
+    RUN_MAX_MEMORY,
     RUN_HELP,
     RUN_UP_AXIS, /* the default look's */
     RUN_EXPOSURE,
@@ -431,6 +617,8 @@ static const struct {
     {{"--frame", 0, "a value"}, RUN_FRAME},
     {{"--skip-missing", 0, NULL}, RUN_SKIP_MISSING},
     {{"--skip-existing", 0, NULL}, RUN_SKIP_EXISTING},
+    {{"--max-work", 0, "a value"}, RUN_MAX_WORK}, /* work limits */
+    {{"--max-memory", 0, "a value"}, RUN_MAX_MEMORY},
     {{"--help", 'h', NULL}, RUN_HELP},
     /* The default look. */
     {{"--up-axis", 0, "a value"}, RUN_UP_AXIS},
@@ -483,6 +671,10 @@ static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_ar
     case RUN_SKIP_EXISTING:
         args->skip_existing = true;
         break;
+    case RUN_MAX_WORK: /* work limits */
+        return work_limit(v, false, &args->max_work);
+    case RUN_MAX_MEMORY:
+        return work_limit(v, true, &args->max_memory);
     case RUN_HELP:
         break;
     case RUN_UP_AXIS:
@@ -565,6 +757,8 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
         table[SCENE_FLAGS + r] = run_flags[r].option;
     haze_cli_options p;
     haze_cli_options_begin(&p, "haze render", argc, argv, table, SCENE_FLAGS + RUN_FLAGS);
+    const int half_flag = find_scene_flag("--half");
+    bool half_pending = false; /* the last argument was --half */
     for (;;) {
         const char *v = "";
         const int k = haze_cli_options_next(&p, &v);
@@ -573,13 +767,22 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
         if (k == HAZE_CLI_OPT_ERROR)
             return 2;
         if (k == HAZE_CLI_OPT_OPERAND) {
+            /* --half alone means color; a half mode right after it is its value. */
+            if (half_pending && !p.scanned && haze_exr_half_parse(v) >= 0) {
+                (void)set_half(scratch, v);
+                args->scene_flags[half_flag] = v;
+                half_pending = false;
+                continue;
+            }
             if (args->input != NULL) {
                 fprintf(stderr, "haze render: more than one input given ('%s')\n", v);
                 return 2;
             }
             args->input = v;
+            half_pending = false;
             continue;
         }
+        half_pending = k == half_flag;
         const char *expected = NULL;
         if (k < SCENE_FLAGS) {
             expected = scene_flags[k].set(scratch, v);
@@ -617,6 +820,11 @@ static const char *flag_value(const haze_cli_render_args *args, const char *flag
 bool haze_cli_render_given(const haze_cli_render_args *args, const char *flag)
 {
     return flag_value(args, flag) != NULL;
+}
+
+const char *haze_cli_render_flag(const haze_cli_render_args *args, const char *name)
+{
+    return flag_value(args, name);
 }
 
 void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene)

@@ -8,7 +8,7 @@
 
 #include "haze/scene.h"
 
-#define HAZE_CLI_SCENE_FLAG_COUNT 48
+#define HAZE_CLI_SCENE_FLAG_COUNT 64
 
 typedef struct haze_cli_render_args {
     const char *input, *output; /* both required */
@@ -16,6 +16,7 @@ typedef struct haze_cli_render_args {
     const char *png;            /* --png, or NULL */
     int threads;                /* --threads, or 0: all cores */
     bool stats, quiet;
+    double max_work, max_memory; /* --max-work SAMPLES, --max-memory BYTES; 0: the machine's */
     /* Sequences (render_sequence.h): --frames, --skip-missing, --skip-existing; frame is the one
      * being rendered, put into a scene's volume.file pattern, when has_frame. */
     const char *frames;
@@ -46,6 +47,9 @@ int haze_cli_render_parse(int argc, char **argv, haze_scene *scratch, haze_cli_r
 
 /* Whether the scene flag named (e.g. "--sigma") was given. */
 bool haze_cli_render_given(const haze_cli_render_args *args, const char *flag);
+
+/* The value of scene flag name's last use ("" without a value), NULL when it was not given. */
+const char *haze_cli_render_flag(const haze_cli_render_args *args, const char *name);
 
 /* Writes the given scene flags into scene, in the table's order (--fov before --focal, which
  * wins), whatever their order on the command line. */

@@ -24,7 +24,7 @@ static void attr_float(haze_attr *a, const char *name, float value)
     attr(a, name, HAZE_ATTR_FLOAT)->v.f = value;
 }
 
-int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *volume_path,
+int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *input,
                           const char *grid_name, const haze_budget_result *budget,
                           haze_attr attrs[HAZE_CLI_RENDER_ATTRS])
 {
@@ -54,8 +54,6 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
              haze_estimator_name((haze_estimator)(io->shadow_estimator - 1)),
              io->scatter_step_voxels);
     attr_string(&attrs[na++], "haze:estimator", buf);
-    haze_cli_budget_text(budget, buf, sizeof buf);
-    attr_string(&attrs[na++], "haze:budget", buf);
     snprintf(buf, sizeof buf, "spp=%d seed=%llu", ro->spp, (unsigned long long)ro->seed);
     attr_string(&attrs[na++], "haze:sampling", buf);
     int len = snprintf(buf, sizeof buf, "%s sigma=%g per world unit",
@@ -75,17 +73,42 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
             }
     }
     attr_string(&attrs[na++], "haze:material", buf);
-    snprintf(buf, sizeof buf, "%.180s grid '%.60s'", volume_path, grid_name);
+    /* Names as the user wrote them, never this machine's absolute paths: the input as given on
+     * the command line, the volume as the scene names it. */
+    const char *volume = scene->path[0] != '\0' ? scene->volume.file : input;
+    snprintf(buf, sizeof buf, "%.180s grid '%.60s'", volume, grid_name);
     attr_string(&attrs[na++], "haze:volume", buf);
+    snprintf(buf, sizeof buf, "%.250s", input);
+    attr_string(&attrs[na++], "haze:input", buf);
     snprintf(buf, sizeof buf,
              "camera-space depth where alpha first reaches %g; %g where it never does", io->z_alpha,
              (double)HAZE_Z_FAR);
     attr_string(&attrs[na++], "haze:z", buf);
+    /* Last, the budget's choice; with no budget (--quality fixed, a surface alone) nothing: the
+     * header is then as it was before budgets. */
+    if (budget->max_error > 0.0) {
+        haze_cli_budget_text(budget, buf, sizeof buf);
+        attr_string(&attrs[na++], "haze:budget", buf);
+    }
     return na;
 }
 
+int haze_cli_surface_attrs(const haze_surface *sf, haze_attr *attrs)
+{
+    char buf[256];
+    snprintf(buf, sizeof buf, "grid '%.60s' (%s) isovalue=%g shader=%s color=%g,%g,%g",
+             sf->grid->name, haze_grid_class_name(sf->grid->grid_class), sf->isovalue,
+             haze_shader_name(sf->shader), sf->color[0], sf->color[1], sf->color[2]);
+    attr_string(&attrs[0], "haze:surface", buf);
+    attr_string(&attrs[1], "haze:coverage",
+                "A is the fraction of the pixel's rays that hit the surface (or the fog's alpha "
+                "where they miss it); Z is the nearest hit's depth");
+    return 2;
+}
+
 void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator estimator,
-                           const haze_cli_render_times *t, const haze_budget_result *budget)
+                           const haze_cli_render_times *t, const haze_work_estimate *e,
+                           const haze_budget_result *budget)
 {
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
@@ -95,11 +118,15 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"tile_intervals\":%llu,\"bad_samples\":%llu,\"temperature_lookups\":%llu,"
             "\"light_cache_lookups\":%llu,\"tentative_collisions\":%llu,"
             "\"emission_lookups\":%llu,\"color_lookups\":%llu,\"culled_rays\":%llu,"
-            "\"illustrated_samples\":%llu,"
-            "\"estimator\":\"%s\","
+            "\"illustrated_samples\":%llu,\"surface_cells\":%llu,"
+            "\"estimator\":\"%s\",\"aov_channels\":%d,\"deep_samples\":%llu,"
             "\"load_s\":%.6f,\"read_s\":%.6f,"
             "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"budget_s\":%.6f,"
-            "\"peak_rss_bytes\":%lld,",
+            "\"peak_rss_bytes\":%lld,"
+            "\"work_estimate\":{\"primary_rays\":%.0f,\"primary_samples\":%.0f,"
+            "\"shadow_rays\":%.0f,\"shadow_samples\":%.0f,\"cache_voxels\":%.0f,\"work\":%.0f,"
+            "\"image_bytes\":%.0f,\"cache_bytes\":%.0f,\"grid_bytes\":%.0f,"
+            "\"memory_bytes\":%.0f},",
             (unsigned long long)c->rays, (unsigned long long)c->samples,
             (unsigned long long)c->shadow_samples, (unsigned long long)c->shadow_rays,
             (unsigned long long)c->nodes_visited, (unsigned long long)c->tile_intervals,
@@ -107,8 +134,60 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             (unsigned long long)c->light_cache_lookups, (unsigned long long)c->tentative,
             (unsigned long long)c->emission_lookups, (unsigned long long)c->color_lookups,
             (unsigned long long)c->culled_rays, (unsigned long long)c->illustrated_samples,
-            haze_estimator_name(estimator), t->load_s, t->read_s, t->convert_s, t->render_s,
-            t->write_s, t->budget_s, (long long)ru.ru_maxrss * 1024);
+            (unsigned long long)c->surface_cells, haze_estimator_name(estimator), t->aov_channels,
+            (unsigned long long)t->deep_samples, t->load_s, t->read_s, t->convert_s, t->render_s,
+            t->write_s, t->budget_s, (long long)ru.ru_maxrss * 1024, e->primary_rays,
+            e->primary_samples, e->shadow_rays, e->shadow_samples, e->cache_voxels, e->work,
+            e->image_bytes, e->cache_bytes, e->grid_bytes, e->memory_bytes);
     haze_cli_budget_json(out, budget);
     fputs("}\n", out);
+}
+
+/* The first offending value of R, G, B, A and how many there are: non-finite ones, or with half
+ * finite ones beyond the largest half. */
+typedef struct bad_values {
+    size_t count;
+    int channel, x, y;
+    float value;
+} bad_values;
+
+static bad_values find_bad(const haze_image *img, bool over_half)
+{
+    static const char *const names[] = {"R", "G", "B", "A"};
+    bad_values b = {0, 0, 0, 0, 0.0f};
+    const size_t n = (size_t)img->width * (size_t)img->height;
+    for (int c = 0; c < 4; ++c) {
+        const float *p = haze_image_channel(img, names[c]);
+        for (size_t i = 0; p != NULL && i < n; ++i) {
+            const bool bad = over_half ? isfinite(p[i]) && fabsf(p[i]) > 65504.0f : !isfinite(p[i]);
+            if (bad && b.count++ == 0) {
+                b.channel = c;
+                b.x = (int)(i % (size_t)img->width);
+                b.y = (int)(i / (size_t)img->width);
+                b.value = p[i];
+            }
+        }
+    }
+    return b;
+}
+
+haze_status haze_cli_check_image(const haze_image *img, bool half, const char *exr_path, FILE *warn,
+                                 haze_error *err)
+{
+    static const char *const names[] = {"R", "G", "B", "A"};
+    const bad_values nf = find_bad(img, false);
+    if (nf.count > 0)
+        return haze_fail(err, HAZE_ERR_LIMIT,
+                         "render: %zu pixel value%s not finite (%s at pixel (%d, %d) is %g): the "
+                         "emission, lights or density overflow float; scale them down",
+                         nf.count, nf.count == 1 ? " is" : "s are", names[nf.channel], nf.x, nf.y,
+                         (double)nf.value);
+    const bad_values big = half ? find_bad(img, true) : nf;
+    if (big.count > 0)
+        fprintf(warn,
+                "haze: warning: %s: %zu value%s above 65504, the largest half (%s at pixel (%d, "
+                "%d) is %g), clamped to it; render without --half to keep them\n",
+                exr_path, big.count, big.count == 1 ? " is" : "s are", names[big.channel], big.x,
+                big.y, (double)big.value);
+    return HAZE_OK;
 }

@@ -70,12 +70,12 @@ static void advance(haze_ray_state *rs, const double k[3], double ta, double tb)
     }
     if (!rs->sum.z_found) {
         const double alpha_new = 1.0 - (T_new[0] + T_new[1] + T_new[2]) / 3.0;
-        if (alpha_new >= md->opts.z_alpha) {
+        if (alpha_new >= rs->z_alpha) {
             /* Alpha is monotone in s: bisect for where it crosses inside the stretch. */
             double lo = 0.0, hi = len;
             for (int it = 0; it < 48; ++it) {
                 const double mid = 0.5 * (lo + hi);
-                if (mean_alpha(rs->sum.tau, mid, k) >= md->opts.z_alpha)
+                if (mean_alpha(rs->sum.tau, mid, k) >= rs->z_alpha)
                     hi = mid;
                 else
                     lo = mid;
@@ -117,6 +117,12 @@ void haze_ray_composite(haze_ray_state *rs, const haze_props *p, double ta, doub
     }
     if (!any)
         return;
+    if (rs->deep != NULL) {
+        double add[3];
+        for (int c = 0; c < 3; ++c)
+            add[c] = rs->sum.T[c] * src[c];
+        haze_deep_record_add(rs->deep, add);
+    }
     haze_recorder *r = rs->recorder;
     double att[3] = {1.0, 1.0, 1.0};
     if (r != NULL)
@@ -129,6 +135,8 @@ void haze_ray_composite(haze_ray_state *rs, const haze_props *p, double ta, doub
             rs->sum.rgb[c] += rs->sum.T[c] * src[c];
     }
     advance(rs, p->k, ta, tb);
+    if (rs->deep != NULL)
+        haze_deep_record_mark(rs->deep, rs, ta, tb);
 }
 
 void haze_ray_attenuate(haze_ray_state *rs, const double dtau[3], double ta, double tb)
@@ -140,6 +148,8 @@ void haze_ray_attenuate(haze_ray_state *rs, const double dtau[3], double ta, dou
     for (int c = 0; c < 3; ++c)
         k[c] = dtau[c] / len;
     advance(rs, k, ta, tb);
+    if (rs->deep != NULL)
+        haze_deep_record_mark(rs->deep, rs, ta, tb);
 }
 
 void haze_recorder_finish(haze_recorder *r, haze_ray_state *rs)

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "estimators.h"
+#include "surface_shade.h"
 
 void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
                           const haze_integrate_options *opts)
@@ -13,6 +14,20 @@ void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
     haze_integrate_options so;
     haze_shadow_setup(vol, opts, &sv, &so);
     haze_medium_init(&in->shadow, &sv, &so, true);
+}
+
+void haze_integrator_init_layer(haze_integrator *in, const haze_volume *vol,
+                                const haze_integrate_options *opts, bool emission, uint32_t lights)
+{
+    haze_integrator_init(in, vol, opts);
+    haze_medium *md = &in->primary;
+    md->emission_off = !emission;
+    md->lights_off = ~lights;
+    if (md->emission_off)
+        for (int c = 0; c < 3; ++c) {
+            md->emit_over_absorb[c] = 0.0; /* the flags stay: the same code runs, adding 0 */
+            md->emit_sigma[c] = 0.0;
+        }
 }
 
 static void to_index(const haze_tree *tree, const haze_ray *ray, haze_iray *out)
@@ -141,7 +156,9 @@ static void write_result(const haze_ray_state *rs, haze_ray_result *out)
 {
     for (int c = 0; c < 3; ++c) {
         const double rgb = rs->sum.rgb[c];
-        out->rgb[c] = isfinite(rgb) && rgb < 3.4e38 ? (float)rgb : 0.0f;
+        /* Radiance beyond float stays infinite (and NaN stays NaN), never a silent 0: the caller
+         * refuses such an image (haze render names the pixel). */
+        out->rgb[c] = rgb < 3.4e38 || isnan(rgb) ? (float)rgb : INFINITY;
         out->transmittance[c] = (float)rs->sum.T[c];
         out->optical_depth[c] = rs->sum.tau[c];
     }
@@ -150,11 +167,12 @@ static void write_result(const haze_ray_state *rs, haze_ray_result *out)
     out->t_z = rs->sum.z_found ? rs->sum.t_z : -1.0;
 }
 
-/* One ray through medium md; shadow is the medium of its shadow rays (NULL for a shadow ray),
- * traced by haze_medium_shadow_ray: the integrator's one recursion, bounded as lights.c says. */
-static void integrate(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
-                      double t0, double t1, double t_field_end, double u, haze_ray_result *out,
-                      haze_counters *counters)
+/* One ray through medium md's fog; shadow is the medium of its shadow rays (NULL for a shadow
+ * ray), traced by haze_medium_shadow_ray: the integrator's one recursion, bounded as lights.c
+ * says. */
+static void integrate_fog(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
+                          double t0, double t1, double t_field_end, double u, double z_alpha,
+                          haze_deep_record *deep, haze_ray_result *out, haze_counters *counters)
 {
     haze_counters scratch;
     memset(&scratch, 0, sizeof scratch);
@@ -167,6 +185,8 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
     rs.light_lattice.ds = 0.0;
     rs.light_lattice.ok = false;
     rs.medium = md;
+    rs.z_alpha = z_alpha;
+    rs.deep = deep;
     rs.shadow = shadow;
     rs.trace_shadow = shadow != NULL ? haze_medium_shadow_ray : NULL;
     rs.c = counters ? counters : &scratch;
@@ -180,6 +200,8 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
         rs.recorder = &rec;
     }
     estimate(&rs, &st);
+    if (deep != NULL)
+        haze_deep_record_finish(deep);
     if (md->back_to_front)
         haze_recorder_finish(&rec, &rs);
     if (md->tau_only)
@@ -188,17 +210,82 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
     write_result(&rs, out);
 }
 
+/* One ray through md: its fog alone, or with a surface the fog up to the surface's first hit and
+ * the surface's shading seen through it (a shadow ray that meets the surface is opaque). */
+static void integrate(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
+                      double t0, double t1, double t_field_end, double u, double z_alpha,
+                      haze_deep_record *deep, haze_ray_result *out, haze_counters *counters)
+{
+    if (md->vol.surface == NULL) {
+        integrate_fog(md, shadow, ray, t0, t1, t_field_end, u, z_alpha, deep, out, counters);
+        return;
+    }
+    haze_counters scratch;
+    memset(&scratch, 0, sizeof scratch);
+    haze_counters *c = counters ? counters : &scratch;
+    haze_surface_hit hit;
+    const bool found = haze_ray_surface_hit(md, ray, t0, t1, &hit, c);
+    if (shadow == NULL && found) {
+        memset(out, 0, sizeof *out);
+        out->t_z = -1.0;
+        out->alpha = 1.0f;
+        for (int ch = 0; ch < 3; ++ch)
+            out->optical_depth[ch] = 1000.0; /* T = 0 in double, as ratio's opaque shadows */
+        c->rays++;
+        return;
+    }
+    integrate_fog(md, shadow, ray, t0, found ? hit.t : t1, t_field_end, u, z_alpha, deep, out, c);
+    if (!found)
+        return;
+    double rgb[3];
+    haze_ray_surface_shade(md, shadow, haze_medium_shadow_ray, ray, &hit, u, rgb, c);
+    for (int ch = 0; ch < 3; ++ch) {
+        const double v = (double)out->rgb[ch] + (double)out->transmittance[ch] * rgb[ch];
+        out->rgb[ch] = isfinite(v) && v < 3.4e38 ? (float)v : 0.0f;
+        out->transmittance[ch] = 0.0f;
+        out->optical_depth[ch] = 1000.0;
+        out->surface.rgb[ch] = (float)rgb[ch];
+    }
+    out->alpha = 1.0f;
+    if (out->t_z < 0.0)
+        out->t_z = hit.t;
+    if (deep != NULL) { /* the surface: an opaque sample of no depth behind the fog's */
+        const haze_deep_sample ds = {
+            (float)hit.t, (float)hit.t, {(float)rgb[0], (float)rgb[1], (float)rgb[2], 1.0f}};
+        (void)haze_deep_samples_push(deep->out, &ds);
+    }
+    out->surface.found = true;
+    out->surface.hit = hit;
+}
+
 void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                          double u, haze_ray_result *out, haze_counters *counters)
 {
-    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, out, counters);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, NULL,
+              out, counters);
+}
+
+void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                           double u, double z_alpha, haze_ray_result *out, haze_counters *counters)
+{
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, z_alpha, NULL, out, counters);
+}
+
+void haze_integrator_ray_deep(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                              double u, double alpha_step, haze_deep_samples *samples,
+                              haze_ray_result *out, haze_counters *counters)
+{
+    haze_deep_record rec;
+    haze_deep_record_init(&rec, samples, alpha_step);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, &rec,
+              out, counters);
 }
 
 void haze_medium_shadow_ray(const haze_medium *shadow, const haze_ray *ray, double t0, double t1,
                             double t_field_end, double u, haze_ray_result *out,
                             haze_counters *counters)
 {
-    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, out, counters);
+    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, shadow->opts.z_alpha, NULL, out, counters);
 }
 
 void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,

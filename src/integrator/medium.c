@@ -113,6 +113,8 @@ void haze_ray_grid_emission(haze_ray_state *rs, double t, double jf[3])
                 jf[c] += mat->fire.intensity * power * (double)bb[c];
         }
     }
+    if (md->emission_off)
+        jf[0] = jf[1] = jf[2] = 0.0;
 }
 
 /* A classified sample with illustration: the gradient once for shading and the effects, then
@@ -149,6 +151,9 @@ void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p)
         const double ref = md->vol.material.opacity_step_voxels / rs->voxels_per_t;
         if (md->illustrate) {
             classify_illustrated(rs, t, col, opacity, ref, p);
+            if (md->emission_off) /* a layer without the medium's own light (docs/aovs.md) */
+                for (int c = 0; c < 3; ++c)
+                    p->q[c] = 0.0;
             return;
         }
         const double k = haze_opacity_to_extinction((double)opacity, ref);
@@ -160,7 +165,7 @@ void haze_ray_props(haze_ray_state *rs, double t, double d, haze_props *p)
         }
         for (int c = 0; c < 3; ++c) {
             p->k[c] = k;
-            p->q[c] = (double)col[c] * f[c];
+            p->q[c] = md->emission_off ? 0.0 : (double)col[c] * f[c];
         }
         return;
     }
@@ -224,7 +229,7 @@ void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integr
     md->tau_stop = o->t_min > 0.0 ? -log(o->t_min) : HUGE_VAL;
     /* Samples stay inside the clipped data box, which is [min - 1, max + 1]. */
     const haze_tree *tree = vol->density;
-    const int32_t limit = (1 << 30) - 8;
+    const int32_t limit = (int32_t)HAZE_SAMPLE_INDEX_LIMIT - 8;
     md->in_range = tree != NULL && o->filter != HAZE_FILTER_TRICUBIC;
     md->voxel_length = tree != NULL ? haze_illustrate_voxel_length(tree->world_to_index) : 0.0;
     for (int a = 0; a < 3 && md->in_range; ++a)

@@ -58,26 +58,14 @@ static haze_status parse_resolution(const scene_ctx *c, const cJSON *r, haze_sce
 
 haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene)
 {
-    static const char *const keys[] = {"resolution",
-                                       "spp",
-                                       "step_voxels",
-                                       "estimator",
-                                       "traversal",
-                                       "filter",
-                                       "seed",
-                                       "t_min",
-                                       "z_alpha",
-                                       "half",
-                                       "shadow_step_voxels",
-                                       "shadows",
-                                       "light_cache_factor",
-                                       "compositing",
-                                       "reference_subdivisions",
-                                       "shadow_estimator",
-                                       "scatter_step_voxels",
-                                       "quality",
-                                       "max_error",
-                                       NULL};
+    static const char *const keys[] = {
+        "resolution", "spp", "step_voxels", "estimator", "traversal", "filter", "seed", "t_min",
+        "z_alpha", "half", "shadow_step_voxels", "shadows", "light_cache_factor", "compositing",
+        "reference_subdivisions", "shadow_estimator", "scatter_step_voxels", "aovs",
+        /* output keys (output.c) */
+        "compression", "tiled", "region",
+        /* error budget (budget.c) */
+        "quality", "max_error", NULL};
     static const scene_enum estimators = {haze_estimator_parse, estimator_name};
     static const scene_enum traversals = {haze_traversal_parse, traversal_name};
     static const scene_enum filters = {haze_filter_parse, filter_name};
@@ -151,11 +139,24 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
     o->integrate.filter = (haze_filter)filt;
     if (s == HAZE_OK)
         s = scene_parse_budget(c, r, scene);
-    const cJSON *half = cJSON_GetObjectItemCaseSensitive(r, "half");
-    if (s == HAZE_OK && half != NULL) {
-        if (!cJSON_IsBool(half))
-            return scene_bad(c, "render.half", "true or false", half);
-        scene->half = cJSON_IsTrue(half);
+    const cJSON *aovs = cJSON_GetObjectItemCaseSensitive(r, "aovs");
+    if (s == HAZE_OK && aovs != NULL) {
+        if (!cJSON_IsArray(aovs))
+            return scene_bad(c, "render.aovs", "an array of AOV names", aovs);
+        for (int i = 0; i < cJSON_GetArraySize(aovs); ++i) {
+            const cJSON *e = cJSON_GetArrayItem(aovs, i);
+            char p[48];
+            snprintf(p, sizeof p, "render.aovs[%d]", i);
+            if (!cJSON_IsString(e) || haze_aov_parse(e->valuestring) < 0)
+                return scene_bad(c, p,
+                                 "one of \"emission\", \"scatter\", \"light\", "
+                                 "\"transmittance\", \"tau\", \"depth_front\", \"depth_back\", "
+                                 "\"normal\", \"position\"",
+                                 e);
+            o->aovs.kinds |= 1u << (unsigned)haze_aov_parse(e->valuestring);
+        }
     }
+    if (s == HAZE_OK)
+        s = scene_parse_output(c, r, scene);
     return s;
 }

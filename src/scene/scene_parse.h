@@ -73,6 +73,9 @@ haze_status scene_parse_illustration(const scene_ctx *c, const cJSON *il, haze_i
 /* lights (lights.c). */
 haze_status scene_parse_lights(const scene_ctx *c, const cJSON *arr, haze_scene *scene);
 
+/* surface, and volume.use / volume.isovalue (surface.c). */
+haze_status scene_parse_surface(const scene_ctx *c, const cJSON *sf, haze_scene *scene);
+haze_status scene_parse_volume_use(const scene_ctx *c, const cJSON *v, haze_scene *scene);
 /* camera.keys and lights[index].keys with their interpolation (animation.c). */
 haze_status scene_parse_camera_keys(const scene_ctx *c, const cJSON *cam, haze_scene *scene);
 haze_status scene_parse_light_keys(const scene_ctx *c, const cJSON *o, int index,
@@ -84,5 +87,7 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
 /* render.quality and render.max_error (the error budget), and the pins of the render keys the
  * budget must keep (budget.c). */
 haze_status scene_parse_budget(const scene_ctx *c, const cJSON *r, haze_scene *scene);
+/* render's output keys: half, compression, tiled, region (output.c). */
+haze_status scene_parse_output(const scene_ctx *c, const cJSON *r, haze_scene *scene);
 
 #endif
