@@ -329,6 +329,13 @@ static haze_status run(const report_args *ra, const haze_cli_render_args *args, 
     haze_status s = haze_cli_load_scene(args, scene, volume_path, sizeof volume_path, err);
     if (s == HAZE_OK)
         s = haze_cli_load_density(args, scene, volume_path, &ex, &grids, err);
+    if (s == HAZE_OK)
+        s = haze_cli_resolve_uses(args, scene, volume_path, &ex, &grids, err);
+    if (s == HAZE_OK && grids.density == NULL)
+        s = haze_fail(err, HAZE_ERR_INVALID_ARG,
+                      "%s: a surface alone has no estimator to compare (--use fog reports on its "
+                      "interior as fog)",
+                      args->input);
     /* The same look as haze render: framing, then the default light of a .vdb. */
     haze_cli_look look;
     if (s == HAZE_OK)
@@ -339,6 +346,8 @@ static haze_status run(const report_args *ra, const haze_cli_render_args *args, 
         haze_cli_look_light(args, scene, grids.density, &cam, &look);
     if (s == HAZE_OK)
         s = haze_cli_load_material(args, scene, volume_path, &ex, &grids, err);
+    if (s == HAZE_OK)
+        haze_cli_surface_finish(scene, &cam, &grids);
     const haze_volume vol = haze_cli_volume(&grids, scene);
     const haze_config base = {scene->render, scene->shadow_step_voxels};
     const int64_t pixels = (int64_t)cam.width * cam.height;
