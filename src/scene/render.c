@@ -63,7 +63,9 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
         "z_alpha", "half", "shadow_step_voxels", "shadows", "light_cache_factor", "compositing",
         "reference_subdivisions", "shadow_estimator", "scatter_step_voxels", "aovs",
         /* output keys (output.c) */
-        "compression", "tiled", "region", NULL};
+        "compression", "tiled", "region",
+        /* error budget (budget.c) */
+        "quality", "max_error", NULL};
     static const scene_enum estimators = {haze_estimator_parse, estimator_name};
     static const scene_enum traversals = {haze_traversal_parse, traversal_name};
     static const scene_enum filters = {haze_filter_parse, filter_name};
@@ -135,6 +137,8 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
         s = scene_get_enum(c, r, "render", "filter", &filters, &filt);
     o->integrate.traversal = (haze_traversal)trav;
     o->integrate.filter = (haze_filter)filt;
+    if (s == HAZE_OK)
+        s = scene_parse_budget(c, r, scene);
     const cJSON *aovs = cJSON_GetObjectItemCaseSensitive(r, "aovs");
     if (s == HAZE_OK && aovs != NULL) {
         if (!cJSON_IsArray(aovs))
