@@ -85,10 +85,13 @@ static int finish(scratch *s, pid_t pid, double timeout_s)
     return status;
 }
 
-/* Runs haze to the end (at most 5 s) and returns its exit code. */
+/* A guard against a hang, not a time limit: a loaded CI machine under ASan is slow. */
+#define HANG_S 120.0
+
+/* Runs haze to the end (killed after HANG_S) and returns its exit code. */
 static int run(scratch *s, const char *const *args)
 {
-    const int status = finish(s, start(s, args), 5.0);
+    const int status = finish(s, start(s, args), HANG_S);
     if (!WIFEXITED(status))
         fail_msg("haze was killed by signal %d", WTERMSIG(status));
     return WEXITSTATUS(status);
@@ -265,20 +268,22 @@ static void refuses_two_outputs_on_one_file(void **state)
 }
 
 /* A render that takes seconds: the refusals below must come before it, in well under one. */
-#define SLOW_RENDER "--res", "2000x2000", "--step", "0.02", "--quiet"
+#define SLOW_RENDER "--res", "2000x2000", "--step", "0.02", "--quality", "fixed", "--quiet"
+
+/* The same render refused by the work bound: an output refused for its place, not for the work,
+ * was refused before the work estimate, which comes before the render (no clock involved). */
+#define REFUSED_RENDER SLOW_RENDER, "--max-work", "1"
 
 static void unwritable_places_fail_before_the_render(void **state)
 {
     scratch *s = *state;
     copy_cloud(s);
-    const double t0 = now_s();
-    const char *nodir[] = {"render", "copy.vdb", "-o", "nodir/a.exr", SLOW_RENDER, NULL};
+    const char *nodir[] = {"render", "copy.vdb", "-o", "nodir/a.exr", REFUSED_RENDER, NULL};
     expect_refusal(s, nodir, "nodir/a.exr", "cannot create file: No such file or directory");
     /* A failing --png writes no EXR either. */
-    const char *png[] = {"render", "copy.vdb",    "-o",        "a.exr",
-                         "--png",  "nodir/a.png", SLOW_RENDER, NULL};
+    const char *png[] = {"render", "copy.vdb",    "-o",           "a.exr",
+                         "--png",  "nodir/a.png", REFUSED_RENDER, NULL};
     expect_refusal(s, png, "nodir/a.png", "cannot create file: No such file or directory");
-    assert_true(now_s() - t0 < 2.0);
     assert_false(exists(scratch_at(s, "a.exr")));
     assert_int_equal(temporaries_in(s->dir), 0);
 }
@@ -297,12 +302,12 @@ static void a_set_of_outputs_is_all_or_nothing(void **state)
 {
     scratch *s = *state;
     copy_cloud(s);
-    const char *a[] = {"render", "copy.vdb", "-o",     "a.exr", "--png",   "a.png",
-                       "--res",  "200x150",  "--step", "0.05",  "--quiet", NULL};
+    const char *a[] = {"render",  "copy.vdb", "-o",   "a.exr",     "--png", "a.png",   "--res",
+                       "200x150", "--step",   "0.05", "--quality", "fixed", "--quiet", NULL};
     const pid_t pid = start(s, a);
     const bool early = wait_for_temporaries(s->dir, 2);
     const int made = mkdir(scratch_at(s, "a.png"), 0700);
-    const int status = finish(s, pid, 20.0);
+    const int status = finish(s, pid, HANG_S);
     assert_true(early); /* the temporaries exist before the render */
     assert_int_equal(made, 0);
     assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 1);
@@ -325,7 +330,7 @@ static void signals_remove_the_temporaries(void **state)
         const bool early = wait_for_temporaries(s->dir, 2);
         usleep(500000); /* well into the load and render */
         kill(pid, sigs[k]);
-        const int status = finish(s, pid, 5.0);
+        const int status = finish(s, pid, HANG_S);
         assert_true(early);
         if (!WIFEXITED(status) || WEXITSTATUS(status) != 128 + sigs[k])
             fail_msg("signal %d: %s %d, expected exit %d", sigs[k],
