@@ -70,6 +70,8 @@ add_library(haze_core STATIC
   src/sampler.c
   src/hdda.c
   src/surface.c # isosurface hits (level sets as surfaces)
+  src/surface_cubic.c # level sets as surfaces: the cubic in a cell
+  src/surface_index.c # level sets as surfaces: blocks classified per isovalue
   src/shadow_extent.c
   src/light_cache.c
   # what is seen: camera, lights, materials

@@ -1,23 +1,33 @@
 /* The first crossing of a ray with an isosurface of the trilinear field: a coarse-to-fine walk over
- * the blocks that straddle the isovalue, and the cubic along the ray in each cell. surface.h. */
+ * the blocks that straddle the isovalue (read from the surface index), and the cubic along the ray
+ * in each cell. surface.h, docs/surfaces.md. */
 #include "haze/surface.h"
 
-#include "haze/hdda.h"
+#include "surface_cubic.h"
+#include "surface_range.h"
 
 #include <math.h>
 #include <string.h>
 
-/* log2 of the block edge at each walk level: cells, leaves, lower nodes, upper nodes. */
-static const int level_log2[4] = {0, 3, 7, 12};
-
 typedef struct walker {
+    const haze_surface_index *index;
     const haze_tree *tree;
     haze_accessor acc;
     double o[3], d[3]; /* the ray in index space; t stays the world distance */
     double iso;
-    int sign;                /* sign of field - iso where the walk is (0: not known yet) */
-    const haze_leaf *leaf;   /* the leaf whose cells are being walked, or NULL (a tile's cells) */
-    const haze_lower *lower; /* the lower node whose 8^3 blocks are being walked, or NULL */
+    bool any; /* an occlusion query: whether there is a crossing, not where */
+    int sign; /* sign of field - iso where the walk is (0: not known yet) */
+    /* The nodes around the block being walked: the upper node of the 4096^3 block, the lower node
+     * of the 128^3 block, the leaf of the 8^3 block; NULL where that block is a tile. */
+    const haze_upper *upper;
+    uint32_t upper_index;
+    const haze_lower *lower;
+    uint32_t lower_index;
+    const haze_leaf *leaf;
+    /* The constant tile the block being walked lies in (when in_tile): [tile_lo, tile_end). */
+    bool in_tile;
+    int64_t tile_lo[3], tile_end[3];
+    float tile_value;
     bool found;
     bool hit_in_cell; /* the hit came from a cell's cubic (hit_cell, hit_corner) */
     double t_hit;
@@ -26,305 +36,162 @@ typedef struct walker {
     haze_surface_stats st;
 } walker;
 
-/* ---- The cubic ---------------------------------------------------------------------------- */
-
-static double cubic_at(const double c[4], double s)
-{
-    return ((c[3] * s + c[2]) * s + c[1]) * s + c[0];
-}
-
 static int sign_of(double v)
 {
     return (v > 0.0) - (v < 0.0);
 }
 
-/* The root of c in [a, b], where c(a) and c(b) have opposite signs and c is monotone: Newton
- * steps kept inside the shrinking bracket, bisection when a step leaves it. */
-static double refine(const double c[4], double a, double b, double fa)
+static void enter_tile(walker *w, const int64_t origin[3], int lg, float value)
 {
-    for (int it = 0; it < 100; ++it) {
-        const double m = 0.5 * (a + b);
-        if (!(b - a > 1e-15 * (fabs(a) + fabs(b))) || m == a || m == b)
-            break;
-        const double fm = cubic_at(c, m);
-        if (fm == 0.0)
-            return m;
-        if (sign_of(fm) == sign_of(fa)) {
-            a = m;
-            fa = fm;
-        } else {
-            b = m;
-        }
-        /* A Newton step from the new bracket's midpoint, taken when it stays inside. */
-        const double x = 0.5 * (a + b);
-        const double fx = cubic_at(c, x), dfx = (3.0 * c[3] * x + 2.0 * c[2]) * x + c[1];
-        if (dfx != 0.0) {
-            const double n = x - fx / dfx;
-            if (n > a && n < b) {
-                const double fn = cubic_at(c, n);
-                if (fn == 0.0)
-                    return n;
-                if (sign_of(fn) == sign_of(fa)) {
-                    a = n;
-                    fa = fn;
-                } else {
-                    b = n;
-                }
-            }
-        }
+    w->in_tile = true;
+    for (int a = 0; a < 3; ++a) {
+        w->tile_lo[a] = origin[a];
+        w->tile_end[a] = origin[a] + ((int64_t)1 << lg);
     }
-    return 0.5 * (a + b);
+    w->tile_value = value;
 }
 
-double haze_cubic_first_root(const double c[4], double len)
+/* The side of a block of edge 2^lg at origin that no node of the index holds (it is inside a
+ * tile): the tile's value when its footprint is inside the tile, else its footprint's range. */
+static int tile_block_side(walker *w, int lg, const int64_t origin[3])
 {
-    if (!(len >= 0.0))
-        return -1.0;
-    /* Split [0, len] at the extrema (the derivative's roots), so each piece is monotone. */
-    double cuts[4] = {0.0, 0.0, 0.0, 0.0};
-    int n = 1;
-    const double qa = 3.0 * c[3], qb = 2.0 * c[2], qc = c[1];
-    double r[2];
-    int nr = 0;
-    if (qa != 0.0) {
-        const double disc = qb * qb - 4.0 * qa * qc;
-        if (disc >= 0.0) {
-            /* The cancellation-free pair of roots. */
-            const double q = -0.5 * (qb + copysign(sqrt(disc), qb));
-            if (q != 0.0) {
-                r[nr++] = q / qa;
-                r[nr++] = qc / q;
-            } else {
-                r[nr++] = 0.0;
-            }
-        }
-    } else if (qb != 0.0) {
-        r[nr++] = -qc / qb;
-    }
-    if (nr == 2 && r[0] > r[1]) {
-        const double tmp = r[0];
-        r[0] = r[1];
-        r[1] = tmp;
-    }
-    for (int i = 0; i < nr; ++i)
-        if (r[i] > cuts[n - 1] && r[i] < len)
-            cuts[n++] = r[i];
-    cuts[n++] = len;
-    double fa = cubic_at(c, 0.0);
-    if (fa == 0.0)
-        return 0.0;
-    for (int i = 0; i + 1 < n; ++i) {
-        const double a = cuts[i], b = cuts[i + 1];
-        const double fb = cubic_at(c, b);
-        if (fb == 0.0)
-            return b;
-        if (sign_of(fa) != sign_of(fb))
-            return refine(c, a, b, fa);
-        fa = fb;
-    }
-    return -1.0;
+    const int64_t size = (int64_t)1 << lg;
+    if (w->in_tile && origin[0] + 2 * size <= w->tile_end[0] &&
+        origin[1] + 2 * size <= w->tile_end[1] && origin[2] + 2 * size <= w->tile_end[2])
+        return haze_surface_side(haze_surface_lesser(INFINITY, w->tile_value),
+                                 haze_surface_greater(-INFINITY, w->tile_value), w->iso);
+    float lo, hi;
+    haze_surface_block_range(w->tree, &w->acc, lg, origin, &lo, &hi);
+    haze_surface_face_footprint(w->tree, &w->acc, lg, origin, &lo, &hi);
+    return haze_surface_side(lo, hi, w->iso);
 }
 
-/* The cubic in s = t - ta of the trilinear field minus iso along the ray in the cell whose corners
- * are f (ordered dx*4 + dy*2 + dz), where the ray at ta is at local position a in [0, 1]^3. */
-static void cell_cubic(const float f[8], double iso, const double a[3], const double d[3],
-                       double c[4])
+static int mask_side(const uint64_t *straddle, const uint64_t *above, uint32_t n)
 {
-    c[0] = c[1] = c[2] = c[3] = 0.0;
-    for (int n = 0; n < 8; ++n) {
-        /* Each weight is linear in s: w = p + q s (1 - x for the low corner, x for the high). */
-        double p[3], q[3];
-        for (int ax = 0; ax < 3; ++ax) {
-            const int bit = (n >> (2 - ax)) & 1;
-            p[ax] = bit ? a[ax] : 1.0 - a[ax];
-            q[ax] = bit ? d[ax] : -d[ax];
-        }
-        const double v = (double)f[n] - iso;
-        const double pp = p[0] * p[1], pq = p[0] * q[1] + q[0] * p[1], qq = q[0] * q[1];
-        c[0] += v * pp * p[2];
-        c[1] += v * (pp * q[2] + pq * p[2]);
-        c[2] += v * (pq * q[2] + qq * p[2]);
-        c[3] += v * qq * q[2];
-    }
+    if (haze_mask_on(straddle, n))
+        return 0;
+    return haze_mask_on(above, n) ? 1 : -1;
 }
 
-/* ---- The walk ----------------------------------------------------------------------------- */
-
-/* min and max inline (the libm calls cost more than the walk around them); NaN is dropped. */
-static inline float lesser(float a, float b)
+/* The side of the isovalue the cells of the block of edge 2^lg at origin are on (0: they may
+ * cross it), and the nodes under it for the walk inside. */
+static int block_side(walker *w, int lg, const int64_t origin[3])
 {
-    return b < a ? b : a;
-}
-
-static inline float greater(float a, float b)
-{
-    return b > a ? b : a;
-}
-
-/* The value range of the level-L block at origin (i, j, k) (a leaf, node or tile of its size, or
- * a coarser tile or the background around it). */
-static void block_range(walker *w, int level, int64_t i, int64_t j, int64_t k, float *lo, float *hi)
-{
-    if (i > INT32_MAX || j > INT32_MAX || k > INT32_MAX || i < INT32_MIN || j < INT32_MIN ||
-        k < INT32_MIN) {
-        *lo = *hi = w->tree->background;
-        return;
-    }
-    const haze_probe p = haze_accessor_probe(&w->acc, (int32_t)i, (int32_t)j, (int32_t)k);
-    if ((int)p.level >= level) {
-        *lo = *hi = p.value;
-    } else if (level == 3) {
-        *lo = p.upper->min;
-        *hi = p.upper->max;
-    } else if (level == 2) {
-        *lo = p.lower->min;
-        *hi = p.lower->max;
-    } else {
-        *lo = p.leaf->min;
-        *hi = p.leaf->max;
-    }
-}
-
-/* The range of a slot of an internal node: its child's min/max or its tile value. */
-static void slot_range(const haze_tree *t, int level, const uint64_t *child_mask,
-                       const haze_slot *slots, uint32_t n, float *lo, float *hi)
-{
-    if (!haze_mask_on(child_mask, n)) {
-        *lo = *hi = slots[n].value;
-    } else if (level == 1) {
-        *lo = t->leaves[slots[n].child].min;
-        *hi = t->leaves[slots[n].child].max;
-    } else {
-        *lo = t->lowers[slots[n].child].min;
-        *hi = t->lowers[slots[n].child].max;
-    }
-}
-
-/* Whether the cells of the level-L block at origin can reach the isovalue: its values and those
- * of the 7 blocks across its upper faces (which the cells' corners read) straddle it. Where they
- * do not, *side is the sign of the field there. A leaf reads its neighbors without a descent, and
- * a block inside a lower or upper node reads the node's slots for the neighbors it also holds. */
-static bool block_straddles(walker *w, int level, const int64_t origin[3], int *side)
-{
-    float lo = INFINITY, hi = -INFINITY;
-    const int64_t size = (int64_t)1 << level_log2[level];
-    if (level == 1 && w->lower != NULL) {
-        /* A block of the lower node being walked: its slot, without a descent. */
-        const haze_lower *ln = w->lower;
-        const uint32_t n =
-            haze_lower_offset((int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]);
-        if (haze_mask_on(ln->child_mask, n)) {
-            const haze_leaf *leaf = &w->tree->leaves[ln->slots[n].child];
-            w->leaf = leaf;
-            lo = leaf->min;
-            hi = leaf->max;
-            for (int c = 0; c < 7; ++c) {
-                const haze_leaf *nb = &w->tree->leaves[leaf->neighbors[c]];
-                lo = lesser(lo, nb->min);
-                hi = greater(hi, nb->max);
-            }
-            goto decide;
-        }
-        w->leaf = NULL;
-        if (haze_mask_on(ln->uniform_mask, n)) {
-            lo = hi = ln->slots[n].value;
-            goto decide;
-        }
-    }
-    if (level <= 2) {
-        const haze_probe p = haze_accessor_probe(&w->acc, (int32_t)origin[0], (int32_t)origin[1],
-                                                 (int32_t)origin[2]);
-        if (level == 2)
-            w->lower = p.level < HAZE_LEVEL_UPPER ? p.lower : NULL;
-        if (level == 1)
-            w->leaf = p.level == HAZE_LEVEL_LEAF ? p.leaf : NULL;
-        if (level == 1 && p.level == HAZE_LEVEL_LEAF) {
-            lo = p.leaf->min;
-            hi = p.leaf->max;
-            for (int c = 0; c < 7; ++c) {
-                const haze_leaf *nb = &w->tree->leaves[p.leaf->neighbors[c]];
-                lo = lesser(lo, nb->min);
-                hi = greater(hi, nb->max);
-            }
-            goto decide;
-        }
-        /* A tile whose footprint holds only its own value (tree.h: uniform_mask). */
-        if (level == 1 && p.lower != NULL &&
-            haze_mask_on(
-                p.lower->uniform_mask,
-                haze_lower_offset((int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]))) {
-            lo = hi = p.value;
-            goto decide;
-        }
-        /* The parent node holding the block, when the probe went through one. */
-        const int32_t *po = NULL;
-        const uint64_t *cm = NULL;
-        const haze_slot *slots = NULL;
-        int64_t span = 0;
-        if (level == 1 && p.lower != NULL) {
-            po = p.lower->origin;
-            cm = p.lower->child_mask;
-            slots = p.lower->slots;
-            span = 128;
-        } else if (level == 2 && p.upper != NULL) {
-            po = p.upper->origin;
-            cm = p.upper->child_mask;
-            slots = p.upper->slots;
-            span = 4096;
-        }
-        for (int c = 0; c < 8; ++c) {
-            const int64_t q[3] = {origin[0] + size * (c & 1), origin[1] + size * ((c >> 1) & 1),
-                                  origin[2] + size * (c >> 2)};
-            float a, b;
-            if (po != NULL && q[0] - po[0] < span && q[1] - po[1] < span && q[2] - po[2] < span) {
-                const uint32_t n =
-                    level == 1 ? haze_lower_offset((int32_t)q[0], (int32_t)q[1], (int32_t)q[2])
-                               : haze_upper_offset((int32_t)q[0], (int32_t)q[1], (int32_t)q[2]);
-                slot_range(w->tree, level, cm, slots, n, &a, &b);
-            } else {
-                block_range(w, level, q[0], q[1], q[2], &a, &b);
-            }
-            lo = lesser(lo, a);
-            hi = greater(hi, b);
-        }
-        goto decide;
-    }
-    for (int c = 0; c < 8; ++c) {
-        float a, b;
-        block_range(w, level, origin[0] + size * (c & 1), origin[1] + size * ((c >> 1) & 1),
-                    origin[2] + size * (c >> 2), &a, &b);
-        lo = lesser(lo, a);
-        hi = greater(hi, b);
-    }
-decide:
     w->st.blocks++;
-    if ((double)lo > w->iso) {
-        *side = 1;
+    const haze_surface_index *ix = w->index;
+    if (lg == HAZE_UPPER_TOTAL) {
+        w->upper = NULL;
+        w->in_tile = false;
+        const int32_t o[3] = {(int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]};
+        const haze_surface_root_block *b = NULL;
+        if (origin[0] == o[0] && origin[1] == o[1] && origin[2] == o[2])
+            b = haze_surface_index_root(ix, o);
+        if (b == NULL) /* only the background reaches it */
+            return haze_surface_side(w->tree->background, w->tree->background, w->iso);
+        const haze_root_entry *e = b->entry >= 0 ? &w->tree->roots[b->entry] : NULL;
+        if (e != NULL && e->child != HAZE_NO_CHILD) {
+            w->upper = &w->tree->uppers[e->child];
+            w->upper_index = e->child;
+        } else {
+            enter_tile(w, origin, lg, e != NULL ? e->value : w->tree->background);
+        }
+        return b->straddle ? 0 : (b->above ? 1 : -1);
+    }
+    if (lg == HAZE_LOWER_TOTAL) {
+        w->lower = NULL;
+        if (w->upper == NULL)
+            return tile_block_side(w, lg, origin);
+        const uint32_t n =
+            haze_upper_offset((int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]);
+        const haze_surface_upper_bits *bits = &ix->uppers[w->upper_index];
+        if (haze_mask_on(w->upper->child_mask, n)) {
+            w->lower_index = w->upper->slots[n].child;
+            w->lower = &w->tree->lowers[w->lower_index];
+            w->in_tile = false;
+        } else {
+            enter_tile(w, origin, lg, w->upper->slots[n].value);
+        }
+        return mask_side(bits->straddle, bits->above, n);
+    }
+    if (lg == 5) { /* a superblock of the lower node being walked */
+        const haze_surface_lower_bits *bits = &ix->lowers[w->lower_index];
+        const uint64_t bit = (uint64_t)1 << haze_super_offset(origin[0], origin[1], origin[2]);
+        if (bits->super_straddle & bit)
+            return 0;
+        return (bits->super_above & bit) ? 1 : -1;
+    }
+    /* An 8^3 block. */
+    w->leaf = NULL;
+    if (w->lower == NULL)
+        return tile_block_side(w, lg, origin);
+    const uint32_t n =
+        haze_lower_offset((int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]);
+    const haze_surface_lower_bits *bits = &ix->lowers[w->lower_index];
+    if (haze_mask_on(w->lower->child_mask, n)) {
+        w->leaf = &w->tree->leaves[w->lower->slots[n].child];
+        w->in_tile = false;
+    } else {
+        enter_tile(w, origin, lg, w->lower->slots[n].value);
+    }
+    return mask_side(bits->straddle, bits->above, n);
+}
+
+/* The 8 corner values of the cell at integer corner c (ordered dx*4 + dy*2 + dz): from the leaf
+ * and its neighbor blocks, from the tile when the cell is inside it, else through the accessor.
+ * True when they are all the tile's value. */
+static bool cell_corners(walker *w, const int64_t c[3], float f[8])
+{
+    const haze_leaf *leaf = w->leaf;
+    if (leaf != NULL) {
+        const int x = (int)(c[0] - leaf->origin[0]), y = (int)(c[1] - leaf->origin[1]),
+                  z = (int)(c[2] - leaf->origin[2]);
+        if (x < 7 && y < 7 && z < 7) {
+            const float *v = leaf->values + (x << 6 | y << 3 | z);
+            f[0] = v[0];
+            f[1] = v[1];
+            f[2] = v[8];
+            f[3] = v[9];
+            f[4] = v[64];
+            f[5] = v[65];
+            f[6] = v[72];
+            f[7] = v[73];
+            return false;
+        }
+        for (int n = 0; n < 8; ++n) {
+            const int X = x + (n >> 2), Y = y + ((n >> 1) & 1), Z = z + (n & 1);
+            const int b = (X >> 3) | (Y >> 3) << 1 | (Z >> 3) << 2;
+            const haze_leaf *blk = b == 0 ? leaf : &w->tree->leaves[leaf->neighbors[b - 1]];
+            f[n] = blk->values[(X & 7) << 6 | (Y & 7) << 3 | (Z & 7)];
+        }
         return false;
     }
-    if ((double)hi < w->iso) {
-        *side = -1;
-        return false;
+    if (w->in_tile && c[0] + 1 < w->tile_end[0] && c[1] + 1 < w->tile_end[1] &&
+        c[2] + 1 < w->tile_end[2]) {
+        for (int n = 0; n < 8; ++n)
+            f[n] = w->tile_value;
+        return true;
     }
-    /* NaN bounds straddle nothing: treat the block as outside. */
-    if (!(lo <= hi)) {
-        *side = w->sign;
-        return false;
-    }
-    return true;
+    for (int n = 0; n < 8; ++n)
+        f[n] = haze_accessor_value(&w->acc, (int32_t)(c[0] + ((n >> 2) & 1)),
+                                   (int32_t)(c[1] + ((n >> 1) & 1)), (int32_t)(c[2] + (n & 1)));
+    return false;
 }
 
 /* The cell at integer corner (i, j, k) over t in [ta, tb]. */
 static bool visit_cell(walker *w, const int64_t cell[3], double ta, double tb)
 {
     float f[8];
-    float lo = INFINITY, hi = -INFINITY;
-    for (int n = 0; n < 8; ++n) {
-        f[n] =
-            haze_accessor_value(&w->acc, (int32_t)(cell[0] + ((n >> 2) & 1)),
-                                (int32_t)(cell[1] + ((n >> 1) & 1)), (int32_t)(cell[2] + (n & 1)));
-        lo = lesser(lo, f[n]);
-        hi = greater(hi, f[n]);
+    float lo, hi;
+    if (cell_corners(w, cell, f)) {
+        lo = haze_surface_lesser(INFINITY, f[0]);
+        hi = haze_surface_greater(-INFINITY, f[0]);
+    } else {
+        lo = INFINITY;
+        hi = -INFINITY;
+        for (int n = 0; n < 8; ++n) {
+            lo = haze_surface_lesser(lo, f[n]);
+            hi = haze_surface_greater(hi, f[n]);
+        }
     }
     /* The field is a convex combination of the corners: all on one side, no crossing. */
     if ((double)lo > w->iso || (double)hi < w->iso) {
@@ -336,15 +203,20 @@ static bool visit_cell(walker *w, const int64_t cell[3], double ta, double tb)
     for (int ax = 0; ax < 3; ++ax)
         a[ax] = (w->o[ax] - (double)cell[ax]) + w->d[ax] * ta;
     double c[4];
-    cell_cubic(f, w->iso, a, w->d, c);
+    haze_cell_cubic(f, w->iso, a, w->d, c);
     const int s0 = sign_of(c[0]);
     double s = -1.0;
-    if (w->sign != 0 && s0 != 0 && s0 != w->sign)
+    if (w->sign != 0 && s0 != 0 && s0 != w->sign) {
         s = 0.0; /* the sign flipped on the face between the last cell and this one */
-    else
+    } else if (w->any) {
+        const int s1 = sign_of(haze_cubic_at(c, tb - ta));
+        if ((s0 != 0 && s1 != 0 && s0 != s1) || haze_cubic_has_root(c, tb - ta))
+            s = 0.0; /* somewhere in the cell: enough for an occlusion query */
+    } else {
         s = haze_cubic_first_root(c, tb - ta);
+    }
     if (s < 0.0) {
-        const int s1 = sign_of(cubic_at(c, tb - ta));
+        const int s1 = sign_of(haze_cubic_at(c, tb - ta));
         if (s1 != 0)
             w->sign = s1;
         return false;
@@ -372,11 +244,25 @@ static int64_t first_block(double p, double d, int lg, int64_t lo, int64_t hi)
     return (int64_t)c;
 }
 
-/* Walks the level-L blocks of the region [lo, hi] (block indices) over t in [ta, tb]. */
-static bool walk(walker *w, int level, const int64_t lo[3], const int64_t hi[3], double ta,
-                 double tb)
+/* The level below blocks of edge 2^lg: 4096^3 -> 128^3 -> 32^3 (in a lower node) -> 8^3 -> cells.
+ */
+static int child_log2(const walker *w, int lg)
 {
-    const int lg = level_log2[level];
+    switch (lg) {
+    case HAZE_UPPER_TOTAL:
+        return HAZE_LOWER_TOTAL;
+    case HAZE_LOWER_TOTAL:
+        return w->lower != NULL ? 5 : HAZE_LEAF_LOG2;
+    case 5:
+        return HAZE_LEAF_LOG2;
+    default:
+        return 0;
+    }
+}
+
+/* Walks the blocks of edge 2^lg of the region [lo, hi] (block indices) over t in [ta, tb]. */
+static bool walk(walker *w, int lg, const int64_t lo[3], const int64_t hi[3], double ta, double tb)
+{
     const double size = ldexp(1.0, lg);
     int64_t cell[3];
     double t_next[3];
@@ -396,29 +282,27 @@ static bool walk(walker *w, int level, const int64_t lo[3], const int64_t hi[3],
             ax = 2;
         const double t_exit = t_next[ax] < tb ? t_next[ax] : tb;
         if (t_exit >= t) {
-            if (level == 0) {
+            if (lg == 0) {
                 if (visit_cell(w, cell, t, t_exit))
                     return true;
             } else {
                 /* Multiplied, not shifted: cells have negative coordinates. */
                 const int64_t scale = (int64_t)1 << lg;
                 const int64_t origin[3] = {cell[0] * scale, cell[1] * scale, cell[2] * scale};
-                int side = 0;
-                if (block_straddles(w, level, origin, &side)) {
-                    const int sub = lg - level_log2[level - 1];
-                    const int64_t sub_scale = (int64_t)1 << sub;
-                    const int64_t clo[3] = {cell[0] * sub_scale, cell[1] * sub_scale,
-                                            cell[2] * sub_scale};
-                    const int64_t chi[3] = {clo[0] + (1 << sub) - 1, clo[1] + (1 << sub) - 1,
-                                            clo[2] + (1 << sub) - 1};
-                    if (walk(w, level - 1, clo, chi, t, t_exit))
+                const int side = block_side(w, lg, origin);
+                if (side == 0) {
+                    const int sub = lg - child_log2(w, lg);
+                    const int64_t n = (int64_t)1 << sub;
+                    const int64_t clo[3] = {cell[0] * n, cell[1] * n, cell[2] * n};
+                    const int64_t chi[3] = {clo[0] + n - 1, clo[1] + n - 1, clo[2] + n - 1};
+                    if (walk(w, lg - sub, clo, chi, t, t_exit))
                         return true;
-                } else if (w->sign != 0 && side != 0 && side != w->sign) {
+                } else if (w->sign != 0 && side != w->sign) {
                     /* Only rounding at a face can flip the sign between straddling blocks. */
                     w->found = true;
                     w->t_hit = t;
                     return true;
-                } else if (side != 0) {
+                } else {
                     w->sign = side;
                 }
             }
@@ -433,71 +317,92 @@ static bool walk(walker *w, int level, const int64_t lo[3], const int64_t hi[3],
     }
 }
 
-/* The trilinear field's gradient in index space at local position a of the cell with corners f. */
-static void cell_gradient(const float f[8], const double a[3], double g[3])
+/* The part [ta, tb] of [t0, t1] where the index-space ray is inside the closed box [lo, hi]. The
+ * face times are (face - o) / d, as the walk computes its block faces, so the first cell starts
+ * exactly where a walk from further out would have started it. */
+static bool clip_to_box(const walker *w, const int64_t lo[3], const int64_t hi[3], double t0,
+                        double t1, double *ta, double *tb)
 {
-    double u = a[0], v = a[1], s = a[2];
-    u = u < 0.0 ? 0.0 : (u > 1.0 ? 1.0 : u);
-    v = v < 0.0 ? 0.0 : (v > 1.0 ? 1.0 : v);
-    s = s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
-    double F[8];
-    for (int n = 0; n < 8; ++n)
-        F[n] = (double)f[n];
-        /* Bilinear in the other two coordinates of the differences along each axis. */
-#define BL(a00, a01, a10, a11, x, y)                                                               \
-    ((a00) * (1 - (x)) * (1 - (y)) + (a01) * (1 - (x)) * (y) + (a10) * (x) * (1 - (y)) +           \
-     (a11) * (x) * (y))
-    g[0] = BL(F[4] - F[0], F[5] - F[1], F[6] - F[2], F[7] - F[3], v, s);
-    g[1] = BL(F[2] - F[0], F[3] - F[1], F[6] - F[4], F[7] - F[5], u, s);
-    g[2] = BL(F[1] - F[0], F[3] - F[2], F[5] - F[4], F[7] - F[6], u, v);
-#undef BL
+    double a = t0, b = t1;
+    for (int ax = 0; ax < 3; ++ax) {
+        const double o = w->o[ax], d = w->d[ax], l = (double)lo[ax], h = (double)hi[ax];
+        if (!isfinite(o) || !isfinite(d))
+            return false;
+        if (d == 0.0) {
+            if (o < l || o > h)
+                return false;
+            continue;
+        }
+        double tn = (l - o) / d, tf = (h - o) / d;
+        if (d < 0.0) {
+            const double x = tn;
+            tn = tf;
+            tf = x;
+        }
+        if (tn > a)
+            a = tn;
+        if (tf < b)
+            b = tf;
+    }
+    if (!isfinite(a) || !isfinite(b) || !(b >= a))
+        return false;
+    *ta = a;
+    *tb = b;
+    return true;
 }
 
-bool haze_surface_intersect(const haze_tree *tree, double isovalue, const haze_ray *ray, double t0,
-                            double t1, haze_surface_hit *hit, haze_surface_stats *stats)
+/* Sets the walker up for the world ray and walks [t0, t1]: whether it met the surface. */
+static bool walk_ray(walker *w, const haze_surface_index *index, bool any, const haze_ray *ray,
+                     double t0, double t1, haze_surface_stats *stats)
 {
-    if (tree == NULL || !isfinite(isovalue) || tree->data_bbox.min[0] > tree->data_bbox.max[0])
+    const haze_tree *tree = index->tree;
+    memset(w, 0, sizeof *w);
+    w->index = index;
+    w->tree = tree;
+    w->iso = index->isovalue;
+    w->any = any;
+    if (index->box_min[0] > index->box_max[0])
         return false;
-    walker w;
-    memset(&w, 0, sizeof w);
-    w.tree = tree;
-    w.iso = isovalue;
-    haze_accessor_init(&w.acc, tree);
-    haze_iray ir;
+    haze_accessor_init(&w->acc, tree);
     for (int r = 0; r < 3; ++r) {
         const double *m = tree->world_to_index[r];
-        ir.origin[r] = m[0] * ray->origin[0] + m[1] * ray->origin[1] + m[2] * ray->origin[2] + m[3];
-        ir.dir[r] = m[0] * ray->dir[0] + m[1] * ray->dir[1] + m[2] * ray->dir[2];
-        w.o[r] = ir.origin[r];
-        w.d[r] = ir.dir[r];
+        w->o[r] = m[0] * ray->origin[0] + m[1] * ray->origin[1] + m[2] * ray->origin[2] + m[3];
+        w->d[r] = m[0] * ray->dir[0] + m[1] * ray->dir[1] + m[2] * ray->dir[2];
     }
-    /* Outside the data box grown by the cell a corner reaches, the field is the background. */
-    double lo[3], hi[3];
-    for (int a = 0; a < 3; ++a) {
-        lo[a] = (double)tree->data_bbox.min[a] - 1.0;
-        hi[a] = (double)tree->data_bbox.max[a] + 1.0;
-    }
+    /* Only the box of the straddling blocks can hold a crossing. */
     double ta, tb;
-    if (!haze_ray_box(&ir, lo, hi, t0, t1, &ta, &tb) || !isfinite(ta) || !(tb >= ta))
+    if (!clip_to_box(w, index->box_min, index->box_max, t0, t1, &ta, &tb))
         return false;
-    if (!isfinite(tb))
-        return false;
-    const int64_t rlo[3] = {((int64_t)tree->data_bbox.min[0] - 1) >> 12,
-                            ((int64_t)tree->data_bbox.min[1] - 1) >> 12,
-                            ((int64_t)tree->data_bbox.min[2] - 1) >> 12};
-    const int64_t rhi[3] = {((int64_t)tree->data_bbox.max[0] + 1) >> 12,
-                            ((int64_t)tree->data_bbox.max[1] + 1) >> 12,
-                            ((int64_t)tree->data_bbox.max[2] + 1) >> 12};
-    /* Entering the box from the background: that is the sign before it. */
-    if (ta > t0)
-        w.sign = sign_of((double)tree->background - isovalue);
-    const bool found = walk(&w, 3, rlo, rhi, ta, tb);
-    if (stats != NULL) {
-        stats->blocks += w.st.blocks;
-        stats->cells += w.st.cells;
+    int64_t rlo[3], rhi[3];
+    for (int a = 0; a < 3; ++a) {
+        rlo[a] = index->box_min[a] >> 12;
+        rhi[a] = index->box_max[a] >> 12;
     }
-    if (!found)
+    /* Entering the box from outside: that is the sign before it. */
+    if (ta > t0)
+        w->sign = index->outside_side;
+    const bool found = walk(w, HAZE_UPPER_TOTAL, rlo, rhi, ta, tb);
+    if (stats != NULL) {
+        stats->blocks += w->st.blocks;
+        stats->cells += w->st.cells;
+    }
+    return found;
+}
+
+bool haze_surface_occluded(const haze_surface_index *index, const haze_ray *ray, double t0,
+                           double t1, haze_surface_stats *stats)
+{
+    walker w;
+    return index != NULL && walk_ray(&w, index, true, ray, t0, t1, stats);
+}
+
+bool haze_surface_index_intersect(const haze_surface_index *index, const haze_ray *ray, double t0,
+                                  double t1, haze_surface_hit *hit, haze_surface_stats *stats)
+{
+    walker w;
+    if (index == NULL || !walk_ray(&w, index, false, ray, t0, t1, stats))
         return false;
+    const haze_tree *tree = index->tree;
     hit->t = w.t_hit;
     for (int a = 0; a < 3; ++a) {
         hit->position[a] = ray->origin[a] + w.t_hit * ray->dir[a];
@@ -520,7 +425,7 @@ bool haze_surface_intersect(const haze_tree *tree, double isovalue, const haze_r
     double a[3], gi[3], gw[3];
     for (int ax = 0; ax < 3; ++ax)
         a[ax] = hit->index_pos[ax] - (double)cell[ax];
-    cell_gradient(f, a, gi);
+    haze_cell_gradient(f, a, gi);
     double len = 0.0;
     for (int c = 0; c < 3; ++c) {
         gw[c] = tree->world_to_index[0][c] * gi[0] + tree->world_to_index[1][c] * gi[1] +
@@ -535,4 +440,15 @@ bool haze_surface_intersect(const haze_tree *tree, double isovalue, const haze_r
     }
     hit->entering = along < 0.0;
     return true;
+}
+
+bool haze_surface_intersect(const haze_tree *tree, double isovalue, const haze_ray *ray, double t0,
+                            double t1, haze_surface_hit *hit, haze_surface_stats *stats)
+{
+    haze_surface_index *index = NULL;
+    if (tree == NULL || haze_surface_index_build(tree, isovalue, NULL, &index, NULL) != HAZE_OK)
+        return false;
+    const bool found = haze_surface_index_intersect(index, ray, t0, t1, hit, stats);
+    haze_surface_index_destroy(index);
+    return found;
 }

@@ -14,7 +14,8 @@ import sys
 # those below it.
 LAYERS = [
     ("tree", ["src/status.c", "src/parallel.c", "src/tree", "bridge/parallel.cpp"]),
-    ("concepts", ["src/sampler.c", "src/hdda.c", "src/surface.c", "src/shadow_extent.c", "src/camera.c",
+    ("concepts", ["src/sampler.c", "src/hdda.c", "src/surface.c", "src/surface_",  # surfaces: cubic, index
+                  "src/shadow_extent.c", "src/camera.c",
                   "src/light.c", "src/material.c", "src/blackbody.c", "src/transfer.c", "src/keyframes.c",
                   "src/image.c", "src/output.c", "src/exr_", "bridge/vdb_",
                   "src/illustration.c",  # illustration effects' definitions

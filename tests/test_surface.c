@@ -582,6 +582,7 @@ typedef struct fog_scene {
     haze_tree *sphere, *box;
     box_ctx box_field;
     haze_surface surface;
+    haze_surface_index *index;
     haze_light light;
     haze_volume vol;
 } fog_scene;
@@ -598,8 +599,10 @@ static void fog_scene_init(fog_scene *fs, haze_shader shader, int z_hi)
     fs->box = fields_box_tree(blo, bhi, 1.0f, 0, NULL);
     box_ctx bc = {{-16, -16, -16}, {16, 16, z_hi}, 1.0};
     fs->box_field = bc;
-    haze_surface sf = {fs->sphere, 0.0, shader, {0.3, 0.6, 0.9}, {-6, -6, -6}, {6, 6, 6}};
+    haze_surface sf = {fs->sphere, 0.0, shader, {0.3, 0.6, 0.9}, {-6, -6, -6}, {6, 6, 6}, NULL};
     fs->surface = sf;
+    assert_int_equal(haze_surface_index_build(fs->sphere, 0.0, NULL, &fs->index, NULL), HAZE_OK);
+    fs->surface.index = fs->index;
     /* Light arriving from the camera's side, travelling +z, irradiance pi. */
     haze_light l = {HAZE_LIGHT_DIRECTIONAL,
                     {0, 0, 1},
@@ -616,6 +619,7 @@ static void fog_scene_init(fog_scene *fs, haze_shader shader, int z_hi)
 
 static void fog_scene_free(fog_scene *fs)
 {
+    haze_surface_index_destroy(fs->index);
     haze_tree_destroy(fs->sphere);
     haze_tree_destroy(fs->box);
 }

@@ -98,6 +98,8 @@ typedef struct haze_surface {
     double color[3];  /* reflectance (diffuse) or the color itself */
     double box_lo[3]; /* position: the world box mapped to 0..1 */
     double box_hi[3];
+    /* grid's blocks classified against isovalue (surface_index.h): required, else no surface. */
+    const struct haze_surface_index *index;
 } haze_surface;
 
 /* The shadow rays' march step when none is given: vdb_render's default. */

@@ -17,6 +17,7 @@
 #include <stdint.h>
 
 #include "haze/camera.h"
+#include "haze/surface_index.h"
 #include "haze/tree.h"
 
 #ifdef __cplusplus
@@ -39,8 +40,19 @@ typedef struct haze_surface_stats {
     uint64_t cells;  /* cells whose cubic was set up */
 } haze_surface_stats;
 
-/* The first t in [t0, t1] where the trilinear field of tree along the world ray (origin, unit dir)
- * equals isovalue: true with *hit filled, false when there is none. stats may be NULL. */
+/* The first t in [t0, t1] where the trilinear field of the index's tree along the world ray
+ * (origin, unit dir) equals the index's isovalue: true with *hit filled, false when there is none.
+ * stats may be NULL. */
+bool haze_surface_index_intersect(const haze_surface_index *index, const haze_ray *ray, double t0,
+                                  double t1, haze_surface_hit *hit, haze_surface_stats *stats);
+
+/* Whether the ray meets the surface anywhere in [t0, t1]: the same walk, stopped at the first
+ * cell the surface crosses without refining the root (a shadow ray's question). */
+bool haze_surface_occluded(const haze_surface_index *index, const haze_ray *ray, double t0,
+                           double t1, haze_surface_stats *stats);
+
+/* haze_surface_index_intersect for one query: builds the index of (tree, isovalue) and frees it.
+ * A renderer builds the index once instead. */
 bool haze_surface_intersect(const haze_tree *tree, double isovalue, const haze_ray *ray, double t0,
                             double t1, haze_surface_hit *hit, haze_surface_stats *stats);
 

@@ -227,6 +227,7 @@ haze_volume haze_cli_volume(const haze_cli_grids *grids, const haze_scene *scene
 void haze_cli_grids_destroy(haze_cli_grids *grids)
 {
     haze_tree_destroy(grids->density);
+    haze_surface_index_destroy(grids->surface_index);
     haze_tree_destroy(grids->surface);
     haze_tree_destroy(grids->temperature);
     haze_tree_destroy(grids->emission);

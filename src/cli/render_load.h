@@ -9,6 +9,7 @@
 #include "haze/camera.h"
 #include "haze/integrator.h"
 #include "haze/scene.h"
+#include "haze/surface_index.h"
 #include "haze_bridge.h"
 #include "render_flags.h"
 
@@ -20,6 +21,7 @@ typedef struct haze_cli_grids {
     haze_blackbody_table *blackbody;   /* with the temperature grid */
     haze_tree *surface;                /* the grid drawn as a surface, or NULL */
     haze_surface surface_desc;         /* its isovalue and shading (grid: surface) */
+    haze_surface_index *surface_index; /* the surface's blocks against its isovalue (index) */
     haze_vdb_load_stats stats;         /* read and conversion times, summed over the grids */
     double load_s;                     /* wall time of all loads */
 } haze_cli_grids;

@@ -7,6 +7,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <time.h>
 
 /* Loads grid of path under the scene's placement (as fog when fog). */
 static haze_status load_placed(const char *path, const char *grid, bool fog,
@@ -87,9 +88,21 @@ haze_status haze_cli_resolve_uses(const haze_cli_render_args *args, const haze_s
         return HAZE_OK;
     if ((s = check_surface(surface_path, grids->surface, &scene->surface, err)) != HAZE_OK)
         return s;
+    /* The blocks the surface can cross, once for the whole render: counted as conversion. */
+    struct timespec c0, c1;
+    clock_gettime(CLOCK_MONOTONIC, &c0);
+    if ((s = haze_surface_index_build(grids->surface, scene->surface.isovalue, ex,
+                                      &grids->surface_index, err)) != HAZE_OK)
+        return s;
+    clock_gettime(CLOCK_MONOTONIC, &c1);
+    const double index_s =
+        (double)(c1.tv_sec - c0.tv_sec) + 1e-9 * (double)(c1.tv_nsec - c0.tv_nsec);
+    grids->stats.convert_s += index_s;
+    grids->load_s += index_s;
     haze_surface *sd = &grids->surface_desc;
     memset(sd, 0, sizeof *sd);
     sd->grid = grids->surface;
+    sd->index = grids->surface_index;
     sd->isovalue = scene->surface.isovalue;
     sd->shader = scene->surface.shader;
     memcpy(sd->color, scene->surface.color, sizeof sd->color);

@@ -223,8 +223,10 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
     haze_counters scratch;
     memset(&scratch, 0, sizeof scratch);
     haze_counters *c = counters ? counters : &scratch;
+    /* A shadow ray asks only whether the surface is in the way (no root refined, no normal). */
     haze_surface_hit hit;
-    const bool found = haze_ray_surface_hit(md, ray, t0, t1, &hit, c);
+    const bool found = shadow == NULL ? haze_ray_surface_occluded(md, ray, t0, t1, c)
+                                      : haze_ray_surface_hit(md, ray, t0, t1, &hit, c);
     if (shadow == NULL && found) {
         memset(out, 0, sizeof *out);
         out->t_z = -1.0;

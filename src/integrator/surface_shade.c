@@ -8,10 +8,23 @@ bool haze_ray_surface_hit(const haze_medium *md, const haze_ray *ray, double t0,
                           haze_surface_hit *hit, haze_counters *c)
 {
     const haze_surface *sf = md->vol.surface;
-    if (sf == NULL || sf->grid == NULL)
+    if (sf == NULL || sf->index == NULL)
         return false;
     haze_surface_stats st = {0, 0};
-    const bool found = haze_surface_intersect(sf->grid, sf->isovalue, ray, t0, t1, hit, &st);
+    const bool found = haze_surface_index_intersect(sf->index, ray, t0, t1, hit, &st);
+    c->nodes_visited += st.blocks;
+    c->surface_cells += st.cells;
+    return found;
+}
+
+bool haze_ray_surface_occluded(const haze_medium *md, const haze_ray *ray, double t0, double t1,
+                               haze_counters *c)
+{
+    const haze_surface *sf = md->vol.surface;
+    if (sf == NULL || sf->index == NULL)
+        return false;
+    haze_surface_stats st = {0, 0};
+    const bool found = haze_surface_occluded(sf->index, ray, t0, t1, &st);
     c->nodes_visited += st.blocks;
     c->surface_cells += st.cells;
     return found;

@@ -10,6 +10,11 @@
 bool haze_ray_surface_hit(const haze_medium *md, const haze_ray *ray, double t0, double t1,
                           haze_surface_hit *hit, haze_counters *c);
 
+/* Whether the world ray meets md's surface anywhere over [t0, t1] (a shadow ray: no root is
+ * refined, no normal computed). Counts into c. */
+bool haze_ray_surface_occluded(const haze_medium *md, const haze_ray *ray, double t0, double t1,
+                               haze_counters *c);
+
 /* The radiance the surface sends back along ray at hit with md's shader: for diffuse, each light
  * (ambient unshadowed) through a shadow ray of the shadow medium from just off the surface. */
 void haze_ray_surface_shade(const haze_medium *md, const haze_medium *shadow,

@@ -1,0 +1,78 @@
+/* haze/surface_index.h: which blocks of a tree an isosurface can cross, classified once per
+ * (tree, isovalue) so a ray's walk reads one bit per block instead of a block's footprint.
+ *
+ * A block's cells read its own values and those of the 7 blocks across its upper faces (a cell's
+ * footprint reaches one voxel past the block), so a block "straddles" the isovalue when the
+ * min/max of those 8 blocks do (lo <= iso <= hi); otherwise the field on all of its cells is on
+ * one side, recorded as "above" (lo > iso) or below. NaN values are dropped from the min/max.
+ * Per lower node the 8^3 slots and the 32^3 superblocks (a superblock straddles when any of its
+ * slots does or its slots disagree on the side), per upper node the 128^3 slots, and the 4096^3
+ * root blocks that can be non-background. docs/surfaces.md has the walk that reads it.
+ *
+ * Read-only once built; any number of threads may walk it at once. */
+#ifndef HAZE_SURFACE_INDEX_H
+#define HAZE_SURFACE_INDEX_H
+
+#include <stdint.h>
+
+#include "haze/parallel.h"
+#include "haze/status.h"
+#include "haze/tree.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Bit n of straddle / above per slot n (tree.h's slot order). */
+typedef struct haze_surface_lower_bits {
+    uint64_t straddle[HAZE_LOWER_SIZE / 64], above[HAZE_LOWER_SIZE / 64];
+    uint64_t super_straddle, super_above; /* bit haze_super_offset of the 32^3 superblock */
+} haze_surface_lower_bits;
+
+typedef struct haze_surface_upper_bits {
+    uint64_t straddle[HAZE_UPPER_SIZE / 64], above[HAZE_UPPER_SIZE / 64];
+} haze_surface_upper_bits;
+
+/* A 4096^3 root block that holds data or has data across its upper faces; any other root block
+ * sees only the background. Sorted by origin (x, y, z). */
+typedef struct haze_surface_root_block {
+    int32_t origin[3];
+    int32_t entry;    /* index into tree->roots, or -1 (an unstored region) */
+    uint8_t straddle; /* as the bits above */
+    uint8_t above;
+} haze_surface_root_block;
+
+typedef struct haze_surface_index {
+    const haze_tree *tree; /* borrowed: must outlive the index */
+    double isovalue;
+    haze_surface_lower_bits *lowers; /* tree->lower_count entries */
+    haze_surface_upper_bits *uppers; /* tree->upper_count entries */
+    haze_surface_root_block *roots;
+    uint32_t root_count;
+    /* The closed index box of every straddling block (empty when min > max): the surface is
+     * inside it, and outside it the field is on one side, outside_side (the background's: the
+     * outside is connected and the field crosses the isovalue nowhere in it). */
+    int64_t box_min[3], box_max[3];
+    int outside_side;
+} haze_surface_index;
+
+/* Classifies tree's blocks against a finite isovalue, in parallel through ex (NULL: serially).
+ * *out is the caller's to haze_surface_index_destroy. */
+haze_status haze_surface_index_build(const haze_tree *tree, double isovalue,
+                                     const haze_executor *ex, haze_surface_index **out,
+                                     haze_error *err);
+
+/* NULL is a no-op. */
+void haze_surface_index_destroy(haze_surface_index *index);
+
+/* Bytes the index occupies. */
+size_t haze_surface_index_memory_bytes(const haze_surface_index *index);
+
+/* The root block at origin (a multiple of 4096), or NULL when it sees only the background. */
+const haze_surface_root_block *haze_surface_index_root(const haze_surface_index *index,
+                                                       const int32_t origin[3]);
+
+#ifdef __cplusplus
+}
+#endif
+#endif
