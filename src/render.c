@@ -4,6 +4,7 @@
 
 #include "haze/light_cache.h"
 #include "haze/shadow_extent.h"
+#include "haze/surface_index.h"
 #include "haze/work_estimate.h"
 
 #include <math.h>
@@ -156,13 +157,72 @@ static void cover_tree(coverage *cv, const haze_tree *tree, double reach)
     }
 }
 
+/* The boxes a surface can be hit in (its index's straddling 32^3 superblocks, or per lower node
+ * their union when there are many; straddling tiles), grown by `reach` voxels. */
+static void cover_surface(coverage *cv, const haze_surface_index *ix, double reach)
+{
+    const haze_tree *tree = ix->tree;
+    const uint64_t pixels = (uint64_t)cv->cam->width * (uint64_t)cv->cam->height;
+    const bool super = (uint64_t)tree->lower_count * 64u <= pixels / 4u + 64u;
+    for (uint32_t i = 0; i < tree->lower_count && !cv->all; ++i) {
+        const haze_lower *l = &tree->lowers[i];
+        const uint64_t straddle = ix->lowers[i].super_straddle;
+        double ulo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, uhi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+        for (uint32_t sb = 0; sb < 64; ++sb) {
+            if (!(straddle >> sb & 1u))
+                continue;
+            const uint32_t b[3] = {sb >> 4, (sb >> 2) & 3u, sb & 3u};
+            double lo[3], hi[3];
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = (double)l->origin[a] + 32.0 * b[a] - reach;
+                hi[a] = (double)l->origin[a] + 32.0 * b[a] + 32.0 + reach;
+                ulo[a] = fmin(ulo[a], lo[a]);
+                uhi[a] = fmax(uhi[a], hi[a]);
+            }
+            if (super)
+                cover_box(cv, tree, lo, hi);
+        }
+        if (!super && straddle != 0)
+            cover_box(cv, tree, ulo, uhi);
+    }
+    for (uint32_t i = 0; i < tree->upper_count && !cv->all; ++i) {
+        const haze_upper *u = &tree->uppers[i];
+        for (uint32_t n = 0; n < HAZE_UPPER_SIZE && !cv->all; ++n) {
+            if (haze_mask_on(u->child_mask, n) || !haze_mask_on(ix->uppers[i].straddle, n))
+                continue;
+            const uint32_t b[3] = {n >> 10, (n >> 5) & 31u, n & 31u};
+            double lo[3], hi[3];
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = (double)u->origin[a] + 128.0 * b[a] - reach;
+                hi[a] = (double)u->origin[a] + 128.0 * b[a] + 128.0 + reach;
+            }
+            cover_box(cv, tree, lo, hi);
+        }
+    }
+    for (uint32_t r = 0; r < ix->root_count && !cv->all; ++r) {
+        const haze_surface_root_block *rb = &ix->roots[r];
+        if (!rb->straddle || (rb->entry >= 0 && tree->roots[rb->entry].child != HAZE_NO_CHILD))
+            continue;
+        double lo[3], hi[3];
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = (double)rb->origin[a] - reach;
+            hi[a] = (double)rb->origin[a] + 4096.0 + reach;
+        }
+        cover_box(cv, tree, lo, hi);
+    }
+    if (ix->outside_side == 0) /* the background is on the surface: no bound */
+        cv->all = true;
+}
+
 /* The pixels to trace, or NULL for all of them (coverage off, or out of memory). */
 static uint8_t *coverage_mask(const haze_volume *vol, const haze_camera *cam,
                               const haze_render_options *opts)
 {
-    if (opts->integrate.traversal == HAZE_TRAVERSAL_DENSE ||
-        opts->integrate.filter == HAZE_FILTER_TRICUBIC || vol->density == NULL ||
-        vol->surface != NULL)
+    const bool surface = vol->surface != NULL && vol->surface->index != NULL;
+    if (vol->density == NULL && !surface)
+        return NULL;
+    if (vol->density != NULL && (opts->integrate.traversal == HAZE_TRAVERSAL_DENSE ||
+                                 opts->integrate.filter == HAZE_FILTER_TRICUBIC))
         return NULL;
     coverage cv = {cam, calloc((size_t)cam->width * (size_t)cam->height, 1), false};
     if (cv.mask == NULL)
@@ -172,6 +232,8 @@ static uint8_t *coverage_mask(const haze_volume *vol, const haze_camera *cam,
     cover_tree(&cv, vol->density, reach);
     cover_tree(&cv, vol->temperature, reach);
     cover_tree(&cv, vol->emission, reach);
+    if (surface) /* rays that meet no straddling block see no surface */
+        cover_surface(&cv, vol->surface->index, reach);
     if (cv.all) {
         free(cv.mask);
         return NULL;

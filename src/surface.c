@@ -14,6 +14,7 @@ typedef struct walker {
     const haze_tree *tree;
     haze_accessor acc;
     double o[3], d[3]; /* the ray in index space; t stays the world distance */
+    double inv[3];     /* 1 / d (0 where d is 0): a face at x is crossed at (x - o) * inv */
     double iso;
     bool any; /* an occlusion query: whether there is a crossing, not where */
     int sign; /* sign of field - iso where the walk is (0: not known yet) */
@@ -24,6 +25,7 @@ typedef struct walker {
     const haze_lower *lower;
     uint32_t lower_index;
     const haze_leaf *leaf;
+    uint32_t leaf_index;
     /* The constant tile the block being walked lies in (when in_tile): [tile_lo, tile_end). */
     bool in_tile;
     int64_t tile_lo[3], tile_end[3];
@@ -113,6 +115,14 @@ static int block_side(walker *w, int lg, const int64_t origin[3])
         }
         return mask_side(bits->straddle, bits->above, n);
     }
+    if (lg == 1) { /* a 2^3 block of the leaf being walked */
+        const haze_surface_leaf_bits *bits = &ix->leaves[w->leaf_index];
+        const uint64_t bit = (uint64_t)1
+                             << haze_surface_pair_offset(origin[0], origin[1], origin[2]);
+        if (bits->straddle & bit)
+            return 0;
+        return (bits->above & bit) ? 1 : -1;
+    }
     if (lg == 5) { /* a superblock of the lower node being walked */
         const haze_surface_lower_bits *bits = &ix->lowers[w->lower_index];
         const uint64_t bit = (uint64_t)1 << haze_super_offset(origin[0], origin[1], origin[2]);
@@ -128,7 +138,8 @@ static int block_side(walker *w, int lg, const int64_t origin[3])
         haze_lower_offset((int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]);
     const haze_surface_lower_bits *bits = &ix->lowers[w->lower_index];
     if (haze_mask_on(w->lower->child_mask, n)) {
-        w->leaf = &w->tree->leaves[w->lower->slots[n].child];
+        w->leaf_index = w->lower->slots[n].child;
+        w->leaf = &w->tree->leaves[w->leaf_index];
         w->in_tile = false;
     } else {
         enter_tile(w, origin, lg, w->lower->slots[n].value);
@@ -233,8 +244,8 @@ static bool visit_cell(walker *w, const int64_t cell[3], double ta, double tb)
 /* The first block index along the ray at ta, at a level, kept inside [lo, hi]. */
 static int64_t first_block(double p, double d, int lg, int64_t lo, int64_t hi)
 {
-    const double size = ldexp(1.0, lg);
-    double c = floor(p / size);
+    const double size = (double)((int64_t)1 << lg);
+    double c = floor(p * (1.0 / size)); /* exact: size is a power of two */
     if (d < 0.0 && c * size == p)
         c -= 1.0; /* on a face going down: the block below */
     if (!(c >= (double)lo))
@@ -244,8 +255,8 @@ static int64_t first_block(double p, double d, int lg, int64_t lo, int64_t hi)
     return (int64_t)c;
 }
 
-/* The level below blocks of edge 2^lg: 4096^3 -> 128^3 -> 32^3 (in a lower node) -> 8^3 -> cells.
- */
+/* The level below blocks of edge 2^lg: 4096^3 -> 128^3 -> 32^3 (in a lower node) -> 8^3 -> 2^3
+ * (in a leaf) -> cells. */
 static int child_log2(const walker *w, int lg)
 {
     switch (lg) {
@@ -255,6 +266,8 @@ static int child_log2(const walker *w, int lg)
         return w->lower != NULL ? 5 : HAZE_LEAF_LOG2;
     case 5:
         return HAZE_LEAF_LOG2;
+    case HAZE_LEAF_LOG2:
+        return w->leaf != NULL ? 1 : 0;
     default:
         return 0;
     }
@@ -263,7 +276,7 @@ static int child_log2(const walker *w, int lg)
 /* Walks the blocks of edge 2^lg of the region [lo, hi] (block indices) over t in [ta, tb]. */
 static bool walk(walker *w, int lg, const int64_t lo[3], const int64_t hi[3], double ta, double tb)
 {
-    const double size = ldexp(1.0, lg);
+    const double size = (double)((int64_t)1 << lg);
     int64_t cell[3];
     double t_next[3];
     int step[3];
@@ -271,7 +284,7 @@ static bool walk(walker *w, int lg, const int64_t lo[3], const int64_t hi[3], do
         cell[a] = first_block(w->o[a] + w->d[a] * ta, w->d[a], lg, lo[a], hi[a]);
         step[a] = w->d[a] > 0.0 ? 1 : (w->d[a] < 0.0 ? -1 : 0);
         t_next[a] = step[a] == 0 ? HUGE_VAL
-                                 : ((double)(cell[a] + (step[a] > 0)) * size - w->o[a]) / w->d[a];
+                                 : ((double)(cell[a] + (step[a] > 0)) * size - w->o[a]) * w->inv[a];
     }
     double t = ta;
     for (;;) {
@@ -313,13 +326,14 @@ static bool walk(walker *w, int lg, const int64_t lo[3], const int64_t hi[3], do
         if (cell[ax] < lo[ax] || cell[ax] > hi[ax])
             return false;
         t = t_exit;
-        t_next[ax] = ((double)(cell[ax] + (step[ax] > 0)) * size - w->o[ax]) / w->d[ax];
+        t_next[ax] = ((double)(cell[ax] + (step[ax] > 0)) * size - w->o[ax]) * w->inv[ax];
     }
 }
 
 /* The part [ta, tb] of [t0, t1] where the index-space ray is inside the closed box [lo, hi]. The
- * face times are (face - o) / d, as the walk computes its block faces, so the first cell starts
- * exactly where a walk from further out would have started it. */
+ * face times are (face - o) * inv, as the walk computes its block faces (the same face always
+ * gets the same time), so the first cell starts exactly where a walk from further out would have
+ * started it. */
 static bool clip_to_box(const walker *w, const int64_t lo[3], const int64_t hi[3], double t0,
                         double t1, double *ta, double *tb)
 {
@@ -333,7 +347,7 @@ static bool clip_to_box(const walker *w, const int64_t lo[3], const int64_t hi[3
                 return false;
             continue;
         }
-        double tn = (l - o) / d, tf = (h - o) / d;
+        double tn = (l - o) * w->inv[ax], tf = (h - o) * w->inv[ax];
         if (d < 0.0) {
             const double x = tn;
             tn = tf;
@@ -368,6 +382,11 @@ static bool walk_ray(walker *w, const haze_surface_index *index, bool any, const
         const double *m = tree->world_to_index[r];
         w->o[r] = m[0] * ray->origin[0] + m[1] * ray->origin[1] + m[2] * ray->origin[2] + m[3];
         w->d[r] = m[0] * ray->dir[0] + m[1] * ray->dir[1] + m[2] * ray->dir[2];
+        w->inv[r] = 1.0 / w->d[r];
+        if (!isfinite(w->inv[r])) { /* 0 or subnormal: the ray is parallel to that axis */
+            w->d[r] = 0.0;
+            w->inv[r] = 0.0;
+        }
     }
     /* Only the box of the straddling blocks can hold a crossing. */
     double ta, tb;

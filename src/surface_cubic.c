@@ -13,41 +13,39 @@ static int sign_of(double v)
 }
 
 /* The root of c in [a, b], where c(a) and c(b) have opposite signs and c is monotone: Newton
- * steps kept inside the shrinking bracket, bisection when a step leaves it. */
+ * steps from the secant's point, each kept inside the shrinking bracket (bisection when a step
+ * would leave it), until a step moves less than 1e-15 of the bracket's scale. */
 static double refine(const double c[4], double a, double b, double fa)
 {
+    const double fb = haze_cubic_at(c, b);
+    double x = a + (b - a) * (fa / (fa - fb));
+    if (!(x > a && x < b))
+        x = 0.5 * (a + b);
     for (int it = 0; it < 100; ++it) {
-        const double m = 0.5 * (a + b);
-        if (!(b - a > 1e-15 * (fabs(a) + fabs(b))) || m == a || m == b)
-            break;
-        const double fm = haze_cubic_at(c, m);
-        if (fm == 0.0)
-            return m;
-        if (sign_of(fm) == sign_of(fa)) {
-            a = m;
-            fa = fm;
+        const double fx = haze_cubic_at(c, x);
+        if (fx == 0.0)
+            return x;
+        if (sign_of(fx) == sign_of(fa)) {
+            a = x;
+            fa = fx;
         } else {
-            b = m;
+            b = x;
         }
-        /* A Newton step from the new bracket's midpoint, taken when it stays inside. */
-        const double x = 0.5 * (a + b);
-        const double fx = haze_cubic_at(c, x), dfx = (3.0 * c[3] * x + 2.0 * c[2]) * x + c[1];
-        if (dfx != 0.0) {
-            const double n = x - fx / dfx;
-            if (n > a && n < b) {
-                const double fn = haze_cubic_at(c, n);
-                if (fn == 0.0)
-                    return n;
-                if (sign_of(fn) == sign_of(fa)) {
-                    a = n;
-                    fa = fn;
-                } else {
-                    b = n;
-                }
-            }
-        }
+        const double tol = 1e-15 * (fabs(a) + fabs(b));
+        if (!(b - a > tol))
+            break;
+        const double dfx = (3.0 * c[3] * x + 2.0 * c[2]) * x + c[1];
+        double n = dfx != 0.0 ? x - fx / dfx : 0.5 * (a + b);
+        if (!(n > a && n < b))
+            n = 0.5 * (a + b);
+        if (n == a || n == b)
+            break;
+        const double step = fabs(n - x);
+        x = n;
+        if (step <= tol)
+            return x;
     }
-    return 0.5 * (a + b);
+    return x > a && x < b ? x : 0.5 * (a + b);
 }
 
 /* The first root in [0, len], refined when exact, else the start of the piece that holds it. */

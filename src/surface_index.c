@@ -41,6 +41,37 @@ static void leaf_footprint(const haze_tree *t, const haze_leaf *leaf, float *lo,
     *hi = h;
 }
 
+/* The leaf's value at local (x, y, z) in 0..8 (8: in the neighbor block across that face). */
+static float leaf_voxel(const haze_tree *t, const haze_leaf *leaf, int x, int y, int z)
+{
+    const int b = (x >> 3) | (y >> 3) << 1 | (z >> 3) << 2;
+    const haze_leaf *blk = b == 0 ? leaf : &t->leaves[leaf->neighbors[b - 1]];
+    return blk->values[(x & 7) << 6 | (y & 7) << 3 | (z & 7)];
+}
+
+/* The leaf's 2^3 blocks of cells: each reads the 3^3 voxels from its corner. */
+static void leaf_pairs(const haze_tree *t, const haze_leaf *leaf, double iso,
+                       haze_surface_leaf_bits *bits)
+{
+    bits->straddle = bits->above = 0;
+    for (uint32_t s = 0; s < 64; ++s) {
+        const int x0 = (int)(s >> 4) * 2, y0 = (int)((s >> 2) & 3) * 2, z0 = (int)(s & 3) * 2;
+        float lo = INFINITY, hi = -INFINITY;
+        for (int x = x0; x <= x0 + 2; ++x)
+            for (int y = y0; y <= y0 + 2; ++y)
+                for (int z = z0; z <= z0 + 2; ++z) {
+                    const float v = leaf_voxel(t, leaf, x, y, z);
+                    lo = haze_surface_lesser(lo, v);
+                    hi = haze_surface_greater(hi, v);
+                }
+        const int side = haze_surface_side(lo, hi, iso);
+        if (side == 0)
+            bits->straddle |= (uint64_t)1 << s;
+        else if (side > 0)
+            bits->above |= (uint64_t)1 << s;
+    }
+}
+
 static void build_lowers(void *ctx, int64_t begin, int64_t end)
 {
     const build_ctx *bc = ctx;
@@ -71,6 +102,14 @@ static void build_lowers(void *ctx, int64_t begin, int64_t end)
                 set_bit(bits->straddle, n);
             else if (side > 0)
                 set_bit(bits->above, n);
+            if (haze_mask_on(l->child_mask, n)) {
+                const uint32_t c = l->slots[n].child;
+                haze_surface_leaf_bits *lb = &bc->index->leaves[c];
+                if (side == 0)
+                    leaf_pairs(t, &t->leaves[c], iso, lb);
+                else
+                    lb->straddle = lb->above = 0;
+            }
         }
         /* A superblock: 4^3 slots. */
         for (uint32_t s = 0; s < 64; ++s) {
@@ -247,10 +286,11 @@ haze_status haze_surface_index_build(const haze_tree *tree, double isovalue,
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "surface index: out of memory");
     idx->tree = tree;
     idx->isovalue = isovalue;
+    idx->leaves = malloc((size_t)tree->leaf_count * sizeof *idx->leaves + 1);
     idx->lowers = malloc((size_t)tree->lower_count * sizeof *idx->lowers + 1);
     idx->uppers = malloc((size_t)tree->upper_count * sizeof *idx->uppers + 1);
     idx->roots = malloc((size_t)tree->root_count * 8 * sizeof *idx->roots + 1);
-    if (idx->lowers == NULL || idx->uppers == NULL || idx->roots == NULL) {
+    if (idx->leaves == NULL || idx->lowers == NULL || idx->uppers == NULL || idx->roots == NULL) {
         haze_surface_index_destroy(idx);
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "surface index: out of memory");
     }
@@ -267,6 +307,7 @@ void haze_surface_index_destroy(haze_surface_index *index)
 {
     if (index == NULL)
         return;
+    free(index->leaves);
     free(index->lowers);
     free(index->uppers);
     free(index->roots);
@@ -277,7 +318,8 @@ size_t haze_surface_index_memory_bytes(const haze_surface_index *index)
 {
     if (index == NULL)
         return 0;
-    return sizeof *index + (size_t)index->tree->lower_count * sizeof *index->lowers +
+    return sizeof *index + (size_t)index->tree->leaf_count * sizeof *index->leaves +
+           (size_t)index->tree->lower_count * sizeof *index->lowers +
            (size_t)index->tree->upper_count * sizeof *index->uppers +
            (size_t)index->root_count * sizeof *index->roots;
 }

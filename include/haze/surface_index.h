@@ -5,9 +5,10 @@
  * footprint reaches one voxel past the block), so a block "straddles" the isovalue when the
  * min/max of those 8 blocks do (lo <= iso <= hi); otherwise the field on all of its cells is on
  * one side, recorded as "above" (lo > iso) or below. NaN values are dropped from the min/max.
- * Per lower node the 8^3 slots and the 32^3 superblocks (a superblock straddles when any of its
- * slots does or its slots disagree on the side), per upper node the 128^3 slots, and the 4096^3
- * root blocks that can be non-background. docs/surfaces.md has the walk that reads it.
+ * Per leaf its 2^3 blocks of cells, per lower node the 8^3 slots and the 32^3 superblocks (a
+ * superblock straddles when any of its slots does or its slots disagree on the side), per upper
+ * node the 128^3 slots, and the 4096^3 root blocks that can be non-background. docs/surfaces.md has
+ * the walk that reads it.
  *
  * Read-only once built; any number of threads may walk it at once. */
 #ifndef HAZE_SURFACE_INDEX_H
@@ -29,6 +30,19 @@ typedef struct haze_surface_lower_bits {
     uint64_t super_straddle, super_above; /* bit haze_super_offset of the 32^3 superblock */
 } haze_surface_lower_bits;
 
+/* A leaf's 64 blocks of 2^3 cells (bit haze_surface_pair_offset), classified when the leaf
+ * straddles (else 0). */
+typedef struct haze_surface_leaf_bits {
+    uint64_t straddle, above;
+} haze_surface_leaf_bits;
+
+/* The bit of a leaf's 2^3 block holding (i,j,k). */
+static inline uint32_t haze_surface_pair_offset(int64_t i, int64_t j, int64_t k)
+{
+    return ((((uint32_t)i & 7u) >> 1) << 4) | ((((uint32_t)j & 7u) >> 1) << 2) |
+           (((uint32_t)k & 7u) >> 1);
+}
+
 typedef struct haze_surface_upper_bits {
     uint64_t straddle[HAZE_UPPER_SIZE / 64], above[HAZE_UPPER_SIZE / 64];
 } haze_surface_upper_bits;
@@ -45,6 +59,7 @@ typedef struct haze_surface_root_block {
 typedef struct haze_surface_index {
     const haze_tree *tree; /* borrowed: must outlive the index */
     double isovalue;
+    haze_surface_leaf_bits *leaves;  /* tree->leaf_count entries */
     haze_surface_lower_bits *lowers; /* tree->lower_count entries */
     haze_surface_upper_bits *uppers; /* tree->upper_count entries */
     haze_surface_root_block *roots;

@@ -174,11 +174,16 @@ static void integrate_fog(const haze_medium *md, const haze_medium *shadow, cons
                           double t0, double t1, double t_field_end, double u, double z_alpha,
                           haze_deep_record *deep, haze_ray_result *out, haze_counters *counters)
 {
-    haze_counters scratch;
-    memset(&scratch, 0, sizeof scratch);
     memset(out, 0, sizeof *out);
     out->t_z = -1.0;
     out->transmittance[0] = out->transmittance[1] = out->transmittance[2] = 1.0f;
+    if (md->vol.density == NULL) { /* a surface alone: no fog, nothing to set up */
+        if (counters != NULL)
+            counters->rays++;
+        return;
+    }
+    haze_counters scratch;
+    memset(&scratch, 0, sizeof scratch);
     haze_ray_state rs;
     /* All but the light lattice, whose points light_lattice.ok (false here) guards. */
     memset(&rs, 0, offsetof(haze_ray_state, light_lattice));
@@ -192,7 +197,7 @@ static void integrate_fog(const haze_medium *md, const haze_medium *shadow, cons
     rs.c = counters ? counters : &scratch;
     rs.c->rays++;
     haze_span_stream st; /* each iterator is set up by haze_hdda_init; the rest by ray_setup */
-    if (md->vol.density == NULL || !ray_setup(&rs, ray, t0, t1, t_field_end, u, &st))
+    if (!ray_setup(&rs, ray, t0, t1, t_field_end, u, &st))
         return;
     haze_recorder rec; /* 3 KB: only initialized for back-to-front */
     if (md->back_to_front) {
