@@ -15,6 +15,8 @@ typedef struct walker {
     haze_accessor acc;
     double o[3], d[3]; /* the ray in index space; t stays the world distance */
     double inv[3];     /* 1 / d (0 where d is 0): a face at x is crossed at (x - o) * inv */
+    int step[3];       /* the sign of d: the DDA's step per axis */
+    int up[3];         /* 1 where d > 0: a block's exit face is its upper one */
     double iso;
     bool any; /* an occlusion query: whether there is a crossing, not where */
     int sign; /* sign of field - iso where the walk is (0: not known yet) */
@@ -77,43 +79,52 @@ static int mask_side(const uint64_t *straddle, const uint64_t *above, uint32_t n
 
 /* The side of the isovalue the cells of the block of edge 2^lg at origin are on (0: they may
  * cross it), and the nodes under it for the walk inside. */
-static int block_side(walker *w, int lg, const int64_t origin[3])
+static inline __attribute__((always_inline)) int block_side(walker *w, int lg,
+                                                            const int64_t origin[3])
 {
     w->st.blocks++;
     const haze_surface_index *ix = w->index;
     if (lg == HAZE_UPPER_TOTAL) {
-        w->upper = NULL;
-        w->in_tile = false;
         const int32_t o[3] = {(int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]};
         const haze_surface_root_block *b = NULL;
         if (origin[0] == o[0] && origin[1] == o[1] && origin[2] == o[2])
             b = haze_surface_index_root(ix, o);
         if (b == NULL) /* only the background reaches it */
             return haze_surface_side(w->tree->background, w->tree->background, w->iso);
+        if (!b->straddle)
+            return b->above ? 1 : -1;
         const haze_root_entry *e = b->entry >= 0 ? &w->tree->roots[b->entry] : NULL;
+        w->upper = NULL;
+        w->in_tile = false;
         if (e != NULL && e->child != HAZE_NO_CHILD) {
             w->upper = &w->tree->uppers[e->child];
             w->upper_index = e->child;
         } else {
             enter_tile(w, origin, lg, e != NULL ? e->value : w->tree->background);
         }
-        return b->straddle ? 0 : (b->above ? 1 : -1);
+        return 0;
     }
+    /* Below, the nodes and the tile of the block are set only when the walk goes inside it. */
     if (lg == HAZE_LOWER_TOTAL) {
-        w->lower = NULL;
-        if (w->upper == NULL)
+        if (w->upper == NULL) {
+            w->lower = NULL;
             return tile_block_side(w, lg, origin);
+        }
         const uint32_t n =
             haze_upper_offset((int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]);
         const haze_surface_upper_bits *bits = &ix->uppers[w->upper_index];
+        const int side = mask_side(bits->straddle, bits->above, n);
+        if (side != 0)
+            return side;
         if (haze_mask_on(w->upper->child_mask, n)) {
             w->lower_index = w->upper->slots[n].child;
             w->lower = &w->tree->lowers[w->lower_index];
             w->in_tile = false;
         } else {
+            w->lower = NULL;
             enter_tile(w, origin, lg, w->upper->slots[n].value);
         }
-        return mask_side(bits->straddle, bits->above, n);
+        return 0;
     }
     if (lg == 1) { /* a 2^3 block of the leaf being walked */
         const haze_surface_leaf_bits *bits = &ix->leaves[w->leaf_index];
@@ -131,20 +142,25 @@ static int block_side(walker *w, int lg, const int64_t origin[3])
         return (bits->super_above & bit) ? 1 : -1;
     }
     /* An 8^3 block. */
-    w->leaf = NULL;
-    if (w->lower == NULL)
+    if (w->lower == NULL) {
+        w->leaf = NULL;
         return tile_block_side(w, lg, origin);
+    }
     const uint32_t n =
         haze_lower_offset((int32_t)origin[0], (int32_t)origin[1], (int32_t)origin[2]);
     const haze_surface_lower_bits *bits = &ix->lowers[w->lower_index];
+    const int side = mask_side(bits->straddle, bits->above, n);
+    if (side != 0)
+        return side;
     if (haze_mask_on(w->lower->child_mask, n)) {
         w->leaf_index = w->lower->slots[n].child;
         w->leaf = &w->tree->leaves[w->leaf_index];
         w->in_tile = false;
     } else {
+        w->leaf = NULL;
         enter_tile(w, origin, lg, w->lower->slots[n].value);
     }
-    return mask_side(bits->straddle, bits->above, n);
+    return 0;
 }
 
 /* The 8 corner values of the cell at integer corner c (ordered dx*4 + dy*2 + dz): from the leaf
@@ -189,7 +205,7 @@ static bool cell_corners(walker *w, const int64_t c[3], float f[8])
 }
 
 /* The cell at integer corner (i, j, k) over t in [ta, tb]. */
-static bool visit_cell(walker *w, const int64_t cell[3], double ta, double tb)
+static inline bool visit_cell(walker *w, const int64_t cell[3], double ta, double tb)
 {
     float f[8];
     float lo, hi;
@@ -255,44 +271,65 @@ static int64_t first_block(double p, double d, int lg, int64_t lo, int64_t hi)
     return (int64_t)c;
 }
 
-/* The level below blocks of edge 2^lg: 4096^3 -> 128^3 -> 32^3 (in a lower node) -> 8^3 -> 2^3
- * (in a leaf) -> cells. */
-static int child_log2(const walker *w, int lg)
+/* One walk per level, each the generic walk below with its level a constant (the block lookups
+ * and sizes fold). */
+static bool walk_roots(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb);
+static bool walk_lowers(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb);
+static bool walk_supers(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb);
+static bool walk_blocks(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb);
+static bool walk_pairs(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb);
+static bool walk_cells(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb);
+
+/* Walks the children of the straddling block at index cell of edge 2^lg over [ta, tb]:
+ * 4096^3 -> 128^3 -> 32^3 (in a lower node) -> 8^3 -> 2^3 (in a leaf) -> cells. */
+static inline __attribute__((always_inline)) bool descend(walker *w, int lg, const int64_t cell[3],
+                                                          double ta, double tb)
 {
-    switch (lg) {
-    case HAZE_UPPER_TOTAL:
-        return HAZE_LOWER_TOTAL;
+    int child;
+    if (lg == HAZE_UPPER_TOTAL)
+        child = HAZE_LOWER_TOTAL;
+    else if (lg == HAZE_LOWER_TOTAL)
+        child = w->lower != NULL ? 5 : HAZE_LEAF_LOG2;
+    else if (lg == 5)
+        child = HAZE_LEAF_LOG2;
+    else if (lg == HAZE_LEAF_LOG2)
+        child = w->leaf != NULL ? 1 : 0;
+    else
+        child = 0;
+    const int sub = lg - child;
+    const int64_t n = (int64_t)1 << sub;
+    const int64_t clo[3] = {cell[0] * n, cell[1] * n, cell[2] * n};
+    const int64_t chi[3] = {clo[0] + n - 1, clo[1] + n - 1, clo[2] + n - 1};
+    switch (child) {
     case HAZE_LOWER_TOTAL:
-        return w->lower != NULL ? 5 : HAZE_LEAF_LOG2;
+        return walk_lowers(w, clo, chi, ta, tb);
     case 5:
-        return HAZE_LEAF_LOG2;
+        return walk_supers(w, clo, chi, ta, tb);
     case HAZE_LEAF_LOG2:
-        return w->leaf != NULL ? 1 : 0;
+        return walk_blocks(w, clo, chi, ta, tb);
+    case 1:
+        return walk_pairs(w, clo, chi, ta, tb);
     default:
-        return 0;
+        return walk_cells(w, clo, chi, ta, tb);
     }
 }
 
 /* Walks the blocks of edge 2^lg of the region [lo, hi] (block indices) over t in [ta, tb]. */
-static bool walk(walker *w, int lg, const int64_t lo[3], const int64_t hi[3], double ta, double tb)
+static inline __attribute__((always_inline)) bool walk_at(walker *w, int lg, const int64_t lo[3],
+                                                          const int64_t hi[3], double ta, double tb)
 {
     const double size = (double)((int64_t)1 << lg);
     int64_t cell[3];
     double t_next[3];
-    int step[3];
     for (int a = 0; a < 3; ++a) {
         cell[a] = first_block(w->o[a] + w->d[a] * ta, w->d[a], lg, lo[a], hi[a]);
-        step[a] = w->d[a] > 0.0 ? 1 : (w->d[a] < 0.0 ? -1 : 0);
-        t_next[a] = step[a] == 0 ? HUGE_VAL
-                                 : ((double)(cell[a] + (step[a] > 0)) * size - w->o[a]) * w->inv[a];
+        t_next[a] = w->step[a] == 0 ? HUGE_VAL
+                                    : ((double)(cell[a] + w->up[a]) * size - w->o[a]) * w->inv[a];
     }
     double t = ta;
     for (;;) {
-        int ax = 0;
-        if (t_next[1] < t_next[ax])
-            ax = 1;
-        if (t_next[2] < t_next[ax])
-            ax = 2;
+        int ax = t_next[1] < t_next[0] ? 1 : 0;
+        ax = t_next[2] < t_next[ax] ? 2 : ax;
         const double t_exit = t_next[ax] < tb ? t_next[ax] : tb;
         if (t_exit >= t) {
             if (lg == 0) {
@@ -304,11 +341,7 @@ static bool walk(walker *w, int lg, const int64_t lo[3], const int64_t hi[3], do
                 const int64_t origin[3] = {cell[0] * scale, cell[1] * scale, cell[2] * scale};
                 const int side = block_side(w, lg, origin);
                 if (side == 0) {
-                    const int sub = lg - child_log2(w, lg);
-                    const int64_t n = (int64_t)1 << sub;
-                    const int64_t clo[3] = {cell[0] * n, cell[1] * n, cell[2] * n};
-                    const int64_t chi[3] = {clo[0] + n - 1, clo[1] + n - 1, clo[2] + n - 1};
-                    if (walk(w, lg - sub, clo, chi, t, t_exit))
+                    if (descend(w, lg, cell, t, t_exit))
                         return true;
                 } else if (w->sign != 0 && side != w->sign) {
                     /* Only rounding at a face can flip the sign between straddling blocks. */
@@ -322,12 +355,42 @@ static bool walk(walker *w, int lg, const int64_t lo[3], const int64_t hi[3], do
         }
         if (t_exit >= tb)
             return false;
-        cell[ax] += step[ax];
+        cell[ax] += w->step[ax];
         if (cell[ax] < lo[ax] || cell[ax] > hi[ax])
             return false;
         t = t_exit;
-        t_next[ax] = ((double)(cell[ax] + (step[ax] > 0)) * size - w->o[ax]) * w->inv[ax];
+        t_next[ax] = ((double)(cell[ax] + w->up[ax]) * size - w->o[ax]) * w->inv[ax];
     }
+}
+
+static bool walk_roots(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb)
+{
+    return walk_at(w, HAZE_UPPER_TOTAL, lo, hi, ta, tb);
+}
+
+static bool walk_lowers(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb)
+{
+    return walk_at(w, HAZE_LOWER_TOTAL, lo, hi, ta, tb);
+}
+
+static bool walk_supers(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb)
+{
+    return walk_at(w, 5, lo, hi, ta, tb);
+}
+
+static bool walk_blocks(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb)
+{
+    return walk_at(w, HAZE_LEAF_LOG2, lo, hi, ta, tb);
+}
+
+static bool walk_pairs(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb)
+{
+    return walk_at(w, 1, lo, hi, ta, tb);
+}
+
+static bool walk_cells(walker *w, const int64_t lo[3], const int64_t hi[3], double ta, double tb)
+{
+    return walk_at(w, 0, lo, hi, ta, tb);
 }
 
 /* The part [ta, tb] of [t0, t1] where the index-space ray is inside the closed box [lo, hi]. The
@@ -370,7 +433,14 @@ static bool walk_ray(walker *w, const haze_surface_index *index, bool any, const
                      double t0, double t1, haze_surface_stats *stats)
 {
     const haze_tree *tree = index->tree;
-    memset(w, 0, sizeof *w);
+    w->st.blocks = w->st.cells = 0;
+    w->upper = NULL;
+    w->lower = NULL;
+    w->leaf = NULL;
+    w->in_tile = false;
+    w->found = false;
+    w->hit_in_cell = false;
+    w->sign = 0;
     w->index = index;
     w->tree = tree;
     w->iso = index->isovalue;
@@ -387,6 +457,8 @@ static bool walk_ray(walker *w, const haze_surface_index *index, bool any, const
             w->d[r] = 0.0;
             w->inv[r] = 0.0;
         }
+        w->step[r] = w->d[r] > 0.0 ? 1 : (w->d[r] < 0.0 ? -1 : 0);
+        w->up[r] = w->d[r] > 0.0;
     }
     /* Only the box of the straddling blocks can hold a crossing. */
     double ta, tb;
@@ -400,7 +472,7 @@ static bool walk_ray(walker *w, const haze_surface_index *index, bool any, const
     /* Entering the box from outside: that is the sign before it. */
     if (ta > t0)
         w->sign = index->outside_side;
-    const bool found = walk(w, HAZE_UPPER_TOTAL, rlo, rhi, ta, tb);
+    const bool found = walk_roots(w, rlo, rhi, ta, tb);
     if (stats != NULL) {
         stats->blocks += w->st.blocks;
         stats->cells += w->st.cells;
