@@ -303,6 +303,114 @@ static void test_sphere_random_rays(void **state)
     haze_tree_destroy(t);
 }
 
+/* The index against brute force over the cells around the data of a tree built over [lo, hi]:
+ * every cell whose 8 corners straddle the isovalue lies in an 8^3 block, a 2^3 block and a 32^3
+ * superblock the index says straddle, and inside its box; every block the index calls one-sided
+ * has all its cells' corners on that side. Two isovalues (the
+ * second makes tiles and background straddle nothing). */
+static void check_index_cells(const haze_tree *t, double iso, const int32_t lo[3],
+                              const int32_t hi[3])
+{
+    haze_surface_index *ix = NULL;
+    assert_int_equal(haze_surface_index_build(t, iso, NULL, &ix, NULL), HAZE_OK);
+    haze_accessor acc;
+    haze_accessor_init(&acc, t);
+    int crossing = 0;
+    /* Outside [lo - 16, hi + 16] the field is the background. */
+    for (int64_t x = lo[0] - 16; x <= hi[0] + 16; ++x)
+        for (int64_t y = lo[1] - 16; y <= hi[1] + 16; ++y)
+            for (int64_t z = lo[2] - 16; z <= hi[2] + 16; ++z) {
+                float vlo = INFINITY, vhi = -INFINITY;
+                for (int n = 0; n < 8; ++n) {
+                    const float v =
+                        haze_accessor_value(&acc, (int32_t)(x + (n >> 2)),
+                                            (int32_t)(y + ((n >> 1) & 1)), (int32_t)(z + (n & 1)));
+                    vlo = fminf(vlo, v);
+                    vhi = fmaxf(vhi, v);
+                }
+                const int side = (double)vlo > iso ? 1 : ((double)vhi < iso ? -1 : 0);
+                const haze_probe p = haze_accessor_probe(&acc, (int32_t)x, (int32_t)y, (int32_t)z);
+                if (side == 0) {
+                    crossing++;
+                    assert_true(x >= ix->box_min[0] && x + 1 <= ix->box_max[0]);
+                    assert_true(y >= ix->box_min[1] && y + 1 <= ix->box_max[1]);
+                    assert_true(z >= ix->box_min[2] && z + 1 <= ix->box_max[2]);
+                }
+                if (p.lower == NULL)
+                    continue;
+                const uint32_t li = (uint32_t)(p.lower - t->lowers);
+                const uint32_t n = haze_lower_offset((int32_t)x, (int32_t)y, (int32_t)z);
+                const haze_surface_lower_bits *lb = &ix->lowers[li];
+                const bool block = haze_mask_on(lb->straddle, n);
+                const bool super = lb->super_straddle >> haze_super_offset(x, y, z) & 1u;
+                if (side == 0) {
+                    assert_true(block && super);
+                    if (p.leaf != NULL) {
+                        const uint32_t pi = haze_surface_pair_offset(x, y, z);
+                        assert_true(ix->leaves[p.leaf - t->leaves].straddle >> pi & 1u);
+                    }
+                } else if (!block) {
+                    assert_int_equal(haze_mask_on(lb->above, n) ? 1 : -1, side);
+                }
+            }
+    assert_true(crossing > 0);
+    assert_int_equal(ix->outside_side, (double)t->background > iso ? 1 : -1);
+    haze_surface_index_destroy(ix);
+}
+
+static void test_index_against_cells(void **state)
+{
+    (void)state;
+    /* Across a lower-node corner at the origin, so blocks read neighbors in other nodes. */
+    const sphere s = {{0.4, -0.3, 0.2}, 14.0};
+    const int32_t lo[3] = {-20, -20, -20}, hi[3] = {20, 20, 20};
+    haze_tree *t = sphere_level_set(&s, lo, hi, 3.0, NULL);
+    check_index_cells(t, 0.0, lo, hi);
+    check_index_cells(t, 1.7, lo, hi);
+    haze_tree_destroy(t);
+}
+
+/* The occlusion query says "a crossing" exactly when the nearest-hit query finds one, over the
+ * whole ray and over a segment that stops short of the hit or just after it. */
+static void test_occluded_matches_hit(void **state)
+{
+    (void)state;
+    trees_seed(5);
+    const sphere s = {{128.3, -0.6, 0.35}, 20.0};
+    const int32_t lo[3] = {100, -30, -30}, hi[3] = {160, 30, 30};
+    haze_tree *t = sphere_level_set(&s, lo, hi, 3.0, NULL);
+    haze_surface_index *ix = NULL;
+    assert_int_equal(haze_surface_index_build(t, 0.0, NULL, &ix, NULL), HAZE_OK);
+    int hits = 0, misses = 0;
+    for (int i = 0; i < 2000; ++i) {
+        double o[3], target[3];
+        for (int a = 0; a < 3; ++a) {
+            o[a] = urand() - 0.5;
+            target[a] = s.center[a] + (urand() - 0.5) * 2.4 * s.radius;
+        }
+        unit(o);
+        haze_ray ray;
+        for (int a = 0; a < 3; ++a) {
+            ray.origin[a] = s.center[a] + o[a] * (s.radius + 8.0);
+            ray.dir[a] = target[a] - ray.origin[a];
+        }
+        unit(ray.dir);
+        haze_surface_hit hit;
+        const bool h = haze_surface_index_intersect(ix, &ray, 0.0, 80.0, &hit, NULL);
+        assert_int_equal(haze_surface_occluded(ix, &ray, 0.0, 80.0, NULL), h);
+        if (h) {
+            hits++;
+            assert_false(haze_surface_occluded(ix, &ray, 0.0, hit.t - 1e-3, NULL));
+            assert_true(haze_surface_occluded(ix, &ray, 0.0, hit.t + 1e-3, NULL));
+        } else {
+            misses++;
+        }
+    }
+    assert_true(hits > 500 && misses > 100);
+    haze_surface_index_destroy(ix);
+    haze_tree_destroy(t);
+}
+
 /* Rotated, non-uniformly scaled, translated far from the world origin, and far in index space. */
 static void test_sphere_transformed_far(void **state)
 {
@@ -726,6 +834,8 @@ int main(void)
         cmocka_unit_test(test_dip_inside_one_cell),
         cmocka_unit_test(test_plane_grazing),
         cmocka_unit_test(test_sphere_random_rays),
+        cmocka_unit_test(test_index_against_cells),
+        cmocka_unit_test(test_occluded_matches_hit),
         cmocka_unit_test(test_sphere_transformed_far),
         cmocka_unit_test(test_axis_parallel_and_inside),
         cmocka_unit_test(test_grazing),
