@@ -27,6 +27,7 @@
 #include "haze/shadow_extent.h"
 #include "haze/status.h"
 #include "haze/surface.h"
+#include "haze/surface_index.h"
 #include "haze/transfer.h"
 #include "haze/tree.h"
 #include "haze/version.h" /* generated from version.h.in */
