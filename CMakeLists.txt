@@ -135,6 +135,7 @@ add_library(haze_bridge STATIC
   bridge/vdb_validate_voxels.cpp
   bridge/vdb_convert.cpp
   bridge/vdb_fog.cpp # a level set's interior as fog
+  bridge/vdb_prefetch.cpp # sequences: the next frame's load beside this frame's render
 )
 target_include_directories(haze_bridge PUBLIC ${PROJECT_SOURCE_DIR}/bridge)
 target_compile_options(haze_bridge PRIVATE ${HAZE_CXX_WARNINGS})
@@ -161,6 +162,7 @@ add_executable(haze
   src/cli/compare_window.c
   src/cli/frames.c
   src/cli/render_sequence.c
+  src/cli/render_prefetch.c # sequences: the next frame loads while this one renders
   src/cli/cmd_farm.c
   src/cli/farm_script.c
   src/cli/render_layers.c # AOV layers and deep output

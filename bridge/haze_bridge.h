@@ -71,6 +71,25 @@ typedef struct haze_vdb_load_stats {
 haze_status haze_vdb_load(const char *path, const char *grid, const haze_executor *ex,
                           haze_tree **out, haze_vdb_load_stats *stats, haze_error *err);
 
+/* A haze_vdb_load running in the background (a TBB task in an arena of its own, with at most
+ * `threads` threads, 0 = all cores), so that a sequence loads frame N+1 while frame N renders.
+ * The load is the same call, so its tree is the one haze_vdb_load makes. Owned by the caller
+ * until haze_vdb_prefetch_finish. */
+typedef struct haze_vdb_prefetch haze_vdb_prefetch;
+
+/* Starts loading (path, grid) as haze_vdb_load does (grid NULL: its default). Fails only when the
+ * task cannot be made; the load's own errors come from haze_vdb_prefetch_finish. */
+haze_status haze_vdb_prefetch_start(const char *path, const char *grid, int threads,
+                                    haze_vdb_prefetch **out, haze_error *err);
+
+/* Whether p loads exactly (path, grid), grid NULL matching only NULL. */
+bool haze_vdb_prefetch_is(const haze_vdb_prefetch *p, const char *path, const char *grid);
+
+/* Waits for the load and frees p: the tree into *out (the caller's), or the load's status and
+ * message. out NULL discards the tree. NULL p is a no-op. */
+haze_status haze_vdb_prefetch_finish(haze_vdb_prefetch *p, haze_tree **out,
+                                     haze_vdb_load_stats *stats, haze_error *err);
+
 /* As haze_vdb_load, for a level set grid turned into fog by OpenVDB's tools::sdfToFogVolume
  * before conversion: 1 in the interior, falling linearly to 0 across the inner half of the
  * narrow band, 0 outside (background 0). Any other grid class is an error naming it. */

@@ -105,6 +105,11 @@ add_test(NAME compare_windows COMMAND /usr/bin/python3
 add_test(NAME sequence COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sequence.sh
                                $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 
+# Load overlap: frame N+1 loads while frame N renders, every frame byte for byte the render
+# without it (--no-overlap), on 1 and 2 threads; a corrupt frame fails as it would without (bash).
+add_test(NAME sequence_overlap COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sequence_overlap.sh
+                                       $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+
 # haze merge: regions back into the whole render, byte for byte, for every storage (bash).
 add_test(NAME merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_merge.sh $<TARGET_FILE:haze>
                             ${HAZE_VOLUME_DIR})

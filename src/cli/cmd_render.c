@@ -20,6 +20,7 @@
 #include "render_layers.h"
 #include "render_load.h"
 #include "render_output.h"
+#include "render_prefetch.h"
 #include "render_sequence.h"
 #include "signals.h"
 
@@ -221,10 +222,11 @@ static haze_status check_inputs(const haze_cli_render_args *args, const char *vo
     return s;
 }
 
-/* One frame (or the one picture): load, render, write. */
+/* One frame (or the one picture): load, render, write. ctx is the sequence's haze_cli_prefetch
+ * (NULL: no overlap). */
 static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
 {
-    (void)ctx;
+    haze_cli_prefetch *prefetch = ctx;
     static haze_scene scene; /* large (paths); one frame at a time */
     const haze_cli_render_args args = *frame_args;
     haze_error err = {0};
@@ -260,7 +262,9 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     /* Load: the grids of the scene (or of the defaults around a .vdb), with the flags on top. */
     haze_camera cam;
     haze_cli_look look;
-    if (haze_cli_load_density(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
+    bool overlapped = false;
+    if (haze_cli_prefetch_load_density(prefetch, &args, &scene, volume_path, &ex, &grids,
+                                       &overlapped, &err) != HAZE_OK ||
         haze_cli_resolve_uses(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
         (grids.density != NULL && /* a surface alone has its own default light */
          haze_cli_look_frame(&args, &scene, volume_path, grids.density, &look, &err) != HAZE_OK) ||
@@ -305,7 +309,12 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     haze_cli_render_times times = {.load_s = grids.load_s,
                                    .read_s = grids.stats.read_s,
                                    .convert_s = grids.stats.convert_s,
-                                   .aov_channels = aov_channels};
+                                   .aov_channels = aov_channels,
+                                   .load_overlapped = overlapped};
+    /* The next frame's load runs beside this render and its write. */
+    if (prefetch != NULL && args.next_frame != NULL && !args.no_overlap)
+        haze_cli_prefetch_next(prefetch, args.next_frame, volume_path,
+                               haze_cli_density_grid(&args, &scene));
     const double t_render = now_s();
     if (haze_render(&vol, &cam, &scene.render, &ex, img, &counters, show ? print_progress : NULL,
                     &prog, &err) != HAZE_OK)
@@ -346,6 +355,8 @@ int haze_cmd_render(int argc, char **argv)
     const int usage_code = haze_cli_render_parse(argc, argv, &scratch, &args);
     if (usage_code >= 0)
         return usage_code;
-    const int code = haze_cli_render_sequence(&args, render_frame, NULL, NULL);
+    haze_cli_prefetch prefetch = {0};
+    const int code = haze_cli_render_sequence(&args, render_frame, &prefetch, NULL);
+    haze_cli_prefetch_drop(&prefetch);
     return code >= 0 ? code : render_frame(&args, NULL);
 }

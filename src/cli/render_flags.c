@@ -90,6 +90,8 @@ static void usage(FILE *out)
           "                         (what one farm task renders)\n"
           "  --skip-missing         render the frames whose files exist, list the others\n"
           "  --skip-existing        leave frames whose outputs exist (resumes a sequence)\n"
+          "  --no-overlap           load each frame after the one before it has rendered\n"
+          "                         (default: the next frame loads while this one renders)\n"
           "  --stats                one JSON line of counters and timings on stderr\n"
           "  --quiet                no progress bar\n",
           out);
@@ -570,7 +572,8 @@ typedef enum run_flag {
     RUN_FRAME,
     RUN_SKIP_MISSING,
     RUN_SKIP_EXISTING,
-    RUN_MAX_WORK, /* work limits */
+    RUN_NO_OVERLAP, /* load overlap */
+    RUN_MAX_WORK,   /* work limits */
     RUN_MAX_MEMORY,
     RUN_HELP,
     RUN_UP_AXIS, /* the default look's */
@@ -595,6 +598,7 @@ static const struct {
     {{"--frame", 0, "a value"}, RUN_FRAME},
     {{"--skip-missing", 0, NULL}, RUN_SKIP_MISSING},
     {{"--skip-existing", 0, NULL}, RUN_SKIP_EXISTING},
+    {{"--no-overlap", 0, NULL}, RUN_NO_OVERLAP},  /* load overlap */
     {{"--max-work", 0, "a value"}, RUN_MAX_WORK}, /* work limits */
     {{"--max-memory", 0, "a value"}, RUN_MAX_MEMORY},
     {{"--help", 'h', NULL}, RUN_HELP},
@@ -648,6 +652,9 @@ static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_ar
         break;
     case RUN_SKIP_EXISTING:
         args->skip_existing = true;
+        break;
+    case RUN_NO_OVERLAP: /* load overlap */
+        args->no_overlap = true;
         break;
     case RUN_MAX_WORK: /* work limits */
         return work_limit(v, false, &args->max_work);

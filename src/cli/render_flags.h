@@ -25,6 +25,10 @@ typedef struct haze_cli_render_args {
     bool has_only_frame;
     int frame;
     bool has_frame;
+    /* Load overlap (render_prefetch.h): the sequence's next frame, whose density grid loads
+     * while this frame renders (NULL: the last, or not a sequence), unless --no-overlap. */
+    const struct haze_cli_render_args *next_frame;
+    bool no_overlap;
     /* The world bounds of every frame's density, to frame the camera once for all of them. */
     bool has_sequence_bounds;
     double sequence_lo[3], sequence_hi[3];

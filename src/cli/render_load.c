@@ -108,24 +108,38 @@ static haze_status load_grid(const char *path, const char *grid, bool color,
     return s;
 }
 
+const char *haze_cli_density_grid(const haze_cli_render_args *args, const haze_scene *scene)
+{
+    if (args->grid == NULL && scene->volume.density_grid[0] != '\0')
+        return scene->volume.density_grid;
+    return args->grid;
+}
+
 haze_status haze_cli_load_density(const haze_cli_render_args *args, const haze_scene *scene,
                                   const char *volume_path, const haze_executor *ex,
                                   haze_cli_grids *grids, haze_error *err)
 {
-    const char *grid = args->grid;
-    if (grid == NULL && scene->volume.density_grid[0] != '\0')
-        grid = scene->volume.density_grid;
     const double t0 = now_s();
-    haze_status s = haze_vdb_load(volume_path, grid, ex, &grids->density, &grids->stats, err);
+    haze_status s = haze_vdb_load(volume_path, haze_cli_density_grid(args, scene), ex,
+                                  &grids->density, &grids->stats, err);
     if (s != HAZE_OK)
         return s;
-    s = haze_tree_place(grids->density, (const double(*)[4])scene->volume.placement, err);
+    s = haze_cli_place_density(args, scene, grids, err);
+    if (s == HAZE_OK)
+        grids->load_s += now_s() - t0;
+    return s;
+}
+
+haze_status haze_cli_place_density(const haze_cli_render_args *args, const haze_scene *scene,
+                                   haze_cli_grids *grids, haze_error *err)
+{
+    const haze_status s =
+        haze_tree_place(grids->density, (const double(*)[4])scene->volume.placement, err);
     if (s != HAZE_OK) {
         char msg[HAZE_ERROR_MESSAGE_SIZE];
         snprintf(msg, sizeof msg, "%s", err->message);
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: volume.placement: %s", args->input, msg);
     }
-    grids->load_s += now_s() - t0;
     return HAZE_OK;
 }
 

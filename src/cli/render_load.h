@@ -39,6 +39,14 @@ bool haze_cli_is_scene_file(const char *path);
 haze_status haze_cli_load_scene(const haze_cli_render_args *args, haze_scene *scene,
                                 char *volume_path, size_t size, haze_error *err);
 
+/* The density grid's name as haze_vdb_load reads it: --grid, else the scene's, else NULL (the
+ * loader's default). Borrowed from args or scene. */
+const char *haze_cli_density_grid(const haze_cli_render_args *args, const haze_scene *scene);
+
+/* Puts grids->density (loaded) under the scene's placement; a bad placement names the input. */
+haze_status haze_cli_place_density(const haze_cli_render_args *args, const haze_scene *scene,
+                                   haze_cli_grids *grids, haze_error *err);
+
 /* Loads the density grid (args' --grid, else the scene's) under the scene's placement. */
 haze_status haze_cli_load_density(const haze_cli_render_args *args, const haze_scene *scene,
                                   const char *volume_path, const haze_executor *ex,

@@ -18,6 +18,8 @@ typedef struct haze_cli_render_times {
     double load_s, read_s, convert_s, render_s, write_s;
     int aov_channels;      /* the AOV layers' channels written (0: none asked) */
     uint64_t deep_samples; /* the deep image's samples (0: no deep output) */
+    bool load_overlapped;  /* the density loaded while the frame before rendered (load_s: the
+                            * wait for it; read_s, convert_s: the load's own times) */
 } haze_cli_render_times;
 
 /* Fills attrs with the camera (worldToCamera, screenWindowCenter/Width, fov, projection) and what

@@ -347,19 +347,26 @@ static int render_frames(const haze_cli_render_args *args, const sequence *seq, 
 {
     const bool show = !args->quiet && isatty(STDERR_FILENO);
     const double t0 = now_s();
+    frame_paths *next = malloc(sizeof *next); /* load overlap: the frame after this one */
     for (size_t i = 0; i < n_todo; ++i) {
         if (show)
             show_progress(i, n_todo, todo[i], t0);
-        if (!make_frame(args, seq, todo[i], fp))
+        if (!make_frame(args, seq, todo[i], fp)) {
+            free(next);
             return 2;
+        }
+        if (next != NULL && i + 1 < n_todo && make_frame(args, seq, todo[i + 1], next))
+            fp->args.next_frame = &next->args;
         const int code = render(&fp->args, ctx);
         if (code != 0) {
             if (code < 128 && i > 0)
                 fprintf(stderr, "haze: stopped at frame %d; the %zu frames before it are written\n",
                         todo[i], i);
+            free(next);
             return code;
         }
     }
+    free(next);
     return 0;
 }
 
