@@ -163,6 +163,7 @@ add_executable(haze
   src/cli/frames.c
   src/cli/render_sequence.c
   src/cli/render_prefetch.c # sequences: the next frame loads while this one renders
+  src/cli/parallel_time.c # --stats: the CPU time inside parallel-fors (serial phases)
   src/cli/cmd_farm.c
   src/cli/farm_script.c
   src/cli/render_layers.c # AOV layers and deep output

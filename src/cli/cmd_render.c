@@ -16,6 +16,7 @@
 #include "haze/work_estimate.h"
 #include "look.h"
 #include "output_set.h"
+#include "parallel_time.h"
 #include "render_flags.h"
 #include "render_layers.h"
 #include "render_load.h"
@@ -236,7 +237,9 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     haze_cli_output_set outputs = {0};
     int code = 1;
     haze_cli_signals_install();
-    const haze_executor ex = haze_tbb_executor(args.threads);
+    haze_cli_parallel_time timing; /* --stats: the CPU time inside parallel-fors */
+    haze_cli_parallel_time_init(&timing, haze_tbb_executor(args.threads));
+    const haze_executor ex = haze_cli_parallel_time_executor(&timing);
 
     /* Outputs: refuse to overwrite an input, then create the temporaries before any work. */
     char volume_path[HAZE_SCENE_PATH_SIZE];
@@ -332,6 +335,7 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     if (write_images(&outputs, img, deep, &cam, &scene, &look, &args, &grids, &ex, &err) != HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
+    times.parallel_cpu_s = timing.parallel_cpu_s;
     if (args.stats)
         haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times,
                               &estimate);

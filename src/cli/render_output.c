@@ -112,7 +112,7 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"estimator\":\"%s\",\"aov_channels\":%d,\"deep_samples\":%llu,"
             "\"load_s\":%.6f,\"read_s\":%.6f,"
             "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"load_overlapped\":%s,"
-            "\"cpu_s\":%.3f,\"peak_rss_bytes\":%lld,"
+            "\"cpu_s\":%.3f,\"parallel_cpu_s\":%.3f,\"peak_rss_bytes\":%lld,"
             "\"work_estimate\":{\"primary_rays\":%.0f,\"primary_samples\":%.0f,"
             "\"shadow_rays\":%.0f,\"shadow_samples\":%.0f,\"cache_voxels\":%.0f,\"work\":%.0f,"
             "\"image_bytes\":%.0f,\"cache_bytes\":%.0f,\"grid_bytes\":%.0f,"
@@ -129,9 +129,9 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             t->write_s, t->load_overlapped ? "true" : "false",
             (double)(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
                 (double)(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec) * 1e-6,
-            (long long)ru.ru_maxrss * 1024, e->primary_rays, e->primary_samples, e->shadow_rays,
-            e->shadow_samples, e->cache_voxels, e->work, e->image_bytes, e->cache_bytes,
-            e->grid_bytes, e->memory_bytes);
+            t->parallel_cpu_s, (long long)ru.ru_maxrss * 1024, e->primary_rays, e->primary_samples,
+            e->shadow_rays, e->shadow_samples, e->cache_voxels, e->work, e->image_bytes,
+            e->cache_bytes, e->grid_bytes, e->memory_bytes);
 }
 
 /* The first offending value of R, G, B, A and how many there are: non-finite ones, or with half

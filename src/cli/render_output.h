@@ -20,6 +20,8 @@ typedef struct haze_cli_render_times {
     uint64_t deep_samples; /* the deep image's samples (0: no deep output) */
     bool load_overlapped;  /* the density loaded while the frame before rendered (load_s: the
                             * wait for it; read_s, convert_s: the load's own times) */
+    double parallel_cpu_s; /* this thread's CPU time inside parallel-fors (with --threads 1, all
+                            * the parallel work; cpu_s less it is the serial work) */
 } haze_cli_render_times;
 
 /* Fills attrs with the camera (worldToCamera, screenWindowCenter/Width, fov, projection) and what
