@@ -63,6 +63,7 @@ add_library(haze_core STATIC
   src/tree.c
   src/tree_build.c
   src/tree_finish.c
+  src/tree_masks.c # leaves' active masks, shared
   src/tree_neighbors.c
   src/tree_fields.c
   src/tree_uniform.c

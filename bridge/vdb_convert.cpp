@@ -72,8 +72,9 @@ template <typename LeafT> void fill_leaves(void *ctx, int64_t begin, int64_t end
             job->first_overflow.compare_exchange_strong(none, n);
         }
         const auto &mask = src.getValueMask();
+        uint64_t *dst_mask = haze_tree_builder_leaf_mask(job->builder, dst);
         for (int w = 0; w < HAZE_LEAF_SIZE / 64; ++w)
-            dst->value_mask[w] = mask.template getWord<uint64_t>(static_cast<openvdb::Index>(w));
+            dst_mask[w] = mask.template getWord<uint64_t>(static_cast<openvdb::Index>(w));
     }
 }
 

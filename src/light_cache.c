@@ -164,7 +164,7 @@ static void fill_leaves(void *ctx, int64_t begin, int64_t end)
             leaf->values[n] = isfinite(tau) && tau < 3.0e38 ? (float)tau : 3.0e38f;
         }
         for (int w = 0; w < HAZE_LEAF_SIZE / 64; ++w)
-            leaf->value_mask[w] = ~UINT64_C(0);
+            haze_tree_builder_leaf_mask(job->b, leaf)[w] = ~UINT64_C(0);
     }
     atomic_fetch_add(&job->samples, c.samples);
     atomic_fetch_add(&job->nodes, c.nodes_visited);

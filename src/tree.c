@@ -50,7 +50,7 @@ static haze_probe probe_lower(const haze_tree *tree, const haze_upper *u, const 
     const uint32_t v = haze_leaf_offset(i, j, k);
     p.leaf = leaf;
     p.value = leaf->values[v];
-    p.active = haze_mask_on(leaf->value_mask, v);
+    p.active = haze_mask_on(haze_leaf_value_mask(tree, leaf), v);
     p.level = HAZE_LEVEL_LEAF;
     return p;
 }
@@ -192,7 +192,8 @@ size_t haze_tree_memory_bytes(const haze_tree *tree)
     return sizeof *tree + (size_t)tree->root_count * sizeof(haze_root_entry) +
            (size_t)tree->upper_count * sizeof(haze_upper) +
            (size_t)tree->lower_count * sizeof(haze_lower) +
-           (size_t)tree->block_count * sizeof(haze_leaf);
+           (size_t)tree->block_count * sizeof(haze_leaf) +
+           (size_t)tree->leaf_mask_count * sizeof *tree->leaf_masks;
 }
 
 void haze_tree_destroy(haze_tree *tree)
@@ -203,6 +204,7 @@ void haze_tree_destroy(haze_tree *tree)
     free(tree->uppers);
     free(tree->lowers);
     free(tree->leaves);
+    free(tree->leaf_masks);
     free(tree);
 }
 
@@ -278,7 +280,7 @@ haze_probe haze_accessor_probe(haze_accessor *acc, int32_t i, int32_t j, int32_t
         p.lower = acc->lower;
         p.upper = acc->upper;
         p.value = acc->leaf->values[v];
-        p.active = haze_mask_on(acc->leaf->value_mask, v);
+        p.active = haze_mask_on(haze_leaf_value_mask(tree, acc->leaf), v);
         p.level = HAZE_LEVEL_LEAF;
         return p;
     }

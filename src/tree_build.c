@@ -37,6 +37,7 @@ void haze_tree_builder_destroy(haze_tree_builder *b)
     free(b->leaves);
     free(b->leaf_ready);
     free(b->leaf_origin);
+    free(b->leaf_masks);
     free(b);
 }
 
@@ -67,7 +68,8 @@ haze_status haze_tree_builder_reserve(haze_tree_builder *b, uint32_t uppers, uin
         !grow((void **)&b->lowers, &b->lower_cap, lowers, sizeof(haze_lower)) ||
         !grow((void **)&b->leaves, &b->leaf_cap, leaves, sizeof(haze_leaf)) ||
         !grow((void **)&b->leaf_ready, &b->ready_cap, leaves, 1) ||
-        !grow((void **)&b->leaf_origin, &b->origin_cap, leaves, sizeof *b->leaf_origin))
+        !grow((void **)&b->leaf_origin, &b->origin_cap, leaves, sizeof *b->leaf_origin) ||
+        !grow((void **)&b->leaf_masks, &b->masks_cap, leaves, sizeof *b->leaf_masks))
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "tree builder: out of memory");
     return HAZE_OK;
 }
@@ -229,7 +231,9 @@ haze_status haze_tree_builder_add_leaf(haze_tree_builder *b, const int32_t origi
     if (b->leaf_count == HAZE_NO_CHILD - 1 ||
         !grow((void **)&b->leaves, &b->leaf_cap, b->leaf_count + 1, sizeof(haze_leaf)) ||
         !grow((void **)&b->leaf_ready, &b->ready_cap, b->leaf_count + 1, 1) ||
-        !grow((void **)&b->leaf_origin, &b->origin_cap, b->leaf_count + 1, sizeof *b->leaf_origin))
+        !grow((void **)&b->leaf_origin, &b->origin_cap, b->leaf_count + 1,
+              sizeof *b->leaf_origin) ||
+        !grow((void **)&b->leaf_masks, &b->masks_cap, b->leaf_count + 1, sizeof *b->leaf_masks))
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "tree builder: out of memory");
     l = &b->lowers[li];
     b->leaf_origin[b->leaf_count][0] = origin[0] & ~7;
@@ -247,6 +251,16 @@ haze_leaf *haze_tree_builder_leaf(haze_tree_builder *b, uint32_t leaf_index)
     HAZE_ASSERT(leaf_index < b->leaf_count);
     tree_builder_make_ready(b, leaf_index);
     return &b->leaves[leaf_index];
+}
+
+/* The header of a leaf is one cache line, so its values start the next one. */
+_Static_assert(offsetof(haze_leaf, values) == 64, "haze_leaf's header is 64 bytes");
+
+uint64_t *haze_tree_builder_leaf_mask(haze_tree_builder *b, const haze_leaf *leaf)
+{
+    const ptrdiff_t i = leaf - b->leaves;
+    HAZE_ASSERT(i >= 0 && i < (ptrdiff_t)b->leaf_count);
+    return b->leaf_masks[i];
 }
 
 haze_status haze_tree_builder_add_tile(haze_tree_builder *b, haze_level level,

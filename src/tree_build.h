@@ -29,6 +29,9 @@ struct haze_tree_builder {
     uint32_t ready_cap;
     int32_t (*leaf_origin)[3];
     uint32_t origin_cap;
+    /* Each leaf's active mask while it is filled; tree_masks.c shares them out at the end. */
+    uint64_t (*leaf_masks)[HAZE_LEAF_MASK_WORDS];
+    uint32_t masks_cap;
     int32_t last_lower_key[3]; /* origin of the lower node add_leaf found last (odd: none) */
     uint32_t last_lower;
     double index_to_world[4][4], world_to_index[4][4];
@@ -45,6 +48,7 @@ static inline void tree_builder_make_ready(haze_tree_builder *b, uint32_t leaf_i
     haze_leaf *leaf = &b->leaves[leaf_index];
     memset(leaf, 0, offsetof(haze_leaf, values));
     memcpy(leaf->origin, b->leaf_origin[leaf_index], sizeof leaf->origin);
+    memset(b->leaf_masks[leaf_index], 0, sizeof b->leaf_masks[leaf_index]);
     for (int i = 0; i < HAZE_LEAF_SIZE; ++i)
         leaf->values[i] = b->background;
     b->leaf_ready[leaf_index] = 1;
@@ -75,6 +79,7 @@ typedef bool (*tree_pass_fn)(tree_finish *f);
 
 /* The passes, in the order they run (tree_finish.c lists them). Each file holds one concept. */
 bool tree_pass_bounds(tree_finish *f);          /* tree_finish.c: min/max, statistics, boxes */
+bool tree_pass_leaf_masks(tree_finish *f);      /* tree_masks.c: the shared active masks */
 bool tree_builder_hand_over(tree_finish *f);    /* tree_build.c: the arrays into the tree */
 bool tree_pass_neighbor_blocks(tree_finish *f); /* tree_neighbors.c */
 bool tree_pass_majorants(tree_finish *f);       /* tree_neighbors.c */

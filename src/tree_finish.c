@@ -75,7 +75,7 @@ static void finish_leaves(void *ctx, int64_t begin, int64_t end)
         active_stats *s = &f->leaf_stats[li];
         stats_init(s);
         for (int w = 0; w < HAZE_LEAF_SIZE / 64; ++w) {
-            uint64_t bits = leaf->value_mask[w];
+            uint64_t bits = f->b->leaf_masks[li][w];
             while (bits) {
                 const int v = w * 64 + __builtin_ctzll(bits);
                 bits &= bits - 1;
@@ -272,6 +272,7 @@ static const struct {
     tree_pass_fn run;
 } passes[] = {
     {"min/max, statistics and data boxes", tree_pass_bounds},
+    {"active masks of leaves", tree_pass_leaf_masks},
     {"hand-over of the arrays to the tree", tree_builder_hand_over},
     {"neighbor blocks of each leaf", tree_pass_neighbor_blocks},
     {"majorants of leaves and lower nodes", tree_pass_majorants},

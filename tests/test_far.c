@@ -28,7 +28,7 @@ static void add_box(haze_tree_builder *b, const int32_t o[3])
                 haze_leaf *leaf = haze_tree_builder_leaf(b, li);
                 for (int n = 0; n < HAZE_LEAF_SIZE; ++n)
                     leaf->values[n] = 1.0f;
-                memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+                memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
             }
 }
 

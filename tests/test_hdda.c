@@ -461,20 +461,20 @@ static haze_tree *end_tree(haze_tree_builder *b)
 
 /* A leaf whose voxels follow a pattern of -0.5, 0, 0.5, 1, 1.5 over global coordinates: zeros and
  * negative values beside positive ones. */
-static void fill_pattern(haze_leaf *leaf, const int32_t o[3])
+static void fill_pattern(haze_tree_builder *b, haze_leaf *leaf, const int32_t o[3])
 {
     for (int v = 0; v < HAZE_LEAF_SIZE; ++v) {
         const int64_t x = o[0] + (v >> 6), y = o[1] + ((v >> 3) & 7), z = o[2] + (v & 7);
         const int64_t m = ((x * 7 + y * 3 + z * 5) % 5 + 5) % 5;
         leaf->values[v] = (float)(m - 1) * 0.5f;
-        leaf->value_mask[v >> 6] |= (uint64_t)(m != 1) << (v & 63);
+        haze_tree_builder_leaf_mask(b, leaf)[v >> 6] |= (uint64_t)(m != 1) << (v & 63);
     }
 }
 
 static void add_pattern_leaf(haze_tree_builder *b, int32_t x, int32_t y, int32_t z)
 {
     const int32_t o[3] = {x, y, z};
-    fill_pattern(add_leaf(b, x, y, z), o);
+    fill_pattern(b, add_leaf(b, x, y, z), o);
 }
 
 /* One non-zero voxel at (x, y, z) in an otherwise empty tree. */
@@ -484,7 +484,7 @@ static haze_tree *one_voxel_tree(int32_t x, int32_t y, int32_t z, float v)
     haze_leaf *leaf = add_leaf(b, x & ~7, y & ~7, z & ~7);
     const uint32_t n = haze_leaf_offset(x, y, z);
     leaf->values[n] = v;
-    leaf->value_mask[n >> 6] |= (uint64_t)1 << (n & 63);
+    haze_tree_builder_leaf_mask(b, leaf)[n >> 6] |= (uint64_t)1 << (n & 63);
     return end_tree(b);
 }
 
@@ -611,7 +611,7 @@ static haze_tree *sparse_tree(int leaves, int tiles)
                 x = values[rnd() % 4];
             leaf->values[v] = x;
             if (x != 0.0f)
-                leaf->value_mask[v >> 6] |= (uint64_t)1 << (v & 63);
+                haze_tree_builder_leaf_mask(b, leaf)[v >> 6] |= (uint64_t)1 << (v & 63);
         }
     }
     return end_tree(b);

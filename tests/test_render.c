@@ -33,7 +33,7 @@ static haze_tree *box_tree(int n, int tiles, double voxel)
                     haze_leaf *leaf = haze_tree_builder_leaf(b, li);
                     for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
                         leaf->values[v] = 1.0f;
-                    memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+                    memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
                 }
             }
     const double m[4][4] = {{voxel, 0, 0, 0}, {0, voxel, 0, 0}, {0, 0, voxel, 0}, {0, 0, 0, 1}};
@@ -452,7 +452,7 @@ static haze_tree *coverage_tree(void)
             haze_leaf *leaf = haze_tree_builder_leaf(b, li);
             for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
                 leaf->values[v] = 0.5f + 0.5f * (float)((v * 37) % 11) / 11.0f;
-            memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+            memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
         }
     const int32_t t8[3] = {256, 256, -64}, t128[3] = {-512, -384, -256};
     assert_int_equal(haze_tree_builder_add_tile(b, HAZE_LEVEL_LOWER, t8, 2.0f, true, NULL),

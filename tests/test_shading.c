@@ -242,7 +242,7 @@ static haze_tree *blob_tree(void)
                         r2 += (p[a] - blob_center[a]) * (p[a] - blob_center[a]);
                     leaf->values[v] = (float)exp(-r2 / (BLOB_S * BLOB_S));
                 }
-                memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+                memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
             }
     haze_tree *t = NULL;
     assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);

@@ -62,7 +62,7 @@ static haze_tree *leaf_over(float background)
     haze_leaf *leaf = haze_tree_builder_leaf(b, li);
     for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
         leaf->values[v] = 1.0f;
-    memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+    memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
     haze_tree *t = NULL;
     assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
     return t;

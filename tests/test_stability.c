@@ -210,7 +210,7 @@ static void million_voxel_ray(void **state)
                 haze_leaf *leaf = haze_tree_builder_leaf(b, li);
                 for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
                     leaf->values[v] = 1.0f;
-                memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+                memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
             }
             assert_int_equal(haze_tree_builder_set_transform(b, m, NULL), HAZE_OK);
             haze_tree *t = NULL;

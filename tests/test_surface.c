@@ -71,7 +71,7 @@ static haze_tree *sphere_level_set(const sphere *s, const int32_t lo[3], const i
                 for (int n = 0; n < 512; ++n) {
                     leaf->values[n] = v[n];
                     if (fabsf(v[n]) < (float)band)
-                        leaf->value_mask[n >> 6] |= 1ull << (n & 63);
+                        haze_tree_builder_leaf_mask(b, leaf)[n >> 6] |= 1ull << (n & 63);
                 }
             }
     haze_tree *t = NULL;

@@ -376,7 +376,7 @@ static void statistics_count_tiles_like_openvdb(void **state)
     assert_int_equal(haze_tree_builder_add_leaf(b, leaf_o, &li, NULL), HAZE_OK);
     haze_leaf *leaf = haze_tree_builder_leaf(b, li);
     leaf->values[haze_leaf_offset(-8, -16, 24)] = 2.0f; /* active voxel at the leaf origin */
-    leaf->value_mask[0] = 1;
+    haze_tree_builder_leaf_mask(b, leaf)[0] = 1;
     leaf->values[511] = -3.0f; /* inactive: not in active stats, but in the bounds */
     const int32_t t1[3] = {128, 0, 0}, t2[3] = {0, 0, 8}, t3[3] = {4096, 4096, 0};
     assert_int_equal(haze_tree_builder_add_tile(b, HAZE_LEVEL_UPPER, t1, 0.5f, true, NULL),
@@ -508,10 +508,53 @@ static void memory_counts_every_array(void **state)
     haze_tree *t = random_tree(&m, NULL, 50, 10);
     const size_t expect = sizeof *t + t->root_count * sizeof(haze_root_entry) +
                           t->upper_count * sizeof(haze_upper) +
-                          t->lower_count * sizeof(haze_lower) + t->block_count * sizeof(haze_leaf);
+                          t->lower_count * sizeof(haze_lower) + t->block_count * sizeof(haze_leaf) +
+                          t->leaf_mask_count * HAZE_LEAF_MASK_WORDS * sizeof(uint64_t);
     assert_int_equal(haze_tree_memory_bytes(t), expect);
     haze_tree_destroy(t);
     free(m.items);
+}
+
+/* Leaves with every voxel active or none share the tree's first two masks; a partial mask is
+ * stored once per leaf; each voxel reads back as it was set. A leaf costs 64 bytes of header and
+ * its 512 values, which is what keeps a dense tree below OpenVDB's memUsage(). */
+static void leaf_masks_are_shared(void **state)
+{
+    (void)state;
+    assert_int_equal(sizeof(haze_leaf), 64 + HAZE_LEAF_SIZE * sizeof(float));
+    haze_tree_builder *b = NULL;
+    assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
+    for (int n = 0; n < 5; ++n) { /* all on, all on, none, partial, partial */
+        const int32_t o[3] = {8 * n, 0, 0};
+        uint32_t li;
+        assert_int_equal(haze_tree_builder_add_leaf(b, o, &li, NULL), HAZE_OK);
+        haze_leaf *leaf = haze_tree_builder_leaf(b, li);
+        uint64_t *mask = haze_tree_builder_leaf_mask(b, leaf);
+        for (int v = 0; v < HAZE_LEAF_SIZE; ++v) {
+            leaf->values[v] = 1.0f;
+            const bool on = n < 2 || (n >= 3 && (v % (n + 2)) == 0);
+            mask[v >> 6] |= (uint64_t)on << (v & 63);
+        }
+    }
+    haze_tree *t = NULL;
+    assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
+    assert_int_equal(t->leaf_mask_count, 4);
+    uint32_t kinds[5];
+    for (int n = 0; n < 5; ++n) {
+        const haze_leaf *leaf =
+            &t->leaves[t->lowers[0].slots[haze_lower_offset(8 * n, 0, 0)].child];
+        kinds[n] = leaf->mask;
+        for (int v = 0; v < HAZE_LEAF_SIZE; ++v) {
+            const bool on = n < 2 || (n >= 3 && (v % (n + 2)) == 0);
+            assert_int_equal(haze_tree_is_active(t, 8 * n + (v >> 6), (v >> 3) & 7, v & 7), on);
+        }
+    }
+    assert_int_equal(kinds[0], HAZE_LEAF_MASK_ALL);
+    assert_int_equal(kinds[1], HAZE_LEAF_MASK_ALL);
+    assert_int_equal(kinds[2], HAZE_LEAF_MASK_NONE);
+    assert_true(kinds[3] >= 2 && kinds[4] >= 2 && kinds[3] != kinds[4]);
+    assert_int_equal(t->active_voxel_count, 2 * 512 + 512 / 5 + 1 + 512 / 6 + 1);
+    haze_tree_destroy(t);
 }
 
 int main(void)
@@ -527,6 +570,7 @@ int main(void)
         cmocka_unit_test(transforms_invert_and_reject_bad_maps),
         cmocka_unit_test(parallel_finish_equals_serial),
         cmocka_unit_test(memory_counts_every_array),
+        cmocka_unit_test(leaf_masks_are_shared),
     };
     return cmocka_run_group_tests_name("tree", tests, NULL, NULL);
 }

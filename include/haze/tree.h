@@ -84,15 +84,24 @@ typedef struct haze_leaf {
     uint32_t neighbors[7];
     float bound; /* max over this leaf and its 7 neighbor blocks: bounds the trilinear field
                   * on the leaf's cells (a majorant) */
+    /* Its active voxels: entry `mask` of the tree's leaf_masks (0: none, 1: all; others each
+     * stored once), read through haze_leaf_value_mask. Dense data has whole leaves on, so the
+     * 64-byte masks are mostly shared. */
+    uint32_t mask;
     /* Where the trilinear field can be non-zero on the leaf's cells: the box [origin + field_lo,
      * origin + field_hi] (in 0..8), the non-zero voxels of the leaf and of its neighbors' first
      * layers, each grown by the voxel its footprint reaches. field_lo > field_hi: 0 everywhere.
      * The HDDA's DATA spans of a leaf cover only this box. */
     int8_t field_lo[3], field_hi[3];
-    uint8_t pad[6];                           /* keeps value_mask 8-byte aligned */
-    uint64_t value_mask[HAZE_LEAF_SIZE / 64]; /* active voxels */
-    float values[HAZE_LEAF_SIZE];             /* offset (x&7)<<6 | (y&7)<<3 | (z&7) */
+    uint8_t pad[2];               /* the header is 64 bytes: values start a cache line */
+    float values[HAZE_LEAF_SIZE]; /* offset (x&7)<<6 | (y&7)<<3 | (z&7) */
 } haze_leaf;
+
+enum {
+    HAZE_LEAF_MASK_WORDS = HAZE_LEAF_SIZE / 64, /* 64-bit words of a leaf's active mask */
+    HAZE_LEAF_MASK_NONE = 0,                    /* leaf_masks entries every tree has */
+    HAZE_LEAF_MASK_ALL = 1,
+};
 
 typedef struct haze_lower {
     int32_t origin[3]; /* a multiple of 128 */
@@ -155,6 +164,9 @@ typedef struct haze_tree {
     haze_upper *uppers;
     haze_lower *lowers;
     haze_leaf *leaves; /* block_count entries */
+    /* The leaves' distinct active masks (haze_leaf.mask): none, all, then the others. */
+    uint64_t (*leaf_masks)[HAZE_LEAF_MASK_WORDS];
+    uint32_t leaf_mask_count;
 
     /* Bounds over every stored value (background included when any region is unstored). */
     float min, max;
@@ -176,6 +188,13 @@ typedef struct haze_tree {
 } haze_tree;
 
 /* ---- Reading ---------------------------------------------------------------------------- */
+
+/* The active mask of a leaf of tree (bit v of word v >> 6: voxel offset v is active). */
+static inline const uint64_t *haze_leaf_value_mask(const struct haze_tree *tree,
+                                                   const haze_leaf *leaf)
+{
+    return tree->leaf_masks[leaf->mask];
+}
 
 /* Value at integer index coordinate (i,j,k), like OpenVDB getValue. Thread-safe. */
 float haze_tree_value(const haze_tree *tree, int32_t i, int32_t j, int32_t k);
@@ -298,7 +317,7 @@ static inline const haze_leaf *haze_accessor_leaf(haze_accessor *acc, int32_t i,
  *
  *   1. haze_tree_builder_create
  *   2. add leaves and tiles, serially, in any order
- *   3. fill each leaf's values and value_mask through haze_tree_builder_leaf: distinct leaves may
+ *   3. fill each leaf's values and mask through haze_tree_builder_leaf(_mask): distinct leaves may
  * be filled from different threads at once; the pointers stay valid until the next add_* call
  *   4. haze_tree_builder_finish computes min/max and statistics, and returns the tree */
 typedef struct haze_tree_builder haze_tree_builder;
@@ -320,6 +339,10 @@ haze_status haze_tree_builder_add_leaf(haze_tree_builder *b, const int32_t origi
 
 /* The leaf to fill. Distinct indices may be filled concurrently. */
 haze_leaf *haze_tree_builder_leaf(haze_tree_builder *b, uint32_t leaf_index);
+
+/* The active mask of a leaf from haze_tree_builder_leaf (HAZE_LEAF_MASK_WORDS words, all 0 at
+ * first), to fill with its values; valid as long as the leaf pointer. */
+uint64_t *haze_tree_builder_leaf_mask(haze_tree_builder *b, const haze_leaf *leaf);
 
 /* Adds a constant tile at level 1 (8^3, a lower-node slot), 2 (128^3, an upper slot) or 3 (4096^3,
  * a root entry) covering origin. Fails if a child node is already there. */

@@ -30,7 +30,7 @@ static haze_tree *unit_leaf(haze_error *err)
     haze_leaf *leaf = haze_tree_builder_leaf(b, index);
     for (int i = 0; i < HAZE_LEAF_SIZE; ++i)
         leaf->values[i] = 1.0f;
-    memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+    memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
     const double identity[4][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
     if (haze_tree_builder_set_transform(b, identity, err) != HAZE_OK) {
         haze_tree_builder_destroy(b);

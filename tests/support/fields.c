@@ -49,7 +49,7 @@ haze_tree *fields_leaf_tree(const int32_t lo[3], const int32_t hi[3], field_fn f
                 assert_int_equal(haze_tree_builder_add_leaf(b, o, &li, NULL), HAZE_OK);
                 haze_leaf *leaf = haze_tree_builder_leaf(b, li);
                 memcpy(leaf->values, values, sizeof values);
-                memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+                memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
             }
     return finish(b, index_to_world);
 }
@@ -75,7 +75,7 @@ haze_tree *fields_box_tree(const int32_t lo[3], const int32_t hi[3], float v, in
                 haze_leaf *leaf = haze_tree_builder_leaf(b, li);
                 for (int n = 0; n < HAZE_LEAF_SIZE; ++n)
                     leaf->values[n] = v;
-                memset(leaf->value_mask, 0xff, sizeof leaf->value_mask);
+                memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
             }
     return finish(b, index_to_world);
 }

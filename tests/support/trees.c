@@ -132,7 +132,7 @@ haze_tree *random_tree(ref_model *m, const haze_executor *ex, int leaves, int ti
             continue;
         haze_leaf *leaf = haze_tree_builder_leaf(b, idx[li++]);
         memcpy(leaf->values, m->items[n].values, sizeof leaf->values);
-        memcpy(leaf->value_mask, m->items[n].mask, sizeof leaf->value_mask);
+        memcpy(haze_tree_builder_leaf_mask(b, leaf), m->items[n].mask, HAZE_LEAF_MASK_WORDS * 8);
     }
     free(idx);
     haze_tree *tree = NULL;
