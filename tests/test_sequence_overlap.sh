@@ -9,14 +9,8 @@
 set -uo pipefail
 haze=$1
 volumes=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+source "$(dirname "$0")/support/lib.sh"
 cd "$tmp" || exit 1
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 mkdir seq
 for f in 1 2 3 4 5; do cp "$volumes/puff/puff.000$f.vdb" seq/; done
 flags=(--res 64x36 --quiet --stats)
@@ -103,5 +97,4 @@ same bad_on bad_off 1 2
 [ ! -e bad_on/f.0003.exr ] && [ ! -e bad_on/f.0004.exr ] || fail "frames after the corrupt one written"
 [ -z "$(ls bad_on | grep -v '^f\.000[12]\.exr$')" ] || fail "left behind: $(ls bad_on)"
 
-[ "$failures" -eq 0 ] && echo "sequence_overlap: all passed"
-exit $((failures > 0))
+finish sequence_overlap
