@@ -16,11 +16,13 @@
 #include "haze/work_estimate.h"
 #include "look.h"
 #include "output_set.h"
+#include "parallel_time.h"
 #include "render_budget.h"
 #include "render_flags.h"
 #include "render_layers.h"
 #include "render_load.h"
 #include "render_output.h"
+#include "render_prefetch.h"
 #include "render_sequence.h"
 #include "signals.h"
 
@@ -223,10 +225,11 @@ static haze_status check_inputs(const haze_cli_render_args *args, const char *vo
     return s;
 }
 
-/* One frame (or the one picture): load, render, write. */
+/* One frame (or the one picture): load, render, write. ctx is the sequence's haze_cli_prefetch
+ * (NULL: no overlap). */
 static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
 {
-    (void)ctx;
+    haze_cli_prefetch *prefetch = ctx;
     static haze_scene scene; /* large (paths); one frame at a time */
     const haze_cli_render_args args = *frame_args;
     haze_error err = {0};
@@ -237,7 +240,9 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     haze_budget_result budget = {0};
     int code = 1;
     haze_cli_signals_install();
-    const haze_executor ex = haze_tbb_executor(args.threads);
+    haze_cli_parallel_time timing; /* --stats: the CPU time inside parallel-fors */
+    haze_cli_parallel_time_init(&timing, haze_tbb_executor(args.threads));
+    const haze_executor ex = haze_cli_parallel_time_executor(&timing);
 
     /* Outputs: refuse to overwrite an input, then create the temporaries before any work. */
     char volume_path[HAZE_SCENE_PATH_SIZE];
@@ -263,7 +268,9 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     /* Load: the grids of the scene (or of the defaults around a .vdb), with the flags on top. */
     haze_camera cam;
     haze_cli_look look;
-    if (haze_cli_load_density(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
+    bool overlapped = false;
+    if (haze_cli_prefetch_load_density(prefetch, &args, &scene, volume_path, &ex, &grids,
+                                       &overlapped, &err) != HAZE_OK ||
         haze_cli_resolve_uses(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
         (grids.density != NULL && /* a surface alone has its own default light */
          haze_cli_look_frame(&args, &scene, volume_path, grids.density, &look, &err) != HAZE_OK) ||
@@ -316,7 +323,12 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     haze_cli_render_times times = {.load_s = grids.load_s,
                                    .read_s = grids.stats.read_s,
                                    .convert_s = grids.stats.convert_s,
-                                   .aov_channels = aov_channels};
+                                   .aov_channels = aov_channels,
+                                   .load_overlapped = overlapped};
+    /* The next frame's load runs beside this render and its write. */
+    if (prefetch != NULL && args.next_frame != NULL && !args.no_overlap)
+        haze_cli_prefetch_next(prefetch, args.next_frame, volume_path,
+                               haze_cli_density_grid(&args, &scene));
     const double t_render = now_s();
     if (haze_render(&vol, &cam, &scene.render, &ex, img, &counters, show ? print_progress : NULL,
                     &prog, &err) != HAZE_OK)
@@ -336,6 +348,7 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
         HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
+    times.parallel_cpu_s = timing.parallel_cpu_s;
     if (args.stats)
         haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times,
                               &estimate, &budget);
@@ -362,6 +375,8 @@ int haze_cmd_render(int argc, char **argv)
         return usage_code;
     if (haze_cli_budget_check_flags(&args) >= 0)
         return 2;
-    const int code = haze_cli_render_sequence(&args, render_frame, NULL, NULL);
+    haze_cli_prefetch prefetch = {0};
+    const int code = haze_cli_render_sequence(&args, render_frame, &prefetch, NULL);
+    haze_cli_prefetch_drop(&prefetch);
     return code >= 0 ? code : render_frame(&args, NULL);
 }
