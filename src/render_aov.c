@@ -59,12 +59,10 @@ haze_status haze_aov_job_init(haze_aov_job *job, const haze_volume *vol,
         s = channel(img, "depth_front.Z", &job->front_out, err);
     if (s == HAZE_OK && haze_aovs_has(a, HAZE_AOV_DEPTH_BACK))
         s = channel(img, "depth_back.Z", &job->back_out, err);
-    for (int k = HAZE_AOV_NORMAL; s == HAZE_OK && k <= HAZE_AOV_POSITION; ++k)
-        if (haze_aovs_has(a, (haze_aov_kind)k)) {
-            s = channels3(img, haze_aov_name((haze_aov_kind)k), xyz,
-                          &job->zero_out[job->zero_count], err);
-            job->zero_count += 3;
-        }
+    if (s == HAZE_OK && haze_aovs_has(a, HAZE_AOV_NORMAL))
+        s = channels3(img, "normal", xyz, job->normal_out, err);
+    if (s == HAZE_OK && haze_aovs_has(a, HAZE_AOV_POSITION))
+        s = channels3(img, "position", xyz, job->position_out, err);
     /* The depths' rays: no sources at all (alpha does not depend on them). */
     if (job->front_out != NULL || job->back_out != NULL)
         haze_integrator_init_layer(&job->depth, vol, &opts->integrate, false, 0u);
@@ -74,7 +72,8 @@ haze_status haze_aov_job_init(haze_aov_job *job, const haze_volume *vol,
 int haze_aov_job_channels(const haze_aov_job *job)
 {
     return 3 * job->rgb_count + (job->T_out[0] ? 3 : 0) + (job->tau_out[0] ? 3 : 0) +
-           (job->front_out ? 1 : 0) + (job->back_out ? 1 : 0) + job->zero_count;
+           (job->front_out ? 1 : 0) + (job->back_out ? 1 : 0) + (job->normal_out[0] ? 3 : 0) +
+           (job->position_out[0] ? 3 : 0);
 }
 
 void haze_aov_sums_clear(haze_aov_sums *s)
@@ -107,6 +106,13 @@ void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u,
     for (int ch = 0; ch < 3; ++ch) {
         s->T[ch] += (double)beauty->transmittance[ch];
         s->tau[ch] += beauty->optical_depth[ch];
+    }
+    if (beauty->surface.found) {
+        s->surface_hits++;
+        for (int a = 0; a < 3; ++a) {
+            s->normal[a] += beauty->surface.hit.normal[a];
+            s->position[a] += beauty->surface.hit.position[a];
+        }
     }
     const double alpha = (double)beauty->alpha;
     if ((job->front_out != NULL || job->back_out != NULL) && alpha >= HAZE_AOV_VISIBLE_ALPHA) {
@@ -142,6 +148,21 @@ void haze_aov_job_store(const haze_aov_job *job, size_t i, const haze_aov_sums *
     if (job->back_out != NULL)
         job->back_out[i] =
             s->back > -HUGE_VAL && s->back < (double)HAZE_Z_FAR ? (float)s->back : HAZE_Z_FAR;
-    for (int k = 0; k < job->zero_count; ++k)
-        job->zero_out[k][i] = 0.0f;
+    /* A surface's normal and position: the mean over the rays that hit it (the normal made unit
+     * again), unpremultiplied, so that a relight reads them as they are; 0 where none hit. */
+    double n[3] = {0, 0, 0}, p[3] = {0, 0, 0};
+    if (s->surface_hits > 0) {
+        const double len = sqrt(s->normal[0] * s->normal[0] + s->normal[1] * s->normal[1] +
+                                s->normal[2] * s->normal[2]);
+        for (int a = 0; a < 3; ++a) {
+            n[a] = len > 0.0 ? s->normal[a] / len : 0.0;
+            p[a] = s->position[a] / s->surface_hits;
+        }
+    }
+    for (int a = 0; a < 3; ++a) {
+        if (job->normal_out[a] != NULL)
+            job->normal_out[a][i] = (float)n[a];
+        if (job->position_out[a] != NULL)
+            job->position_out[a][i] = (float)p[a];
+    }
 }

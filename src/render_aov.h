@@ -16,8 +16,7 @@ typedef struct haze_aov_job {
     float *rgb_out[AOV_RGB_LAYERS][3];
     haze_integrator depth; /* the depths' rays: alpha without any source */
     float *T_out[3], *tau_out[3], *front_out, *back_out;
-    float *zero_out[6]; /* normal and position: no surface hit */
-    int zero_count;
+    float *normal_out[3], *position_out[3]; /* a surface hit's, from the beauty ray */
     const haze_camera *cam;
 } haze_aov_job;
 
@@ -25,7 +24,9 @@ typedef struct haze_aov_job {
 typedef struct haze_aov_sums {
     double rgb[AOV_RGB_LAYERS][3];
     double T[3], tau[3];
-    double front, back; /* nearest front and farthest back over the pixel's rays */
+    double front, back;            /* nearest front and farthest back over the pixel's rays */
+    double normal[3], position[3]; /* summed over the rays that hit a surface */
+    int surface_hits;
 } haze_aov_sums;
 
 /* Prepares the layers of opts->aovs for img (which must have their channels, haze_aovs_channels).

@@ -193,6 +193,97 @@ static void transmittance_tau_and_depths_of_a_box(void **state)
     haze_tree_destroy(t);
 }
 
+/* A cap of a sphere of radius R = 1000 voxels, centre (0, 0, -R), as a narrow-band level set
+ * (world = index, band 3) over voxels x, y in [-40, 40], z in [-8, 8]: the trilinear surface
+ * stays within h^2 / (8 R) of the sphere and its gradient within about h / (2 R) rad. */
+#define CAP_R 1000.0
+static haze_tree *sphere_cap(void)
+{
+    haze_tree_builder *b = NULL;
+    assert_int_equal(haze_tree_builder_create(3.0f, &b, NULL), HAZE_OK);
+    haze_tree_builder_set_meta(b, "surface", "float", HAZE_GRID_LEVEL_SET);
+    for (int32_t x = -40; x <= 40; x += 8)
+        for (int32_t y = -40; y <= 40; y += 8)
+            for (int32_t z = -8; z <= 8; z += 8) {
+                const int32_t o[3] = {x, y, z};
+                uint32_t li;
+                assert_int_equal(haze_tree_builder_add_leaf(b, o, &li, NULL), HAZE_OK);
+                haze_leaf *leaf = haze_tree_builder_leaf(b, li);
+                for (int n = 0; n < 512; ++n) {
+                    const double p[3] = {x + (n >> 6), y + ((n >> 3) & 7), z + (n & 7) + CAP_R};
+                    double d = sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) - CAP_R;
+                    d = d > 3.0 ? 3.0 : (d < -3.0 ? -3.0 : d);
+                    leaf->values[n] = (float)d;
+                    if (fabs(d) < 3.0)
+                        leaf->value_mask[n >> 6] |= 1ull << (n & 63);
+                }
+            }
+    haze_tree *t = NULL;
+    assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
+    return t;
+}
+
+/* normal and position come from the surface the beauty ray hits: against the analytic sphere,
+ * within 0.1 degree and 1e-3 voxel at every pixel. With four rays per pixel they are the mean of
+ * the rays' hits, which lies off the curved surface by at most (pixel diagonal / 2)^2 / (2 R). */
+static void normal_and_position_of_a_sphere(void **state)
+{
+    (void)state;
+    haze_tree *t = sphere_cap();
+    haze_surface sf = {t, 0.0, HAZE_SHADER_MATTE, {1, 1, 1}, {-40, -40, -8}, {40, 40, 8}};
+    haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, 0.05);
+    vol.density = NULL;
+    vol.surface = &sf;
+    haze_aovs a = {0};
+    assert_int_equal(haze_aovs_add_list(&a, "normal,position", NULL), HAZE_OK);
+    haze_camera_desc d = HAZE_CAMERA_DESC_DEFAULT;
+    d.projection = HAZE_PROJECTION_ORTHOGRAPHIC;
+    d.eye[0] = d.lookat[0] = 0.3;
+    d.eye[1] = d.lookat[1] = -0.7;
+    d.eye[2] = 50.0;
+    d.lookat[2] = 0.0;
+    d.ortho_width = 60.0;
+    d.width = d.height = RES;
+    haze_camera cam;
+    assert_int_equal(haze_camera_init(&cam, &d, NULL), HAZE_OK);
+    for (int spp = 1; spp <= 4; spp += 3) {
+        haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
+        ro.aovs = a;
+        ro.spp = spp;
+        haze_image *img = image(&a);
+        assert_int_equal(haze_render(&vol, &cam, &ro, NULL, img, NULL, NULL, NULL, NULL), HAZE_OK);
+        double worst_deg = 0.0, worst_vox = 0.0;
+        for (int i = 0; i < RES * RES; ++i) {
+            const double n[3] = {at(img, "normal.X", i), at(img, "normal.Y", i),
+                                 at(img, "normal.Z", i)};
+            const double p[3] = {at(img, "position.X", i), at(img, "position.Y", i),
+                                 at(img, "position.Z", i)};
+            assert_true(fabs(n[0] * n[0] + n[1] * n[1] + n[2] * n[2] - 1.0) < 1e-6);
+            /* The sphere's point below (x, y) and its normal there. */
+            const double z = sqrt(CAP_R * CAP_R - p[0] * p[0] - p[1] * p[1]) - CAP_R;
+            const double m[3] = {p[0] / CAP_R, p[1] / CAP_R, (z + CAP_R) / CAP_R};
+            const double c = n[0] * m[0] + n[1] * m[1] + n[2] * m[2];
+            const double deg = acos(c > 1.0 ? 1.0 : c) * 180.0 / 3.14159265358979323846;
+            worst_deg = fmax(worst_deg, deg);
+            worst_vox = fmax(worst_vox, fabs(p[2] - z));
+            if (spp == 1) { /* the pixel centre's ray: x and y are the ray's */
+                const int x = i % RES, y = i / RES;
+                haze_ray ray;
+                haze_camera_ray(&cam, x + 0.5, y + 0.5, &ray);
+                assert_true(fabs(p[0] - ray.origin[0]) < 1e-6);
+                assert_true(fabs(p[1] - ray.origin[1]) < 1e-6);
+            }
+        }
+        print_message("sphere cap, spp %d: normal within %.3g deg, position within %.3g voxel\n",
+                      spp, worst_deg, worst_vox);
+        assert_true(worst_deg < 0.1);
+        const double half_diagonal = 0.5 * sqrt(2.0) * d.ortho_width / RES;
+        assert_true(worst_vox < (spp == 1 ? 1e-3 : half_diagonal * half_diagonal / (2.0 * CAP_R)));
+        haze_image_destroy(img);
+    }
+    haze_tree_destroy(t);
+}
+
 /* Lists and groups: unknown names and bad group names are one error; light layers follow the
  * order of their first light. */
 static void names_and_groups(void **state)
@@ -225,6 +316,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(layers_add_up_to_the_beauty),
         cmocka_unit_test(transmittance_tau_and_depths_of_a_box),
+        cmocka_unit_test(normal_and_position_of_a_sphere),
         cmocka_unit_test(names_and_groups),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
