@@ -1,7 +1,8 @@
 /* Deep output: a uniform box's deep samples flatten to the flat render, are sorted, disjoint and
  * within the opacity step; a holdout inside the box matches the closed form (our own merge and
- * oiiotool's --deepmerge); a smooth field's holdout error stays within the stated bound; the
- * deep EXR reads back sample for sample. */
+ * oiiotool's --deepholdout; --deepmerge's known misordering is predicted exactly); a smooth
+ * field's holdout error stays within the stated bound; the deep EXR reads back sample for
+ * sample. */
 #include "support/fields.h"
 #include "support/scratch.h"
 #include "support/unit.h"
@@ -311,6 +312,83 @@ static void oiiotool_holdout_is_the_closed_form(void **state)
     haze_tree_destroy(t);
 }
 
+/* oiiotool --deepmerge of the box with an opaque black plane at D, flattened, as OpenImageIO 2.4
+ * (Debian bookworm) computes it: its DeepData::sort breaks a tie in Z with the Z channel again
+ * where it means ZBack, so the stable sort keeps the box's piece [D, ZBack] (split off and
+ * inserted right after its front part) in front of the plane [D, D], and the flattening adds that
+ * piece. This test predicts exactly that leak from the box's samples; once OpenImageIO sorts ties
+ * by ZBack (fixed upstream: AcademySoftwareFoundation/OpenImageIO pull request 5241) the merge
+ * gives the closed form instead and this test fails, saying so: then test the holdout through
+ * --deepmerge as well. docs/deep.md. */
+static void oiiotool_deepmerge_leaks_the_piece_behind_a_tie(void **state)
+{
+    scratch *s = *state;
+    if (system("command -v oiiotool >/dev/null 2>&1") != 0)
+        skip();
+    haze_tree *t = box();
+    const haze_volume vol = volume(t);
+    haze_deep_image *deep = NULL;
+    haze_image *flat = render(&vol, HAZE_ESTIMATOR_EXACT, 0.2, &deep);
+    char box_path[512], plane_path[512], out_path[512], cmd[2048];
+    snprintf(box_path, sizeof box_path, "%s", scratch_at(s, "box.deep.exr"));
+    snprintf(plane_path, sizeof plane_path, "%s", scratch_at(s, "plane.deep.exr"));
+    snprintf(out_path, sizeof out_path, "%s", scratch_at(s, "merged.exr"));
+    assert_int_equal(haze_exr_write_deep(deep, box_path, NULL, NULL), HAZE_OK);
+    const double D = EYE_Z - N / 2 + 0.71;
+    haze_deep_image *plane = NULL;
+    assert_int_equal(haze_deep_image_create(RES, RES, &plane, NULL), HAZE_OK);
+    const haze_deep_sample wall = {(float)D, (float)D, {0.0f, 0.0f, 0.0f, 1.0f}};
+    for (int y = 0; y < RES; ++y)
+        for (int x = 0; x < RES; ++x)
+            assert_true(haze_deep_image_set(plane, x, y, &wall, 1));
+    assert_int_equal(haze_exr_write_deep(plane, plane_path, NULL, NULL), HAZE_OK);
+    snprintf(cmd, sizeof cmd, "oiiotool %s %s --deepmerge --flatten -d float -o %s", box_path,
+             plane_path, out_path);
+    assert_int_equal(system(cmd), 0);
+    haze_image *merged = NULL;
+    assert_int_equal(haze_exr_read(out_path, &merged, NULL), HAZE_OK);
+    const double a = -expm1(-tau_at((double)(float)D));
+    const char *ch[] = {"R", "G", "B"};
+    double worst_bug = 0.0, least_leak = HUGE_VAL;
+    for (int i = 0; i < RES * RES; ++i) {
+        /* The sample that straddles D, its transmittance in front, and the piece behind D. */
+        const haze_deep_sample *p = deep->pixels[i];
+        double T = 1.0, leak[3] = {0, 0, 0};
+        bool straddled = false;
+        for (uint32_t k = 0; k < deep->counts[i] && (double)p[k].z < D; ++k) {
+            const double z = p[k].z, zb = p[k].z_back, ak = p[k].rgba[3];
+            if (zb > D) {
+                const double xf = (D - z) / (zb - z), xb = (zb - D) / (zb - z);
+                const double af = -expm1(xf * log1p(-ak)), ab = -expm1(xb * log1p(-ak));
+                for (int c = 0; c < 3; ++c)
+                    leak[c] = T * (1.0 - af) * (double)p[k].rgba[c] * ab / ak;
+                straddled = true;
+            }
+            T *= 1.0 - ak;
+        }
+        assert_true(straddled);
+        for (int c = 0; c < 3; ++c) {
+            const double got = (double)haze_image_channel(merged, ch[c])[i];
+            worst_bug = fmax(worst_bug, fabs(got - (EM(c) * a + leak[c])));
+            least_leak = fmin(least_leak, fabs(got - EM(c) * a));
+        }
+        assert_true(fabs((double)haze_image_channel(merged, "A")[i] - 1.0) <= 1e-6);
+    }
+    print_message("oiiotool --deepmerge: within %.3g of the predicted leak, at least %.3g off the "
+                  "closed form\n",
+                  worst_bug, least_leak);
+    if (worst_bug > 1e-5 && least_leak < 1e-5)
+        fail_msg("oiiotool --deepmerge now gives the closed form: OpenImageIO sorts ties by ZBack; "
+                 "test the holdout through --deepmerge and drop this test (docs/deep.md)");
+    assert_true(worst_bug <= 1e-5);
+    assert_true(least_leak > 1e-4);
+    haze_image_destroy(merged);
+    haze_deep_image_destroy(plane);
+    haze_deep_image_destroy(deep);
+    haze_image_destroy(flat);
+    haze_tree_destroy(t);
+}
+
 int main(void)
 {
 #define SCRATCH(f) cmocka_unit_test_setup_teardown(f, scratch_setup, scratch_teardown)
@@ -320,6 +398,7 @@ int main(void)
         cmocka_unit_test(holdout_error_stays_within_the_step),
         SCRATCH(deep_exr_reads_back_sample_for_sample),
         SCRATCH(oiiotool_holdout_is_the_closed_form),
+        SCRATCH(oiiotool_deepmerge_leaks_the_piece_behind_a_tie),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
