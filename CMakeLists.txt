@@ -117,6 +117,7 @@ add_library(haze_core STATIC
   src/aov.c
   src/render_aov.c
   src/deep.c
+  src/deep_build.c # deep samples from a ray's stretches, with AOV values
   src/exr_deep.c
   src/exr_deep_read.c
   src/integrator/deep_record.c

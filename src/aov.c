@@ -132,3 +132,30 @@ int haze_aovs_channels(const haze_aovs *a, char out[][40])
     }
     return n;
 }
+
+haze_aov_deep_rule haze_aov_deep_rule_of(const char *channel)
+{
+    const char *dot = channel != NULL ? strchr(channel, '.') : NULL;
+    if (dot == NULL)
+        return HAZE_AOV_DEEP_OVER;
+    char layer[32];
+    const size_t n = (size_t)(dot - channel);
+    if (n >= sizeof layer)
+        return HAZE_AOV_DEEP_OVER;
+    memcpy(layer, channel, n);
+    layer[n] = '\0';
+    switch (haze_aov_parse(layer)) {
+    case HAZE_AOV_TRANSMITTANCE:
+        return HAZE_AOV_DEEP_PRODUCT;
+    case HAZE_AOV_TAU:
+        return HAZE_AOV_DEEP_SUM;
+    case HAZE_AOV_DEPTH_FRONT:
+    case HAZE_AOV_DEPTH_BACK:
+        return HAZE_AOV_DEEP_PIXEL;
+    case HAZE_AOV_NORMAL:
+    case HAZE_AOV_POSITION:
+        return HAZE_AOV_DEEP_SURFACE;
+    default:
+        return HAZE_AOV_DEEP_OVER;
+    }
+}

@@ -1,6 +1,6 @@
 /* Writing deep scanline OpenEXR files through OpenEXR's C core: one part, channels A, B, G, R,
- * Z, ZBack (FLOAT), one scanline per chunk, packed here and written uncompressed (docs/deep.md
- * says why). */
+ * Z, ZBack and the AOV channels (FLOAT), one scanline per chunk, packed here and written
+ * uncompressed (docs/deep.md says why). */
 #define _POSIX_C_SOURCE 200809L
 #include "exr_stream.h"
 
@@ -8,11 +8,40 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "haze/aov.h"
 #include "haze/exr_deep.h"
 
 /* The channels in the file's (sorted) order, and where each sample keeps them. */
 #define DEEP_CHANNELS 6
 static const char *const channel_names[DEEP_CHANNELS] = {"A", "B", "G", "R", "Z", "ZBack"};
+
+/* The file's channels, sorted by name as OpenEXR lists them: c < DEEP_CHANNELS a sample's own,
+ * DEEP_CHANNELS + k AOV channel k. */
+typedef struct channel_order {
+    int count;
+    int index[DEEP_CHANNELS + 1024];
+    const char *name[DEEP_CHANNELS + 1024];
+} channel_order;
+
+static int by_name(const void *a, const void *b)
+{
+    const char *const *x = a, *const *y = b;
+    return strcmp(*x, *y);
+}
+
+static void order_channels(const haze_deep_image *img, channel_order *o)
+{
+    const char *names[DEEP_CHANNELS + 1024];
+    o->count = DEEP_CHANNELS + img->aov_count;
+    for (int c = 0; c < o->count; ++c)
+        names[c] = c < DEEP_CHANNELS ? channel_names[c] : img->aov_names[c - DEEP_CHANNELS];
+    memcpy(o->name, names, sizeof(names[0]) * (size_t)o->count);
+    qsort(o->name, (size_t)o->count, sizeof o->name[0], by_name);
+    for (int c = 0; c < o->count; ++c)
+        for (int k = 0; k < o->count; ++k)
+            if (o->name[c] == names[k])
+                o->index[c] = k;
+}
 
 static float sample_value(const haze_deep_sample *s, int channel)
 {
@@ -40,6 +69,19 @@ static float sample_value(const haze_deep_sample *s, int channel)
     return isfinite(v) ? v : 0.0f;
 }
 
+/* An AOV channel's value in the null sample: what its flattening gives an empty pixel. */
+static float null_aov(const char *name)
+{
+    switch (haze_aov_deep_rule_of(name)) {
+    case HAZE_AOV_DEEP_PRODUCT:
+        return 1.0f;
+    case HAZE_AOV_DEEP_PIXEL:
+        return HAZE_DEEP_NULL_Z;
+    default:
+        return 0.0f;
+    }
+}
+
 /* Little-endian bytes of v (OpenEXR's order) at p. */
 static void put_u32(uint8_t *p, uint32_t v)
 {
@@ -55,7 +97,8 @@ static void put_float(uint8_t *p, float f)
 }
 
 static exr_result_t define_header(exr_context_t ctxt, const haze_deep_image *img,
-                                  const haze_exr_options *opts, const char **what)
+                                  const channel_order *order, const haze_exr_options *opts,
+                                  const char **what)
 {
     int part = 0;
     *what = "cannot define header";
@@ -65,10 +108,13 @@ static exr_result_t define_header(exr_context_t ctxt, const haze_deep_image *img
                                                  EXR_COMPRESSION_NONE);
     if (rv == EXR_ERR_SUCCESS)
         rv = exr_set_lineorder(ctxt, part, EXR_LINEORDER_INCREASING_Y);
-    for (int c = 0; c < DEEP_CHANNELS && rv == EXR_ERR_SUCCESS; ++c) {
+    for (int c = 0; c < order->count && rv == EXR_ERR_SUCCESS; ++c) {
         *what = "cannot add channel";
-        rv = exr_add_channel(ctxt, part, channel_names[c], EXR_PIXEL_FLOAT,
-                             c >= 4 ? EXR_PERCEPTUALLY_LINEAR : EXR_PERCEPTUALLY_LOGARITHMIC, 1, 1);
+        const int k = order->index[c];
+        rv = exr_add_channel(ctxt, part, order->name[c], EXR_PIXEL_FLOAT,
+                             k >= 4 && k < DEEP_CHANNELS ? EXR_PERCEPTUALLY_LINEAR
+                                                         : EXR_PERCEPTUALLY_LOGARITHMIC,
+                             1, 1);
     }
     if (rv == EXR_ERR_SUCCESS) {
         *what = "cannot set attribute";
@@ -82,7 +128,8 @@ static exr_result_t define_header(exr_context_t ctxt, const haze_deep_image *img
 }
 
 /* Each scanline: its cumulative sample counts, then per channel every sample of every pixel. */
-static exr_result_t write_lines(exr_context_t ctxt, const haze_deep_image *img, const char **what)
+static exr_result_t write_lines(exr_context_t ctxt, const haze_deep_image *img,
+                                const channel_order *order, const char **what)
 {
     const size_t w = (size_t)img->width;
     uint8_t *table = malloc(4 * w);
@@ -104,8 +151,8 @@ static exr_result_t write_lines(exr_context_t ctxt, const haze_deep_image *img, 
             total += x == 0 && null_sample ? 1 : counts[x];
             put_u32(table + 4 * x, (uint32_t)total);
         }
-        const size_t bytes = (size_t)total * DEEP_CHANNELS * 4;
-        if (total > INT32_MAX / (DEEP_CHANNELS * 4)) {
+        const size_t bytes = (size_t)total * (size_t)order->count * 4;
+        if (total > INT32_MAX / ((uint64_t)order->count * 4)) {
             rv = EXR_ERR_ARGUMENT_OUT_OF_RANGE;
             break;
         }
@@ -120,14 +167,23 @@ static exr_result_t write_lines(exr_context_t ctxt, const haze_deep_image *img, 
         }
         uint8_t *p = data;
         const haze_deep_sample null = {HAZE_DEEP_NULL_Z, HAZE_DEEP_NULL_Z, {0, 0, 0, 0}};
-        for (int c = 0; c < DEEP_CHANNELS; ++c) {
+        for (int o = 0; o < order->count; ++o) {
+            const int c = order->index[o];
             if (null_sample) {
-                put_float(p, sample_value(&null, c));
+                put_float(p, c < DEEP_CHANNELS ? sample_value(&null, c)
+                                               : null_aov(img->aov_names[c - DEEP_CHANNELS]));
                 p += 4;
             }
-            for (size_t x = 0; x < w; ++x)
-                for (uint32_t k = 0; k < counts[x]; ++k, p += 4)
-                    put_float(p, sample_value(&pixels[x][k], c));
+            for (size_t x = 0; x < w; ++x) {
+                const float *aov = c >= DEEP_CHANNELS ? img->aov[(size_t)y * w + x] : NULL;
+                const size_t a = (size_t)(c - DEEP_CHANNELS), stride = (size_t)img->aov_count;
+                for (uint32_t k = 0; k < counts[x]; ++k, p += 4) {
+                    const float v = c < DEEP_CHANNELS ? sample_value(&pixels[x][k], c)
+                                    : aov != NULL     ? aov[k * stride + a]
+                                                      : 0.0f;
+                    put_float(p, isfinite(v) ? v : 0.0f);
+                }
+            }
         }
         rv = exr_write_deep_scanline_chunk(ctxt, 0, y, data, bytes, bytes, table, 4 * w);
     }
@@ -154,13 +210,17 @@ haze_status haze_exr_write_deep_output(const haze_deep_image *img, haze_output *
     init.error_handler_fn = haze_exr_stream_on_error;
     init.user_data = &stream;
     init.write_fn = haze_exr_stream_on_write;
+    if (img->aov_count > 1024)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: too many deep AOV channels", path);
+    channel_order order;
+    order_channels(img, &order);
     exr_context_t ctxt = NULL;
     const char *what = "cannot start writing";
     exr_result_t rv = exr_start_write(&ctxt, path, EXR_WRITE_FILE_DIRECTLY, &init);
     if (rv == EXR_ERR_SUCCESS)
-        rv = define_header(ctxt, img, opts, &what);
+        rv = define_header(ctxt, img, &order, opts, &what);
     if (rv == EXR_ERR_SUCCESS)
-        rv = write_lines(ctxt, img, &what);
+        rv = write_lines(ctxt, img, &order, &what);
     if (rv == EXR_ERR_SUCCESS) {
         what = "cannot finish file";
         rv = exr_finish(&ctxt);

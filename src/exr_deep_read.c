@@ -80,14 +80,18 @@ static haze_status read_line(exr_context_t ctxt, const exr_attr_chlist_t *ch, co
     if (s == HAZE_OK && total * bytes_per_sample != ci.unpacked_size)
         s = haze_fail(err, HAZE_ERR_PARSE, "%s: scanline %d: sample data size mismatch", path, y);
     haze_deep_sample *row = s == HAZE_OK ? calloc(total > 0 ? total : 1, sizeof *row) : NULL;
-    if (s == HAZE_OK && row == NULL)
+    const size_t stride = (size_t)img->aov_count;
+    float *aov = s == HAZE_OK ? calloc(total * stride + 1, sizeof *aov) : NULL;
+    if (s == HAZE_OK && (row == NULL || aov == NULL))
         s = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
     const uint8_t *p = data;
     for (int c = 0; s == HAZE_OK && c < ch->num_channels; ++c) {
         const exr_pixel_type_t t = ch->entries[c].pixel_type;
         const size_t size = t == EXR_PIXEL_HALF ? 2 : 4;
         for (uint64_t k = 0; k < total; ++k, p += size)
-            if (slot[c] >= 0)
+            if (slot[c] >= 6)
+                aov[k * stride + (size_t)(slot[c] - 6)] = get_value(p, t);
+            else if (slot[c] >= 0)
                 *sample_slot(&row[k], slot[c]) = get_value(p, t);
     }
     prev = 0;
@@ -97,10 +101,12 @@ static haze_status read_line(exr_context_t ctxt, const exr_attr_chlist_t *ch, co
         const bool null = cum - prev == 1 && first->z == HAZE_DEEP_NULL_Z &&
                           first->rgba[3] == 0.0f && first->rgba[0] == 0.0f &&
                           first->rgba[1] == 0.0f && first->rgba[2] == 0.0f;
-        if (!haze_deep_image_set(img, (int)x, y, first, null ? 0 : cum - prev)) /* writer's pad */
+        if (!haze_deep_image_set(img, (int)x, y, first, null ? 0 : cum - prev) || /* writer's pad */
+            !haze_deep_image_set_aovs(img, (int)x, y, aov + (size_t)prev * stride))
             s = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
         prev = cum;
     }
+    free(aov);
     free(row);
     free(data);
     free(table);
@@ -127,10 +133,12 @@ haze_status haze_exr_read_deep(const char *path, haze_deep_image **out, haze_err
         s = haze_fail(err, HAZE_ERR_PARSE, "%s: cannot read header", path);
     else if (storage != EXR_STORAGE_DEEP_SCANLINE)
         s = haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: not a deep scanline image", path);
-    int slot[64];
+    int slot[128];
     int found = 0;
+    const char *aov_names[128];
+    int aov_count = 0;
     for (int c = 0; s == HAZE_OK && c < ch->num_channels; ++c) {
-        if (c >= 64 || ch->entries[c].x_sampling != 1 || ch->entries[c].y_sampling != 1) {
+        if (c >= 128 || ch->entries[c].x_sampling != 1 || ch->entries[c].y_sampling != 1) {
             s = haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: too many or subsampled channels", path);
             break;
         }
@@ -140,6 +148,11 @@ haze_status haze_exr_read_deep(const char *path, haze_deep_image **out, haze_err
                 slot[c] = w;
                 found |= 1 << w;
             }
+        /* Any other channel is an AOV channel of every sample. */
+        if (slot[c] < 0 && ch->entries[c].name.length < HAZE_DEEP_AOV_NAME_SIZE) {
+            slot[c] = 6 + aov_count;
+            aov_names[aov_count++] = ch->entries[c].name.str;
+        }
     }
     if (s == HAZE_OK && found != 0x3f)
         s = haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: needs channels R, G, B, A, Z and ZBack",
@@ -147,6 +160,8 @@ haze_status haze_exr_read_deep(const char *path, haze_deep_image **out, haze_err
     haze_deep_image *img = NULL;
     if (s == HAZE_OK)
         s = haze_deep_image_create(dw.max.x - dw.min.x + 1, dw.max.y - dw.min.y + 1, &img, err);
+    if (s == HAZE_OK && aov_count > 0)
+        s = haze_deep_image_add_aovs(img, aov_count, aov_names, err);
     for (int y = 0; s == HAZE_OK && y < img->height; ++y)
         s = read_line(ctxt, ch, slot, img, y, dw.min.y, path, err);
     exr_finish(&ctxt);

@@ -97,9 +97,21 @@ static double depth_at(const haze_aov_job *job, const haze_ray *ray, double t)
 void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u,
                       const haze_ray_result *beauty, haze_aov_sums *s, haze_counters *c)
 {
+    haze_aov_job_ray_logged(job, ray, u, beauty, s, NULL, NULL, c);
+}
+
+void haze_aov_job_ray_logged(const haze_aov_job *job, const haze_ray *ray, double u,
+                             const haze_ray_result *beauty, haze_aov_sums *s, haze_deep_log *logs,
+                             haze_deep_surface *surfaces, haze_counters *c)
+{
     haze_ray_result r;
     for (int l = 0; l < job->rgb_count; ++l) {
-        haze_integrator_ray(&job->rgb[l], ray, 0.0, HUGE_VAL, u, &r, c);
+        if (logs != NULL) {
+            haze_integrator_ray_log(&job->rgb[l], ray, 0.0, HUGE_VAL, u, &logs[l], &r, c);
+            surfaces[l] = haze_deep_surface_of(&r);
+        } else {
+            haze_integrator_ray(&job->rgb[l], ray, 0.0, HUGE_VAL, u, &r, c);
+        }
         for (int ch = 0; ch < 3; ++ch)
             s->rgb[l][ch] += (double)r.rgb[ch];
     }

@@ -44,6 +44,12 @@ void haze_aov_sums_clear(haze_aov_sums *s);
 void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u,
                       const haze_ray_result *beauty, haze_aov_sums *s, haze_counters *c);
 
+/* haze_aov_job_ray for a deep ray: each radiance layer's ray also logs its stretches into
+ * logs[l] and what it sees on a surface into surfaces[l] (rgb_count of each; NULL: neither). */
+void haze_aov_job_ray_logged(const haze_aov_job *job, const haze_ray *ray, double u,
+                             const haze_ray_result *beauty, haze_aov_sums *s, haze_deep_log *logs,
+                             haze_deep_surface *surfaces, haze_counters *c);
+
 /* Stores the pixel's layers at index i, averaged over rays. */
 void haze_aov_job_store(const haze_aov_job *job, size_t i, const haze_aov_sums *s, int rays);
 

@@ -12,6 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "haze/aov.h"
 #include "haze/deep.h"
 #include "haze/exr.h"
 #include "haze/exr_deep.h"
@@ -389,6 +390,82 @@ static void oiiotool_deepmerge_leaks_the_piece_behind_a_tie(void **state)
     haze_tree_destroy(t);
 }
 
+/* With AOV layers every sample carries them: flattening by each layer's rule (deep.h) gives the
+ * flat layers within 1e-5 (radiance by "over", transmittance as a product, optical depth as a
+ * sum, the depths from any sample), in memory and after a round trip through the EXR file, for
+ * every deterministic estimator, a chromatic medium and two opacity steps. */
+static void deep_aovs_flatten_to_the_flat_layers(void **state)
+{
+    scratch *sc = *state;
+    haze_tree *t = box();
+    haze_volume vol = volume(t);
+    const float ab[3] = {1.0f, 0.6f, 0.3f};
+    memcpy(vol.material.absorption, ab, sizeof ab);
+    haze_aovs a = {0};
+    assert_int_equal(
+        haze_aovs_add_list(&a, "emission,transmittance,tau,depth_front,depth_back", NULL), HAZE_OK);
+    char aov[HAZE_AOV_MAX_CHANNELS][40];
+    const char *names[5 + HAZE_AOV_MAX_CHANNELS] = {"R", "G", "B", "A", "Z"};
+    const int n = haze_aovs_channels(&a, aov);
+    for (int c = 0; c < n; ++c)
+        names[5 + c] = aov[c];
+    const haze_estimator es[] = {HAZE_ESTIMATOR_MARCH, HAZE_ESTIMATOR_EXACT,
+                                 HAZE_ESTIMATOR_REFERENCE};
+    const double steps[] = {0.05, 0.2};
+    const haze_camera cam = camera();
+    for (int e = 0; e < 3; ++e)
+        for (int k = 0; k < 2; ++k) {
+            haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
+            ro.integrate.estimator = es[e];
+            ro.integrate.t_min = 0.0;
+            ro.aovs = a;
+            haze_image *flat = NULL, *with = NULL, *flattened = NULL, *again = NULL;
+            assert_int_equal(haze_image_create(RES, RES, 5 + n, names, &flat, NULL), HAZE_OK);
+            assert_int_equal(haze_image_create(RES, RES, 5 + n, names, &with, NULL), HAZE_OK);
+            assert_int_equal(haze_image_create(RES, RES, 5 + n, names, &flattened, NULL), HAZE_OK);
+            assert_int_equal(haze_image_create(RES, RES, 5 + n, names, &again, NULL), HAZE_OK);
+            assert_int_equal(haze_render(&vol, &cam, &ro, NULL, flat, NULL, NULL, NULL, NULL),
+                             HAZE_OK);
+            haze_deep_image *deep = NULL, *back = NULL;
+            assert_int_equal(haze_deep_image_create(RES, RES, &deep, NULL), HAZE_OK);
+            assert_int_equal(haze_deep_image_add_aovs(deep, n, names + 5, NULL), HAZE_OK);
+            ro.deep = deep;
+            ro.deep_alpha_step = steps[k];
+            assert_int_equal(haze_render(&vol, &cam, &ro, NULL, with, NULL, NULL, NULL, NULL),
+                             HAZE_OK);
+            assert_int_equal(haze_deep_flatten(deep, flattened, NULL), HAZE_OK);
+            const char *path = scratch_at(sc, "aovs.deep.exr");
+            assert_int_equal(haze_exr_write_deep(deep, path, NULL, NULL), HAZE_OK);
+            assert_int_equal(haze_exr_read_deep(path, &back, NULL), HAZE_OK);
+            assert_int_equal(back->aov_count, n);
+            assert_int_equal(haze_deep_flatten(back, again, NULL), HAZE_OK);
+            double worst = 0.0;
+            for (int c = 0; c < 5 + n; ++c) {
+                if (strcmp(names[c], "Z") == 0)
+                    continue; /* flattening has no Z */
+                const float *f = haze_image_channel(flat, names[c]);
+                const float *w = haze_image_channel(with, names[c]);
+                const float *g = haze_image_channel(flattened, names[c]);
+                const float *h = haze_image_channel(again, names[c]);
+                for (int i = 0; i < RES * RES; ++i) {
+                    assert_true(w[i] == f[i]); /* deep output changes no flat layer */
+                    assert_true(h[i] == g[i]); /* the file holds the samples' values exactly */
+                    worst = fmax(worst, fabs((double)g[i] - (double)f[i]));
+                }
+            }
+            print_message("%s, step %g: deep AOVs flatten to the flat layers within %.3g\n",
+                          haze_estimator_name(es[e]), steps[k], worst);
+            assert_true(worst <= 1e-5);
+            haze_image_destroy(flat);
+            haze_image_destroy(with);
+            haze_image_destroy(flattened);
+            haze_image_destroy(again);
+            haze_deep_image_destroy(deep);
+            haze_deep_image_destroy(back);
+        }
+    haze_tree_destroy(t);
+}
+
 int main(void)
 {
 #define SCRATCH(f) cmocka_unit_test_setup_teardown(f, scratch_setup, scratch_teardown)
@@ -397,6 +474,7 @@ int main(void)
         cmocka_unit_test(holdout_in_a_uniform_box_is_the_closed_form),
         cmocka_unit_test(holdout_error_stays_within_the_step),
         SCRATCH(deep_exr_reads_back_sample_for_sample),
+        SCRATCH(deep_aovs_flatten_to_the_flat_layers),
         SCRATCH(oiiotool_holdout_is_the_closed_form),
         SCRATCH(oiiotool_deepmerge_leaks_the_piece_behind_a_tie),
     };

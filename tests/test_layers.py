@@ -5,7 +5,10 @@ and as a deep EXR, then read by OpenImageIO (an independent reader):
   - the layers' channels are named layer.channel and the header says what each holds;
   - the deep file flattens (oiiotool --flatten, and OpenImageIO's deep samples composited here)
     to the flat render within 1e-5 per channel; its samples are sorted, disjoint, each adds
-    at most the opacity step to the pixel, and as many as haze's --stats deep_samples; exrheader reads it.
+    at most the opacity step to the pixel, and as many as haze's --stats deep_samples; exrheader reads it;
+  - with every AOV layer in the deep samples, oiiotool --flatten gives the flat radiance layers, and
+    OpenImageIO's deep samples flattened here by each layer's rule (docs/deep.md) every flat layer,
+    within 1e-5.
 usage: test_layers.py HAZE SCENE_DIR"""
 import json
 import os
@@ -126,6 +129,67 @@ def deep(scene, name, est, tmp):
     return total
 
 
+ALL_AOVS = "emission,scatter,light,transmittance,tau,depth_front,depth_back,normal,position"
+
+
+def flatten_by_rule(dd, p, idx, name):
+    """One AOV channel of deep pixel p, flattened as docs/deep.md says its layer is."""
+    layer = name.rsplit(".", 1)[0]
+    acc, T = (1.0 if layer == "transmittance" else 0.0), 1.0
+    n = dd.samples(p)
+    if layer in ("depth_front", "depth_back"):
+        return dd.deep_value(p, idx[name], 0) if n else 3.40282347e38
+    for s in range(n):
+        v, a = dd.deep_value(p, idx[name], s), dd.deep_value(p, idx["A"], s)
+        if layer == "transmittance":
+            acc *= v
+        elif layer == "tau":
+            acc += v
+        elif layer in ("normal", "position"):
+            if a >= 1.0:
+                return v
+        else:
+            acc += T * v
+        T *= 1 - a
+    return acc
+
+
+def deep_aovs(scene, name, tmp):
+    tag = f"{name} deep AOVs"
+    flat = os.path.join(tmp, f"{name}.aovs.exr")
+    dpath = os.path.join(tmp, f"{name}.aovs.deep.exr")
+    common = ["--res", RES, "--quiet", "--spp", "1", "--estimator", "exact", "--aov", ALL_AOVS]
+    run(HAZE, "render", scene, "-o", flat, *common)
+    run(HAZE, "render", scene, "-o", dpath, "--deep-alpha-step", str(STEP), *common)
+    _, ref = read(flat)
+    radiance = [n for n in ref if n.split(".")[0] in ("emission", "scatter", "light")]
+    flattened = os.path.join(tmp, f"{name}.aovs.flattened.exr")
+    run("oiiotool", dpath, "--flatten", "-d", "float", "-o", flattened)
+    _, fl = read(flattened)
+    for c in radiance:
+        d = float(abs(fl[c] - ref[c]).max())
+        check(d <= 1e-5, f"{tag}: oiiotool --flatten {c} differs by {d:g}")
+    inp = oiio.ImageInput.open(dpath)
+    spec = inp.spec()
+    dd = inp.read_native_deep_image()
+    inp.close()
+    names = list(spec.channelnames)
+    idx = {n: names.index(n) for n in names}
+    aovs = [n for n in ref if n not in ("R", "G", "B", "A", "Z")]
+    check(sorted(aovs) == sorted(n for n in names if n not in ("R", "G", "B", "A", "Z", "ZBack")),
+          f"{tag}: deep channels {names}")
+    worst = 0.0
+    for y in range(spec.height):
+        for x in range(spec.width):
+            p = y * spec.width + x
+            for c in aovs:
+                want = ref[c][y, x]
+                got = flatten_by_rule(dd, p, idx, c)
+                worst = max(worst, abs(got - want) / max(1.0, abs(want)))
+    check(worst <= 1e-5, f"{tag}: flattened by rule, the layers differ by {worst:g}")
+    return len(aovs), worst
+
+
 def usage_errors(tmp):
     """Flags that do not go together: exit 2, one line naming the problem, no file."""
     scene = os.path.join(SCENES, "default.json")
@@ -156,6 +220,10 @@ def main():
                     if est in ("march", "exact"):  # reference composites as exact does
                         n = deep(scene, name, est, tmp)
                         print(f"ok: {name} {est}: deep flattens ({n} samples)")
+                    if est == "exact":
+                        n, worst = deep_aovs(scene, name, tmp)
+                        print(f"ok: {name}: {n} AOV channels in deep samples flatten to the flat "
+                              f"layers (worst {worst:.2g})")
                 except RuntimeError as e:
                     failures.append(str(e))
         if len(scenes) < 8:

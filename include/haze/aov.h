@@ -80,6 +80,18 @@ haze_status haze_aovs_set_groups(haze_aovs *a, int light_count, const char *cons
  * groups were set (no lights: no light layers). */
 int haze_aovs_channels(const haze_aovs *a, char names[][40]);
 
+/* How a layer's channel is held in a deep sample and flattened (docs/deep.md). */
+typedef enum haze_aov_deep_rule {
+    HAZE_AOV_DEEP_OVER,    /* premultiplied radiance of the sample's segment: "over" */
+    HAZE_AOV_DEEP_PRODUCT, /* the segment's own transmittance: the pixel's is the product */
+    HAZE_AOV_DEEP_SUM,     /* the segment's own optical depth: the pixel's is the sum */
+    HAZE_AOV_DEEP_PIXEL,   /* the pixel's value, the same in every sample */
+    HAZE_AOV_DEEP_SURFACE, /* the surface's, in its opaque sample; 0 in the fog's samples */
+} haze_aov_deep_rule;
+
+/* The rule of a channel by its layer name ("tau.R": SUM); OVER for any other name. */
+haze_aov_deep_rule haze_aov_deep_rule_of(const char *channel);
+
 /* True when a asks for kind k. */
 static inline bool haze_aovs_has(const haze_aovs *a, haze_aov_kind k)
 {

@@ -2,9 +2,10 @@
  * through OpenEXR's C core (exr_deep.c, exr_deep_read.c).
  *
  * The file holds one deep scanline part, INCREASING_Y, display and data window
- * (0,0)-(w-1,h-1), FLOAT channels A, B, G, R (premultiplied), Z and ZBack (camera depth), and
- * the caller's header attributes; uncompressed (docs/deep.md says why). Written whole and
- * atomically, like the flat files (output.h). Thread-safe for distinct paths. */
+ * (0,0)-(w-1,h-1), FLOAT channels A, B, G, R (premultiplied), Z and ZBack (camera depth), the
+ * deep image's AOV channels, and the caller's header attributes; uncompressed (docs/deep.md says
+ * why). Written whole and atomically, like the flat files (output.h). Thread-safe for distinct
+ * paths. */
 #ifndef HAZE_EXR_DEEP_H
 #define HAZE_EXR_DEEP_H
 
@@ -28,7 +29,8 @@ haze_status haze_exr_write_deep_output(const haze_deep_image *img, haze_output *
                                        const haze_exr_options *opts, haze_error *err);
 
 /* Reads the first part of a deep scanline file (a null sample, as above, is dropped) with channels
- * R, G, B, A, Z and ZBack (HALF, FLOAT or UINT; others are ignored) into a new deep image.
+ * R, G, B, A, Z and ZBack (HALF, FLOAT or UINT; every other channel becomes an AOV channel of the
+ * deep image) into a new deep image.
  * HAZE_ERR_UNSUPPORTED for a file that is not deep scanline or lacks one of those channels. Caller
  * owns *out. */
 haze_status haze_exr_read_deep(const char *path, haze_deep_image **out, haze_error *err);

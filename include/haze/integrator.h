@@ -254,6 +254,15 @@ void haze_integrator_ray_deep(const haze_integrator *in, const haze_ray *ray, do
                               double u, double alpha_step, haze_deep_samples *samples,
                               haze_ray_result *out, haze_counters *counters);
 
+/* haze_integrator_ray that also appends the stretches it composites to log (haze_deep_build
+ * merges them into samples, with haze_deep_surface_of(out) for a surface the ray ends on). */
+void haze_integrator_ray_log(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                             double u, haze_deep_log *log, haze_ray_result *out,
+                             haze_counters *counters);
+
+/* The opaque surface a ray's result ended on, as haze_deep_build takes it. */
+haze_deep_surface haze_deep_surface_of(const haze_ray_result *r);
+
 /* haze_integrator_ray for a single ray: prepares vol and opts, then integrates. */
 void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,
                         const haze_ray *ray, double t0, double t1, double u, haze_ray_result *out,

@@ -37,11 +37,22 @@ haze_status haze_cli_layers_deep(const haze_scene *scene, const char *output, in
         why = "one ray per pixel (--spp 1): the rays of a pixel would overlap";
     else if (scene->render.integrate.estimator == HAZE_ESTIMATOR_RATIO)
         why = "march, exact or reference: ratio's roulette raises the transmittance";
-    else if (scene->render.aovs.kinds != 0)
-        why = "no AOV layers: they are written to flat files only";
     if (why != NULL)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: deep output needs %s", output, why);
-    return haze_deep_image_create(width, height, out, err);
+    haze_status s = haze_deep_image_create(width, height, out, err);
+    /* Every sample carries the AOV layers' channels, in the flat image's order. */
+    char aov[HAZE_AOV_MAX_CHANNELS][40];
+    const char *names[HAZE_AOV_MAX_CHANNELS];
+    const int count = haze_aovs_channels(&scene->render.aovs, aov);
+    for (int c = 0; c < count; ++c)
+        names[c] = aov[c];
+    if (s == HAZE_OK && count > 0)
+        s = haze_deep_image_add_aovs(*out, count, names, err);
+    if (s != HAZE_OK) {
+        haze_deep_image_destroy(*out);
+        *out = NULL;
+    }
+    return s;
 }
 
 int haze_cli_layers_attrs(const haze_scene *scene, haze_attr *attrs)

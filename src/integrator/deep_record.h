@@ -1,15 +1,13 @@
-/* The deep record of a ray: the stretches it composites, as volumetric samples that each add at
- * most a given opacity to the pixel (docs/deep.md). The compositing calls feed it; NULL in rays
- * without one. */
+/* The deep record of a ray: the stretches it composites, logged front to back for
+ * haze_deep_build to merge into volumetric samples (docs/deep.md). The compositing calls feed it;
+ * NULL in rays without one. */
 #ifndef HAZE_INTEGRATOR_DEEP_RECORD_H
 #define HAZE_INTEGRATOR_DEEP_RECORD_H
 
 #include "ray_state.h"
 
-/* Starts recording into out (z and z_back in t along the ray). step in (0, 1]: a sample's alpha
- * times the transmittance in front of it stays at most step (unless one stretch alone adds more
- * and cannot be cut: a fully opaque one). */
-void haze_deep_record_init(haze_deep_record *r, haze_deep_samples *out, double step);
+/* Starts recording into log (ta and tb in t along the ray). */
+void haze_deep_record_init(haze_deep_record *r, haze_deep_log *log);
 
 /* Radiance the ray just gathered (already weighted by its transmittance). */
 static inline void haze_deep_record_add(haze_deep_record *r, const double rgb[3])
@@ -22,7 +20,7 @@ static inline void haze_deep_record_add(haze_deep_record *r, const double rgb[3]
  * transmittance rs->sum.T since then, are that stretch's. */
 void haze_deep_record_mark(haze_deep_record *r, const haze_ray_state *rs, double ta, double tb);
 
-/* Emits the open sample. */
+/* Gives radiance added after the last stretch (none of the estimators leaves any) to it. */
 void haze_deep_record_finish(haze_deep_record *r);
 
 #endif

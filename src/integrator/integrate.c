@@ -1,6 +1,7 @@
 /* Integrating a ray: preparing the render's media, setting up each ray's state, dispatching to the
  * estimator and writing the result. See integrator.h. */
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "estimators.h"
@@ -249,12 +250,7 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
     out->alpha = 1.0f;
     if (out->t_z < 0.0)
         out->t_z = hit.t;
-    if (deep != NULL) { /* the surface: an opaque sample of no depth behind the fog's */
-        const haze_deep_sample ds = {
-            (float)hit.t, (float)hit.t, {(float)rgb[0], (float)rgb[1], (float)rgb[2], 1.0f}};
-        (void)haze_deep_samples_push(deep->out, &ds);
-    }
-    out->surface.found = true;
+    out->surface.found = true; /* a deep ray's opaque sample: haze_deep_surface_of */
     out->surface.hit = hit;
 }
 
@@ -271,14 +267,35 @@ void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, doubl
     integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, z_alpha, NULL, out, counters);
 }
 
+void haze_integrator_ray_log(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                             double u, haze_deep_log *log, haze_ray_result *out,
+                             haze_counters *counters)
+{
+    haze_deep_record rec;
+    haze_deep_record_init(&rec, log);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, &rec,
+              out, counters);
+}
+
+haze_deep_surface haze_deep_surface_of(const haze_ray_result *r)
+{
+    haze_deep_surface s = {r->surface.found, r->surface.hit.t, {0, 0, 0}};
+    for (int c = 0; c < 3; ++c)
+        s.rgb[c] = (double)r->surface.rgb[c];
+    return s;
+}
+
 void haze_integrator_ray_deep(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                               double u, double alpha_step, haze_deep_samples *samples,
                               haze_ray_result *out, haze_counters *counters)
 {
-    haze_deep_record rec;
-    haze_deep_record_init(&rec, samples, alpha_step);
-    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, &rec,
-              out, counters);
+    haze_deep_log log = {NULL, 0, 0, 0};
+    haze_integrator_ray_log(in, ray, t0, t1, u, &log, out, counters);
+    const haze_deep_surface sf = haze_deep_surface_of(out);
+    haze_deep_build(&log, &sf, alpha_step, NULL, samples, NULL);
+    if (log.failed)
+        samples->failed = 1;
+    free(log.items);
 }
 
 void haze_medium_shadow_ray(const haze_medium *shadow, const haze_ray *ray, double t0, double t1,

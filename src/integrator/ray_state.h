@@ -79,15 +79,12 @@ typedef struct haze_recorder {
     haze_stretch local[64];
 } haze_recorder;
 
-/* A ray's deep record (deep_record.h): what has been added since the last mark, and the sample
- * being merged. */
+/* A ray's deep record (deep_record.h): its log of stretches, what has been added since the last
+ * mark, and the mean transmittance there. */
 typedef struct haze_deep_record {
-    haze_deep_samples *out;
-    double step;       /* at most this opacity added to the pixel per sample */
+    haze_deep_log *log;
     double pending[3]; /* radiance added since the last mark */
     double Tm_mark;    /* mean transmittance at the last mark */
-    bool open;         /* z0, z1, C, Tm_open hold the sample being merged */
-    double z0, z1, C[3], Tm_open;
 } haze_deep_record;
 
 /* Integrates a shadow ray through a shadow medium (haze_medium_shadow_ray, handed to the ray by
