@@ -33,7 +33,7 @@ mkdir "$tmp/work" && cd "$tmp/work" || exit 1
 cp "$volumes/fog_sphere.vdb" smoke.0001.vdb
 cp "$volumes/cloud.vdb" smoke.0002.vdb
 cp "$volumes/fog_sphere.vdb" smoke.0003.vdb
-flags=(--res 48x30 --spp 2 --exposure 0) # regions: an exposure of the whole frame
+flags=(--res 48x30 --spp 2) # the default look: regions share the whole frame's exposure
 "$haze" render 'smoke.####.vdb' -o 'local.####.exr' "${flags[@]}" --quiet || fail "local render"
 
 # 3 frames x 2 regions, waited for (sbatch --wait), merged by the last region of each frame.

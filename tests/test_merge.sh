@@ -48,6 +48,20 @@ for lossy in "--half all --compression b44" "--half all --compression b44a" "--c
   "$haze" merge b1.exr b2.exr -o merged.exr --compression "${lossy##* }" || fail "merge ($lossy)"
   cmp -s merged.exr whole.exr || fail "the merge differs from the whole render ($lossy)"
 done
+# The default look of a .vdb (no --exposure): the auto-exposure measures a probe of the whole
+# frame (160 pixels across, narrower than this image), so every band, on any number of threads,
+# is exposed as the whole render is and the merge is byte for byte the whole file.
+look() { # out [flags]
+  local out=$1
+  shift
+  "$haze" render "$volumes/cloud.vdb" -o "$out" --res 200x24 --quiet "$@" || fail "render $out $*"
+}
+look whole.exr --threads 2
+look b1.exr --region 0,0,200,9 --threads 1
+look b2.exr --region 0,9,200,24 --threads 2
+"$haze" merge b2.exr b1.exr -o merged.exr || fail "merge (default look)"
+cmp -s merged.exr whole.exr || fail "default look: the merge differs from the whole render"
+
 # Columns work as well as bands.
 render whole.exr
 render left.exr --region 0,0,20,31

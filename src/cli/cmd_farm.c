@@ -341,13 +341,6 @@ static int farm(const farm_args *fa, char **render_flags, int render_flag_count)
         fprintf(stderr, "haze farm: --frame and --region are the farm's to give each task\n");
         return 2;
     }
-    const bool vdb = !haze_cli_is_scene_file(fa->input);
-    if (fa->regions > 1 && vdb && !has_flag(render_flags, render_flag_count, "--exposure") &&
-        !has_flag(render_flags, render_flag_count, "--model")) {
-        fprintf(stderr, "haze farm: --regions on a .vdb's default look: give --exposure EV after "
-                        "-- (the auto-exposure reads the whole frame, which no region has)\n");
-        return 2;
-    }
     if (fa->regions > 1 && has_flag(render_flags, render_flag_count, "--png")) {
         fprintf(stderr, "haze farm: --png with --regions: a preview of each region is not merged; "
                         "make PNGs from the merged EXRs\n");

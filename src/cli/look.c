@@ -279,13 +279,47 @@ void haze_cli_look_light(const haze_cli_render_args *args, haze_scene *scene,
     }
 }
 
-void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img, haze_cli_look *look)
+haze_status haze_cli_look_probe(const haze_cli_render_args *args, const haze_cli_look *look,
+                                const haze_volume *vol, const haze_camera *cam,
+                                const haze_render_options *opts, const haze_executor *ex,
+                                haze_image **out, haze_error *err)
+{
+    *out = NULL;
+    if (args->has_exposure || !look->lit)
+        return HAZE_OK;
+    haze_camera probe = *cam;
+    if (probe.width > HAZE_CLI_LOOK_PROBE_WIDTH) {
+        probe.width = HAZE_CLI_LOOK_PROBE_WIDTH;
+        const double h = (double)cam->height * HAZE_CLI_LOOK_PROBE_WIDTH / (double)cam->width;
+        probe.height = h < 1.0 ? 1 : (int)lround(h);
+    }
+    /* The whole frame at the image's own size is the image itself: measure it. */
+    if (probe.width == cam->width && probe.height == cam->height &&
+        haze_pixel_region_is_whole(&opts->region))
+        return HAZE_OK;
+    haze_render_options o = *opts;
+    memset(&o.region, 0, sizeof o.region);
+    memset(&o.aovs, 0, sizeof o.aovs);
+    o.deep = NULL;
+    const char *names[] = {"R", "G", "B", "A", "Z"};
+    haze_status s = haze_image_create(probe.width, probe.height, 5, names, out, err);
+    if (s == HAZE_OK)
+        s = haze_render(vol, &probe, &o, ex, *out, NULL, NULL, NULL, err);
+    if (s != HAZE_OK) {
+        haze_image_destroy(*out);
+        *out = NULL;
+    }
+    return s;
+}
+
+void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img,
+                          const haze_image *probe, haze_cli_look *look)
 {
     if (args->has_exposure) {
         look->exposure_ev = args->exposure_ev;
     } else if (look->lit) {
-        look->exposure_ev =
-            haze_cli_look_auto_ev(img, HAZE_CLI_LOOK_PERCENTILE, HAZE_CLI_LOOK_WHITE);
+        look->exposure_ev = haze_cli_look_auto_ev(probe != NULL ? probe : img,
+                                                  HAZE_CLI_LOOK_PERCENTILE, HAZE_CLI_LOOK_WHITE);
         look->auto_exposure = true;
     } else {
         return;

@@ -3,7 +3,8 @@
  *   - the camera on the side of the data in the file's up frame (y-up or z-up), slightly above,
  *   - a key light from the upper left of the camera and a dim sky, unless lights were given,
  *   - a density scale from the file: the optical depth along the camera's rays,
- *   - an exposure from the image (auto-exposure), unless --exposure was given.
+ *   - an exposure from the whole frame (auto-exposure, on a small probe render), unless
+ *     --exposure was given.
  * docs/default_look.md states each rule and its constants. Another --model keeps the old look
  * (the old framing and 0.05 per voxel), unless --up-axis asks for the side framing. */
 #ifndef HAZE_CLI_LOOK_H
@@ -14,6 +15,8 @@
 
 #include "haze/camera.h"
 #include "haze/image.h"
+#include "haze/parallel.h"
+#include "haze/render.h"
 #include "haze/scene.h"
 #include "haze/tree.h"
 #include "render_flags.h"
@@ -56,8 +59,23 @@ haze_status haze_cli_look_frame(const haze_cli_render_args *args, haze_scene *sc
 void haze_cli_look_light(const haze_cli_render_args *args, haze_scene *scene,
                          const haze_tree *density, const haze_camera *cam, haze_cli_look *look);
 
-/* After the render: the exposure, --exposure's or the automatic one, applied to R, G and B. */
-void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img, haze_cli_look *look);
+/* Auto-exposure measures the whole frame at no more than this many pixels across. */
+#define HAZE_CLI_LOOK_PROBE_WIDTH 160
+
+/* The image auto-exposure measures, so that a region and the whole frame, on any number of
+ * threads, get one exposure: the whole frame rendered with opts (no region, layers or deep
+ * samples) at no more than HAZE_CLI_LOOK_PROBE_WIDTH pixels across (the aspect kept). *out is
+ * NULL when no probe is needed: an exposure was given, the look is not lit, or the image is that
+ * frame already (a whole render at most that wide). Caller owns *out. */
+haze_status haze_cli_look_probe(const haze_cli_render_args *args, const haze_cli_look *look,
+                                const haze_volume *vol, const haze_camera *cam,
+                                const haze_render_options *opts, const haze_executor *ex,
+                                haze_image **out, haze_error *err);
+
+/* After the render: the exposure, --exposure's or the automatic one measured on probe (NULL:
+ * on img), applied to img's R, G and B. */
+void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img,
+                          const haze_image *probe, haze_cli_look *look);
 
 /* The optical depth percentile p (in [0, 1]) over the camera's rays that cross data, for sigma 1
  * per world unit: 64x36 rays through the image, each summing density (nearest voxel, NaN and
