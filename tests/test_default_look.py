@@ -46,7 +46,7 @@ def read(path):
         look = "surface: " + spec.getattribute("haze:surface")
     inp.close()
     names = list(spec.channelnames)
-    chans = {n: px[:, :, names.index(n)].ravel().tolist() for n in ("R", "G", "B", "A")}
+    chans = {n: px[:, :, i].ravel().tolist() for i, n in enumerate(names)}
     return chans, look, material
 
 
@@ -133,6 +133,25 @@ def main():
         render(haze, vdb, d2, "--density-scale", "2", "--exposure", "0")
         sig = lambda m: float(m.split("sigma=")[1].split()[0])
         check(abs(sig(read(d2)[2]) / sig(read(e0)[2]) - 2.0) < 1e-4, "--density-scale 2")
+        # The automatic exposure scales the radiance layers and the deep samples with R, G, B:
+        # emission + the light layers stay the beauty, and the deep file flattens to the flat one.
+        flat, dp = os.path.join(tmp, "aov.exr"), os.path.join(tmp, "aov.deep.exr")
+        fl = os.path.join(tmp, "aov.flat.exr")
+        layers = ["--spp", "1", "--aov", "emission,scatter,light"]
+        render(haze, vdb, flat, *layers)
+        render(haze, vdb, dp, *layers)
+        subprocess.run(["oiiotool", dp, "--flatten", "-d", "float", "-o", fl], check=True)
+        c, look, _ = read(flat)
+        f, _, _ = read(fl)
+        check("auto" in look, f"layers: haze:look {look!r} has no automatic exposure")
+        lights = sorted({n.rsplit(".", 1)[0] for n in c if n.startswith("light.")})
+        for ch in "RGB":
+            total = [sum(v) for v in zip(c[f"emission.{ch}"], *(c[f"{l}.{ch}"] for l in lights))]
+            check(all(abs(t - b) <= 1e-5 * max(1.0, b) for t, b in zip(total, c[ch])),
+                  f"exposed layers: emission + lights != {ch}")
+            for name in [ch, f"scatter.{ch}"] + [f"{l}.{ch}" for l in lights]:
+                check(all(abs(x - y) <= 1e-5 * max(1.0, y) for x, y in zip(f[name], c[name])),
+                      f"exposed deep: flattened {name} differs from the flat file")
     subprocess.run(["rm", "-rf", tmp])
     print("default_look:", "FAILED" if FAILS else "ok", f"({len(FAILS)} failures)")
     return 1 if FAILS else 0

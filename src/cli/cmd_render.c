@@ -316,7 +316,7 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     haze_image *probe = NULL;
     if (haze_cli_look_probe(&args, &look, &vol, &cam, &scene.render, &ex, &probe, &err) != HAZE_OK)
         goto fail;
-    haze_cli_look_expose(&args, img, probe, &look);
+    haze_cli_look_expose(&args, img, deep, probe, &look);
     haze_image_destroy(probe);
     times.deep_samples = deep != NULL ? haze_deep_image_samples(deep) : 0;
     if (haze_cli_check_image(img, scene.half, args.output, stderr, &err) != HAZE_OK)

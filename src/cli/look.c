@@ -9,6 +9,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "haze/aov.h"
 #include "haze_bridge.h"
 #include "render_load.h"
 
@@ -279,6 +280,14 @@ void haze_cli_look_light(const haze_cli_render_args *args, haze_scene *scene,
     }
 }
 
+/* R, G, B and the radiance AOV layers' channels: what an exposure scales. */
+static bool radiance(const char *channel)
+{
+    if (strcmp(channel, "R") == 0 || strcmp(channel, "G") == 0 || strcmp(channel, "B") == 0)
+        return true;
+    return strchr(channel, '.') != NULL && haze_aov_deep_rule_of(channel) == HAZE_AOV_DEEP_OVER;
+}
+
 haze_status haze_cli_look_probe(const haze_cli_render_args *args, const haze_cli_look *look,
                                 const haze_volume *vol, const haze_camera *cam,
                                 const haze_render_options *opts, const haze_executor *ex,
@@ -312,7 +321,7 @@ haze_status haze_cli_look_probe(const haze_cli_render_args *args, const haze_cli
     return s;
 }
 
-void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img,
+void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img, haze_deep_image *deep,
                           const haze_image *probe, haze_cli_look *look)
 {
     if (args->has_exposure) {
@@ -326,12 +335,20 @@ void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img,
     }
     look->exposed = true;
     const float gain = (float)exp2(look->exposure_ev);
-    const char *rgb[3] = {"R", "G", "B"};
     const size_t n = (size_t)img->width * (size_t)img->height;
-    for (int c = 0; c < 3; ++c) {
-        float *ch = haze_image_channel(img, rgb[c]);
-        for (size_t i = 0; ch != NULL && i < n; ++i)
+    for (int c = 0; c < img->channel_count; ++c) {
+        float *ch = img->channels[c];
+        for (size_t i = 0; radiance(img->channel_names[c]) && i < n; ++i)
             ch[i] *= gain;
+    }
+    /* The deep samples' radiance (R, G, B and the radiance layers) alike. */
+    for (size_t i = 0; deep != NULL && i < (size_t)deep->width * (size_t)deep->height; ++i) {
+        for (uint32_t k = 0; k < deep->counts[i]; ++k)
+            for (int c = 0; c < 3; ++c)
+                deep->pixels[i][k].rgba[c] *= gain;
+        for (int a = 0; deep->aov != NULL && a < deep->aov_count; ++a)
+            for (uint32_t k = 0; radiance(deep->aov_names[a]) && k < deep->counts[i]; ++k)
+                deep->aov[i][(size_t)k * (size_t)deep->aov_count + (size_t)a] *= gain;
     }
 }
 

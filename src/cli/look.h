@@ -14,6 +14,7 @@
 #include <stddef.h>
 
 #include "haze/camera.h"
+#include "haze/deep.h"
 #include "haze/image.h"
 #include "haze/parallel.h"
 #include "haze/render.h"
@@ -73,8 +74,10 @@ haze_status haze_cli_look_probe(const haze_cli_render_args *args, const haze_cli
                                 haze_image **out, haze_error *err);
 
 /* After the render: the exposure, --exposure's or the automatic one measured on probe (NULL:
- * on img), applied to img's R, G and B. */
-void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img,
+ * on img), applied to img's R, G, B and radiance AOV layers, and to deep's (NULL: none)
+ * samples alike, so that the layers still add up to the beauty and the deep file flattens to
+ * the flat one. */
+void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img, haze_deep_image *deep,
                           const haze_image *probe, haze_cli_look *look);
 
 /* The optical depth percentile p (in [0, 1]) over the camera's rays that cross data, for sigma 1
