@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "render_aov.h"
+#include "render_deep.h"
 #include "splitmix64.h"
 
 double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
@@ -194,82 +195,8 @@ typedef struct render_job {
     const uint8_t *trace;    /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
     const haze_aov_job *aov; /* NULL: no AOV layers */
     atomic_bool deep_failed; /* a pixel's deep samples did not fit in memory */
-    /* Deep AOV channels (o->deep->aov_count): the flat image's channel of each, its rule, and
-     * where the samples' own transmittance and optical depth go (-1: not asked). */
-    const float *deep_flat[HAZE_AOV_MAX_CHANNELS];
-    haze_aov_deep_rule deep_rule[HAZE_AOV_MAX_CHANNELS];
-    int deep_T_offset, deep_tau_offset;
+    haze_render_deep deep;   /* deep output's AOV channels */
 } render_job;
-
-/* The pixel's one ray, and its AOV layers' rays, with their deep samples in list (t along the
- * ray) and, with layers, their AOV values in values. */
-static void deep_ray(render_job *job, const haze_ray *ray, double u, haze_ray_result *res,
-                     haze_aov_sums *sums, haze_deep_samples *list, haze_deep_values *values,
-                     haze_counters *c)
-{
-    const haze_render_options *o = job->opts;
-    const double step =
-        o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
-    haze_deep_log log = {NULL, 0, 0, 0};
-    haze_integrator_ray_log(&job->integrator, ray, 0.0, HUGE_VAL, u, &log, res, c);
-    const haze_deep_surface surface = haze_deep_surface_of(res);
-    haze_deep_log logs[AOV_RGB_LAYERS];
-    haze_deep_surface surfaces[AOV_RGB_LAYERS];
-    memset(logs, 0, sizeof logs);
-    bool failed = log.failed;
-    if (job->aov == NULL) {
-        haze_deep_build(&log, &surface, step, NULL, list, NULL);
-    } else {
-        haze_aov_job_ray_logged(job->aov, ray, u, res, sums, logs, surfaces, c);
-        haze_deep_layers layers = {
-            o->deep->aov_count,
-            job->aov->rgb_count,
-            logs,
-            surfaces,
-            job->deep_T_offset,
-            job->deep_tau_offset,
-            {res->optical_depth[0], res->optical_depth[1], res->optical_depth[2]}};
-        haze_deep_build(&log, &surface, step, &layers, list, values);
-        for (int l = 0; l < job->aov->rgb_count; ++l) {
-            failed = failed || logs[l].failed;
-            free(logs[l].items);
-        }
-    }
-    free(log.items);
-    if (failed)
-        list->failed = 1;
-}
-
-/* The pixel's deep samples into the deep image, their t turned into camera depth; the AOV
- * channels the build leaves (the pixel's depths, a surface's normal and position) from the flat
- * layers at index i. */
-static void deep_store(render_job *job, const haze_ray *ray, int x, int y, size_t i,
-                       haze_deep_samples *list, haze_deep_values *values)
-{
-    haze_deep_image *deep = job->opts->deep;
-    for (size_t k = 0; k < list->count; ++k) {
-        float *zs[2] = {&list->items[k].z, &list->items[k].z_back};
-        for (int e = 0; e < 2; ++e) {
-            double p[3];
-            for (int a = 0; a < 3; ++a)
-                p[a] = ray->origin[a] + (double)*zs[e] * ray->dir[a];
-            *zs[e] = (float)haze_camera_depth(job->cam, p);
-        }
-    }
-    const size_t stride = (size_t)deep->aov_count;
-    bool ok = !list->failed && !values->failed && values->count == list->count * stride;
-    for (size_t k = 0; ok && k < list->count; ++k)
-        for (size_t a = 0; a < stride; ++a) {
-            const haze_aov_deep_rule r = job->deep_rule[a];
-            const bool opaque = list->items[k].rgba[3] >= 1.0f;
-            if (r == HAZE_AOV_DEEP_PIXEL || (r == HAZE_AOV_DEEP_SURFACE && opaque))
-                values->items[k * stride + a] = job->deep_flat[a][i];
-        }
-    ok = ok && haze_deep_image_set(deep, x, y, list->items, list->count) &&
-         haze_deep_image_set_aovs(deep, x, y, values->items);
-    if (!ok)
-        atomic_store(&job->deep_failed, true);
-}
 
 static void render_pixel(render_job *job, int x, int y, haze_counters *c)
 {
@@ -295,7 +222,8 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         haze_camera_ray(job->cam, px, py, &ray);
         haze_ray_result res;
         if (o->deep != NULL) { /* spp 1: one ray */
-            deep_ray(job, &ray, u, &res, &aov_sums, &deep_list, &deep_values, c);
+            haze_render_deep_ray(&job->deep, &job->integrator, job->aov, o, &ray, u, &res,
+                                 &aov_sums, &deep_list, &deep_values, c);
         } else {
             haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
             if (job->aov != NULL)
@@ -323,8 +251,10 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     job->z[i] = z < (double)HAZE_Z_FAR ? (float)z : HAZE_Z_FAR;
     if (job->aov != NULL) /* a culled pixel (spp 0) stores the empty values: 0, T 1 */
         haze_aov_job_store(job->aov, i, &aov_sums, spp);
-    if (o->deep != NULL && spp > 0)
-        deep_store(job, &ray, x, y, i, &deep_list, &deep_values);
+    if (o->deep != NULL && spp > 0 &&
+        !haze_render_deep_store(&job->deep, job->cam, o->deep, &ray, x, y, i, &deep_list,
+                                &deep_values))
+        atomic_store(&job->deep_failed, true);
     free(deep_list.items);
     free(deep_values.items);
 }
@@ -420,33 +350,6 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
     return HAZE_OK;
 }
 
-/* The deep image's AOV channels must be the flat image's AOV channels, in the layers' order. */
-static haze_status deep_channels(render_job *job, haze_image *img, haze_error *err)
-{
-    const haze_deep_image *deep = job->opts->deep;
-    const int n = deep != NULL ? deep->aov_count : 0;
-    const int want = job->aov != NULL ? haze_aov_job_channels(job->aov) : 0;
-    if (deep == NULL || (n == 0 && want == 0))
-        return HAZE_OK;
-    if (n != want || n > HAZE_AOV_MAX_CHANNELS)
-        return haze_fail(err, HAZE_ERR_INVALID_ARG,
-                         "render: the deep image has %d AOV channels, the layers %d", n, want);
-    for (int k = 0; k < n; ++k) {
-        const char *name = deep->aov_names[k];
-        job->deep_flat[k] = haze_image_channel(img, name);
-        job->deep_rule[k] = haze_aov_deep_rule_of(name);
-        if (job->deep_flat[k] == NULL ||
-            (k < 3 * job->aov->rgb_count && job->deep_rule[k] != HAZE_AOV_DEEP_OVER))
-            return haze_fail(err, HAZE_ERR_INVALID_ARG,
-                             "render: deep AOV channel %s is not the image's", name);
-        if (strcmp(name, "transmittance.R") == 0)
-            job->deep_T_offset = k;
-        if (strcmp(name, "tau.R") == 0)
-            job->deep_tau_offset = k;
-    }
-    return HAZE_OK;
-}
-
 haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
                         const haze_render_options *opts, const haze_executor *ex, haze_image *img,
                         haze_counters *counters, haze_progress_fn progress, void *progress_ctx,
@@ -529,8 +432,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         }
         job.aov = aov;
     }
-    job.deep_T_offset = job.deep_tau_offset = -1;
-    const haze_status ds = deep_channels(&job, img, err);
+    const haze_status ds = haze_render_deep_init(&job.deep, opts->deep, aov, img, err);
     if (ds != HAZE_OK) {
         free(aov);
         shadow_aids_free(&aids);

@@ -21,7 +21,8 @@ LAYERS = [
                   "src/aov.c", "src/deep.c",
                   "src/deep_build.c"]),  # deep samples from logged stretches
     ("integrator", ["src/integrator/", "src/light_cache.c"]),
-    ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c"]),
+    ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c",
+                "src/render_deep.c"]),  # deep output of a render
     ("scene", ["src/scene/"]),
     ("cli", ["src/cli/"]),
 ]
