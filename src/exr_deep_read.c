@@ -1,4 +1,5 @@
-/* Reading deep scanline OpenEXR files (uncompressed, as haze writes them) into deep images. */
+/* Reading deep scanline OpenEXR files (uncompressed, or RLE / ZIPS through the core's decode
+ * pipeline) into deep images. */
 #define _POSIX_C_SOURCE 200809L
 #include "exr_stream.h"
 
@@ -44,6 +45,34 @@ static float get_value(const uint8_t *p, exr_pixel_type_t t)
     return f;
 }
 
+/* A compressed chunk through the core's decode pipeline, without its unpacking step: the
+ * cumulative counts (little-endian, as on disk) into table, the decompressed samples into data
+ * (ci->unpacked_size bytes). */
+static exr_result_t read_compressed(exr_context_t ctxt, const exr_chunk_info_t *ci, size_t w,
+                                    uint8_t *data, uint8_t *table)
+{
+    exr_decode_pipeline_t d;
+    exr_result_t rv = exr_decoding_initialize(ctxt, 0, ci, &d);
+    if (rv != EXR_ERR_SUCCESS)
+        return rv;
+    rv = exr_decoding_choose_default_routines(ctxt, 0, &d);
+    d.unpack_and_convert_fn = NULL;
+    if (rv == EXR_ERR_SUCCESS)
+        rv = exr_decoding_run(ctxt, 0, &d);
+    if (rv == EXR_ERR_SUCCESS && (d.unpacked_buffer == NULL || d.sample_count_table == NULL))
+        rv = EXR_ERR_CORRUPT_CHUNK; /* read_line checks the counts against the data size */
+    if (rv == EXR_ERR_SUCCESS) {
+        memcpy(data, d.unpacked_buffer, ci->unpacked_size);
+        for (size_t x = 0; x < w; ++x) {
+            const uint32_t v = (uint32_t)d.sample_count_table[x];
+            for (int b = 0; b < 4; ++b)
+                table[4 * x + (size_t)b] = (uint8_t)(v >> (8 * b));
+        }
+    }
+    exr_decoding_destroy(ctxt, &d);
+    return rv;
+}
+
 /* Reads scanline y's chunk into img's row. */
 static haze_status read_line(exr_context_t ctxt, const exr_attr_chlist_t *ch, const int slot[],
                              haze_deep_image *img, int y, int y0, const char *path, haze_error *err)
@@ -54,14 +83,15 @@ static haze_status read_line(exr_context_t ctxt, const exr_attr_chlist_t *ch, co
         return haze_fail(err, HAZE_ERR_PARSE, "%s: scanline %d: %s", path, y,
                          exr_get_error_code_as_string(rv));
     const size_t w = (size_t)img->width;
-    if (ci.sample_count_table_size != 4 * w || ci.packed_size != ci.unpacked_size)
-        return haze_fail(err, HAZE_ERR_UNSUPPORTED, "%s: compressed deep data is not supported",
-                         path);
-    uint8_t *table = malloc(4 * w), *data = malloc(ci.packed_size > 0 ? ci.packed_size : 1);
+    const bool raw = ci.sample_count_table_size == 4 * w && ci.packed_size == ci.unpacked_size;
+    if (ci.unpacked_size > (uint64_t)INT32_MAX)
+        return haze_fail(err, HAZE_ERR_PARSE, "%s: scanline %d: too large", path, y);
+    uint8_t *table = malloc(4 * w), *data = malloc(ci.unpacked_size > 0 ? ci.unpacked_size : 1);
     haze_status s = HAZE_OK;
     if (table == NULL || data == NULL)
         s = haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "%s: out of memory", path);
-    else if ((rv = exr_read_deep_chunk(ctxt, 0, &ci, data, table)) != EXR_ERR_SUCCESS)
+    else if ((rv = raw ? exr_read_deep_chunk(ctxt, 0, &ci, data, table)
+                       : read_compressed(ctxt, &ci, w, data, table)) != EXR_ERR_SUCCESS)
         s = haze_fail(err, HAZE_ERR_PARSE, "%s: scanline %d: %s", path, y,
                       exr_get_error_code_as_string(rv));
     uint64_t total = 0, bytes_per_sample = 0;

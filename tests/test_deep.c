@@ -241,20 +241,55 @@ static void deep_exr_reads_back_sample_for_sample(void **state)
     /* An empty row, as the background gives: written with the core's null sample, read without. */
     for (int x = 0; x < RES; ++x)
         assert_true(haze_deep_image_set(deep, x, 3, NULL, 0));
+    /* Each compression deep parts allow (ZIP, the default, is written as ZIPS): the same samples
+     * back, through the core's decode pipeline where compressed; and OpenImageIO reads each. */
+    const haze_exr_compression cs[] = {HAZE_EXR_COMPRESSION_NONE, HAZE_EXR_COMPRESSION_RLE,
+                                       HAZE_EXR_COMPRESSION_ZIPS, HAZE_EXR_COMPRESSION_ZIP};
     const char *path = scratch_at(s, "box.deep.exr");
-    assert_int_equal(haze_exr_write_deep(deep, path, NULL, NULL), HAZE_OK);
     haze_deep_image *back = NULL;
     haze_error err;
-    assert_int_equal(haze_exr_read_deep(path, &back, &err), HAZE_OK);
-    assert_int_equal(back->width, RES);
-    assert_int_equal(back->height, RES);
-    for (int i = 0; i < RES * RES; ++i) {
-        assert_int_equal(back->counts[i], deep->counts[i]);
-        if (deep->counts[i] > 0)
-            assert_memory_equal(back->pixels[i], deep->pixels[i],
-                                deep->counts[i] * sizeof(haze_deep_sample));
+    long size[4];
+    for (int k = 0; k < 4; ++k) {
+        haze_exr_options o = HAZE_EXR_OPTIONS_DEFAULT;
+        o.compression = cs[k];
+        assert_int_equal(haze_exr_write_deep(deep, path, &o, NULL), HAZE_OK);
+        FILE *f = fopen(path, "rb");
+        assert_non_null(f);
+        fseek(f, 0, SEEK_END);
+        size[k] = ftell(f);
+        fclose(f);
+        assert_int_equal(haze_exr_read_deep(path, &back, &err), HAZE_OK);
+        assert_int_equal(back->width, RES);
+        assert_int_equal(back->height, RES);
+        for (int i = 0; i < RES * RES; ++i) {
+            assert_int_equal(back->counts[i], deep->counts[i]);
+            if (deep->counts[i] > 0)
+                assert_memory_equal(back->pixels[i], deep->pixels[i],
+                                    deep->counts[i] * sizeof(haze_deep_sample));
+        }
+        haze_deep_image_destroy(back);
+        if (system("command -v oiiotool >/dev/null 2>&1") != 0)
+            continue;
+        char cmd[1024], out[512];
+        snprintf(out, sizeof out, "%s", scratch_at(s, "flattened.exr"));
+        snprintf(cmd, sizeof cmd, "oiiotool %s --flatten -d float -o %s", path, out);
+        assert_int_equal(system(cmd), 0);
+        haze_image *theirs = NULL, *ours = flat_image();
+        assert_int_equal(haze_exr_read(out, &theirs, NULL), HAZE_OK);
+        assert_int_equal(haze_deep_flatten(deep, ours, NULL), HAZE_OK);
+        for (int i = 0; i < RES * RES; ++i)
+            assert_true(fabsf(haze_image_channel(theirs, "R")[i] -
+                              haze_image_channel(ours, "R")[i]) <= 1e-6f);
+        haze_image_destroy(theirs);
+        haze_image_destroy(ours);
     }
-    haze_deep_image_destroy(back);
+    print_message("deep file bytes: none %ld, rle %ld, zips %ld\n", size[0], size[1], size[2]);
+    assert_true(size[2] < size[0] / 2 && size[1] < size[0]); /* the box compresses well */
+    assert_true(size[3] == size[2]);
+    haze_exr_options piz = HAZE_EXR_OPTIONS_DEFAULT;
+    piz.compression = HAZE_EXR_COMPRESSION_PIZ;
+    assert_int_equal(haze_exr_write_deep(deep, path, &piz, &err), HAZE_ERR_INVALID_ARG);
+    assert_non_null(strstr(err.message, "none, rle or zips"));
     /* A flat file is not deep. */
     assert_int_equal(haze_exr_write(flat, scratch_at(s, "flat.exr"), NULL, NULL), HAZE_OK);
     assert_int_equal(haze_exr_read_deep(scratch_at(s, "flat.exr"), &back, &err) == HAZE_OK, 0);

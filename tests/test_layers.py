@@ -196,6 +196,7 @@ def usage_errors(tmp):
     cases = [(["--aov", "emission,glow"], "glow"),
              (["--deep", "--spp", "2"], "--spp 1"),
              (["--deep", "--spp", "1", "--estimator", "ratio"], "ratio"),
+             (["--deep", "--spp", "1", "--compression", "piz"], "none, rle or zips"),
              (["--deep-alpha-step", "0"], "(0, 1]")]
     for flags, says in cases:
         out = os.path.join(tmp, "bad.exr")

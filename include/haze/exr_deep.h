@@ -3,9 +3,9 @@
  *
  * The file holds one deep scanline part, INCREASING_Y, display and data window
  * (0,0)-(w-1,h-1), FLOAT channels A, B, G, R (premultiplied), Z and ZBack (camera depth), the
- * deep image's AOV channels, and the caller's header attributes; uncompressed (docs/deep.md says
- * why). Written whole and atomically, like the flat files (output.h). Thread-safe for distinct
- * paths. */
+ * deep image's AOV channels, and the caller's header attributes; compressed as the options say
+ * (NONE, RLE or ZIPS; ZIP, the default, is written as ZIPS; docs/deep.md). Written whole and
+ * atomically, like the flat files (output.h). Thread-safe for distinct paths. */
 #ifndef HAZE_EXR_DEEP_H
 #define HAZE_EXR_DEEP_H
 
@@ -20,7 +20,11 @@ extern "C" {
  * channels 0, Z and ZBack this far depth) in its first pixel. Compositing never sees it. */
 #define HAZE_DEEP_NULL_Z 3.40282347e38f
 
-/* Writes img to path (opts: only attrs and attr_count are used; NULL: none). */
+/* HAZE_ERR_INVALID_ARG, saying which it takes, unless deep output can use compression c: NONE,
+ * RLE, ZIPS, or ZIP (written as ZIPS, its one-line form: OpenEXR allows no other for deep). */
+haze_status haze_exr_deep_check_compression(haze_exr_compression c, haze_error *err);
+
+/* Writes img to path (opts: only attrs, attr_count and compression are used; NULL: defaults). */
 haze_status haze_exr_write_deep(const haze_deep_image *img, const char *path,
                                 const haze_exr_options *opts, haze_error *err);
 

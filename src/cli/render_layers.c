@@ -1,6 +1,8 @@
 /* haze render's image channels and AOV header attributes. See render_layers.h. */
 #include "render_layers.h"
 
+#include "haze/exr_deep.h"
+
 #include <stdio.h>
 #include <string.h>
 
@@ -39,6 +41,9 @@ haze_status haze_cli_layers_deep(const haze_scene *scene, const char *output, in
         why = "march, exact or reference: ratio's roulette raises the transmittance";
     if (why != NULL)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: deep output needs %s", output, why);
+    haze_error bad;
+    if (haze_exr_deep_check_compression(scene->compression, &bad) != HAZE_OK)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: %s", output, bad.message);
     haze_status s = haze_deep_image_create(width, height, out, err);
     /* Every sample carries the AOV layers' channels, in the flat image's order. */
     char aov[HAZE_AOV_MAX_CHANNELS][40];
