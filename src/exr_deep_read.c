@@ -59,7 +59,11 @@ static exr_result_t read_compressed(exr_context_t ctxt, const exr_chunk_info_t *
     d.unpack_and_convert_fn = NULL;
     if (rv == EXR_ERR_SUCCESS)
         rv = exr_decoding_run(ctxt, 0, &d);
-    if (rv == EXR_ERR_SUCCESS && (d.unpacked_buffer == NULL || d.sample_count_table == NULL))
+    /* An allocation of 0 is a buffer the pipeline borrowed (the chunk's, of its own size). */
+    if (rv == EXR_ERR_SUCCESS &&
+        (d.unpacked_buffer == NULL || d.sample_count_table == NULL ||
+         (d.unpacked_alloc_size > 0 && d.unpacked_alloc_size < ci->unpacked_size) ||
+         (d.sample_count_alloc_size > 0 && d.sample_count_alloc_size < 4 * w)))
         rv = EXR_ERR_CORRUPT_CHUNK; /* read_line checks the counts against the data size */
     if (rv == EXR_ERR_SUCCESS) {
         memcpy(data, d.unpacked_buffer, ci->unpacked_size);
