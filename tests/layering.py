@@ -22,7 +22,8 @@ LAYERS = [
                   "src/deep_build.c"]),  # deep samples from logged stretches
     ("integrator", ["src/integrator/", "src/light_cache.c"]),
     ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c",
-                "src/render_deep.c"]),  # deep output of a render
+                "src/render_deep.c",  # deep output of a render
+                "src/probe.c", "src/budget.c"]),  # error budget
     ("scene", ["src/scene/"]),
     ("cli", ["src/cli/"]),
 ]

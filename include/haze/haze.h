@@ -6,6 +6,7 @@
 
 #include "haze/aov.h"
 #include "haze/blackbody.h"
+#include "haze/budget.h"
 #include "haze/camera.h"
 #include "haze/deep.h"
 #include "haze/exr.h"
@@ -20,6 +21,7 @@
 #include "haze/material.h"
 #include "haze/output.h"
 #include "haze/parallel.h"
+#include "haze/probe.h"
 #include "haze/ranges.h"
 #include "haze/render.h"
 #include "haze/sampler.h"

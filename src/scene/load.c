@@ -23,6 +23,7 @@ void haze_scene_defaults(haze_scene *scene)
     const haze_render_options ro = HAZE_RENDER_OPTIONS_DEFAULT;
     scene->render = ro;
     scene->shadow_step_voxels = HAZE_SHADOW_STEP_VOXELS;
+    scene->max_error = HAZE_BUDGET_PREVIEW;
     /* Surfaces: a light grey diffuse at isovalue 0. */
     scene->surface.shader = HAZE_SHADER_DIFFUSE;
     scene->surface.color[0] = scene->surface.color[1] = scene->surface.color[2] = 0.8;
