@@ -265,7 +265,9 @@ static haze_status deep_compression(haze_exr_compression c, exr_compression_t *o
     case HAZE_EXR_COMPRESSION_RLE:
         *out = EXR_COMPRESSION_RLE;
         return HAZE_OK;
-    case HAZE_EXR_COMPRESSION_ZIP: /* the default: its one-line form, all deep parts allow */
+    case HAZE_EXR_COMPRESSION_ZIP: /* the default: uncompressed until the ZIPS path is fixed */
+        *out = EXR_COMPRESSION_NONE;
+        return HAZE_OK;
     case HAZE_EXR_COMPRESSION_ZIPS:
         *out = EXR_COMPRESSION_ZIPS;
         return HAZE_OK;

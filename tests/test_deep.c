@@ -285,7 +285,7 @@ static void deep_exr_reads_back_sample_for_sample(void **state)
     }
     print_message("deep file bytes: none %ld, rle %ld, zips %ld\n", size[0], size[1], size[2]);
     assert_true(size[2] < size[0] / 2 && size[1] < size[0]); /* the box compresses well */
-    assert_true(size[3] == size[2]);
+    assert_true(size[3] == size[0]); /* the default stays uncompressed (docs/deep.md) */
     haze_exr_options piz = HAZE_EXR_OPTIONS_DEFAULT;
     piz.compression = HAZE_EXR_COMPRESSION_PIZ;
     assert_int_equal(haze_exr_write_deep(deep, path, &piz, &err), HAZE_ERR_INVALID_ARG);
