@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "render_aov.h"
+#include "render_deep.h"
 #include "splitmix64.h"
 
 double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
@@ -256,30 +257,8 @@ typedef struct render_job {
     const uint8_t *trace;    /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
     const haze_aov_job *aov; /* NULL: no AOV layers */
     atomic_bool deep_failed; /* a pixel's deep samples did not fit in memory */
+    haze_render_deep deep;   /* deep output's AOV channels */
 } render_job;
-
-/* The pixel's one ray with its deep samples, their t turned into camera depth. */
-static void deep_ray(render_job *job, const haze_ray *ray, double u, int x, int y,
-                     haze_ray_result *res, haze_counters *c)
-{
-    const haze_render_options *o = job->opts;
-    haze_deep_samples list = {NULL, 0, 0, 0};
-    const double step =
-        o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
-    haze_integrator_ray_deep(&job->integrator, ray, 0.0, HUGE_VAL, u, step, &list, res, c);
-    for (size_t k = 0; k < list.count; ++k) {
-        float *zs[2] = {&list.items[k].z, &list.items[k].z_back};
-        for (int e = 0; e < 2; ++e) {
-            double p[3];
-            for (int a = 0; a < 3; ++a)
-                p[a] = ray->origin[a] + (double)*zs[e] * ray->dir[a];
-            *zs[e] = (float)haze_camera_depth(job->cam, p);
-        }
-    }
-    if (list.failed || !haze_deep_image_set(o->deep, x, y, list.items, list.count))
-        atomic_store(&job->deep_failed, true);
-    free(list.items);
-}
 
 static void render_pixel(render_job *job, int x, int y, haze_counters *c)
 {
@@ -292,6 +271,9 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     haze_aov_sums aov_sums;
     if (job->aov != NULL)
         haze_aov_sums_clear(&aov_sums);
+    haze_deep_samples deep_list = {NULL, 0, 0, 0};
+    haze_deep_values deep_values = {NULL, 0, 0, 0};
+    haze_ray ray;
     for (int s = 0; s < spp; ++s) {
         double px = x + 0.5, py = y + 0.5;
         if (o->spp > 1 && !o->pixel_center) {
@@ -299,15 +281,16 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
             py = y + haze_hash_uniform(o->seed, pixel, (uint64_t)s, 2);
         }
         const double u = haze_hash_uniform(o->seed, pixel, (uint64_t)s, 0);
-        haze_ray ray;
         haze_camera_ray(job->cam, px, py, &ray);
         haze_ray_result res;
-        if (o->deep != NULL)
-            deep_ray(job, &ray, u, x, y, &res, c);
-        else
+        if (o->deep != NULL) { /* spp 1: one ray */
+            haze_render_deep_ray(&job->deep, &job->integrator, job->aov, o, &ray, u, &res,
+                                 &aov_sums, &deep_list, &deep_values, c);
+        } else {
             haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
-        if (job->aov != NULL)
-            haze_aov_job_ray(job->aov, &ray, u, &res, &aov_sums, c);
+            if (job->aov != NULL)
+                haze_aov_job_ray(job->aov, &ray, u, &res, &aov_sums, c);
+        }
         for (int ch = 0; ch < 3; ++ch)
             rgb[ch] += (double)res.rgb[ch];
         alpha += (double)res.alpha;
@@ -330,6 +313,12 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     job->z[i] = z < (double)HAZE_Z_FAR ? (float)z : HAZE_Z_FAR;
     if (job->aov != NULL) /* a culled pixel (spp 0) stores the empty values: 0, T 1 */
         haze_aov_job_store(job->aov, i, &aov_sums, spp);
+    if (o->deep != NULL && spp > 0 &&
+        !haze_render_deep_store(&job->deep, job->cam, o->deep, &ray, x, y, i, &deep_list,
+                                &deep_values))
+        atomic_store(&job->deep_failed, true);
+    free(deep_list.items);
+    free(deep_values.items);
 }
 
 static void render_tiles(void *ctx, int64_t begin, int64_t end)
@@ -504,6 +493,13 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
             return as;
         }
         job.aov = aov;
+    }
+    const haze_status ds = haze_render_deep_init(&job.deep, opts->deep, aov, img, err);
+    if (ds != HAZE_OK) {
+        free(aov);
+        shadow_aids_free(&aids);
+        free(job.tile_counters);
+        return ds;
     }
     uint8_t *trace = coverage_mask(&aids.vol, cam, opts);
     job.trace = trace;

@@ -9,6 +9,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "haze/aov.h"
 #include "haze_bridge.h"
 #include "render_load.h"
 
@@ -279,25 +280,75 @@ void haze_cli_look_light(const haze_cli_render_args *args, haze_scene *scene,
     }
 }
 
-void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img, haze_cli_look *look)
+/* R, G, B and the radiance AOV layers' channels: what an exposure scales. */
+static bool radiance(const char *channel)
+{
+    if (strcmp(channel, "R") == 0 || strcmp(channel, "G") == 0 || strcmp(channel, "B") == 0)
+        return true;
+    return strchr(channel, '.') != NULL && haze_aov_deep_rule_of(channel) == HAZE_AOV_DEEP_OVER;
+}
+
+haze_status haze_cli_look_probe(const haze_cli_render_args *args, const haze_cli_look *look,
+                                const haze_volume *vol, const haze_camera *cam,
+                                const haze_render_options *opts, const haze_executor *ex,
+                                haze_image **out, haze_error *err)
+{
+    *out = NULL;
+    if (args->has_exposure || !look->lit)
+        return HAZE_OK;
+    haze_camera probe = *cam;
+    if (probe.width > HAZE_CLI_LOOK_PROBE_WIDTH) {
+        probe.width = HAZE_CLI_LOOK_PROBE_WIDTH;
+        const double h = (double)cam->height * HAZE_CLI_LOOK_PROBE_WIDTH / (double)cam->width;
+        probe.height = h < 1.0 ? 1 : (int)lround(h);
+    }
+    /* The whole frame at the image's own size is the image itself: measure it. */
+    if (probe.width == cam->width && probe.height == cam->height &&
+        haze_pixel_region_is_whole(&opts->region))
+        return HAZE_OK;
+    haze_render_options o = *opts;
+    memset(&o.region, 0, sizeof o.region);
+    memset(&o.aovs, 0, sizeof o.aovs);
+    o.deep = NULL;
+    const char *names[] = {"R", "G", "B", "A", "Z"};
+    haze_status s = haze_image_create(probe.width, probe.height, 5, names, out, err);
+    if (s == HAZE_OK)
+        s = haze_render(vol, &probe, &o, ex, *out, NULL, NULL, NULL, err);
+    if (s != HAZE_OK) {
+        haze_image_destroy(*out);
+        *out = NULL;
+    }
+    return s;
+}
+
+void haze_cli_look_expose(const haze_cli_render_args *args, haze_image *img, haze_deep_image *deep,
+                          const haze_image *probe, haze_cli_look *look)
 {
     if (args->has_exposure) {
         look->exposure_ev = args->exposure_ev;
     } else if (look->lit) {
-        look->exposure_ev =
-            haze_cli_look_auto_ev(img, HAZE_CLI_LOOK_PERCENTILE, HAZE_CLI_LOOK_WHITE);
+        look->exposure_ev = haze_cli_look_auto_ev(probe != NULL ? probe : img,
+                                                  HAZE_CLI_LOOK_PERCENTILE, HAZE_CLI_LOOK_WHITE);
         look->auto_exposure = true;
     } else {
         return;
     }
     look->exposed = true;
     const float gain = (float)exp2(look->exposure_ev);
-    const char *rgb[3] = {"R", "G", "B"};
     const size_t n = (size_t)img->width * (size_t)img->height;
-    for (int c = 0; c < 3; ++c) {
-        float *ch = haze_image_channel(img, rgb[c]);
-        for (size_t i = 0; ch != NULL && i < n; ++i)
+    for (int c = 0; c < img->channel_count; ++c) {
+        float *ch = img->channels[c];
+        for (size_t i = 0; radiance(img->channel_names[c]) && i < n; ++i)
             ch[i] *= gain;
+    }
+    /* The deep samples' radiance (R, G, B and the radiance layers) alike. */
+    for (size_t i = 0; deep != NULL && i < (size_t)deep->width * (size_t)deep->height; ++i) {
+        for (uint32_t k = 0; k < deep->counts[i]; ++k)
+            for (int c = 0; c < 3; ++c)
+                deep->pixels[i][k].rgba[c] *= gain;
+        for (int a = 0; deep->aov != NULL && a < deep->aov_count; ++a)
+            for (uint32_t k = 0; radiance(deep->aov_names[a]) && k < deep->counts[i]; ++k)
+                deep->aov[i][(size_t)k * (size_t)deep->aov_count + (size_t)a] *= gain;
     }
 }
 

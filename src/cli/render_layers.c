@@ -1,6 +1,8 @@
 /* haze render's image channels and AOV header attributes. See render_layers.h. */
 #include "render_layers.h"
 
+#include "haze/exr_deep.h"
+
 #include <stdio.h>
 #include <string.h>
 
@@ -37,11 +39,33 @@ haze_status haze_cli_layers_deep(const haze_scene *scene, const char *output, in
         why = "one ray per pixel (--spp 1): the rays of a pixel would overlap";
     else if (scene->render.integrate.estimator == HAZE_ESTIMATOR_RATIO)
         why = "march, exact or reference: ratio's roulette raises the transmittance";
-    else if (scene->render.aovs.kinds != 0)
-        why = "no AOV layers: they are written to flat files only";
     if (why != NULL)
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: deep output needs %s", output, why);
-    return haze_deep_image_create(width, height, out, err);
+    haze_error bad;
+    if (haze_exr_deep_check_compression(scene->compression, &bad) != HAZE_OK)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: %s", output, bad.message);
+    /* The compressed deep path wrote one bad pixel in a test (docs/deep.md): until it is found,
+     * a user's deep file is uncompressed rather than possibly wrong. */
+    if (scene->compression == HAZE_EXR_COMPRESSION_RLE ||
+        scene->compression == HAZE_EXR_COMPRESSION_ZIPS)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "%s: deep output is written uncompressed for now (--compression none): "
+                         "its %s path has a known defect",
+                         output, haze_exr_compression_name(scene->compression));
+    haze_status s = haze_deep_image_create(width, height, out, err);
+    /* Every sample carries the AOV layers' channels, in the flat image's order. */
+    char aov[HAZE_AOV_MAX_CHANNELS][40];
+    const char *names[HAZE_AOV_MAX_CHANNELS];
+    const int count = haze_aovs_channels(&scene->render.aovs, aov);
+    for (int c = 0; c < count; ++c)
+        names[c] = aov[c];
+    if (s == HAZE_OK && count > 0)
+        s = haze_deep_image_add_aovs(*out, count, names, err);
+    if (s != HAZE_OK) {
+        haze_deep_image_destroy(*out);
+        *out = NULL;
+    }
+    return s;
 }
 
 int haze_cli_layers_attrs(const haze_scene *scene, haze_attr *attrs)
