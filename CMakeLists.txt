@@ -72,6 +72,8 @@ add_library(haze_core STATIC
   src/surface.c # isosurface hits (level sets as surfaces)
   src/shadow_extent.c
   src/light_cache.c
+  src/light_cache_lookup.c # light cache: lookups and exact segments
+  src/light_cache_sweep.c  # light cache: the sweeps along the light
   # what is seen: camera, lights, materials
   src/camera.c
   src/light.c
@@ -196,6 +198,10 @@ add_custom_target(volumes ALL DEPENDS ${HAZE_VOLUME_DIR}/stamp)
 add_executable(bench_tree bench/bench_tree.cpp)
 target_compile_options(bench_tree PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(bench_tree PRIVATE haze_core haze_bridge OpenVDB::openvdb TBB::tbb)
+# bench/vs_vdb_render_real: fog volumes upsampled from a real file (OpenVDB's resampling)
+add_executable(bench_upsample bench/upsample_vdb.cpp)
+target_compile_options(bench_upsample PRIVATE ${HAZE_CXX_WARNINGS})
+target_link_libraries(bench_upsample PRIVATE OpenVDB::openvdb)
 
 # ---- Tests --------------------------------------------------------------------------------
 if(BUILD_TESTING)

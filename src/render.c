@@ -10,6 +10,7 @@
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "render_aov.h"
 #include "splitmix64.h"
@@ -300,7 +301,7 @@ static void render_tiles(void *ctx, int64_t begin, int64_t end)
 typedef struct shadow_aids {
     haze_volume vol;
     haze_shadow_extent **extents; /* per light, or NULL */
-    haze_tree **caches;           /* per light, or NULL */
+    haze_light_cache **caches;    /* per light, or NULL */
     int light_count;
     haze_counters counters; /* the caches' shadow rays */
 } shadow_aids;
@@ -311,7 +312,7 @@ static void shadow_aids_free(shadow_aids *a)
         if (a->extents != NULL)
             haze_shadow_extent_destroy(a->extents[i]);
         if (a->caches != NULL)
-            haze_tree_destroy(a->caches[i]);
+            haze_light_cache_destroy(a->caches[i]);
     }
     free(a->extents);
     free(a->caches);
@@ -347,6 +348,8 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
         int factor;
         uint64_t max_voxels;
         haze_light_cache_budget(cam, opts, &factor, &max_voxels);
+        struct timespec t0, t1;
+        timespec_get(&t0, TIME_UTC);
         for (int i = 0; i < vol->light_count; ++i) {
             if (vol->lights[i].type == HAZE_LIGHT_AMBIENT)
                 continue;
@@ -356,7 +359,11 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
             if (s != HAZE_OK)
                 return s;
         }
-        a->vol.light_cache = (const haze_tree *const *)a->caches;
+        timespec_get(&t1, TIME_UTC);
+        const double ns = ((double)t1.tv_sec - (double)t0.tv_sec) * 1e9 +
+                          ((double)t1.tv_nsec - (double)t0.tv_nsec);
+        a->counters.light_cache_build_ns += ns > 0.0 ? (uint64_t)ns : 0;
+        a->vol.light_cache = (const haze_light_cache *const *)a->caches;
     }
     return HAZE_OK;
 }

@@ -25,6 +25,7 @@ haze_c_test(render)
 haze_c_test(region)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
+haze_c_test(light_cache) # light caches against exact integrals
 haze_c_test(illustration) # illustration effects: definitions and through the integrator
 # AOV layers and deep output
 haze_c_test(deep)

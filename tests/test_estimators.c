@@ -948,13 +948,13 @@ static void light_cache_slab(void **state)
         const double want = slab_closed_form(toward, a, sigma, E, z0, len, 127.0);
         for (int factor = 1; factor <= 2; ++factor) {
             const haze_integrate_options build = fields_options(HAZE_ESTIMATOR_EXACT);
-            haze_tree *cache = NULL;
+            haze_light_cache *cache = NULL;
             haze_light_cache_info info;
             assert_int_equal(
                 haze_light_cache_build(&vol, 0, &build, factor, 0, NULL, &cache, NULL, &info, NULL),
                 HAZE_OK);
             assert_int_equal(info.factor, factor);
-            const haze_tree *caches[1] = {cache};
+            const haze_light_cache *caches[1] = {cache};
             vol.light_cache = caches;
             for (int e = 0; e < 2; ++e) {
                 haze_integrate_options o =
@@ -998,7 +998,7 @@ static void light_cache_slab(void **state)
             assert_true(haze_image_channel(img, "R")[5] > 0.0f);
             haze_image_destroy(img);
             vol.light_cache = NULL;
-            haze_tree_destroy(cache);
+            haze_light_cache_destroy(cache);
         }
     }
     haze_tree_destroy(t);

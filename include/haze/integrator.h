@@ -117,7 +117,7 @@ typedef struct haze_volume {
     double shadow_step_voxels; /* march step of shadow rays (0: HAZE_SHADOW_STEP_VOXELS) */
     /* Per light, a cached optical depth volume (light_cache.h) or NULL to trace shadow rays. The
      * array has light_count entries, or is NULL. */
-    const haze_tree *const *light_cache;
+    const struct haze_light_cache *const *light_cache;
     /* Per-voxel color: a vec3 grid as one tree per channel (all three or none). With an emitting
      * model it multiplies, per channel, what the medium sends out in proportion to its density:
      * the emission (material.emission) and the single-scattering albedo, at each sample (values
@@ -146,6 +146,8 @@ typedef struct haze_counters {
     uint64_t bad_samples;         /* samples that read a NaN, infinite or negative voxel (as 0) */
     uint64_t temperature_lookups; /* temperature reconstructions (0 without a temperature grid) */
     uint64_t light_cache_lookups; /* shadows read from a cached light volume */
+    uint64_t light_cache_voxels;  /* light cache voxels built */
+    uint64_t light_cache_build_ns; /* light caches' build time (haze_render), nanoseconds */
     uint64_t tentative;           /* ratio: tentative collisions drawn */
     uint64_t emission_lookups;    /* emission grid reconstructions (0 without one) */
     uint64_t culled_rays;   /* of rays: primary rays render's screen coverage showed to miss every

@@ -102,6 +102,9 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
 {
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
+    /* The light caches' build, and the render's time after it (where the lookups happen). */
+    const double cache_s = (double)c->light_cache_build_ns * 1e-9;
+    const double lookup_s = t->render_s - cache_s;
     fprintf(out,
             "{\"rays\":%llu,\"samples\":%llu,\"shadow_samples\":%llu,\"shadow_rays\":%llu,"
             "\"nodes_visited\":%llu,"
@@ -115,7 +118,9 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"work_estimate\":{\"primary_rays\":%.0f,\"primary_samples\":%.0f,"
             "\"shadow_rays\":%.0f,\"shadow_samples\":%.0f,\"cache_voxels\":%.0f,\"work\":%.0f,"
             "\"image_bytes\":%.0f,\"cache_bytes\":%.0f,\"grid_bytes\":%.0f,"
-            "\"memory_bytes\":%.0f}}\n",
+            "\"memory_bytes\":%.0f},"
+            "\"light_cache_voxels\":%llu,\"light_cache_build_s\":%.6f,"
+            "\"light_cache_build_s_per_mvoxel\":%.6f,\"light_cache_lookups_per_s\":%.0f}\n",
             (unsigned long long)c->rays, (unsigned long long)c->samples,
             (unsigned long long)c->shadow_samples, (unsigned long long)c->shadow_rays,
             (unsigned long long)c->nodes_visited, (unsigned long long)c->tile_intervals,
@@ -127,7 +132,10 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             (unsigned long long)t->deep_samples, t->load_s, t->read_s, t->convert_s, t->render_s,
             t->write_s, (long long)ru.ru_maxrss * 1024, e->primary_rays, e->primary_samples,
             e->shadow_rays, e->shadow_samples, e->cache_voxels, e->work, e->image_bytes,
-            e->cache_bytes, e->grid_bytes, e->memory_bytes);
+            e->cache_bytes, e->grid_bytes, e->memory_bytes,
+            (unsigned long long)c->light_cache_voxels, cache_s,
+            c->light_cache_voxels ? cache_s / ((double)c->light_cache_voxels * 1e-6) : 0.0,
+            lookup_s > 0.0 ? (double)c->light_cache_lookups / lookup_s : 0.0);
 }
 
 /* The first offending value of R, G, B, A and how many there are: non-finite ones, or with half

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "haze/light_cache.h"
 #include "haze/shadow_extent.h"
 
 /* The integrator's one recursion: a shadow ray is integrated by the integrator itself
@@ -33,13 +34,11 @@ static void shadow_transmittance(haze_ray_state *rs, int light, const double p[3
     const haze_volume *vol = &rs->medium->vol;
     if (vol->light_cache != NULL && vol->light_cache[light] != NULL) {
         /* The cached optical depth per unit absorption at p. */
-        const haze_tree *cache = vol->light_cache[light];
-        double q[3];
-        haze_affine_point((const double(*)[4])cache->world_to_index, p, q);
+        const haze_light_cache *cache = vol->light_cache[light];
         haze_accessor acc;
-        haze_accessor_init(&acc, cache);
-        bool bad = false;
-        const double depth = haze_sample_clean(&acc, q, false, &bad);
+        haze_accessor_init(&acc, cache->tree);
+        const double depth =
+            haze_light_cache_depth(cache, &acc, &rs->grid.density.acc, p, &rs->c->samples);
         rs->c->light_cache_lookups++;
         for (int c = 0; c < 3; ++c) {
             const double a =

@@ -14,6 +14,8 @@ void haze_counters_add(haze_counters *sum, const haze_counters *c)
     sum->bad_samples += c->bad_samples;
     sum->temperature_lookups += c->temperature_lookups;
     sum->light_cache_lookups += c->light_cache_lookups;
+    sum->light_cache_voxels += c->light_cache_voxels;
+    sum->light_cache_build_ns += c->light_cache_build_ns;
     sum->tentative += c->tentative;
     sum->emission_lookups += c->emission_lookups;
     sum->culled_rays += c->culled_rays;
