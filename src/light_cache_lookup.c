@@ -50,6 +50,27 @@ double haze_segment_density(haze_accessor *density, const double a[3], const dou
     return sum;
 }
 
+double haze_segment_density_gauss(haze_accessor *density, const double a[3], const double b[3],
+                                  uint64_t *samples)
+{
+    double span = 0.0;
+    for (int k = 0; k < 3; ++k)
+        span = fabs(b[k] - a[k]) > span ? fabs(b[k] - a[k]) : span;
+    const int n = span < 1.0 ? 1 : (span < 64.0 ? (int)ceil(span) : 64);
+    const double g = 0.5 / sqrt(3.0); /* 2-point Gauss-Legendre nodes at 1/2 -+ g */
+    bool bad = false;
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i)
+        for (int s = -1; s <= 1; s += 2) {
+            const double t = ((double)i + 0.5 + s * g) / n;
+            const double p[3] = {a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]),
+                                 a[2] + t * (b[2] - a[2])};
+            sum += haze_sample_clean(density, p, false, &bad);
+        }
+    *samples += 2u * (uint64_t)n;
+    return sum / (2.0 * n);
+}
+
 static double length3(const double v[3])
 {
     return sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
@@ -57,7 +78,7 @@ static double length3(const double v[3])
 
 double haze_light_segment_depth(const double (*index_to_world)[4], double sigma,
                                 haze_accessor *density, const double q0[3], const double q1[3],
-                                uint64_t *samples)
+                                bool exact, uint64_t *samples)
 {
     const haze_tree *dt = density->tree;
     double w0[3], w1[3], a[3], b[3], dw[3];
@@ -70,7 +91,9 @@ double haze_light_segment_depth(const double (*index_to_world)[4], double sigma,
     const double len = length3(dw);
     if (!(len > 0.0))
         return 0.0;
-    return sigma * len * haze_segment_density(density, a, b, samples);
+    return sigma * len *
+           (exact ? haze_segment_density(density, a, b, samples)
+                  : haze_segment_density_gauss(density, a, b, samples));
 }
 
 double haze_light_cache_depth(const haze_light_cache *c, haze_accessor *cache_acc,
@@ -92,7 +115,8 @@ double haze_light_cache_depth(const haze_light_cache *c, haze_accessor *cache_ac
     if (d[a] == 0.0 || !(fabs(q[a]) < 1e15))
         return haze_sample_clean(cache_acc, q, false, &bad); /* at the light, or out of range */
     if (!c->aligned && fabs(d[a]) <= HAZE_LIGHT_CACHE_NEAR)  /* near the light: all of it */
-        return haze_light_segment_depth(m, c->sigma, density_acc, q, c->light_index, samples);
+        return haze_light_segment_depth(m, c->sigma, density_acc, q, c->light_index, false,
+                                        samples);
     const double plane = d[a] > 0.0 ? ceil(q[a]) : floor(q[a]);
     const double s = (plane - q[a]) / d[a];
     double r[3];
@@ -100,5 +124,5 @@ double haze_light_cache_depth(const haze_light_cache *c, haze_accessor *cache_ac
         r[k] = q[k] + s * d[k];
     r[a] = plane;
     return haze_sample_clean(cache_acc, r, false, &bad) +
-           haze_light_segment_depth(m, c->sigma, density_acc, q, r, samples);
+           haze_light_segment_depth(m, c->sigma, density_acc, q, r, false, samples);
 }

@@ -83,7 +83,8 @@ static void sweep_columns(void *ctx, int64_t begin, int64_t end)
                         const int64_t z = (int64_t)leaf->origin[2] + dk;
                         if (above == z + 1) {
                             const double q0[3] = {x, y, (double)z}, q1[3] = {x, y, (double)z + 1.0};
-                            tau += haze_light_segment_depth(m, f->sigma, &acc, q0, q1, &samples);
+                            tau +=
+                                haze_light_segment_depth(m, f->sigma, &acc, q0, q1, true, &samples);
                         }
                         leaf->values[di * 64 + dj * 8 + dk] = depth_value(tau);
                         above = z;
@@ -213,7 +214,7 @@ static double shell_voxel(haze_cache_fill *f, const leaf_map *map, haze_accessor
     int a = fabs(d[0]) > fabs(d[1]) ? 0 : 1;
     a = fabs(d[2]) > fabs(d[a]) ? 2 : a;
     if (fabs(d[a]) <= HAZE_LIGHT_CACHE_NEAR)
-        return haze_light_segment_depth(m, f->sigma, acc, p, f->light_index, samples);
+        return haze_light_segment_depth(m, f->sigma, acc, p, f->light_index, true, samples);
     const double s = (double)HOP / fabs(d[a]);
     double q[3];
     for (int k = 0; k < 3; ++k)
@@ -235,7 +236,7 @@ static double shell_voxel(haze_cache_fill *f, const leaf_map *map, haze_accessor
     }
     const double near = (vals[0] * (1.0 - wb) + vals[1] * wb) * (1.0 - we) +
                         (vals[2] * (1.0 - wb) + vals[3] * wb) * we;
-    return near + haze_light_segment_depth(m, f->sigma, acc, p, q, samples);
+    return near + haze_light_segment_depth(m, f->sigma, acc, p, q, true, samples);
 }
 
 typedef struct shells_job {
