@@ -146,8 +146,6 @@ typedef struct haze_counters {
     uint64_t bad_samples;         /* samples that read a NaN, infinite or negative voxel (as 0) */
     uint64_t temperature_lookups; /* temperature reconstructions (0 without a temperature grid) */
     uint64_t light_cache_lookups; /* shadows read from a cached light volume */
-    uint64_t light_cache_voxels;  /* light cache voxels built */
-    uint64_t light_cache_build_ns; /* light caches' build time (haze_render), nanoseconds */
     uint64_t tentative;           /* ratio: tentative collisions drawn */
     uint64_t emission_lookups;    /* emission grid reconstructions (0 without one) */
     uint64_t culled_rays;   /* of rays: primary rays render's screen coverage showed to miss every
@@ -156,6 +154,9 @@ typedef struct haze_counters {
     uint64_t shadow_rays;   /* shadow rays traced (also those that build a light cache) */
     uint64_t illustrated_samples; /* samples the illustration effects changed (0 without them) */
     uint64_t surface_cells; /* cells where a ray's cubic was solved for the surface (0 without) */
+    /* The light caches haze_render built: their voxels and build time in nanoseconds. */
+    uint64_t light_cache_voxels;
+    uint64_t light_cache_build_ns;
 } haze_counters;
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c);
