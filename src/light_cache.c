@@ -363,6 +363,15 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
     return HAZE_OK;
 }
 
+double haze_light_cache_sweep_samples(haze_light_type type, int factor)
+{
+    /* A segment is one cache voxel along the light (directional) or three along an axis (point,
+     * spot: at most 3 sqrt(3) long); Simpson reads 2 samples per piece, plus its first. */
+    const double len = (type == HAZE_LIGHT_DIRECTIONAL ? 1.0 : 3.0 * sqrt(3.0)) *
+                       (double)(factor > 1 ? factor : 1);
+    return 1.0 + 2.0 * (3.0 * (ceil(len) + 1.0) + 1.0);
+}
+
 void haze_light_cache_destroy(haze_light_cache *c)
 {
     if (c == NULL)

@@ -8,6 +8,7 @@
 
 #include "haze/hdda.h"
 #include "haze/light.h"
+#include "haze/light_cache.h"
 #include "haze/material.h"
 
 void haze_light_cache_budget(const haze_camera *cam, const haze_render_options *opts, int *factor,
@@ -175,6 +176,7 @@ void haze_work_estimate_compute(const haze_volume *vol, const haze_camera *cam,
     out->primary_samples = out->primary_rays * primary;
     out->cache_voxels = 0.0;
     out->shadow_rays = 0.0;
+    out->shadow_samples = 0.0;
     out->cache_bytes = (double)directional * (double)(1 << 18) * sizeof(double);
     if (casting > 0 && opts->shadows == HAZE_SHADOWS_CACHED && vol->light_cache == NULL) {
         int factor;
@@ -187,16 +189,32 @@ void haze_work_estimate_compute(const haze_volume *vol, const haze_camera *cam,
         double box = 1.0;
         for (int a = 0; a < 3; ++a)
             box *= (floor((n[a] / factor + 2.0) / 8.0) + 2.0) * 8.0;
-        const double per_light = fmin(box, (double)max_voxels);
-        out->cache_voxels = per_light * casting;
-        out->shadow_rays = out->cache_voxels;
-        out->cache_bytes += cache_leaf_bytes(per_light) * casting;
+        /* A directional light's cache is aligned with the light: the box of a rotated box is up
+         * to 3 sqrt(3) times as large. The sweep reads a bounded number of samples per cache
+         * voxel; point and spot lights trace a ray from the voxels within 3 of the cache's face
+         * toward the light (about the box's largest face). */
+        double least = HUGE_VAL;
+        for (int a = 0; a < 3; ++a)
+            least = fmin(least, (floor((n[a] / factor + 2.0) / 8.0) + 2.0) * 8.0);
+        out->shadow_samples = 0.0;
+        for (int i = 0; i < vol->light_count; ++i) {
+            const haze_light_type t = vol->lights[i].type;
+            if (t == HAZE_LIGHT_AMBIENT)
+                continue;
+            const double voxels =
+                fmin(t == HAZE_LIGHT_DIRECTIONAL ? 5.2 * box : box, (double)max_voxels);
+            const double rays = t == HAZE_LIGHT_DIRECTIONAL ? 0.0 : fmin(3.0 * box / least, voxels);
+            out->cache_voxels += voxels;
+            out->shadow_rays += rays;
+            out->shadow_samples += voxels * haze_light_cache_sweep_samples(t, factor);
+            out->cache_bytes += cache_leaf_bytes(voxels);
+        }
     } else if (casting > 0 && vol->light_cache == NULL) {
         /* A shadow ray per light at each lit reconstruction (the exact estimator's light lattice
          * lights fewer points). */
         out->shadow_rays = out->primary_rays * lit * casting;
     }
-    out->shadow_samples = out->shadow_rays * per_shadow_ray;
+    out->shadow_samples += out->shadow_rays * per_shadow_ray;
     out->work = out->primary_samples + out->shadow_samples;
     /* The image (5 float channels), the EXR encoding of it (at most as large again), an 8-bit
      * preview and the coverage mask. */

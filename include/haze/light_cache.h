@@ -57,6 +57,10 @@ haze_status haze_light_cache_build(const haze_volume *vol, int light,
 
 void haze_light_cache_destroy(haze_light_cache *c);
 
+/* A bound on the density samples the sweep reads per cache voxel for a light of this type at this
+ * factor (for work estimates): its segments cross at most 3 (len + 1) cell faces. */
+double haze_light_cache_sweep_samples(haze_light_type type, int factor);
+
 /* The optical depth per unit absorption from world point p to the light. cache_acc is an accessor
  * of c->tree and density_acc one of the density tree (both the caller's, one per thread);
  * *samples counts the density samples of the segment. */
