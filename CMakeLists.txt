@@ -114,6 +114,10 @@ add_library(haze_core STATIC
   src/scene/render.c
   src/scene/output.c
   src/scene/load.c
+  # error budget: probes, the budget's choice, its scene keys
+  src/probe.c
+  src/budget.c
+  src/scene/budget.c
   src/scene/animation.c
   # AOV layers and deep output
   src/aov.c
@@ -159,6 +163,10 @@ add_executable(haze
   src/cli/output_set.c
   src/cli/signals.c
   src/cli/cmd_compare.c
+  # error budget: the render's choice and haze error-report
+  src/cli/render_budget.c
+  src/cli/cmd_error_report.c
+  src/cli/plot.c
   src/cli/compare_report.c
   src/cli/compare_window.c
   src/cli/frames.c

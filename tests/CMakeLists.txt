@@ -26,6 +26,8 @@ haze_c_test(region)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
 haze_c_test(light_cache) # light caches against exact integrals
+# error budget: probes rank configurations, the budget meets its error, pins stay
+haze_c_test(budget)
 haze_c_test(illustration) # illustration effects: definitions and through the integrator
 # AOV layers and deep output
 haze_c_test(deep)
@@ -90,6 +92,9 @@ add_dependencies(test_render_flags haze volumes)
 add_test(NAME compare COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_compare.sh $<TARGET_FILE:haze>
                               ${HAZE_VOLUME_DIR})
 
+# error budget: haze render --quality/--max-error and haze error-report end to end (bash).
+add_test(NAME error_budget COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_error_budget.sh
+                                   $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 # Regions, output types, compressions, half modes, tiles and header names of haze render, read by
 # OpenImageIO (Debian's /usr/bin/python3 has python3-openimageio; the first python3 on PATH may not).
 add_test(NAME exr_outputs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_exr_outputs.py

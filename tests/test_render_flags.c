@@ -204,15 +204,17 @@ static void pixel_center_and_half_change_the_pixels(void **state)
 {
     (void)state;
     /* exact has no jitter of its own: with every ray through the pixel center, 4 rays average to
-     * the 1-ray image; jittered over the pixel, the silhouette's pixels change. */
-    assert_int_equal(render("one", "--estimator exact"), 0);
-    assert_int_equal(render("centered", "--estimator exact --spp 4 --pixel-center"), 0);
-    assert_int_equal(render("jittered", "--estimator exact --spp 4"), 0);
+     * the 1-ray image; jittered over the pixel, the silhouette's pixels change. The fixed
+     * configuration: the budget would choose the lit look's shadows per spp. */
+    assert_int_equal(render("one", "--estimator exact --quality fixed"), 0);
+    assert_int_equal(render("centered", "--estimator exact --spp 4 --pixel-center --quality fixed"),
+                     0);
+    assert_int_equal(render("jittered", "--estimator exact --spp 4 --quality fixed"), 0);
     assert_true(max_red_difference("one", "centered") < 1e-6);
     assert_true(max_red_difference("one", "jittered") > 1e-3);
 
     /* Half floats round each value to 11 significant bits. */
-    assert_int_equal(render("half", "--estimator exact --half"), 0);
+    assert_int_equal(render("half", "--estimator exact --half --quality fixed"), 0);
     const double d = max_red_difference("one", "half");
     assert_true(d > 0.0);
     assert_true(d < 1e-3);

@@ -10,6 +10,7 @@
 #include <stdbool.h>
 
 #include "haze/aov.h"
+#include "haze/budget.h"
 #include "haze/camera.h"
 #include "haze/exr.h"
 #include "haze/keyframes.h"
@@ -97,6 +98,9 @@ typedef struct haze_scene {
     char light_group[HAZE_SCENE_MAX_LIGHTS][HAZE_AOV_GROUP_NAME_SIZE];
     bool deep; /* write a deep EXR (haze render --deep, or an output named *.deep.exr) */
     double shadow_step_voxels; /* render.shadow_step_voxels (default 3, vdb_render's) */
+    double max_error;          /* render.quality / render.max_error: the error budget (budget.h),
+                                * 0 for the fixed defaults; HAZE_BUDGET_PREVIEW when absent */
+    unsigned pinned;           /* HAZE_PIN_* of the render keys given, which the budget keeps */
     bool has_transfer;         /* material.transfer_function was given */
     haze_transfer transfer;
     haze_scene_surface surface; /* isovalue and shading of whichever grid is the surface */

@@ -12,10 +12,12 @@
 #include "haze/exr.h"
 #include "haze/exr_deep.h"
 #include "haze/image.h"
+#include "haze/light_cache.h"
 #include "haze/render.h"
 #include "haze/work_estimate.h"
 #include "look.h"
 #include "output_set.h"
+#include "render_budget.h"
 #include "render_flags.h"
 #include "render_layers.h"
 #include "render_load.h"
@@ -163,7 +165,8 @@ static haze_status write_images(haze_cli_output_set *outputs, const haze_image *
                                 const haze_deep_image *deep, const haze_camera *cam,
                                 const haze_scene *scene, const haze_cli_look *look,
                                 const haze_cli_render_args *args, const haze_cli_grids *grids,
-                                const haze_executor *ex, haze_error *err)
+                                const haze_budget_result *budget, const haze_executor *ex,
+                                haze_error *err)
 {
     const haze_pixel_region *r = &scene->render.region;
     const bool whole = haze_pixel_region_is_whole(r);
@@ -190,7 +193,7 @@ static haze_status write_images(haze_cli_output_set *outputs, const haze_image *
         }
         xo.attrs = attrs;
         const haze_tree *named = grids->density ? grids->density : grids->surface;
-        xo.attr_count = haze_cli_render_attrs(cam, scene, args->input, named->name, attrs);
+        xo.attr_count = haze_cli_render_attrs(cam, scene, args->input, named->name, budget, attrs);
         if (grids->surface != NULL)
             xo.attr_count += haze_cli_surface_attrs(&grids->surface_desc, attrs + xo.attr_count);
         if (look->lit || look->framed || look->exposed) { /* what the default look chose */
@@ -232,6 +235,7 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     haze_image *img = NULL;
     haze_deep_image *deep = NULL;
     haze_cli_output_set outputs = {0};
+    haze_budget_result budget = {0};
     int code = 1;
     haze_cli_signals_install();
     const haze_executor ex = haze_tbb_executor(args.threads);
@@ -272,7 +276,15 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     if (haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
         goto fail;
     haze_cli_surface_finish(&scene, &cam, &grids);
-    const haze_volume vol = haze_cli_volume(&grids, &scene);
+    /* The error budget chooses what the flags and the scene left open. */
+    const double t_budget = now_s();
+    const haze_volume probed = haze_cli_volume(&grids, &scene);
+    if (haze_cli_budget_apply(&args, &scene, &probed, &cam, &ex, &budget, &err) != HAZE_OK)
+        goto fail;
+    const double budget_s = now_s() - t_budget;
+    haze_volume vol = haze_cli_volume(&grids, &scene);
+    if (budget.light_caches != NULL)
+        vol.light_cache = (const haze_light_cache *const *)budget.light_caches;
 
     /* Refuse what would not finish or fit, before any pixel is allocated. */
     haze_work_estimate estimate;
@@ -311,6 +323,7 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
                     &prog, &err) != HAZE_OK)
         goto fail;
     times.render_s = now_s() - t_render;
+    times.budget_s = budget_s;
     if (show)
         progress_finish(&prog);
     haze_cli_look_expose(&args, img, &look);
@@ -320,12 +333,13 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
 
     /* Write. */
     const double t_write = now_s();
-    if (write_images(&outputs, img, deep, &cam, &scene, &look, &args, &grids, &ex, &err) != HAZE_OK)
+    if (write_images(&outputs, img, deep, &cam, &scene, &look, &args, &grids, &budget, &ex, &err) !=
+        HAZE_OK)
         goto fail;
     times.write_s = now_s() - t_write;
     if (args.stats)
         haze_cli_render_stats(stderr, &counters, scene.render.integrate.estimator, &times,
-                              &estimate);
+                              &estimate, &budget);
     code = 0;
 fail:
     if (code != 0)
@@ -334,6 +348,7 @@ fail:
     if (haze_cli_signals_caught() != 0)
         code = 128 + haze_cli_signals_caught(); /* the files are complete, or were removed */
     haze_image_destroy(img);
+    haze_budget_result_free(&budget);
     haze_deep_image_destroy(deep);
     haze_cli_grids_destroy(&grids);
     return code;
@@ -346,6 +361,8 @@ int haze_cmd_render(int argc, char **argv)
     const int usage_code = haze_cli_render_parse(argc, argv, &scratch, &args);
     if (usage_code >= 0)
         return usage_code;
+    if (haze_cli_budget_check_flags(&args) >= 0)
+        return 2;
     const int code = haze_cli_render_sequence(&args, render_frame, NULL, NULL);
     return code >= 0 ? code : render_frame(&args, NULL);
 }

@@ -55,4 +55,7 @@ const char *haze_cli_render_flag(const haze_cli_render_args *args, const char *n
  * wins), whatever their order on the command line. */
 void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene);
 
+/* Whether the scene flag name (e.g. "--step") was given. */
+bool haze_cli_render_flag_given(const haze_cli_render_args *args, const char *name);
+
 #endif
