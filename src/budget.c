@@ -2,6 +2,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include "haze/budget.h"
 
+#include "haze/light_cache.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -379,7 +381,7 @@ haze_status haze_budget_choose(const haze_volume *vol, const haze_camera *cam, d
 void haze_budget_result_free(haze_budget_result *res)
 {
     for (int i = 0; i < res->light_count; ++i)
-        haze_tree_destroy(res->light_caches[i]);
+        haze_light_cache_destroy(res->light_caches[i]);
     free(res->light_caches);
     res->light_caches = NULL;
     res->light_count = 0;

@@ -112,7 +112,7 @@ static double rmse(const haze_image *ref, const haze_image *img, const char *con
 static void free_caches(haze_probe_image *p)
 {
     for (int i = 0; p->caches != NULL && i < p->vol.light_count; ++i)
-        haze_tree_destroy(p->caches[i]);
+        haze_light_cache_destroy(p->caches[i]);
     free(p->caches);
     p->caches = NULL;
 }
@@ -171,7 +171,7 @@ haze_status haze_probe_image_measure(haze_probe_image *p, const haze_config *c,
     haze_status s = HAZE_OK;
     if (cached) {
         s = build_caches(p, &vol, c, err);
-        vol.light_cache = (const haze_tree *const *)p->caches;
+        vol.light_cache = (const haze_light_cache *const *)p->caches;
     }
     haze_image *img = NULL;
     if (s == HAZE_OK)
@@ -194,12 +194,12 @@ haze_status haze_probe_image_measure(haze_probe_image *p, const haze_config *c,
     return s;
 }
 
-haze_tree **haze_probe_image_take_caches(haze_probe_image *p, const haze_config *c)
+haze_light_cache **haze_probe_image_take_caches(haze_probe_image *p, const haze_config *c)
 {
     if (p->caches == NULL || c->render.shadows != HAZE_SHADOWS_CACHED ||
         !same_caches(&p->cache_config, c))
         return NULL;
-    haze_tree **caches = p->caches;
+    haze_light_cache **caches = p->caches;
     p->caches = NULL;
     return caches;
 }

@@ -21,7 +21,7 @@ LAYERS = [
                   "src/illustration.c",  # illustration effects' definitions
                   "src/aov.c", "src/deep.c",
                   "src/deep_build.c"]),  # deep samples from logged stretches
-    ("integrator", ["src/integrator/", "src/light_cache.c"]),
+    ("integrator", ["src/integrator/", "src/light_cache"]),
     ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c",
                 "src/render_deep.c",  # deep output of a render
                 "src/probe.c", "src/budget.c"]),  # error budget

@@ -61,7 +61,7 @@ typedef struct haze_budget_result {
     /* With cached shadows chosen, the light caches the probe built, which are the ones the render
      * would build (one per light, NULL for ambient ones; light_count entries): set them as the
      * volume's light_cache to skip building them again. Owned: haze_budget_result_free. */
-    haze_tree **light_caches;
+    struct haze_light_cache **light_caches;
     int light_count;
 } haze_budget_result;
 

@@ -119,7 +119,7 @@ typedef struct haze_volume {
     double shadow_step_voxels; /* march step of shadow rays (0: HAZE_SHADOW_STEP_VOXELS) */
     /* Per light, a cached optical depth volume (light_cache.h) or NULL to trace shadow rays. The
      * array has light_count entries, or is NULL. */
-    const haze_tree *const *light_cache;
+    const struct haze_light_cache *const *light_cache;
     /* Per-voxel color: a vec3 grid as one tree per channel (all three or none). With an emitting
      * model it multiplies, per channel, what the medium sends out in proportion to its density:
      * the emission (material.emission) and the single-scattering albedo, at each sample (values
@@ -156,6 +156,9 @@ typedef struct haze_counters {
     uint64_t shadow_rays;   /* shadow rays traced (also those that build a light cache) */
     uint64_t illustrated_samples; /* samples the illustration effects changed (0 without them) */
     uint64_t surface_cells; /* cells where a ray's cubic was solved for the surface (0 without) */
+    /* The light caches haze_render built: their voxels and build time in nanoseconds. */
+    uint64_t light_cache_voxels;
+    uint64_t light_cache_build_ns;
 } haze_counters;
 
 void haze_counters_add(haze_counters *sum, const haze_counters *c);

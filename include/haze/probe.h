@@ -39,7 +39,7 @@ typedef struct haze_probe_image {
     double reference_s;    /* its wall time */
     /* The light caches of the last cached configuration measured (owned), kept for the next one
      * with the same shadow settings, and the work of building them. */
-    haze_tree **caches;
+    struct haze_light_cache **caches;
     haze_config cache_config;
     haze_counters cache_counters;
 } haze_probe_image;
@@ -74,7 +74,7 @@ haze_status haze_probe_image_measure(haze_probe_image *p, const haze_config *c,
 
 /* The light caches kept for c (one per light, NULL for ambient ones) if they are the ones c would
  * build, else NULL; the caller owns them from then on (haze_tree_destroy each, free the array). */
-haze_tree **haze_probe_image_take_caches(haze_probe_image *p, const haze_config *c);
+struct haze_light_cache **haze_probe_image_take_caches(haze_probe_image *p, const haze_config *c);
 
 /* Frees the reference and the caches; p may be zeroed or NULL. */
 void haze_probe_image_destroy(haze_probe_image *p);

@@ -12,6 +12,7 @@
 #include "haze/exr.h"
 #include "haze/exr_deep.h"
 #include "haze/image.h"
+#include "haze/light_cache.h"
 #include "haze/render.h"
 #include "haze/work_estimate.h"
 #include "look.h"
@@ -290,7 +291,7 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     const double budget_s = now_s() - t_budget;
     haze_volume vol = haze_cli_volume(&grids, &scene);
     if (budget.light_caches != NULL)
-        vol.light_cache = (const haze_tree *const *)budget.light_caches;
+        vol.light_cache = (const haze_light_cache *const *)budget.light_caches;
 
     /* Refuse what would not finish or fit, before any pixel is allocated. */
     haze_work_estimate estimate;
