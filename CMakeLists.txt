@@ -120,6 +120,9 @@ add_library(haze_core STATIC
   src/exr_deep.c
   src/exr_deep_read.c
   src/integrator/deep_record.c
+  # motion blur from a velocity grid
+  src/motion.c
+  src/integrator/blur.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
@@ -153,6 +156,7 @@ add_executable(haze
   src/cli/render_flags.c
   src/cli/render_load.c
   src/cli/render_surface.c # level sets as surfaces
+  src/cli/render_motion.c # motion blur: velocity, shutter, moving camera
   src/cli/render_output.c
   src/cli/output_set.c
   src/cli/signals.c

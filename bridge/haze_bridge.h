@@ -43,6 +43,7 @@ typedef struct haze_vdb_grid_info {
     bool has_file_bbox;
     haze_ibox file_bbox;
     double index_to_world[4][4];
+    double fps; /* the file's frames per second ("fps" metadata, motion blur), 0 when it has none */
 } haze_vdb_grid_info;
 
 /* Lists the grids of a .vdb file from its metadata, without reading any voxel data.
@@ -82,6 +83,12 @@ haze_status haze_vdb_load_fog(const char *path, const char *grid, const haze_exe
  * failure no tree is left. Otherwise as haze_vdb_load. */
 haze_status haze_vdb_load_color(const char *path, const char *grid, const haze_executor *ex,
                                 haze_tree *out[3], haze_vdb_load_stats *stats, haze_error *err);
+
+/* As haze_vdb_load_color, for a velocity grid (world units per second; motion.h): also fails,
+ * naming the grid and the first voxel, when a value is not finite (NaN or infinite), and a
+ * missing grid's message says where Houdini and Blender put theirs ('vel', 'velocity'). */
+haze_status haze_vdb_load_velocity(const char *path, const char *grid, const haze_executor *ex,
+                                   haze_tree *out[3], haze_vdb_load_stats *stats, haze_error *err);
 
 /* OpenVDB's own view of any grid, whatever its value type: what `haze info` shows for grids haze
  * cannot load (vec3, int, bool), and what tests compare haze trees against. */

@@ -45,11 +45,18 @@ template <typename T> bool fits_float(const T &v, int c)
     return !std::isfinite(x) || std::fabs(x) <= static_cast<double>(FLT_MAX);
 }
 
+// A value haze can store: within float's range, and with finite set (velocity) finite too.
+template <typename T> bool acceptable(const T &v, int c, bool finite)
+{
+    return finite ? std::isfinite(value_of(v, c)) && fits_float(v, c) : fits_float(v, c);
+}
+
 template <typename LeafT> struct FillJob {
     std::vector<const LeafT *> source;
     std::vector<uint32_t> target;
     haze_tree_builder *builder;
     int component;                           // vec3 grids: which one
+    bool finite = false;                     // refuse non-finite values too (velocity)
     std::atomic<uint64_t> overflows{0};      // values beyond float's range
     std::atomic<int64_t> first_overflow{-1}; // a leaf holding one
 };
@@ -64,7 +71,7 @@ template <typename LeafT> void fill_leaves(void *ctx, int64_t begin, int64_t end
         uint64_t overflows = 0;
         for (int v = 0; v < HAZE_LEAF_SIZE; ++v) {
             dst->values[v] = component(values[v], job->component);
-            overflows += !fits_float(values[v], job->component);
+            overflows += !acceptable(values[v], job->component, job->finite);
         }
         if (overflows > 0) {
             job->overflows += overflows;
@@ -80,7 +87,7 @@ template <typename LeafT> void fill_leaves(void *ctx, int64_t begin, int64_t end
 // Converts the grid (component c of a vec3 grid) into a haze tree.
 template <typename GridT>
 haze_status convert_typed(const GridT &grid, const char *path, const haze_executor *ex, int comp,
-                          haze_tree **out, haze_error *err)
+                          bool finite, haze_tree **out, haze_error *err)
 {
     using TreeT = typename GridT::TreeType;
     using RootT = typename TreeT::RootNodeType;
@@ -109,13 +116,14 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
     FillJob<LeafT> job;
     job.builder = b;
     job.component = comp;
+    job.finite = finite;
     job.source.reserve(counts[0]);
     job.target.reserve(counts[0]);
     uint64_t tile_overflows = 0;
     openvdb::Coord overflow_at;
     double overflow_value = 0.0;
     auto note_overflow = [&](const openvdb::Coord &c, const auto &v) {
-        if (fits_float(v, comp))
+        if (acceptable(v, comp, finite))
             return;
         if (tile_overflows++ == 0) {
             overflow_at = c;
@@ -175,12 +183,20 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
         if (tile_overflows == 0) { // the first leaf that holds one: which voxel
             const LeafT &leaf = *job.source[static_cast<size_t>(job.first_overflow.load())];
             for (auto it = leaf.cbeginValueAll(); it; ++it)
-                if (!fits_float(*it, comp)) {
+                if (!acceptable(*it, comp, finite)) {
                     overflow_at = it.getCoord();
                     overflow_value = value_of(*it, comp);
                     break;
                 }
         }
+        if (finite)
+            return haze_fail(err, HAZE_ERR_UNSUPPORTED,
+                             "%s: grid '%s': %llu value%s not finite or beyond float's range (%g "
+                             "at [%d, %d, %d]); a velocity must be finite",
+                             path, grid.getName().c_str(),
+                             static_cast<unsigned long long>(overflows),
+                             overflows == 1 ? " is" : "s are", overflow_value, overflow_at.x(),
+                             overflow_at.y(), overflow_at.z());
         return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                          "%s: grid '%s': %llu value%s beyond float's range (%g at [%d, %d, %d]); "
                          "haze renders float values, at most %g",
@@ -242,16 +258,17 @@ haze_status convert_grid(const openvdb::GridBase &grid, const char *path, const 
                          haze_tree **out, haze_error *err)
 {
     if (const auto *g = dynamic_cast<const openvdb::FloatGrid *>(&grid))
-        return convert_typed(*g, path, ex, 0, out, err);
+        return convert_typed(*g, path, ex, 0, false, out, err);
     if (const auto *g = dynamic_cast<const openvdb::DoubleGrid *>(&grid))
-        return convert_typed(*g, path, ex, 0, out, err);
+        return convert_typed(*g, path, ex, 0, false, out, err);
     return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                      "%s: grid '%s' has type %s; haze needs a scalar float or double grid", path,
                      grid.getName().c_str(), grid.valueType().c_str());
 }
 
 haze_status convert_vec3_grid(const openvdb::GridBase &grid, const char *path,
-                              const haze_executor *ex, haze_tree *out[3], haze_error *err)
+                              const haze_executor *ex, bool finite, haze_tree *out[3],
+                              haze_error *err)
 {
     out[0] = out[1] = out[2] = nullptr;
     haze_status s = HAZE_OK;
@@ -259,13 +276,14 @@ haze_status convert_vec3_grid(const openvdb::GridBase &grid, const char *path,
     const auto *gd = dynamic_cast<const openvdb::Vec3DGrid *>(&grid);
     for (int c = 0; c < 3 && s == HAZE_OK; ++c) {
         if (gs != nullptr)
-            s = convert_typed(*gs, path, ex, c, &out[c], err);
+            s = convert_typed(*gs, path, ex, c, finite, &out[c], err);
         else if (gd != nullptr)
-            s = convert_typed(*gd, path, ex, c, &out[c], err);
+            s = convert_typed(*gd, path, ex, c, finite, &out[c], err);
         else
             s = haze_fail(err, HAZE_ERR_UNSUPPORTED,
-                          "%s: grid '%s' has type %s; a color grid must be vec3s or vec3d", path,
-                          grid.getName().c_str(), grid.valueType().c_str());
+                          "%s: grid '%s' has type %s; a %s grid must be vec3s or vec3d", path,
+                          grid.getName().c_str(), grid.valueType().c_str(),
+                          finite ? "velocity" : "color");
     }
     if (s != HAZE_OK)
         for (int c = 0; c < 3; ++c) {

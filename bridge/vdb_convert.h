@@ -15,9 +15,11 @@ haze_status convert_grid(const openvdb::GridBase &grid, const char *path, const 
                          haze_tree **out, haze_error *err);
 
 // Converts a loaded vec3s or vec3d grid into three haze trees, one per component (x, y, z), each
-// with the grid's topology; on failure none is left.
+// with the grid's topology; with finite (a velocity) a non-finite value is an error naming its
+// voxel. On failure none is left.
 haze_status convert_vec3_grid(const openvdb::GridBase &grid, const char *path,
-                              const haze_executor *ex, haze_tree *out[3], haze_error *err);
+                              const haze_executor *ex, bool finite, haze_tree *out[3],
+                              haze_error *err);
 
 // Turns a level set grid (float or double) into OpenVDB's fog volume of its interior, in place
 // (tools::sdfToFogVolume); fails naming path and shown (the grid's name) for any other grid.

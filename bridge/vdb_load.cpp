@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -123,22 +124,38 @@ void copy_str(char *dst, size_t n, const std::string &src)
     std::snprintf(dst, n, "%s", src.c_str());
 }
 
-// Picks the grid to read from the metadata (a scalar one, or a named vec3 one for color) as its
-// position in grids; fails with a message naming what the file has.
-haze_status pick_grid(const char *path, const openvdb::GridPtrVec &grids, const char *want,
-                      bool vec3, size_t *picked, haze_error *err)
+// What a load reads: one scalar grid (as stored, or a level set's interior as fog), or a named
+// vec3 grid (a color grid, or a velocity grid, whose values must also be finite).
+enum class Kind { scalar, fog, color, velocity };
+
+bool is_vec3_kind(Kind k)
 {
+    return k == Kind::color || k == Kind::velocity;
+}
+
+// Picks the grid to read from the metadata (a scalar one, or a named vec3 one for color or
+// velocity) as its position in grids; fails with a message naming what the file has.
+haze_status pick_grid(const char *path, const openvdb::GridPtrVec &grids, const char *want,
+                      Kind kind, size_t *picked, haze_error *err)
+{
+    const bool vec3 = is_vec3_kind(kind);
+    const char *noun = kind == Kind::velocity ? "velocity" : "color";
     if (vec3 && (want == nullptr || want[0] == '\0'))
-        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: a color grid must be named", path);
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "%s: a %s grid must be named", path, noun);
     if (want != nullptr && want[0] != '\0') {
         haze_status s = find_grid(path, grids, want, picked, err);
+        if (s != HAZE_OK && kind == Kind::velocity && err != nullptr) {
+            char msg[HAZE_ERROR_MESSAGE_SIZE];
+            std::snprintf(msg, sizeof msg, "%s", err->message);
+            haze_fail(err, s, "%s; Houdini names the velocity 'vel', Blender 'velocity'", msg);
+        }
         if (s != HAZE_OK)
             return s;
         const std::string &type = grids[*picked]->valueType();
         if (vec3 && !is_vec3_type(type))
             return haze_fail(err, HAZE_ERR_UNSUPPORTED,
-                             "%s: grid '%s' has type %s; a color grid must be vec3s or vec3d", path,
-                             want, type.c_str());
+                             "%s: grid '%s' has type %s; a %s grid must be vec3s or vec3d", path,
+                             want, type.c_str(), noun);
         if (!vec3 && !is_scalar_type(type))
             return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                              "%s: grid '%s' has type %s; haze needs a scalar float or double grid",
@@ -214,6 +231,8 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
     file.close();
     const openvdb::Metadata::Ptr creator = file_meta ? (*file_meta)["creator"] : nullptr;
     const std::string creator_text = creator ? creator->str() : std::string();
+    const openvdb::Metadata::Ptr fps_meta = file_meta ? (*file_meta)["fps"] : nullptr;
+    const double fps = fps_meta ? std::strtod(fps_meta->str().c_str(), nullptr) : 0.0;
     const size_t n = meta->size();
     auto *out = static_cast<haze_vdb_grid_info *>(std::calloc(n ? n : 1, sizeof **grids));
     if (out == nullptr)
@@ -234,6 +253,7 @@ haze_status list_grids(const char *path, haze_vdb_grid_info **grids, int *count,
         out[i].name_index = static_cast<int>(haze_bridge::name_index(*meta, i, &name_count));
         out[i].name_count = static_cast<int>(name_count);
         copy_str(out[i].creator, sizeof out[i].creator, creator_text);
+        out[i].fps = std::isfinite(fps) && fps > 0.0 ? fps : 0.0;
         if (out[i].is_affine)
             (void)haze_bridge::affine_matrix(g.transform(), out[i].index_to_world);
         file_bbox(g, &out[i]);
@@ -279,9 +299,8 @@ haze_status read_grid(const char *path, const FileLayout &layout, openvdb::io::F
 
 // haze_vdb_load (one scalar grid into out[0]) and haze_vdb_load_color (a vec3 grid into
 // out[0..2]). On failure out may hold trees; the caller destroys them.
-haze_status load_grid(const char *path, const char *grid, bool vec3, bool fog,
-                      const haze_executor *ex, haze_tree **out, haze_vdb_load_stats *stats,
-                      haze_error *err)
+haze_status load_grid(const char *path, const char *grid, Kind kind, const haze_executor *ex,
+                      haze_tree **out, haze_vdb_load_stats *stats, haze_error *err)
 {
     init_openvdb();
     FileLayout layout;
@@ -293,7 +312,7 @@ haze_status load_grid(const char *path, const char *grid, bool vec3, bool fog,
     file.open(false);
     openvdb::GridPtrVecPtr meta = file.readAllGridMetadata();
     size_t at = 0;
-    if ((s = pick_grid(path, *meta, grid, vec3, &at, err)) != HAZE_OK)
+    if ((s = pick_grid(path, *meta, grid, kind, &at, err)) != HAZE_OK)
         return s;
     const openvdb::GridBase &picked = *(*meta)[at];
     if (!picked.transform().isLinear())
@@ -308,11 +327,13 @@ haze_status load_grid(const char *path, const char *grid, bool vec3, bool fog,
     file.close();
     const double read_s = seconds_since(t0);
     const auto t1 = Clock::now();
-    if (fog && (s = haze_bridge::sdf_to_fog(
-                    *loaded, path, haze_bridge::display_name(*meta, at).c_str(), err)) != HAZE_OK)
+    if (kind == Kind::fog &&
+        (s = haze_bridge::sdf_to_fog(*loaded, path, haze_bridge::display_name(*meta, at).c_str(),
+                                     err)) != HAZE_OK)
         return s;
-    s = vec3 ? haze_bridge::convert_vec3_grid(*loaded, path, ex, out, err)
-             : haze_bridge::convert_grid(*loaded, path, ex, out, err);
+    s = is_vec3_kind(kind)
+            ? haze_bridge::convert_vec3_grid(*loaded, path, ex, kind == Kind::velocity, out, err)
+            : haze_bridge::convert_grid(*loaded, path, ex, out, err);
     if (s != HAZE_OK)
         return s;
     if (stats != nullptr) {
@@ -325,16 +346,15 @@ haze_status load_grid(const char *path, const char *grid, bool vec3, bool fog,
 }
 
 // haze_vdb_load and haze_vdb_load_color: out[0..n-1] are trees on success, all NULL on failure.
-haze_status load_trees(const char *path, const char *grid, bool vec3, bool fog,
-                       const haze_executor *ex, haze_tree **out, haze_vdb_load_stats *stats,
-                       haze_error *err)
+haze_status load_trees(const char *path, const char *grid, Kind kind, const haze_executor *ex,
+                       haze_tree **out, haze_vdb_load_stats *stats, haze_error *err)
 {
-    const int n = vec3 ? 3 : 1;
+    const int n = is_vec3_kind(kind) ? 3 : 1;
     for (int c = 0; c < n; ++c)
         out[c] = nullptr;
     haze_status s = check_file(path, err);
     if (s == HAZE_OK)
-        s = guard(path, err, [&] { return load_grid(path, grid, vec3, fog, ex, out, stats, err); });
+        s = guard(path, err, [&] { return load_grid(path, grid, kind, ex, out, stats, err); });
     if (s != HAZE_OK)
         for (int c = 0; c < n; ++c) {
             haze_tree_destroy(out[c]);
@@ -402,21 +422,28 @@ extern "C" haze_status haze_vdb_list(const char *path, haze_vdb_grid_info **grid
 extern "C" haze_status haze_vdb_load(const char *path, const char *grid, const haze_executor *ex,
                                      haze_tree **out, haze_vdb_load_stats *stats, haze_error *err)
 {
-    return load_trees(path, grid, false, false, ex, out, stats, err);
+    return load_trees(path, grid, Kind::scalar, ex, out, stats, err);
 }
 
 extern "C" haze_status haze_vdb_load_fog(const char *path, const char *grid,
                                          const haze_executor *ex, haze_tree **out,
                                          haze_vdb_load_stats *stats, haze_error *err)
 {
-    return load_trees(path, grid, false, true, ex, out, stats, err);
+    return load_trees(path, grid, Kind::fog, ex, out, stats, err);
 }
 
 extern "C" haze_status haze_vdb_load_color(const char *path, const char *grid,
                                            const haze_executor *ex, haze_tree *out[3],
                                            haze_vdb_load_stats *stats, haze_error *err)
 {
-    return load_trees(path, grid, true, false, ex, out, stats, err);
+    return load_trees(path, grid, Kind::color, ex, out, stats, err);
+}
+
+extern "C" haze_status haze_vdb_load_velocity(const char *path, const char *grid,
+                                              const haze_executor *ex, haze_tree *out[3],
+                                              haze_vdb_load_stats *stats, haze_error *err)
+{
+    return load_trees(path, grid, Kind::velocity, ex, out, stats, err);
 }
 
 extern "C" haze_status haze_vdb_count(const char *path, const char *grid, haze_vdb_counts *out,

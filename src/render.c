@@ -3,6 +3,7 @@
 #include "enum_names.h"
 
 #include "haze/light_cache.h"
+#include "haze/motion.h"
 #include "haze/shadow_extent.h"
 #include "haze/work_estimate.h"
 
@@ -162,16 +163,19 @@ static uint8_t *coverage_mask(const haze_volume *vol, const haze_camera *cam,
 {
     if (opts->integrate.traversal == HAZE_TRAVERSAL_DENSE ||
         opts->integrate.filter == HAZE_FILTER_TRICUBIC || vol->density == NULL ||
-        vol->surface != NULL)
-        return NULL;
+        vol->surface != NULL ||
+        (opts->camera_at != NULL && opts->shutter_open_s < opts->shutter_close_s))
+        return NULL; /* (a moving camera sees what its first position does not) */
     coverage cv = {cam, calloc((size_t)cam->width * (size_t)cam->height, 1), false};
     if (cv.mask == NULL)
         return NULL;
-    /* A value reaches one voxel (trilinear, nearest); one more voxel for rounding. */
+    /* A value reaches one voxel (trilinear, nearest); one more voxel for rounding. Blurred, the
+     * grids reach as far as their motion's reach trees. */
     const double reach = 1.0;
-    cover_tree(&cv, vol->density, reach);
-    cover_tree(&cv, vol->temperature, reach);
-    cover_tree(&cv, vol->emission, reach);
+    const haze_motion *m = haze_motion_moves(vol->motion) ? vol->motion : NULL;
+    cover_tree(&cv, m != NULL ? m->reach[0] : vol->density, reach);
+    cover_tree(&cv, m != NULL && m->reach[1] != NULL ? m->reach[1] : vol->temperature, reach);
+    cover_tree(&cv, m != NULL && m->reach[2] != NULL ? m->reach[2] : vol->emission, reach);
     if (cv.all) {
         free(cv.mask);
         return NULL;
@@ -193,18 +197,19 @@ typedef struct render_job {
     void *progress_ctx;
     const uint8_t *trace;    /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
     const haze_aov_job *aov; /* NULL: no AOV layers */
+    bool timed;              /* motion blur: each ray at its own shutter time */
     atomic_bool deep_failed; /* a pixel's deep samples did not fit in memory */
 } render_job;
 
 /* The pixel's one ray with its deep samples, their t turned into camera depth. */
-static void deep_ray(render_job *job, const haze_ray *ray, double u, int x, int y,
-                     haze_ray_result *res, haze_counters *c)
+static void deep_ray(render_job *job, const haze_integrator *in, const haze_ray *ray, double u,
+                     int x, int y, haze_ray_result *res, haze_counters *c)
 {
     const haze_render_options *o = job->opts;
     haze_deep_samples list = {NULL, 0, 0, 0};
     const double step =
         o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
-    haze_integrator_ray_deep(&job->integrator, ray, 0.0, HUGE_VAL, u, step, &list, res, c);
+    haze_integrator_ray_deep(in, ray, 0.0, HUGE_VAL, u, step, &list, res, c);
     for (size_t k = 0; k < list.count; ++k) {
         float *zs[2] = {&list.items[k].z, &list.items[k].z_back};
         for (int e = 0; e < 2; ++e) {
@@ -238,14 +243,29 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         }
         const double u = haze_hash_uniform(o->seed, pixel, (uint64_t)s, 0);
         haze_ray ray;
-        haze_camera_ray(job->cam, px, py, &ray);
+        const haze_integrator *in = &job->integrator;
+        haze_integrator at; /* motion blur: the integrator at this ray's time */
+        double time_s = 0.0;
+        if (job->timed) {
+            /* Stratified over the pixel's rays; its own hash, so nothing else changes. */
+            const double xi =
+                ((double)s + haze_hash_uniform(o->seed, pixel, (uint64_t)s, 3)) / (double)o->spp;
+            time_s = o->shutter_open_s + (o->shutter_close_s - o->shutter_open_s) * xi;
+            haze_integrator_at(in, time_s, &at);
+            in = &at;
+        }
+        haze_camera moved;
+        const haze_camera *cam = job->cam;
+        if (job->timed && o->camera_at != NULL && o->camera_at(o->camera_ctx, time_s, &moved))
+            cam = &moved;
+        haze_camera_ray(cam, px, py, &ray);
         haze_ray_result res;
         if (o->deep != NULL)
-            deep_ray(job, &ray, u, x, y, &res, c);
+            deep_ray(job, in, &ray, u, x, y, &res, c);
         else
-            haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
+            haze_integrator_ray(in, &ray, 0.0, HUGE_VAL, u, &res, c);
         if (job->aov != NULL)
-            haze_aov_job_ray(job->aov, &ray, u, &res, &aov_sums, c);
+            haze_aov_job_ray(job->aov, &ray, u, time_s, &res, &aov_sums, c);
         for (int ch = 0; ch < 3; ++ch)
             rgb[ch] += (double)res.rgb[ch];
         alpha += (double)res.alpha;
@@ -334,7 +354,8 @@ static haze_status shadow_aids_build(shadow_aids *a, const haze_volume *vol, con
         for (int i = 0; i < vol->light_count; ++i)
             if (vol->lights[i].type == HAZE_LIGHT_DIRECTIONAL) {
                 const haze_status s = haze_shadow_extent_build(
-                    vol->density, vol->lights[i].direction, &a->extents[i], err);
+                    haze_motion_moves(vol->motion) ? vol->motion->reach[0] : vol->density,
+                    vol->lights[i].direction, &a->extents[i], err);
                 if (s != HAZE_OK)
                     return s;
             }
@@ -381,6 +402,23 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         return haze_fail(err, HAZE_ERR_INVALID_ARG,
                          "render: deep output needs spp 1, an estimator other than ratio, the "
                          "camera's size and no region");
+    const bool timed = opts->shutter_open_s < opts->shutter_close_s;
+    if (!(isfinite(opts->shutter_open_s) && isfinite(opts->shutter_close_s)) ||
+        opts->shutter_open_s > opts->shutter_close_s)
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "render: the shutter opens at %g s, after it closes at %g s",
+                         opts->shutter_open_s, opts->shutter_close_s);
+    if (haze_motion_moves(vol->motion) && (opts->shutter_open_s < vol->motion->open_s ||
+                                           opts->shutter_close_s > vol->motion->close_s))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "render: the shutter [%g, %g] s is wider than the motion's [%g, %g] s",
+                         opts->shutter_open_s, opts->shutter_close_s, vol->motion->open_s,
+                         vol->motion->close_s);
+    if (haze_motion_moves(vol->motion) && timed && opts->shadows == HAZE_SHADOWS_CACHED &&
+        haze_volume_scatters(vol))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "render: cached shadows hold one instant and cannot follow motion blur; "
+                         "use marched shadows");
     haze_pixel_region rg = opts->region;
     if (haze_pixel_region_is_whole(&rg)) {
         rg.x1 = cam->width;
@@ -398,6 +436,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
     render_job job;
     memset(&job, 0, sizeof job);
     job.region = rg;
+    job.timed = timed;
     job.cam = cam;
     job.opts = opts;
     job.r = haze_image_channel(img, "R");

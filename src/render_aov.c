@@ -95,12 +95,22 @@ static double depth_at(const haze_aov_job *job, const haze_ray *ray, double t)
     return haze_camera_depth(job->cam, p);
 }
 
-void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u,
+/* in, or (motion blur, time_s not 0) a copy of it at time_s in *at. */
+static const haze_integrator *at_time(const haze_integrator *in, double time_s, haze_integrator *at)
+{
+    if (time_s == 0.0)
+        return in;
+    haze_integrator_at(in, time_s, at);
+    return at;
+}
+
+void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u, double time_s,
                       const haze_ray_result *beauty, haze_aov_sums *s, haze_counters *c)
 {
     haze_ray_result r;
+    haze_integrator at;
     for (int l = 0; l < job->rgb_count; ++l) {
-        haze_integrator_ray(&job->rgb[l], ray, 0.0, HUGE_VAL, u, &r, c);
+        haze_integrator_ray(at_time(&job->rgb[l], time_s, &at), ray, 0.0, HUGE_VAL, u, &r, c);
         for (int ch = 0; ch < 3; ++ch)
             s->rgb[l][ch] += (double)r.rgb[ch];
     }
@@ -115,7 +125,8 @@ void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u,
         for (int e = 0; e < 2; ++e) {
             if (outs[e] == NULL)
                 continue;
-            haze_integrator_ray_z(&job->depth, ray, 0.0, HUGE_VAL, u, fractions[e] * alpha, &r, c);
+            haze_integrator_ray_z(at_time(&job->depth, time_s, &at), ray, 0.0, HUGE_VAL, u,
+                                  fractions[e] * alpha, &r, c);
             const double d = depth_at(job, ray, r.t_z);
             if (e == 0 && d < s->front)
                 s->front = d;

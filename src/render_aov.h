@@ -39,8 +39,8 @@ int haze_aov_job_channels(const haze_aov_job *job);
 
 void haze_aov_sums_clear(haze_aov_sums *s);
 
-/* Adds one pixel ray's layers (beauty is its beauty result) into s. */
-void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u,
+/* Adds one pixel ray's layers (beauty is its beauty result, at shutter time time_s) into s. */
+void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u, double time_s,
                       const haze_ray_result *beauty, haze_aov_sums *s, haze_counters *c);
 
 /* Stores the pixel's layers at index i, averaged over rays. */

@@ -66,6 +66,8 @@ set_tests_properties(cli PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 
 # Keyframed cameras and lights: exact at keys, continuous between them.
 haze_c_test(keyframes)
+# Motion blur: velocity grids and moving cameras
+haze_c_test(motion)
 
 # Frame sequences: tokens, frame lists, the frames a folder holds (the CLI's own file, compiled in).
 haze_c_test(frames)

@@ -18,6 +18,7 @@
 #include "haze/light.h"
 #include "haze/light_cache.h"
 #include "haze/material.h"
+#include "haze/motion.h"
 #include "haze/output.h"
 #include "haze/parallel.h"
 #include "haze/ranges.h"

@@ -76,6 +76,7 @@ const char *haze_compositing_name(haze_compositing c);
 
 struct haze_transfer;
 struct haze_blackbody_table;
+struct haze_motion;
 
 /* ---- Surfaces: an isosurface drawn opaque, alone or inside the fog (docs/surfaces.md) -------- */
 
@@ -130,6 +131,9 @@ typedef struct haze_volume {
     /* An opaque isosurface, or NULL. With it, density may be NULL (a surface alone). Primary rays
      * end at it (the fog in front is composited over its shading) and shadow rays stop at it. */
     const haze_surface *surface;
+    /* Motion blur (motion.h): each grid the material reads is sampled at x - v(x) t, t the ray's
+     * time in the shutter; NULL (or a motion that does not move): no blur. */
+    const struct haze_motion *motion;
 } haze_volume;
 
 /* Whether the volume is lit: single_scatter with at least one light (then shadows are traced or
@@ -211,6 +215,10 @@ typedef struct haze_medium {
      * every other step of the ray as in the beauty (docs/aovs.md). Both 0 for the beauty. */
     bool emission_off;   /* the medium's own light: emission, fire, emission grid, transfer color */
     uint32_t lights_off; /* bit i: light i's in-scattered light */
+    /* Motion blur: the volume's motion when it moves (else NULL: every read unblurred), and the
+     * time its rays see, in seconds from the frame's (set per ray by haze_integrator_at). */
+    const struct haze_motion *motion;
+    double time_s;
 } haze_medium;
 
 /* Prepares the medium of primary rays (shadow false) or of shadow rays (shadow true: vol and opts
@@ -234,6 +242,10 @@ void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
  * sources add up to the beauty. */
 void haze_integrator_init_layer(haze_integrator *in, const haze_volume *vol,
                                 const haze_integrate_options *opts, bool emission, uint32_t lights);
+
+/* out = in with its rays at shutter time time_s (seconds from the frame's time): a blurred render
+ * integrates each ray through such a copy, made on the caller's stack. */
+void haze_integrator_at(const haze_integrator *in, double time_s, haze_integrator *out);
 
 /* Integrates the world-space ray (origin, unit dir) over t in [t0, t1] with march step jitter u
  * in [0, 1) (which also seeds the ratio estimator's random numbers). Never produces NaN or

@@ -34,6 +34,10 @@ typedef enum haze_shadows {
 int haze_shadows_parse(const char *name);
 const char *haze_shadows_name(haze_shadows s);
 
+/* The camera at shutter time time_s (seconds from the frame's time) into out; false leaves the
+ * render's camera in place. Called from worker threads: it must be pure. */
+typedef bool (*haze_camera_at_fn)(const void *ctx, double time_s, haze_camera *out);
+
 /* A rectangle of pixels: corners x0, y0 (inclusive) to x1, y1 (exclusive), row 0 at the top.
  * All zero: the whole image. */
 typedef struct haze_pixel_region {
@@ -58,14 +62,18 @@ typedef struct haze_render_options {
     haze_deep_image *deep;    /* not NULL: each pixel's deep samples go here (spp 1; not ratio) */
     double deep_alpha_step;   /* deep: at most this opacity added per sample (0: the default) */
     haze_pixel_region region; /* the pixels rendered (all zero: every pixel) */
+    /* Motion blur: each ray's time is drawn in [shutter_open_s, shutter_close_s] (seconds from
+     * the frame's time; stratified over a pixel's rays, from their own hash), and the volume's
+     * motion and the camera are taken at it. Equal (the default): every ray at time 0. */
+    double shutter_open_s, shutter_close_s;
+    haze_camera_at_fn camera_at; /* the moving camera, or NULL: cam at every time */
+    const void *camera_ctx;
 } haze_render_options;
 
 #define HAZE_RENDER_OPTIONS_DEFAULT                                                                \
     {                                                                                              \
         1, 0, HAZE_INTEGRATE_OPTIONS_DEFAULT, 16, HAZE_SHADOWS_MARCHED, 0, false, {0}, NULL, 0.0,  \
-        {                                                                                          \
-            0, 0, 0, 0                                                                             \
-        }                                                                                          \
+            {0, 0, 0, 0}, 0.0, 0.0, NULL, NULL                                                     \
     }
 
 /* Called from worker threads after each tile with the work done so far out of the total

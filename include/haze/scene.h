@@ -60,6 +60,8 @@ typedef struct haze_scene_volume {
     char temperature_grid[128];      /* "" = none: fire emission reads this grid (kelvin * scale) */
     char emission_grid[128];         /* "" = none: emission strength per voxel */
     char color_grid[128];            /* "" = none: a vec3 grid tinting emission and albedo */
+    char velocity_grid[128];         /* "" = none: a vec3 grid (world units per second) that
+                                      * blurs the volume over the shutter */
     double placement[4][4];          /* world transform applied on top of the grid's own */
     haze_grid_use use;               /* volume.use: how the density grid is drawn */
 } haze_scene_volume;
@@ -77,6 +79,21 @@ typedef struct haze_scene_animation {
     haze_curve eye, lookat, up, fov_deg; /* count 0: not animated */
     haze_scene_light_keys lights[HAZE_SCENE_MAX_LIGHTS];
 } haze_scene_animation;
+
+/* Motion blur's shutter: render.shutter [open, close] in frames from the frame's time (default
+ * [0, 0], closed), and render.fps (0: the volume file's "fps" metadata, else 24). */
+typedef struct haze_scene_shutter {
+    double open, close;
+    double fps;
+    bool given; /* render.shutter or --shutter; without, a velocity grid blurs over
+                 * HAZE_SCENE_DEFAULT_SHUTTER and nothing else does */
+} haze_scene_shutter;
+
+/* The shutter a velocity grid blurs over when none is given: 180 degrees, centred on the frame. */
+#define HAZE_SCENE_DEFAULT_SHUTTER 0.25
+
+/* Frames per second when neither the scene nor the file says. */
+#define HAZE_SCENE_DEFAULT_FPS 24.0
 
 typedef struct haze_scene {
     char path[HAZE_SCENE_PATH_SIZE];
@@ -101,6 +118,7 @@ typedef struct haze_scene {
     haze_transfer transfer;
     haze_scene_surface surface; /* isovalue and shading of whichever grid is the surface */
     haze_scene_animation animation;
+    haze_scene_shutter shutter;
 } haze_scene;
 
 /* Defaults for every field (what a scene that only names its volume gets). */
@@ -112,6 +130,13 @@ haze_status haze_scene_load(const char *path, haze_scene *scene, haze_error *err
 /* Sets the camera and the lights to their keyframed values at frame (fields without keys keep
  * theirs). A scene rendered without a frame is as at its first keys. */
 void haze_scene_at_frame(haze_scene *scene, double frame);
+
+/* Camera motion blur: whether the camera's keys move it (a curve of two keys or more), the first
+ * frame of its keys (0 without), and desc with the keyed fields (eye, lookat, up, fov) at frame.
+ * Pure; thread-safe on a scene nobody writes. */
+bool haze_scene_camera_moves(const haze_scene *scene);
+double haze_scene_first_frame(const haze_scene *scene);
+void haze_scene_camera_at(const haze_scene *scene, double frame, haze_camera_desc *desc);
 
 #ifdef __cplusplus
 }

@@ -33,12 +33,15 @@ openvdb::Vec3SGrid::Ptr velocity(const openvdb::FloatGrid &density, const openvd
     vel->setVectorType(openvdb::VEC_CONTRAVARIANT_RELATIVE);
     vel->setTransform(density.transform().copy());
     auto acc = vel->getAccessor();
-    // d(centre)/dt = 40 voxels/s up; d(radius)/dt = 12 voxels/s outward at the edge.
-    for (auto it = density.cbeginValueOn(); it; ++it) {
-        const openvdb::Vec3d p = it.getCoord().asVec3d();
+    // d(centre)/dt = 40 voxels/s up; d(radius)/dt = 12 voxels/s outward at the edge. Like a
+    // simulation's, the velocity fills the air around the smoke too (out to 8 voxels beyond its
+    // box), so that motion blur can carry the smoke there.
+    const openvdb::CoordBBox box = density.evalActiveVoxelBoundingBox().expandBy(8);
+    for (auto it = box.begin(); it; ++it) {
+        const openvdb::Vec3d p = (*it).asVec3d();
         const openvdb::Vec3d out = (p - centre) * (12.0 / radius);
         const openvdb::Vec3d v = (openvdb::Vec3d(0.0, 40.0, 0.0) + out) * kVoxel;
-        acc.setValue(it.getCoord(), openvdb::Vec3s(v));
+        acc.setValue(*it, openvdb::Vec3s(v));
     }
     return vel;
 }
@@ -62,6 +65,27 @@ void write_puff_sequence(const std::string &dir)
         char name[64];
         std::snprintf(name, sizeof name, "/puff.%04d.vdb", f);
         write(folder + name, {density, velocity(*density, centre, radius)});
+    }
+    // Motion blur's bad inputs: a velocity with a NaN voxel, and a sequence whose frame 2 has no
+    // velocity grid.
+    openvdb::Vec3d centre;
+    double radius = 0.0;
+    puff_at(1, &centre, &radius);
+    auto density = fog_grid("density");
+    density->setTransform(openvdb::math::Transform::createLinearTransform(kVoxel));
+    add_blob(*density, centre, radius, 7u, 0.35, 6.0);
+    auto vel = velocity(*density, centre, radius);
+    vel->getAccessor().setValue(openvdb::Coord(0, 0, 0), openvdb::Vec3s(0.0f, NAN, 0.0f));
+    write(dir + "/velocity_nan.vdb", {density, vel});
+    const std::string gap = dir + "/velocity_gap";
+    std::filesystem::create_directories(gap);
+    for (int f = 1; f <= 3; ++f) {
+        char name[64];
+        std::snprintf(name, sizeof name, "/puff.%04d.vdb", f);
+        if (f == 2)
+            write(gap + name, {density});
+        else
+            write(gap + name, {density, velocity(*density, centre, radius)});
     }
 }
 

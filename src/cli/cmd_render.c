@@ -269,8 +269,11 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
         goto fail;
     if (grids.density != NULL)
         haze_cli_look_light(&args, &scene, grids.density, &cam, &look);
-    if (haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
+    haze_cli_camera_motion camera_motion;
+    if (haze_cli_load_material(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK ||
+        haze_cli_load_motion(&args, &scene, volume_path, &ex, &grids, &err) != HAZE_OK)
         goto fail;
+    haze_cli_camera_motion_init(&args, &scene, &cam, &camera_motion);
     haze_cli_surface_finish(&scene, &cam, &grids);
     const haze_volume vol = haze_cli_volume(&grids, &scene);
 

@@ -93,6 +93,12 @@ static void usage(FILE *out)
           "  --stats                one JSON line of counters and timings on stderr\n"
           "  --quiet                no progress bar\n",
           out);
+    fputs("  --velocity-grid NAME   motion blur from this vec3 grid, world units per second\n"
+          "                         (Houdini: vel, Blender: velocity)\n"
+          "  --shutter OPEN,CLOSE   shutter in frames from the frame's time (default with a\n"
+          "                         velocity grid -0.25,0.25; 0,0 is closed)\n"
+          "  --fps N                frames per second (default: the file's, else 24)\n",
+          out);
     fputs("  --max-work SAMPLES     refuse a render estimated above this many samples\n"
           "                         (default 1e11 per processor)\n"
           "  --max-memory BYTES     refuse a render estimated to hold more (K, M, G, T suffixes;\n"
@@ -472,6 +478,42 @@ static const char *set_surface_color(haze_scene *s, const char *v)
     return NULL;
 }
 
+/* Motion blur: the velocity grid, the shutter in frames, frames per second. */
+static const char *set_velocity_grid(haze_scene *s, const char *v)
+{
+    if (v[0] == '\0' || strlen(v) >= sizeof s->volume.velocity_grid)
+        return "a grid name (Houdini writes 'vel', Blender 'velocity')";
+    snprintf(s->volume.velocity_grid, sizeof s->volume.velocity_grid, "%s", v);
+    return NULL;
+}
+
+static const char *set_shutter(haze_scene *s, const char *v)
+{
+    const char *expected = "OPEN,CLOSE in frames with OPEN <= CLOSE, each within 1000 (e.g. "
+                           "-0.25,0.25)";
+    char *end = NULL;
+    const double a = strtod(v, &end);
+    if (end == v || *end != ',')
+        return expected;
+    const char *rest = end + 1;
+    const double b = strtod(rest, &end);
+    if (end == rest || *end != '\0' || !(fabs(a) <= 1000.0) || !(fabs(b) <= 1000.0) || a > b)
+        return expected;
+    s->shutter.open = a;
+    s->shutter.close = b;
+    s->shutter.given = true;
+    return NULL;
+}
+
+static const char *set_fps(haze_scene *s, const char *v)
+{
+    double x = 0.0;
+    if (!haze_cli_parse_double(v, &x) || !(x > 0.0) || !(x <= 1e6))
+        return "frames per second, > 0";
+    s->shutter.fps = x;
+    return NULL;
+}
+
 /* Applied in this order after the scene is loaded. */
 static const struct scene_flag {
     const char *name;
@@ -525,6 +567,10 @@ static const struct scene_flag {
     {"--shader", true, set_shader},
     {"--isovalue", true, set_isovalue},
     {"--surface-color", true, set_surface_color},
+    /* motion blur */
+    {"--velocity-grid", true, set_velocity_grid},
+    {"--shutter", true, set_shutter},
+    {"--fps", true, set_fps},
 };
 #define SCENE_FLAGS ((int)(sizeof scene_flags / sizeof scene_flags[0]))
 _Static_assert(SCENE_FLAGS <= HAZE_CLI_SCENE_FLAG_COUNT, "scene_flags outgrew the args struct");

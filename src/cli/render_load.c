@@ -4,6 +4,8 @@
 
 #include "frames.h"
 
+#include "haze/motion.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -220,7 +222,8 @@ haze_volume haze_cli_volume(const haze_cli_grids *grids, const haze_scene *scene
                              .light_count = scene->light_count,
                              .shadow_step_voxels = scene->shadow_step_voxels,
                              .color = {grids->color[0], grids->color[1], grids->color[2]},
-                             .surface = grids->surface ? &grids->surface_desc : NULL};
+                             .surface = grids->surface ? &grids->surface_desc : NULL,
+                             .motion = grids->motion};
     return vol;
 }
 
@@ -230,8 +233,11 @@ void haze_cli_grids_destroy(haze_cli_grids *grids)
     haze_tree_destroy(grids->surface);
     haze_tree_destroy(grids->temperature);
     haze_tree_destroy(grids->emission);
-    for (int c = 0; c < 3; ++c)
+    for (int c = 0; c < 3; ++c) {
         haze_tree_destroy(grids->color[c]);
+        haze_tree_destroy(grids->velocity[c]);
+    }
+    haze_motion_destroy(grids->motion);
     free(grids->blackbody);
     memset(grids, 0, sizeof *grids);
 }

@@ -20,6 +20,8 @@ typedef struct haze_cli_grids {
     haze_blackbody_table *blackbody;   /* with the temperature grid */
     haze_tree *surface;                /* the grid drawn as a surface, or NULL */
     haze_surface surface_desc;         /* its isovalue and shading (grid: surface) */
+    haze_tree *velocity[3];            /* motion blur: the velocity grid, or NULL */
+    struct haze_motion *motion;        /* its bounds and reach, when it moves (render_motion.c) */
     haze_vdb_load_stats stats;         /* read and conversion times, summed over the grids */
     double load_s;                     /* wall time of all loads */
 } haze_cli_grids;
@@ -66,6 +68,31 @@ haze_status haze_cli_make_camera(const haze_cli_render_args *args, const haze_sc
 haze_status haze_cli_load_material(const haze_cli_render_args *args, haze_scene *scene,
                                    const char *volume_path, const haze_executor *ex,
                                    haze_cli_grids *grids, haze_error *err);
+
+/* Motion blur (render_motion.c): the shutter in seconds (render.shutter over the scene's fps,
+ * else the file's, else 24; a named velocity grid blurs over HAZE_SCENE_DEFAULT_SHUTTER when no
+ * shutter is given) into scene->render, and with an open shutter the velocity grid (checked:
+ * vec3, finite) and its motion. Each problem is one line naming the file. */
+haze_status haze_cli_load_motion(const haze_cli_render_args *args, haze_scene *scene,
+                                 const char *volume_path, const haze_executor *ex,
+                                 haze_cli_grids *grids, haze_error *err);
+
+/* The moving camera of a scene whose camera keys move it, for haze_render's camera_at: cam (the
+ * render's, framed) with its keyed fields at the frame plus the ray's time times the fps. */
+typedef struct haze_cli_camera_motion {
+    const haze_scene *scene;
+    haze_camera_desc desc; /* cam's, every field filled */
+    double frame, fps;
+} haze_cli_camera_motion;
+
+/* Fills cm and sets scene->render.camera_at when the shutter is open and the camera moves. */
+void haze_cli_camera_motion_init(const haze_cli_render_args *args, haze_scene *scene,
+                                 const haze_camera *cam, haze_cli_camera_motion *cm);
+
+/* A sequence's frame (render_sequence.c): one line on stderr and 1 when the velocity grid named
+ * (NULL or "": none) is missing from the file's grids or not vec3; else 0. */
+int haze_cli_check_velocity_meta(int frame, const char *path, const haze_vdb_grid_info *grids,
+                                 int count, const char *velocity);
 
 /* The volume to render: borrows the grids and the scene, which must outlive it. */
 haze_volume haze_cli_volume(const haze_cli_grids *grids, const haze_scene *scene);

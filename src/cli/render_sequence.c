@@ -33,6 +33,7 @@ typedef struct sequence {
     bool volumes;      /* source is a .vdb file: its grids are checked before any frame */
     char grid[HAZE_SCENE_PATH_SIZE]; /* the density grid to read ("": the loader's default) */
     double placement[4][4];          /* the scene's, on top of each file's transform */
+    char velocity[128];              /* motion blur: the velocity grid every frame needs, or "" */
 } sequence;
 
 static double now_s(void)
@@ -55,6 +56,9 @@ static int find_source(const haze_cli_render_args *args, sequence *seq)
     *seq = (sequence){.placement = {{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}};
     if (args->grid != NULL)
         snprintf(seq->grid, sizeof seq->grid, "%s", args->grid);
+    const char *velocity = haze_cli_render_flag(args, "--velocity-grid");
+    if (velocity != NULL)
+        snprintf(seq->velocity, sizeof seq->velocity, "%s", velocity);
     if (haze_cli_frames_is_pattern(args->input)) {
         snprintf(seq->source, sizeof seq->source, "%s", args->input);
         seq->volumes = !haze_cli_is_scene_file(args->input);
@@ -85,6 +89,8 @@ static int find_source(const haze_cli_render_args *args, sequence *seq)
         memcpy(seq->placement, scene->volume.placement, sizeof seq->placement);
         if (args->grid == NULL)
             snprintf(seq->grid, sizeof seq->grid, "%s", scene->volume.density_grid);
+        if (velocity == NULL)
+            snprintf(seq->velocity, sizeof seq->velocity, "%s", scene->volume.velocity_grid);
     }
     free(scene);
     return code;
@@ -288,6 +294,8 @@ static int check_frame(const sequence *seq, int frame, const char *path, first_g
                 grids[g].name, grids[g].value_type, first->value_type, first->frame);
         code = 1;
     }
+    if (code == 0)
+        code = haze_cli_check_velocity_meta(frame, path, grids, count, seq->velocity);
     if (code == 0 && *bounded) {
         double m[4][4], flo[3], fhi[3];
         for (int r = 0; r < 4; ++r)

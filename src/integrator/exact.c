@@ -118,10 +118,15 @@ typedef struct cell {
     float c[8];
     double base[3]; /* the ray origin relative to the cell corner */
     const double *dir;
+    /* Motion blur: the ray whose blurred density the cell reads at each t (not a trilinear cubic
+     * any more, so the rules below are quadrature on it); NULL unblurred. */
+    haze_ray_state *blurred;
 } cell;
 
 static double cell_value(const cell *k, double t)
 {
+    if (k->blurred != NULL)
+        return haze_ray_density(k->blurred, t);
     return haze_trilerp_d(k->c, k->base[0] + t * k->dir[0], k->base[1] + t * k->dir[1],
                           k->base[2] + t * k->dir[2]);
 }
@@ -231,13 +236,19 @@ static void exact_cell(haze_ray_state *rs, const int32_t ijk[3], double ta, doub
 {
     const haze_medium *md = rs->medium;
     cell k;
-    haze_sample_cell(&rs->grid.density.acc, ijk[0], ijk[1], ijk[2], k.c);
-    rs->c->samples++;
-    if (haze_clean_corners(k.c))
-        rs->c->bad_samples++;
+    k.blurred = NULL;
     bool any = false;
-    for (int n = 0; n < 8; ++n)
-        any = any || k.c[n] > 0.0f;
+    if (md->motion != NULL) {
+        k.blurred = rs; /* the corners say nothing of the displaced field */
+        any = true;
+    } else {
+        haze_sample_cell(&rs->grid.density.acc, ijk[0], ijk[1], ijk[2], k.c);
+        rs->c->samples++;
+        if (haze_clean_corners(k.c))
+            rs->c->bad_samples++;
+        for (int n = 0; n < 8; ++n)
+            any = any || k.c[n] > 0.0f;
+    }
     if (!any && !md->grid_emits && !md->illustrate_empty) {
         cy->t_f = tb; /* every corner 0: so is the field on the far face */
         cy->f = 0.0;

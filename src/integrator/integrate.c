@@ -3,8 +3,11 @@
 #include <math.h>
 #include <string.h>
 
+#include "blur.h"
 #include "estimators.h"
 #include "surface_shade.h"
+
+#include "haze/motion.h"
 
 void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
                           const haze_integrate_options *opts)
@@ -14,6 +17,13 @@ void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
     haze_integrate_options so;
     haze_shadow_setup(vol, opts, &sv, &so);
     haze_medium_init(&in->shadow, &sv, &so, true);
+}
+
+void haze_integrator_at(const haze_integrator *in, double time_s, haze_integrator *out)
+{
+    *out = *in;
+    out->primary.time_s = time_s;
+    out->shadow.time_s = time_s;
 }
 
 void haze_integrator_init_layer(haze_integrator *in, const haze_volume *vol,
@@ -54,6 +64,10 @@ static bool ray_setup(haze_ray_state *rs, const haze_ray *ray, double t0, double
     const haze_medium *md = rs->medium;
     const haze_volume *vol = &md->vol;
     const haze_tree *tree = vol->density;
+    /* Blurred: the spans are those of the grids' reach (where the field can be non-zero at some
+     * time of the shutter), and every read is displaced along the velocity. */
+    const haze_tree *const *reach =
+        md->motion != NULL ? (const haze_tree *const *)md->motion->reach : NULL;
     grid_ray_init(&rs->grid.density, tree, ray);
     const double *d = rs->grid.density.ray.dir;
     rs->voxels_per_t = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
@@ -64,7 +78,9 @@ static bool ray_setup(haze_ray_state *rs, const haze_ray *ray, double t0, double
         /* The field is 0 beyond t_field_end: end on the first step boundary past it (the steps
          * start where the data box clip does), so every step and sample stays as it was. */
         double a, b;
-        if (!haze_hdda_clip(tree, &rs->grid.density.ray, t0, t1, &a, &b) || !(t_field_end > a))
+        if (!haze_hdda_clip(reach != NULL ? reach[0] : tree, &rs->grid.density.ray, t0, t1, &a,
+                            &b) ||
+            !(t_field_end > a))
             return false;
         const double end = a + ceil((t_field_end - a) / rs->dt) * rs->dt;
         if (end < t1)
@@ -83,6 +99,7 @@ static bool ray_setup(haze_ray_state *rs, const haze_ray *ray, double t0, double
     st->n = 0;
     st->density = -1;
     st->live[0] = st->live[1] = st->live[2] = false;
+    st->blurred = reach != NULL;
     const haze_tree *trees[3] = {tree, md->fire ? vol->temperature : NULL,
                                  md->emission_grid ? vol->emission : NULL};
     const haze_iray *rays[3] = {&rs->grid.density.ray, &rs->grid.temperature.ray,
@@ -94,6 +111,16 @@ static bool ray_setup(haze_ray_state *rs, const haze_ray *ray, double t0, double
     if (md->tint)
         for (int c = 0; c < 3; ++c)
             grid_ray_init(&rs->grid.color[c], vol->color[c], ray);
+    if (reach != NULL) {
+        haze_ray_blur_init(&rs->blur, md->motion, md->time_s, ray);
+        haze_grid_ray *gs[6] = {&rs->grid.density,  &rs->grid.temperature, &rs->grid.emission,
+                                &rs->grid.color[0], &rs->grid.color[1],    &rs->grid.color[2]};
+        for (int i = 0; i < 6; ++i)
+            gs[i]->blur = &rs->blur;
+        for (int i = 0; i < 3; ++i)
+            if (trees[i] != NULL)
+                trees[i] = reach[i] != NULL ? reach[i] : trees[i];
+    }
     bool hit = false;
     rs->t_in = HUGE_VAL;
     rs->t_out = -HUGE_VAL;

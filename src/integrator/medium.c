@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "haze/blackbody.h"
+#include "haze/motion.h"
 #include "haze/transfer.h"
 #include "illustrate.h"
 
@@ -234,4 +235,9 @@ void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integr
     md->voxel_length = tree != NULL ? haze_illustrate_voxel_length(tree->world_to_index) : 0.0;
     for (int a = 0; a < 3 && md->in_range; ++a)
         md->in_range = tree->data_bbox.min[a] > -limit && tree->data_bbox.max[a] < limit;
+    /* Motion blur: displaced samples may leave the data box, so they are range-checked. */
+    if (tree != NULL && haze_motion_moves(vol->motion)) {
+        md->motion = vol->motion;
+        md->in_range = false;
+    }
 }

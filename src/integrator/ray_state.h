@@ -24,11 +24,23 @@ typedef struct haze_props {
     double j0[3];
 } haze_props;
 
+/* A blurred ray's motion (blur.h): its time and the velocity along it, cached at the last t read,
+ * since every grid sampled at one t moves by the same world displacement. */
+typedef struct haze_ray_blur {
+    const struct haze_motion *motion;
+    double time_s;             /* seconds from the frame's time */
+    haze_accessor vel[3];      /* the velocity's components */
+    haze_iray vel_ray;         /* the ray in the velocity's index space */
+    double t_last;             /* where displacement_ws was taken (NaN: nowhere yet) */
+    double displacement_ws[3]; /* -v(x(t_last)) time_s, world units */
+} haze_ray_blur;
+
 /* A grid read along the ray: its accessor and the ray in the grid's index space (t stays in world
- * units). */
+ * units); blur, when not NULL, moves every read back along the velocity. */
 typedef struct haze_grid_ray {
     haze_accessor acc;
     haze_iray ray;
+    haze_ray_blur *blur;
 } haze_grid_ray;
 
 /* The grids a ray reads; each but density is set up only when the medium reads it. */
@@ -114,6 +126,7 @@ typedef struct haze_ray_state {
     haze_ray_sums sum;
     haze_recorder *recorder;          /* back-to-front: the ray's record; NULL front to back */
     haze_deep_record *deep;           /* deep output: the ray's samples; NULL without */
+    haze_ray_blur blur;               /* motion blur: the grids' blur points here */
     haze_light_lattice light_lattice; /* last: its points are not cleared */
 } haze_ray_state;
 

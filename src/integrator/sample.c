@@ -3,6 +3,8 @@
 
 #include <math.h>
 
+#include "blur.h"
+
 double haze_sample_clean(haze_accessor *acc, const double p[3], bool in_range, bool *bad)
 {
     const double lim = HAZE_SAMPLE_INDEX_LIMIT;
@@ -48,8 +50,10 @@ static double sample_tree(haze_accessor *acc, haze_filter filter, const double p
 double haze_grid_sample(haze_grid_ray *g, double t, haze_filter filter, bool in_range, bool *bad)
 {
     const haze_iray *r = &g->ray;
-    const double p[3] = {r->origin[0] + t * r->dir[0], r->origin[1] + t * r->dir[1],
-                         r->origin[2] + t * r->dir[2]};
+    double p[3] = {r->origin[0] + t * r->dir[0], r->origin[1] + t * r->dir[1],
+                   r->origin[2] + t * r->dir[2]};
+    if (g->blur != NULL)
+        haze_ray_blur_displace(g->blur, g->acc.tree, t, p);
     return sample_tree(&g->acc, filter, p, in_range, bad);
 }
 
@@ -105,7 +109,9 @@ void haze_density_gradient(haze_ray_state *rs, const double p[3], double g_ws[3]
 void haze_ray_gradient(haze_ray_state *rs, double t, double g_ws[3])
 {
     const haze_iray *r = &rs->grid.density.ray;
-    const double p[3] = {r->origin[0] + t * r->dir[0], r->origin[1] + t * r->dir[1],
-                         r->origin[2] + t * r->dir[2]};
+    double p[3] = {r->origin[0] + t * r->dir[0], r->origin[1] + t * r->dir[1],
+                   r->origin[2] + t * r->dir[2]};
+    if (rs->grid.density.blur != NULL)
+        haze_ray_blur_displace(rs->grid.density.blur, rs->grid.density.acc.tree, t, p);
     haze_density_gradient(rs, p, g_ws);
 }

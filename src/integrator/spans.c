@@ -12,7 +12,7 @@ static bool stream_fill(haze_span_stream *s, int i)
 
 bool haze_span_next(haze_span_stream *s, haze_span *out)
 {
-    if (s->n == 1 && s->density == 0)
+    if (s->n == 1 && s->density == 0 && !s->blurred)
         return haze_hdda_step(&s->it[0], out);
     if (!(s->t < s->t_end))
         return false;
@@ -52,6 +52,15 @@ bool haze_span_next(haze_span_stream *s, haze_span *out)
         out->kind = HAZE_SPAN_TILE;
     else
         out->kind = HAZE_SPAN_DATA;
+    if (s->blurred) {
+        /* A reach tile bounds the blurred field; it is not its value. */
+        if (out->kind == HAZE_SPAN_TILE) {
+            out->kind = HAZE_SPAN_DATA;
+            max = value;
+        }
+        out->leaf = NULL;
+        out->lower = NULL;
+    }
     out->value = out->kind == HAZE_SPAN_TILE ? value : 0.0f;
     out->max = density == HAZE_SPAN_EMPTY ? 0.0f : max;
     s->t = out->t1;

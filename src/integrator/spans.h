@@ -16,6 +16,7 @@ typedef struct haze_span_stream {
     haze_span cur[3];
     bool live[3]; /* cur[i] is a span not yet used up */
     double t, t_end;
+    bool blurred; /* the trees are a motion's reach: TILE is DATA there, and no leaf is a hint */
 } haze_span_stream;
 
 /* The next span of the merged stream: TILE only where the density is constant and no other tree

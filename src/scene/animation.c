@@ -172,3 +172,33 @@ void haze_scene_at_frame(haze_scene *scene, double frame)
         }
     }
 }
+
+bool haze_scene_camera_moves(const haze_scene *scene)
+{
+    const haze_scene_animation *a = &scene->animation;
+    return a->eye.count > 1 || a->lookat.count > 1 || a->up.count > 1 || a->fov_deg.count > 1;
+}
+
+double haze_scene_first_frame(const haze_scene *scene)
+{
+    const haze_scene_animation *a = &scene->animation;
+    const haze_curve *cs[4] = {&a->eye, &a->lookat, &a->up, &a->fov_deg};
+    double first = HUGE_VAL;
+    for (int i = 0; i < 4; ++i)
+        if (cs[i]->count > 0 && cs[i]->frame[0] < first)
+            first = cs[i]->frame[0];
+    return isfinite(first) ? first : 0.0;
+}
+
+void haze_scene_camera_at(const haze_scene *scene, double frame, haze_camera_desc *desc)
+{
+    const haze_scene_animation *a = &scene->animation;
+    const haze_interpolation ci = a->camera_interpolation;
+    eval(&a->eye, ci, frame, desc->eye, 3);
+    eval(&a->lookat, ci, frame, desc->lookat, 3);
+    eval(&a->up, ci, frame, desc->up, 3);
+    if (a->fov_deg.count > 0) {
+        eval(&a->fov_deg, ci, frame, &desc->fov_y_deg, 1);
+        desc->focal_mm = 0.0;
+    }
+}

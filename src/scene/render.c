@@ -56,12 +56,33 @@ static haze_status parse_resolution(const scene_ctx *c, const cJSON *r, haze_sce
     return HAZE_OK;
 }
 
+/* render.shutter [open, close] in frames, open <= close; render.fps > 0 (motion blur). */
+static haze_status parse_shutter(const scene_ctx *c, const cJSON *r, haze_scene *scene)
+{
+    const cJSON *sh = cJSON_GetObjectItemCaseSensitive(r, "shutter");
+    const char *expected = "[open, close] in frames, open <= close, each within 1000";
+    if (sh != NULL) {
+        const cJSON *a = cJSON_GetArrayItem(sh, 0), *b = cJSON_GetArrayItem(sh, 1);
+        if (!cJSON_IsArray(sh) || cJSON_GetArraySize(sh) != 2 || !cJSON_IsNumber(a) ||
+            !cJSON_IsNumber(b) || !(fabs(a->valuedouble) <= 1000.0) ||
+            !(fabs(b->valuedouble) <= 1000.0) || a->valuedouble > b->valuedouble)
+            return scene_bad(c, "render.shutter", expected, sh);
+        scene->shutter.open = a->valuedouble;
+        scene->shutter.close = b->valuedouble;
+        scene->shutter.given = true;
+    }
+    return scene_get_number(c, r, "render", "fps", 0.0, true, 1e6, false, "frames per second, > 0",
+                            &scene->shutter.fps);
+}
+
 haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene)
 {
     static const char *const keys[] = {
         "resolution", "spp", "step_voxels", "estimator", "traversal", "filter", "seed", "t_min",
         "z_alpha", "half", "shadow_step_voxels", "shadows", "light_cache_factor", "compositing",
         "reference_subdivisions", "shadow_estimator", "scatter_step_voxels", "aovs",
+        /* motion blur */
+        "shutter", "fps",
         /* output keys (output.c) */
         "compression", "tiled", "region", NULL};
     static const scene_enum estimators = {haze_estimator_parse, estimator_name};
@@ -152,6 +173,8 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
             o->aovs.kinds |= 1u << (unsigned)haze_aov_parse(e->valuestring);
         }
     }
+    if (s == HAZE_OK)
+        s = parse_shutter(c, r, scene);
     if (s == HAZE_OK)
         s = scene_parse_output(c, r, scene);
     return s;

@@ -88,9 +88,9 @@ static haze_status grid_name(const scene_ctx *c, const cJSON *v, const char *key
 
 haze_status scene_parse_volume(const scene_ctx *c, const cJSON *v, haze_scene *scene)
 {
-    static const char *const keys[] = {"file",          "grid",       "temperature_grid",
-                                       "emission_grid", "color_grid", "placement",
-                                       "use",           "isovalue",   NULL};
+    static const char *const keys[] = {
+        "file",      "grid", "temperature_grid", "emission_grid", "color_grid",
+        "placement", "use",  "isovalue",         "velocity_grid", NULL};
     haze_status s = scene_known_keys(c, "volume", v, keys);
     if (s != HAZE_OK)
         return s;
@@ -107,6 +107,8 @@ haze_status scene_parse_volume(const scene_ctx *c, const cJSON *v, haze_scene *s
         (s = grid_name(c, v, "emission_grid", vol->emission_grid, sizeof vol->emission_grid)) !=
             HAZE_OK ||
         (s = grid_name(c, v, "color_grid", vol->color_grid, sizeof vol->color_grid)) != HAZE_OK ||
+        (s = grid_name(c, v, "velocity_grid", vol->velocity_grid, sizeof vol->velocity_grid)) !=
+            HAZE_OK ||
         (s = scene_parse_volume_use(c, v, scene)) != HAZE_OK)
         return s;
     const cJSON *pl = cJSON_GetObjectItemCaseSensitive(v, "placement");
