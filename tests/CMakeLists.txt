@@ -107,6 +107,10 @@ add_test(NAME compare_windows COMMAND /usr/bin/python3
 add_test(NAME sequence COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sequence.sh
                                $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 
+# Motion blur end to end: a blurred puff, a closed shutter, each bad input (bash; OpenImageIO).
+add_test(NAME motion_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_motion_cli.sh
+                                 $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+
 # haze merge: regions back into the whole render, byte for byte, for every storage (bash).
 add_test(NAME merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_merge.sh $<TARGET_FILE:haze>
                             ${HAZE_VOLUME_DIR})

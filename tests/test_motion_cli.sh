@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# CTest `motion_cli`: motion blur as a user types it. A blurred render of the generated puff (its
+# `vel` grid fills the air around the smoke) differs from the unblurred one and reaches pixels the
+# unblurred one leaves empty; a closed shutter is the unblurred render byte for byte; and each bad
+# input is one line naming the file and the problem, a non-zero exit and no output: a velocity
+# grid that is not vec3, one with a NaN voxel, a missing one (naming Houdini's and Blender's
+# names), a shutter that opens after it closes (flag and scene key), and a sequence frame without
+# the velocity grid (refused before any frame renders).
+# usage: test_motion_cli.sh HAZE VOLUME_DIR
+set -uo pipefail
+haze=$1
+volumes=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+cd "$tmp" || exit 1
+failures=0
+fail() {
+  echo "FAIL: $*"
+  failures=$((failures + 1))
+}
+# expect CODE NEEDLE CMD...: exit code CODE, NEEDLE on stderr, one line, and no out.exr.
+expect() {
+  local code=$1 needle=$2
+  shift 2
+  rm -f out.exr
+  "$@" >out.txt 2>err.txt
+  local rc=$?
+  [ "$rc" -eq "$code" ] || fail "$* exited $rc, not $code: $(cat err.txt)"
+  grep -qF -- "$needle" err.txt || fail "$*: stderr lacks '$needle': $(cat err.txt)"
+  [ "$(wc -l <err.txt)" -eq 1 ] || fail "$*: more than one line: $(cat err.txt)"
+  [ ! -e out.exr ] || fail "$*: wrote out.exr"
+}
+puff=$volumes/puff/puff.0012.vdb
+flags=(--res 64x36 --spp 4 --model emission_absorption --quiet --eye 0,2,-14 --lookat 0,2,0)
+
+# Blurred, unblurred and closed; coverage is where alpha > 0.
+"$haze" render "$puff" -o still.exr "${flags[@]}" || fail "unblurred render"
+"$haze" render "$puff" -o closed.exr "${flags[@]}" --velocity-grid vel --shutter 0,0 ||
+  fail "closed shutter"
+cmp -s still.exr closed.exr || fail "a closed shutter changed the image"
+"$haze" render "$puff" -o blur.exr "${flags[@]}" --velocity-grid vel --shutter -3,3 ||
+  fail "blurred render"
+/usr/bin/python3 - still.exr blur.exr <<'PY' || fail "the blur did not reach beyond the smoke"
+import sys
+import OpenImageIO as oiio
+def alpha(p):
+    px = oiio.ImageBuf(p).get_pixels(oiio.FLOAT)
+    return px[:, :, 3]
+a, b = alpha(sys.argv[1]), alpha(sys.argv[2])
+grown = int(((b > 1e-3) & (a <= 1e-6)).sum())
+print("pixels the blur reached:", grown, "of", int((a > 1e-6).sum()), "covered unblurred")
+sys.exit(0 if grown > 0 and abs(float(b.sum()) - float(a.sum())) / float(a.sum()) < 0.5 else 1)
+PY
+
+# Bad input.
+expect 1 "a velocity grid must be vec3s or vec3d" \
+  "$haze" render "$puff" -o out.exr "${flags[@]}" --velocity-grid density
+expect 1 "velocity_nan.vdb: grid 'vel': 1 value is not finite" \
+  "$haze" render "$volumes/velocity_nan.vdb" -o out.exr "${flags[@]}" --velocity-grid vel
+expect 1 "Houdini names the velocity 'vel', Blender 'velocity'" \
+  "$haze" render "$puff" -o out.exr "${flags[@]}" --velocity-grid velocity
+expect 2 "--shutter '1,0': expected OPEN,CLOSE" \
+  "$haze" render "$puff" -o out.exr "${flags[@]}" --velocity-grid vel --shutter 1,0
+cat >bad_shutter.json <<JSON
+{"volume": {"file": "$puff", "velocity_grid": "vel"}, "render": {"shutter": [0.5, -0.5]}}
+JSON
+expect 1 "bad_shutter.json: render.shutter: expected [open, close] in frames, open <= close" \
+  "$haze" render bad_shutter.json -o out.exr --quiet
+mkdir seq
+expect 1 "frame 2: $volumes/velocity_gap/puff.0002.vdb: no velocity grid 'vel'" \
+  "$haze" render "$volumes/velocity_gap/puff.####.vdb" -o 'seq/f.####.exr' "${flags[@]}" \
+  --velocity-grid vel
+[ -z "$(ls seq)" ] || fail "a frame was written before the sequence was refused: $(ls seq)"
+
+[ "$failures" -eq 0 ] || exit 1
+echo "motion_cli: all passed"
