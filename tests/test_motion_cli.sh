@@ -10,25 +10,14 @@
 set -uo pipefail
 haze=$1
 volumes=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
+source "$(dirname "$0")/support/lib.sh"
 cd "$tmp" || exit 1
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
-# expect CODE NEEDLE CMD...: exit code CODE, NEEDLE on stderr, one line, and no out.exr.
-expect() {
-  local code=$1 needle=$2
-  shift 2
+# refuse CODE NEEDLE CMD...: lib.sh's expect, with one line on stderr and no out.exr.
+refuse() {
   rm -f out.exr
-  "$@" >out.txt 2>err.txt
-  local rc=$?
-  [ "$rc" -eq "$code" ] || fail "$* exited $rc, not $code: $(cat err.txt)"
-  grep -qF -- "$needle" err.txt || fail "$*: stderr lacks '$needle': $(cat err.txt)"
-  [ "$(wc -l <err.txt)" -eq 1 ] || fail "$*: more than one line: $(cat err.txt)"
-  [ ! -e out.exr ] || fail "$*: wrote out.exr"
+  expect "$@"
+  [ "$(wc -l <"$tmp/err.txt")" -eq 1 ] || fail "${*:3}: more than one line: $(cat "$tmp/err.txt")"
+  [ ! -e out.exr ] || fail "${*:3}: wrote out.exr"
 }
 puff=$volumes/puff/puff.0012.vdb
 flags=(--res 64x36 --spp 4 --model emission_absorption --quiet --eye 0,2,-14 --lookat 0,2,0)
@@ -53,24 +42,23 @@ sys.exit(0 if grown > 0 and abs(float(b.sum()) - float(a.sum())) / float(a.sum()
 PY
 
 # Bad input.
-expect 1 "a velocity grid must be vec3s or vec3d" \
+refuse 1 "a velocity grid must be vec3s or vec3d" \
   "$haze" render "$puff" -o out.exr "${flags[@]}" --velocity-grid density
-expect 1 "velocity_nan.vdb: grid 'vel': 1 value is not finite" \
+refuse 1 "velocity_nan.vdb: grid 'vel': 1 value is not finite" \
   "$haze" render "$volumes/velocity_nan.vdb" -o out.exr "${flags[@]}" --velocity-grid vel
-expect 1 "Houdini names the velocity 'vel', Blender 'velocity'" \
+refuse 1 "Houdini names the velocity 'vel', Blender 'velocity'" \
   "$haze" render "$puff" -o out.exr "${flags[@]}" --velocity-grid velocity
-expect 2 "--shutter '1,0': expected OPEN,CLOSE" \
+refuse 2 "--shutter '1,0': expected OPEN,CLOSE" \
   "$haze" render "$puff" -o out.exr "${flags[@]}" --velocity-grid vel --shutter 1,0
 cat >bad_shutter.json <<JSON
 {"volume": {"file": "$puff", "velocity_grid": "vel"}, "render": {"shutter": [0.5, -0.5]}}
 JSON
-expect 1 "bad_shutter.json: render.shutter: expected [open, close] in frames, open <= close" \
+refuse 1 "bad_shutter.json: render.shutter: expected [open, close] in frames, open <= close" \
   "$haze" render bad_shutter.json -o out.exr --quiet
 mkdir seq
-expect 1 "frame 2: $volumes/velocity_gap/puff.0002.vdb: no velocity grid 'vel'" \
+refuse 1 "frame 2: $volumes/velocity_gap/puff.0002.vdb: no velocity grid 'vel'" \
   "$haze" render "$volumes/velocity_gap/puff.####.vdb" -o 'seq/f.####.exr' "${flags[@]}" \
   --velocity-grid vel
 [ -z "$(ls seq)" ] || fail "a frame was written before the sequence was refused: $(ls seq)"
 
-[ "$failures" -eq 0 ] || exit 1
-echo "motion_cli: all passed"
+finish motion_cli
