@@ -41,6 +41,15 @@ print("pixels the blur reached:", grown, "of", int((a > 1e-6).sum()), "covered u
 sys.exit(0 if grown > 0 and abs(float(b.sum()) - float(a.sum())) / float(a.sum()) < 0.5 else 1)
 PY
 
+# Frames per second: the file's "fps" metadata (12) unless --fps says otherwise.
+f12=$volumes/velocity_fps12.vdb
+"$haze" render "$f12" -o fps_file.exr "${flags[@]}" --velocity-grid vel --shutter -2,2 &&
+  "$haze" render "$f12" -o fps_12.exr "${flags[@]}" --velocity-grid vel --shutter -2,2 --fps 12 &&
+  "$haze" render "$f12" -o fps_24.exr "${flags[@]}" --velocity-grid vel --shutter -2,2 --fps 24 ||
+  fail "renders at a file's fps"
+cmp -s fps_file.exr fps_12.exr || fail "the file's fps metadata (12) was not used"
+cmp -s fps_file.exr fps_24.exr && fail "--fps 24 did not change a blur at 12 fps"
+
 # Bad input.
 refuse 1 "a velocity grid must be vec3s or vec3d" \
   "$haze" render "$puff" -o out.exr "${flags[@]}" --velocity-grid density

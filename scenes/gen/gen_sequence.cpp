@@ -77,6 +77,14 @@ void write_puff_sequence(const std::string &dir)
     auto vel = velocity(*density, centre, radius);
     vel->getAccessor().setValue(openvdb::Coord(0, 0, 0), openvdb::Vec3s(0.0f, NAN, 0.0f));
     write(dir + "/velocity_nan.vdb", {density, vel});
+    // A file that says its frame rate (12), as the "fps" metadata motion blur reads.
+    {
+        openvdb::io::File file(dir + "/velocity_fps12.vdb");
+        openvdb::MetaMap meta;
+        meta.insertMeta("fps", openvdb::DoubleMetadata(12.0));
+        file.write({density, velocity(*density, centre, radius)}, meta);
+        file.close();
+    }
     const std::string gap = dir + "/velocity_gap";
     std::filesystem::create_directories(gap);
     for (int f = 1; f <= 3; ++f) {
