@@ -122,6 +122,7 @@ add_library(haze_core STATIC
   src/integrator/deep_record.c
   # motion blur from a velocity grid
   src/motion.c
+  src/motion_blocks.c
   src/integrator/blur.c
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include

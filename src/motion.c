@@ -2,107 +2,13 @@
  * docs/motion_blur.md. */
 #include "haze/motion.h"
 
+#include "motion_blocks.h"
+
 #include <float.h>
 #include <math.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
-
-/* ---- A map from integer block coordinates to a float, keeping the largest value ------------ */
-
-typedef struct block_map {
-    int32_t (*key)[3];
-    float *value;
-    uint8_t *used;
-    size_t cap, count; /* cap a power of two, count <= cap / 2 */
-} block_map;
-
-static size_t block_hash(const int32_t k[3], size_t cap)
-{
-    uint64_t h = (uint64_t)(uint32_t)k[0] * 0x9e3779b97f4a7c15ull;
-    h ^= (uint64_t)(uint32_t)k[1] * 0xc2b2ae3d27d4eb4full;
-    h ^= (uint64_t)(uint32_t)k[2] * 0x165667b19e3779f9ull;
-    h ^= h >> 29;
-    return (size_t)h & (cap - 1);
-}
-
-static void block_map_free(block_map *m)
-{
-    free(m->key);
-    free(m->value);
-    free(m->used);
-    memset(m, 0, sizeof *m);
-}
-
-static bool block_map_init(block_map *m, size_t cap)
-{
-    m->cap = cap;
-    m->count = 0;
-    m->key = malloc(cap * sizeof *m->key);
-    m->value = malloc(cap * sizeof *m->value);
-    m->used = calloc(cap, 1);
-    if (m->key == NULL || m->value == NULL || m->used == NULL) {
-        block_map_free(m);
-        return false;
-    }
-    return true;
-}
-
-static bool block_map_put(block_map *m, const int32_t k[3], float v);
-
-static bool block_map_grow(block_map *m)
-{
-    block_map bigger;
-    if (!block_map_init(&bigger, m->cap * 2))
-        return false;
-    for (size_t i = 0; i < m->cap; ++i)
-        if (m->used[i])
-            (void)block_map_put(&bigger, m->key[i], m->value[i]);
-    block_map_free(m);
-    *m = bigger;
-    return true;
-}
-
-/* value[k] = max(value[k], v); false when out of memory. */
-static bool block_map_put(block_map *m, const int32_t k[3], float v)
-{
-    if (2 * (m->count + 1) > m->cap && !block_map_grow(m))
-        return false;
-    for (size_t i = block_hash(k, m->cap);; i = (i + 1) & (m->cap - 1)) {
-        if (!m->used[i]) {
-            m->used[i] = 1;
-            memcpy(m->key[i], k, sizeof m->key[i]);
-            m->value[i] = v;
-            m->count++;
-            return true;
-        }
-        if (memcmp(m->key[i], k, sizeof m->key[i]) == 0) {
-            if (v > m->value[i])
-                m->value[i] = v;
-            return true;
-        }
-    }
-}
-
-/* Whether k is in the map, its value in *v. */
-static bool block_map_find(const block_map *m, const int32_t k[3], float *v)
-{
-    for (size_t i = block_hash(k, m->cap); m->used[i]; i = (i + 1) & (m->cap - 1))
-        if (memcmp(m->key[i], k, sizeof m->key[i]) == 0) {
-            *v = m->value[i];
-            return true;
-        }
-    return false;
-}
-
-/* The value at k, or 0 when k is not in the map. */
-static float block_map_get(const block_map *m, const int32_t k[3])
-{
-    for (size_t i = block_hash(k, m->cap); m->used[i]; i = (i + 1) & (m->cap - 1))
-        if (memcmp(m->key[i], k, sizeof m->key[i]) == 0)
-            return m->value[i];
-    return 0.0f;
-}
 
 /* ---- Walking a tree's stored blocks -------------------------------------------------------- */
 
@@ -191,7 +97,7 @@ static bool leaf_speed(void *ctx, const int32_t o[3], int log2, float value)
     }
     const int32_t k[3] = {o[0] >> 3, o[1] >> 3, o[2] >> 3};
     const double speed = sqrt(top);
-    if (!block_map_put(&s->leaves, k, (float)speed * (1.0f + FLT_EPSILON))) {
+    if (!haze_block_map_put(&s->leaves, k, (float)speed * (1.0f + FLT_EPSILON))) {
         s->memory = false;
         return false;
     }
@@ -226,7 +132,7 @@ static haze_status speeds_build(speeds *s, const haze_tree *const v[3], double s
     memset(s, 0, sizeof *s);
     s->v = v;
     s->finite = s->memory = true;
-    if (!block_map_init(&s->leaves, 1024))
+    if (!haze_block_map_init(&s->leaves, 1024))
         return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "velocity: out of memory");
     for (int c = 0; c < 3; ++c) {
         if (!isfinite(v[c]->background))
@@ -299,7 +205,7 @@ static double speed_over(const speeds *s, const double lo[3], const double hi[3]
         for (int64_t y = b0[1]; y <= b1[1]; ++y)
             for (int64_t z = b0[2]; z <= b1[2]; ++z) {
                 const int32_t k[3] = {(int32_t)x, (int32_t)y, (int32_t)z};
-                const double v = (double)block_map_get(&s->leaves, k) * s->scale;
+                const double v = (double)haze_block_map_get(&s->leaves, k) * s->scale;
                 if (v > top)
                     top = v;
             }
@@ -374,14 +280,14 @@ static bool reach_block(void *ctx, const int32_t o[3], int log2, float value)
                  * when the block is within the displacement its velocity allows. */
                 const double kb[3] = {(double)x * bs, (double)y * bs, (double)z * bs};
                 float sd = 0.0f;
-                if (!block_map_find(&j->dest_speed, k, &sd)) {
+                if (!haze_block_map_find(&j->dest_speed, k, &sd)) {
                     double klo[3], khi[3];
                     const haze_ibox kbox = {
                         {(int32_t)kb[0], (int32_t)kb[1], (int32_t)kb[2]},
                         {(int32_t)(kb[0] + bs), (int32_t)(kb[1] + bs), (int32_t)(kb[2] + bs)}};
                     (void)haze_ibox_world_bounds(j->grid->index_to_world, &kbox, klo, khi);
                     sd = (float)(speed_over(j->sp, klo, khi) * (1.0 + 1e-6));
-                    if (!block_map_put(&j->dest_speed, k, sd)) {
+                    if (!haze_block_map_put(&j->dest_speed, k, sd)) {
                         j->memory = false;
                         return false;
                     }
@@ -391,7 +297,7 @@ static bool reach_block(void *ctx, const int32_t o[3], int log2, float value)
                     const double gap = fmax(0.0, fmax(kb[a] - hi[a], lo[a] - (kb[a] + bs)));
                     sees = gap <= (double)sd * j->t_max * j->row_norm[a] * (1.0 + 1e-9) + 1.0;
                 }
-                if (sees && !block_map_put(&j->out, k, m)) {
+                if (sees && !haze_block_map_put(&j->out, k, m)) {
                     j->memory = false;
                     return false;
                 }
@@ -421,24 +327,24 @@ static haze_status reach_build(const haze_tree *grid, const speeds *sp, double t
             j.row_norm[a] = sqrt(grid->world_to_index[a][0] * grid->world_to_index[a][0] +
                                  grid->world_to_index[a][1] * grid->world_to_index[a][1] +
                                  grid->world_to_index[a][2] * grid->world_to_index[a][2]);
-        if (!block_map_init(&j.out, 4096))
+        if (!haze_block_map_init(&j.out, 4096))
             return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "motion blur: out of memory");
-        if (!block_map_init(&j.dest_speed, 4096)) {
-            block_map_free(&j.out);
+        if (!haze_block_map_init(&j.dest_speed, 4096)) {
+            haze_block_map_free(&j.out);
             return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "motion blur: out of memory");
         }
         (void)walk_blocks(grid, reach_block, &j);
-        block_map_free(&j.dest_speed);
+        haze_block_map_free(&j.dest_speed);
         if (!j.memory) {
-            block_map_free(&j.out);
+            haze_block_map_free(&j.out);
             return haze_fail(err, HAZE_ERR_OUT_OF_MEMORY, "motion blur: out of memory");
         }
         if (j.too_many && level < 2) {
-            block_map_free(&j.out);
+            haze_block_map_free(&j.out);
             continue; /* coarser blocks */
         }
         if (j.too_many) {
-            block_map_free(&j.out);
+            haze_block_map_free(&j.out);
             return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                              "motion blur: grid '%s' moves %g world units, beyond what haze can "
                              "bound",
@@ -453,7 +359,7 @@ static haze_status reach_build(const haze_tree *grid, const speeds *sp, double t
                                   j.out.key[i][2] * (1 << j.log2)};
             s = haze_tree_builder_add_tile(b, levels[level], o, j.out.value[i], true, err);
         }
-        block_map_free(&j.out);
+        haze_block_map_free(&j.out);
         if (s == HAZE_OK)
             s = haze_tree_builder_set_transform(b, (const double(*)[4])grid->index_to_world, err);
         if (s != HAZE_OK) {
@@ -529,7 +435,7 @@ haze_status haze_motion_create(const haze_tree *const velocity[3], const double 
     for (int g = 0; g < 3 && s == HAZE_OK && m->max_displacement > 0.0; ++g)
         if (grids[g] != NULL)
             s = reach_build(grids[g], &sp, t_max, &m->reach[g], &m->reach_log2, err);
-    block_map_free(&sp.leaves);
+    haze_block_map_free(&sp.leaves);
     if (s != HAZE_OK) {
         haze_motion_destroy(m);
         return s;

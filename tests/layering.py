@@ -19,7 +19,7 @@ LAYERS = [
                   "src/image.c", "src/output.c", "src/exr_", "bridge/vdb_",
                   "src/illustration.c",  # illustration effects' definitions
                   "src/aov.c", "src/deep.c",
-                  "src/motion.c"]),  # motion blur: velocity bounds and reach trees
+                  "src/motion.c", "src/motion_blocks.c"]),  # motion blur: speeds, reach trees
     ("integrator", ["src/integrator/", "src/light_cache.c"]),
     ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c"]),
     ("scene", ["src/scene/"]),

@@ -29,6 +29,9 @@ flags=(--res 64x36 --spp 4 --model emission_absorption --quiet --eye 0,2,-14 --l
 cmp -s still.exr closed.exr || fail "a closed shutter changed the image"
 "$haze" render "$puff" -o blur.exr "${flags[@]}" --velocity-grid vel --shutter -3,3 ||
   fail "blurred render"
+exrheader_says=$(/usr/bin/python3 -c "import OpenImageIO as o, sys; print(o.ImageInput.open(sys.argv[1]).spec().get_string_attribute('haze:motion_blur'))" blur.exr)
+[ "$exrheader_says" = "shutter -3,3 frames at 24 fps; velocity 'vel'" ] ||
+  fail "the header's haze:motion_blur says '$exrheader_says'"
 /usr/bin/python3 - still.exr blur.exr <<'PY' || fail "the blur did not reach beyond the smoke"
 import sys
 import OpenImageIO as oiio

@@ -81,6 +81,15 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
              "camera-space depth where alpha first reaches %g; %g where it never does", io->z_alpha,
              (double)HAZE_Z_FAR);
     attr_string(&attrs[na++], "haze:z", buf);
+    if (ro->shutter_open_s < ro->shutter_close_s) { /* motion blur: only when it was on */
+        const haze_scene_shutter *sh = &scene->shutter;
+        snprintf(buf, sizeof buf, "shutter %g,%g frames at %g fps; velocity %s%.60s%s%s", sh->open,
+                 sh->close, sh->fps, scene->volume.velocity_grid[0] ? "'" : "",
+                 scene->volume.velocity_grid[0] ? scene->volume.velocity_grid : "none",
+                 scene->volume.velocity_grid[0] ? "'" : "",
+                 ro->camera_at != NULL ? "; the camera moves (its keys)" : "");
+        attr_string(&attrs[na++], "haze:motion_blur", buf);
+    }
     return na;
 }
 
