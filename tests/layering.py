@@ -21,7 +21,8 @@ LAYERS = [
                   "src/aov.c", "src/deep.c",
                   "src/motion.c", "src/motion_blocks.c"]),  # motion blur: speeds, reach trees
     ("integrator", ["src/integrator/", "src/light_cache.c"]),
-    ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c"]),
+    ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c",
+                "src/probe.c", "src/budget.c"]),  # error budget
     ("scene", ["src/scene/"]),
     ("cli", ["src/cli/"]),
 ]

@@ -18,6 +18,7 @@ static void usage(FILE *out)
         "  or:  haze info FILE.vdb [--grid NAME] [--json]\n"
         "  or:  haze compare A.exr B.exr [--channels R,G,B,A] [--json] [--diff OUT.png] "
         "[--scale S] [--warn T] [--fail T]\n"
+        "  or:  haze error-report FILE.vdb|SCENE.json [--budget E] [--csv F] [--plot F.png]\n"
         "  or:  haze farm slurm INPUT -o OUT [options] [-- render options]\n"
         "  or:  haze merge PART.exr... -o OUT.exr [--compression NAME]\n"
         "  or:  haze --help | --version\n\n"
@@ -72,6 +73,8 @@ int main(int argc, char **argv)
         return haze_cmd_render(argc - 1, argv + 1);
     if (strcmp(cmd, "compare") == 0)
         return haze_cmd_compare(argc - 1, argv + 1);
+    if (strcmp(cmd, "error-report") == 0)
+        return haze_cmd_error_report(argc - 1, argv + 1);
     if (strcmp(cmd, "farm") == 0)
         return haze_cmd_farm(argc - 1, argv + 1);
     if (strcmp(cmd, "merge") == 0)

@@ -1,6 +1,8 @@
 /* haze render's header attributes and --stats line. */
 #include "render_output.h"
 
+#include "render_budget.h"
+
 #include <string.h>
 #include <sys/resource.h>
 
@@ -23,7 +25,8 @@ static void attr_float(haze_attr *a, const char *name, float value)
 }
 
 int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *input,
-                          const char *grid_name, haze_attr attrs[HAZE_CLI_RENDER_ATTRS])
+                          const char *grid_name, const haze_budget_result *budget,
+                          haze_attr attrs[HAZE_CLI_RENDER_ATTRS])
 {
     const haze_render_options *ro = &scene->render;
     haze_integrate_options resolved = ro->integrate; /* zero-means-default fields as rendered */
@@ -90,6 +93,12 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
                  ro->camera_at != NULL ? "; the camera moves (its keys)" : "");
         attr_string(&attrs[na++], "haze:motion_blur", buf);
     }
+    /* Last, the budget's choice; with no budget (--quality fixed, a surface alone) nothing: the
+     * header is then as it was before budgets. */
+    if (budget->max_error > 0.0) {
+        haze_cli_budget_text(budget, buf, sizeof buf);
+        attr_string(&attrs[na++], "haze:budget", buf);
+    }
     return na;
 }
 
@@ -107,7 +116,8 @@ int haze_cli_surface_attrs(const haze_surface *sf, haze_attr *attrs)
 }
 
 void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator estimator,
-                           const haze_cli_render_times *t, const haze_work_estimate *e)
+                           const haze_cli_render_times *t, const haze_work_estimate *e,
+                           const haze_budget_result *budget)
 {
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
@@ -120,11 +130,12 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"illustrated_samples\":%llu,\"surface_cells\":%llu,"
             "\"estimator\":\"%s\",\"aov_channels\":%d,\"deep_samples\":%llu,"
             "\"load_s\":%.6f,\"read_s\":%.6f,"
-            "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"peak_rss_bytes\":%lld,"
+            "\"convert_s\":%.6f,\"render_s\":%.6f,\"write_s\":%.6f,\"budget_s\":%.6f,"
+            "\"peak_rss_bytes\":%lld,"
             "\"work_estimate\":{\"primary_rays\":%.0f,\"primary_samples\":%.0f,"
             "\"shadow_rays\":%.0f,\"shadow_samples\":%.0f,\"cache_voxels\":%.0f,\"work\":%.0f,"
             "\"image_bytes\":%.0f,\"cache_bytes\":%.0f,\"grid_bytes\":%.0f,"
-            "\"memory_bytes\":%.0f}}\n",
+            "\"memory_bytes\":%.0f},",
             (unsigned long long)c->rays, (unsigned long long)c->samples,
             (unsigned long long)c->shadow_samples, (unsigned long long)c->shadow_rays,
             (unsigned long long)c->nodes_visited, (unsigned long long)c->tile_intervals,
@@ -134,9 +145,11 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             (unsigned long long)c->culled_rays, (unsigned long long)c->illustrated_samples,
             (unsigned long long)c->surface_cells, haze_estimator_name(estimator), t->aov_channels,
             (unsigned long long)t->deep_samples, t->load_s, t->read_s, t->convert_s, t->render_s,
-            t->write_s, (long long)ru.ru_maxrss * 1024, e->primary_rays, e->primary_samples,
-            e->shadow_rays, e->shadow_samples, e->cache_voxels, e->work, e->image_bytes,
-            e->cache_bytes, e->grid_bytes, e->memory_bytes);
+            t->write_s, t->budget_s, (long long)ru.ru_maxrss * 1024, e->primary_rays,
+            e->primary_samples, e->shadow_rays, e->shadow_samples, e->cache_voxels, e->work,
+            e->image_bytes, e->cache_bytes, e->grid_bytes, e->memory_bytes);
+    haze_cli_budget_json(out, budget);
+    fputs("}\n", out);
 }
 
 /* The first offending value of R, G, B, A and how many there are: non-finite ones, or with half

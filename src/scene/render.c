@@ -84,7 +84,9 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
         /* motion blur */
         "shutter", "fps",
         /* output keys (output.c) */
-        "compression", "tiled", "region", NULL};
+        "compression", "tiled", "region",
+        /* error budget (budget.c) */
+        "quality", "max_error", NULL};
     static const scene_enum estimators = {haze_estimator_parse, estimator_name};
     static const scene_enum traversals = {haze_traversal_parse, traversal_name};
     static const scene_enum filters = {haze_filter_parse, filter_name};
@@ -156,6 +158,8 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
         s = scene_get_enum(c, r, "render", "filter", &filters, &filt);
     o->integrate.traversal = (haze_traversal)trav;
     o->integrate.filter = (haze_filter)filt;
+    if (s == HAZE_OK)
+        s = scene_parse_budget(c, r, scene);
     const cJSON *aovs = cJSON_GetObjectItemCaseSensitive(r, "aovs");
     if (s == HAZE_OK && aovs != NULL) {
         if (!cJSON_IsArray(aovs))

@@ -84,6 +84,9 @@ haze_status scene_parse_light_keys(const scene_ctx *c, const cJSON *o, int index
 /* render (render.c). */
 haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *scene);
 
+/* render.quality and render.max_error (the error budget), and the pins of the render keys the
+ * budget must keep (budget.c). */
+haze_status scene_parse_budget(const scene_ctx *c, const cJSON *r, haze_scene *scene);
 /* render's output keys: half, compression, tiled, region (output.c). */
 haze_status scene_parse_output(const scene_ctx *c, const cJSON *r, haze_scene *scene);
 
