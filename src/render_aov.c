@@ -94,23 +94,34 @@ static double depth_at(const haze_aov_job *job, const haze_ray *ray, double t)
     return haze_camera_depth(job->cam, p);
 }
 
-void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u,
-                      const haze_ray_result *beauty, haze_aov_sums *s, haze_counters *c)
+/* in, or (motion blur, time_s not 0) a copy of it at time_s in *at. */
+static const haze_integrator *at_time(const haze_integrator *in, double time_s, haze_integrator *at)
 {
-    haze_aov_job_ray_logged(job, ray, u, beauty, s, NULL, NULL, c);
+    if (time_s == 0.0)
+        return in;
+    haze_integrator_at(in, time_s, at);
+    return at;
 }
 
-void haze_aov_job_ray_logged(const haze_aov_job *job, const haze_ray *ray, double u,
+void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u, double time_s,
+                      const haze_ray_result *beauty, haze_aov_sums *s, haze_counters *c)
+{
+    haze_aov_job_ray_logged(job, ray, u, time_s, beauty, s, NULL, NULL, c);
+}
+
+void haze_aov_job_ray_logged(const haze_aov_job *job, const haze_ray *ray, double u, double time_s,
                              const haze_ray_result *beauty, haze_aov_sums *s, haze_deep_log *logs,
                              haze_deep_surface *surfaces, haze_counters *c)
 {
     haze_ray_result r;
+    haze_integrator at;
     for (int l = 0; l < job->rgb_count; ++l) {
+        const haze_integrator *in = at_time(&job->rgb[l], time_s, &at);
         if (logs != NULL) {
-            haze_integrator_ray_log(&job->rgb[l], ray, 0.0, HUGE_VAL, u, &logs[l], &r, c);
+            haze_integrator_ray_log(in, ray, 0.0, HUGE_VAL, u, &logs[l], &r, c);
             surfaces[l] = haze_deep_surface_of(&r);
         } else {
-            haze_integrator_ray(&job->rgb[l], ray, 0.0, HUGE_VAL, u, &r, c);
+            haze_integrator_ray(in, ray, 0.0, HUGE_VAL, u, &r, c);
         }
         for (int ch = 0; ch < 3; ++ch)
             s->rgb[l][ch] += (double)r.rgb[ch];
@@ -133,7 +144,8 @@ void haze_aov_job_ray_logged(const haze_aov_job *job, const haze_ray *ray, doubl
         for (int e = 0; e < 2; ++e) {
             if (outs[e] == NULL)
                 continue;
-            haze_integrator_ray_z(&job->depth, ray, 0.0, HUGE_VAL, u, fractions[e] * alpha, &r, c);
+            haze_integrator_ray_z(at_time(&job->depth, time_s, &at), ray, 0.0, HUGE_VAL, u,
+                                  fractions[e] * alpha, &r, c);
             const double d = depth_at(job, ray, r.t_z);
             if (e == 0 && d < s->front)
                 s->front = d;

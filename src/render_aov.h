@@ -40,13 +40,13 @@ int haze_aov_job_channels(const haze_aov_job *job);
 
 void haze_aov_sums_clear(haze_aov_sums *s);
 
-/* Adds one pixel ray's layers (beauty is its beauty result) into s. */
-void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u,
+/* Adds one pixel ray's layers (beauty is its beauty result, at shutter time time_s) into s. */
+void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u, double time_s,
                       const haze_ray_result *beauty, haze_aov_sums *s, haze_counters *c);
 
 /* haze_aov_job_ray for a deep ray: each radiance layer's ray also logs its stretches into
  * logs[l] and what it sees on a surface into surfaces[l] (rgb_count of each; NULL: neither). */
-void haze_aov_job_ray_logged(const haze_aov_job *job, const haze_ray *ray, double u,
+void haze_aov_job_ray_logged(const haze_aov_job *job, const haze_ray *ray, double u, double time_s,
                              const haze_ray_result *beauty, haze_aov_sums *s, haze_deep_log *logs,
                              haze_deep_surface *surfaces, haze_counters *c);
 

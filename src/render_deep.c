@@ -35,8 +35,9 @@ haze_status haze_render_deep_init(haze_render_deep *d, const haze_deep_image *de
 
 void haze_render_deep_ray(const haze_render_deep *d, const haze_integrator *in,
                           const haze_aov_job *aov, const haze_render_options *o,
-                          const haze_ray *ray, double u, haze_ray_result *res, haze_aov_sums *sums,
-                          haze_deep_samples *list, haze_deep_values *values, haze_counters *c)
+                          const haze_ray *ray, double u, double time_s, haze_ray_result *res,
+                          haze_aov_sums *sums, haze_deep_samples *list, haze_deep_values *values,
+                          haze_counters *c)
 {
     const double step =
         o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
@@ -50,7 +51,7 @@ void haze_render_deep_ray(const haze_render_deep *d, const haze_integrator *in,
         haze_deep_log logs[AOV_RGB_LAYERS];
         haze_deep_surface surfaces[AOV_RGB_LAYERS];
         memset(logs, 0, sizeof logs);
-        haze_aov_job_ray_logged(aov, ray, u, res, sums, logs, surfaces, c);
+        haze_aov_job_ray_logged(aov, ray, u, time_s, res, sums, logs, surfaces, c);
         haze_deep_layers layers = {
             d->aov_count,
             aov->rgb_count,

@@ -23,12 +23,14 @@ haze_status haze_render_deep_init(haze_render_deep *d, const haze_deep_image *de
                                   const haze_aov_job *aov, haze_image *img, haze_error *err);
 
 /* The pixel's one ray through in, and its AOV layers' rays (aov may be NULL), with their deep
- * samples appended to list (t along the ray) and, with layers, their AOV values to values; res
- * and sums as haze_integrator_ray and haze_aov_job_ray fill them. */
+ * samples appended to list (t along the ray; time_s: the ray's shutter time) and, with layers,
+ * their AOV values to values; res and sums as haze_integrator_ray and haze_aov_job_ray fill them.
+ */
 void haze_render_deep_ray(const haze_render_deep *d, const haze_integrator *in,
                           const haze_aov_job *aov, const haze_render_options *o,
-                          const haze_ray *ray, double u, haze_ray_result *res, haze_aov_sums *sums,
-                          haze_deep_samples *list, haze_deep_values *values, haze_counters *c);
+                          const haze_ray *ray, double u, double time_s, haze_ray_result *res,
+                          haze_aov_sums *sums, haze_deep_samples *list, haze_deep_values *values,
+                          haze_counters *c);
 
 /* Puts the pixel's samples into deep at (x, y), their t turned into camera depth; the AOV
  * channels the merge leaves (the pixel's depths, a surface's normal and position) come from the

@@ -69,6 +69,8 @@ set_tests_properties(cli PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 
 # Keyframed cameras and lights: exact at keys, continuous between them.
 haze_c_test(keyframes)
+# Motion blur: velocity grids and moving cameras
+haze_c_test(motion)
 
 # Frame sequences: tokens, frame lists, the frames a folder holds (the CLI's own file, compiled in).
 haze_c_test(frames)
@@ -115,6 +117,9 @@ add_test(NAME sequence COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sequence.sh
 # without it (--no-overlap), on 1 and 2 threads; a corrupt frame fails as it would without (bash).
 add_test(NAME sequence_overlap COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_sequence_overlap.sh
                                        $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+# Motion blur end to end: a blurred puff, a closed shutter, each bad input (bash; OpenImageIO).
+add_test(NAME motion_cli COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_motion_cli.sh
+                                 $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
 
 # haze merge: regions back into the whole render, byte for byte, for every storage (bash).
 add_test(NAME merge COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_merge.sh $<TARGET_FILE:haze>

@@ -20,7 +20,8 @@ LAYERS = [
                   "src/image.c", "src/output.c", "src/exr_", "bridge/vdb_",
                   "src/illustration.c",  # illustration effects' definitions
                   "src/aov.c", "src/deep.c",
-                  "src/deep_build.c"]),  # deep samples from logged stretches
+                  "src/deep_build.c",  # deep samples from logged stretches
+                  "src/motion.c", "src/motion_blocks.c"]),  # motion blur: speeds, reach trees
     ("integrator", ["src/integrator/", "src/light_cache"]),
     ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c",
                 "src/render_deep.c",  # deep output of a render
