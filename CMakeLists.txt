@@ -120,11 +120,19 @@ add_library(haze_core STATIC
   src/exr_deep.c
   src/exr_deep_read.c
   src/integrator/deep_record.c
+  src/sample_kernels.c # batched density samples, AVX2 chosen at run time
 )
 target_include_directories(haze_core PUBLIC ${PROJECT_SOURCE_DIR}/include
                            PRIVATE ${PROJECT_SOURCE_DIR}/src) # private headers, e.g. splitmix64.h
 target_compile_options(haze_core PRIVATE ${HAZE_C_WARNINGS})
 target_link_libraries(haze_core PUBLIC m PRIVATE OpenEXR::OpenEXRCore PNG::PNG cjson)
+# Batched density samples: the AVX2 kernel is compiled for AVX2 alone (no FMA, so that it rounds as
+# the scalar kernel does) and only called on CPUs that have it, so the library runs on any x86-64.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  target_sources(haze_core PRIVATE src/sample_kernels_avx2.c)
+  set_source_files_properties(src/sample_kernels_avx2.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma")
+  target_compile_definitions(haze_core PRIVATE HAZE_HAVE_AVX2_KERNELS)
+endif()
 
 # ---- C++ bridge: OpenVDB and TBB behind a C ABI ---------------------------------------------
 add_library(haze_bridge STATIC
@@ -196,6 +204,11 @@ add_custom_target(volumes ALL DEPENDS ${HAZE_VOLUME_DIR}/stamp)
 add_executable(bench_tree bench/bench_tree.cpp)
 target_compile_options(bench_tree PRIVATE ${HAZE_CXX_WARNINGS})
 target_link_libraries(bench_tree PRIVATE haze_core haze_bridge OpenVDB::openvdb TBB::tbb)
+# Per-sample and per-shadow-ray cost (bench/sample_cost)
+add_executable(bench_sample_cost bench/sample_cost.c)
+target_compile_options(bench_sample_cost PRIVATE ${HAZE_C_WARNINGS})
+target_link_libraries(bench_sample_cost PRIVATE haze_core haze_bridge)
+set_target_properties(bench_sample_cost PROPERTIES LINKER_LANGUAGE CXX)
 
 # ---- Tests --------------------------------------------------------------------------------
 if(BUILD_TESTING)

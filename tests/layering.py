@@ -18,7 +18,8 @@ LAYERS = [
                   "src/light.c", "src/material.c", "src/blackbody.c", "src/transfer.c", "src/keyframes.c",
                   "src/image.c", "src/output.c", "src/exr_", "bridge/vdb_",
                   "src/illustration.c",  # illustration effects' definitions
-                  "src/aov.c", "src/deep.c"]),
+                  "src/aov.c", "src/deep.c",
+                  "src/sample_kernels"]),  # batched density samples
     ("integrator", ["src/integrator/", "src/light_cache.c"]),
     ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c"]),
     ("scene", ["src/scene/"]),

@@ -812,6 +812,95 @@ static void ratio_is_unbiased(void **state)
     haze_tree_destroy(slab);
 }
 
+/* ---- Shadow roulette ------------------------------------------------------------------------ */
+
+/* A render's marched shadow rays through a box of density 1: 48 voxels of it at sigma 0.1875,
+ * so tau = 9 and T = e^-9 = 1.23e-4, below the roulette's threshold (1e-3). Mean of N rays, each from
+ * its own origin and jitter (so its own roulette stream), and the standard error of that mean. */
+static void shadow_mean(const haze_medium *shadow, int N, stats *T, int *killed, int *weighted)
+{
+    *killed = *weighted = 0;
+    for (int i = 0; i < N; ++i) {
+        const double y = 16.0 + 32.0 * haze_hash_uniform(5, (uint64_t)i, 0, 0),
+                     z = 16.0 + 32.0 * haze_hash_uniform(5, (uint64_t)i, 1, 0);
+        const haze_ray ray = {{8.0, y, z}, {1.0, 0.0, 0.0}};
+        haze_ray_result res;
+        haze_medium_shadow_ray(shadow, &ray, 0.0, 48.0, HUGE_VAL,
+                               haze_hash_uniform(5, (uint64_t)i, 2, 0), &res, NULL);
+        const double Ti = exp(-res.optical_depth[0]);
+        stats_add(T, Ti);
+        *killed += Ti == 0.0;
+        *weighted += Ti > 1.5 * exp(-9.0);
+    }
+}
+
+/* Russian roulette keeps the mean: N = 20000 rays agree with e^-9 within 4 standard errors
+ * (about 1e-5 here), while some end early (T = 0) and the survivors carry weights 2, 4, ...;
+ * the same rays with vdb_render's plain cutoff (stop once T < sqrt(cutoff / 3) = 0.041 for its
+ * default cutoff 0.005, keeping T there) come out hundreds of times too bright. */
+static void shadow_roulette_is_unbiased(void **state)
+{
+    (void)state;
+    const int32_t lo[3] = {0, 0, 0}, hi[3] = {64, 64, 64};
+    haze_tree *box = fields_box_tree(lo, hi, 1.0f, 0, NULL);
+    const haze_volume vol = fields_volume(box, HAZE_MODEL_ABSORPTION, 0.1875);
+    haze_integrate_options o = fields_options(HAZE_ESTIMATOR_MARCH);
+    haze_integrator in;
+    haze_integrator_init(&in, &vol, &o);
+    assert_true(in.shadow.roulette);
+    const double want = exp(-9.0);
+    stats T = {0, 0, 0};
+    int killed, weighted;
+    const int N = 20000;
+    shadow_mean(&in.shadow, N, &T, &killed, &weighted);
+    const double mean = T.mean, se = stats_stderr(&T);
+    print_message("roulette: mean %.6g want %.6g (se %.2g), %d of %d killed, %d weighted\n", mean,
+                  want, se, killed, N, weighted);
+    assert_true(fabs(mean - want) < 4.0 * se);
+    assert_true(se < 0.05 * want);                    /* a tolerance that can tell a bias of 20% */
+    assert_true(killed > N / 2 && weighted > N / 20); /* about 88% and 12% */
+
+    /* The cutoff: no roulette, the ray stops at T < 0.041 and keeps that T. */
+    haze_medium cut = in.shadow;
+    cut.roulette = false;
+    cut.tau_stop = -log(sqrt(0.005 / 3.0));
+    stats C = {0, 0, 0};
+    shadow_mean(&cut, N, &C, &killed, &weighted);
+    const double cmean = C.mean;
+    print_message("cutoff: mean %.6g, %.0f standard errors above e^-9\n", cmean,
+                  (cmean - want) / se);
+    assert_true(cmean > 10.0 * want);
+    assert_true(cmean - want > 100.0 * se);
+    haze_tree_destroy(box);
+}
+
+/* The roulette is the render's alone: a light cache's shadow medium (haze_medium_init directly)
+ * and exact shadows stay deterministic, and a ray that never gets below the threshold is the
+ * plain march's bit for bit. */
+static void shadow_roulette_only_where_meant(void **state)
+{
+    (void)state;
+    const int32_t lo[3] = {0, 0, 0}, hi[3] = {64, 64, 64};
+    haze_tree *box = fields_box_tree(lo, hi, 1.0f, 0, NULL);
+    const haze_volume vol = fields_volume(box, HAZE_MODEL_ABSORPTION, 0.05);
+    haze_integrate_options o = fields_options(HAZE_ESTIMATOR_EXACT);
+    haze_integrator in;
+    haze_integrator_init(&in, &vol, &o);
+    assert_false(in.shadow.roulette);
+    o.estimator = HAZE_ESTIMATOR_MARCH;
+    haze_integrator_init(&in, &vol, &o);
+    haze_medium plain = in.shadow;
+    plain.roulette = false;
+    /* tau = 0.05 * 48 = 2.4: T = 0.09, never below 1e-3. */
+    const haze_ray ray = {{8.0, 20.5, 30.25}, {1.0, 0.0, 0.0}};
+    haze_ray_result a, b;
+    haze_medium_shadow_ray(&in.shadow, &ray, 0.0, 48.0, HUGE_VAL, 0.3, &a, NULL);
+    haze_medium_shadow_ray(&plain, &ray, 0.0, 48.0, HUGE_VAL, 0.3, &b, NULL);
+    assert_true(a.optical_depth[0] == b.optical_depth[0]);
+    assert_float_equal(a.optical_depth[0], 2.4, 1e-9);
+    haze_tree_destroy(box);
+}
+
 /* ---- Light cache ---------------------------------------------------------------------------- */
 
 /* exact with a scatter step lights the ray only on a lattice and interpolates each light's shadow
@@ -1107,6 +1196,8 @@ int main(void)
         cmocka_unit_test(march_converges_second_order),
         cmocka_unit_test(march_clipped_last_interval),
         cmocka_unit_test(ratio_is_unbiased),
+        cmocka_unit_test(shadow_roulette_is_unbiased),
+        cmocka_unit_test(shadow_roulette_only_where_meant),
         cmocka_unit_test(light_cache_slab),
         cmocka_unit_test(back_to_front_equals_front_to_back),
         cmocka_unit_test(sparse_equals_dense_exact),

@@ -6,8 +6,10 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "haze/sample_kernels.h"
 #include "haze/sampler.h"
 #include "haze/tree.h"
+#include "support/fields.h"
 #include "support/trees.h"
 
 /* The definition: the 8 corners through haze_tree_value, lerped in the same order. */
@@ -309,6 +311,104 @@ static void tricubic_reproduces_a_linear_field(void **state)
     haze_tree_destroy(t);
 }
 
+/* The marcher's sample by definition: 8 corners through haze_tree_value, cleaned, lerped in
+ * double in haze_trilerp_d's order. */
+static double brute_clean(const haze_tree *t, const double p[3], bool *bad)
+{
+    int32_t ijk[3];
+    double f[3];
+    for (int a = 0; a < 3; ++a) {
+        ijk[a] = (int32_t)floor(p[a]);
+        f[a] = p[a] - floor(p[a]);
+    }
+    float c[8];
+    for (int n = 0; n < 8; ++n)
+        c[n] = haze_tree_value(t, ijk[0] + (n >> 2), ijk[1] + ((n >> 1) & 1), ijk[2] + (n & 1));
+    *bad = haze_clean_corners(c);
+    return haze_trilerp_d(c, f[0], f[1], f[2]);
+}
+
+/* Smooth data with a NaN every 97th voxel and a negative value every 89th. */
+static double spotted(const void *ctx, int32_t i, int32_t j, int32_t k)
+{
+    (void)ctx;
+    const uint32_t h =
+        (uint32_t)(i * 73856093) ^ (uint32_t)(j * 19349663) ^ (uint32_t)(k * 83492791);
+    if (h % 97u == 0u)
+        return (double)NAN;
+    if (h % 89u == 0u)
+        return -1.0;
+    return 1.0 + 0.5 * sin(0.3 * i) * cos(0.2 * j + 0.1 * k);
+}
+
+/* Each kernel's batches on rays of every direction through a tree: the definition bit for bit,
+ * the same bad samples. */
+static void check_kernel(const haze_sample_kernels *k, const haze_tree *t, double extent)
+{
+    long checked = 0;
+    for (int r = 0; r < 300; ++r) {
+        haze_iray ray;
+        for (int a = 0; a < 3; ++a) {
+            ray.origin[a] = extent * (2.0 * frand() - 1.0);
+            ray.dir[a] = 2.0 * frand() - 1.0;
+        }
+        if (r % 10 == 0)
+            ray.dir[r % 3] = 0.0; /* on a lattice plane's direction */
+        fields_unit(ray.dir);
+        haze_accessor acc;
+        haze_accessor_init(&acc, t);
+        double ts[HAZE_SAMPLE_BATCH], out[HAZE_SAMPLE_BATCH];
+        double at = 0.0;
+        for (int b = 0; b < 20; ++b) {
+            const int n = 1 + (int)(rnd() % HAZE_SAMPLE_BATCH);
+            for (int i = 0; i < n; ++i) {
+                ts[i] = at;
+                at += 0.25 + frand();
+            }
+            uint64_t bad = 0;
+            k->trilinear(&acc, &ray, ts, n, out, &bad);
+            for (int i = 0; i < n; ++i) {
+                const double p[3] = {ray.origin[0] + ts[i] * ray.dir[0],
+                                     ray.origin[1] + ts[i] * ray.dir[1],
+                                     ray.origin[2] + ts[i] * ray.dir[2]};
+                bool want_bad = false;
+                const double want = brute_clean(t, p, &want_bad);
+                if (want != out[i] || want_bad != (((bad >> i) & 1u) != 0u))
+                    fail_msg("%s kernel at (%.17g, %.17g, %.17g): %.17g (bad %d), want %.17g (%d)",
+                             k->name, p[0], p[1], p[2], out[i], (int)((bad >> i) & 1u), want,
+                             (int)want_bad);
+                ++checked;
+            }
+        }
+    }
+    assert_true(checked > 100000);
+}
+
+static void sample_kernels_agree_bit_for_bit(void **state)
+{
+    (void)state;
+    trees_seed(11);
+    ref_model m;
+    haze_tree *sparse = random_tree(&m, NULL, 400, 150);
+    const int32_t lo[3] = {-40, -40, -40}, hi[3] = {40, 40, 40};
+    haze_tree *dense = fields_leaf_tree(lo, hi, spotted, NULL, NULL, false);
+    const haze_sample_kernels *kernels[2] = {haze_sample_kernels_scalar(),
+                                             haze_sample_kernels_avx2()};
+    for (int i = 0; i < 2; ++i) {
+        if (kernels[i] == NULL)
+            continue; /* no AVX2 here: the scalar kernel is the one that runs */
+        check_kernel(kernels[i], sparse, 350.0);
+        check_kernel(kernels[i], dense, 30.0);
+    }
+    /* The choice is one of them: AVX2 wherever the CPU has it. */
+    const haze_sample_kernels *best = haze_sample_kernels_get();
+    assert_true(best == kernels[0] || best == kernels[1]);
+    assert_true(kernels[1] == NULL || best == kernels[1]);
+    haze_tree_destroy(sparse);
+    haze_tree_destroy(dense);
+    free(m.items);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -318,6 +418,7 @@ int main(void)
         cmocka_unit_test(tricubic_matches_the_definition_everywhere),
         cmocka_unit_test(tricubic_reproduces_a_constant_exactly),
         cmocka_unit_test(tricubic_reproduces_a_linear_field),
+        cmocka_unit_test(sample_kernels_agree_bit_for_bit),
     };
     return cmocka_run_group_tests_name("sampler", tests, NULL, NULL);
 }

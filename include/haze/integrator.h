@@ -103,6 +103,15 @@ typedef struct haze_surface {
 /* The shadow rays' march step when none is given: vdb_render's default. */
 #define HAZE_SHADOW_STEP_VOXELS 3.0
 
+/* Russian roulette of a render's marched shadow rays: once the estimate of a ray's transmittance
+ * (the most transparent channel's, times the ray's weight) is below HAZE_SHADOW_ROULETTE_T, the
+ * ray goes on with probability HAZE_SHADOW_ROULETTE_P, its weight divided by it, else it ends
+ * with transmittance 0; again each time the estimate falls below the threshold. Unbiased (the
+ * expected transmittance is exp(-tau) exactly), where a cutoff such as vdb_render's drops the
+ * rest (docs/estimators.md). */
+#define HAZE_SHADOW_ROULETTE_T 1e-3
+#define HAZE_SHADOW_ROULETTE_P 0.5
+
 /* A density grid with its material and what the model uses besides. All borrowed. */
 typedef struct haze_volume {
     const haze_tree *density;
@@ -211,6 +220,15 @@ typedef struct haze_medium {
      * every other step of the ray as in the beauty (docs/aovs.md). Both 0 for the beauty. */
     bool emission_off;   /* the medium's own light: emission, fire, emission grid, transfer color */
     uint32_t lights_off; /* bit i: light i's in-scattered light */
+    /* Shadow rays of a render traced by march: Russian roulette (HAZE_SHADOW_ROULETTE_T) from the
+     * optical depth roulette_tau = -ln(HAZE_SHADOW_ROULETTE_T) of the weighted estimate on.
+     * Set by haze_integrator_init, so a light cache's shadow rays stay deterministic. */
+    bool roulette;
+    double roulette_tau;
+    /* The density sample kernels (sample_kernels.h), chosen for the CPU once per render, and
+     * whether the march may use them (trilinear samples known to be in range). */
+    const struct haze_sample_kernels *kernels;
+    bool batch_density;
 } haze_medium;
 
 /* Prepares the medium of primary rays (shadow false) or of shadow rays (shadow true: vol and opts

@@ -14,7 +14,9 @@
 #ifndef HAZE_SAMPLER_H
 #define HAZE_SAMPLER_H
 
+#include <float.h>
 #include <math.h>
+#include <stdbool.h>
 
 #include "haze/tree.h"
 
@@ -93,11 +95,36 @@ static inline void haze_leaf_cell(const haze_tree *tree, const haze_leaf *leaf, 
     }
 }
 
+/* The leaf holding (i,j,k) when it is a child of the accessor's cached lower node (a ray
+ * leaving one leaf for the next one usually stays in the node), now cached; else NULL and the
+ * accessor untouched. The probe's answer for that case, without its descent. */
+static inline const haze_leaf *haze_accessor_leaf_in_lower(haze_accessor *acc, int32_t i, int32_t j,
+                                                           int32_t k)
+{
+    if (!(((i & ~127) == acc->lower_key[0]) & ((j & ~127) == acc->lower_key[1]) &
+          ((k & ~127) == acc->lower_key[2])))
+        return NULL;
+    const uint32_t n = haze_lower_offset(i, j, k);
+    if (!haze_mask_on(acc->lower->child_mask, n))
+        return NULL;
+    const haze_leaf *leaf = &acc->tree->leaves[acc->lower->slots[n].child];
+    acc->leaf = leaf;
+    acc->leaf_key[0] = leaf->origin[0];
+    acc->leaf_key[1] = leaf->origin[1];
+    acc->leaf_key[2] = leaf->origin[2];
+    return leaf;
+}
+
 /* The 8 voxel values of the cell with lower corner (i,j,k). */
 static inline void haze_sample_cell(haze_accessor *acc, int32_t i, int32_t j, int32_t k, float c[8])
 {
     if (haze_accessor_leaf_hit(acc, i, j, k)) {
         haze_leaf_cell(acc->tree, acc->leaf, i, j, k, c);
+        return;
+    }
+    const haze_leaf *leaf = haze_accessor_leaf_in_lower(acc, i, j, k);
+    if (leaf != NULL) {
+        haze_leaf_cell(acc->tree, leaf, i, j, k, c);
         return;
     }
     haze_sample_cell_slow(acc, i, j, k, c);
@@ -114,6 +141,52 @@ static inline float haze_trilerp(const float c[8], float u, float v, float w)
     const float c0 = c00 + (c01 - c00) * v;
     const float c1 = c10 + (c11 - c10) * v;
     return c0 + (c1 - c0) * u;
+}
+
+/* Cleans a cell's 8 corners in place (NaN, infinite and negative values count as 0, material.h);
+ * true when any needed it. One test covers the common case. */
+static inline bool haze_clean_corners(float c[8])
+{
+    bool ok = true;
+    for (int n = 0; n < 8; ++n)
+        ok &= c[n] >= 0.0f && c[n] <= FLT_MAX;
+    if (ok)
+        return false;
+    for (int n = 0; n < 8; ++n)
+        if (!(c[n] >= 0.0f && c[n] <= FLT_MAX))
+            c[n] = 0.0f;
+    return true;
+}
+
+/* Trilinear interpolation in double of 8 corners ordered c[dx*4 + dy*2 + dz]. */
+static inline double haze_trilerp_d(const float c[8], double u, double v, double w)
+{
+    const double d0 = (double)c[0], d1 = (double)c[1], d2 = (double)c[2], d3 = (double)c[3],
+                 d4 = (double)c[4], d5 = (double)c[5], d6 = (double)c[6], d7 = (double)c[7];
+    const double c00 = d0 + (d1 - d0) * w, c01 = d2 + (d3 - d2) * w;
+    const double c10 = d4 + (d5 - d4) * w, c11 = d6 + (d7 - d6) * w;
+    const double c0 = c00 + (c01 - c00) * v, c1 = c10 + (c11 - c10) * v;
+    return c0 + (c1 - c0) * u;
+}
+
+/* Trilinear reconstruction at double index point p (within +-HAZE_SAMPLE_INDEX_LIMIT, which the
+ * caller checks) from cleaned corners, in double; *bad is set when a corner needed cleaning. The
+ * marcher's density sample. */
+static inline double haze_sample_trilinear_clean(haze_accessor *acc, const double p[3], bool *bad)
+{
+    /* floor without libm: truncate, then step down where truncation rounded up. */
+    int32_t ijk[3];
+    double f[3];
+    for (int a = 0; a < 3; ++a) {
+        const int32_t t = (int32_t)p[a];
+        ijk[a] = t - (p[a] < (double)t);
+        f[a] = p[a] - (double)ijk[a];
+    }
+    float c[8];
+    haze_sample_cell(acc, ijk[0], ijk[1], ijk[2], c);
+    if (haze_clean_corners(c))
+        *bad = true;
+    return haze_trilerp_d(c, f[0], f[1], f[2]);
 }
 
 /* Trilinear reconstruction at a point the caller knows is within +-2^30 (the marcher does: it

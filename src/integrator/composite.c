@@ -46,6 +46,18 @@ static double mean_alpha(const double tau[3], double s, const double k[3])
     return 1.0 - t / 3.0;
 }
 
+/* A shadow ray whose weighted transmittance estimate fell below HAZE_SHADOW_ROULETTE_T: it goes
+ * on with probability P, weighted 1 / P, or ends with transmittance 0. */
+static void roulette(haze_ray_state *rs)
+{
+    if (haze_ray_uniform(rs) < HAZE_SHADOW_ROULETTE_P) {
+        rs->sum.log_weight -= log(HAZE_SHADOW_ROULETTE_P);
+        return;
+    }
+    rs->sum.killed = true;
+    rs->sum.done = true;
+}
+
 /* Updates tau, T, Z and termination for extinction k over [ta, tb] (constant inside). */
 static void advance(haze_ray_state *rs, const double k[3], double ta, double tb)
 {
@@ -60,6 +72,8 @@ static void advance(haze_ray_state *rs, const double k[3], double ta, double tb)
         }
         if (least >= md->tau_stop)
             rs->sum.done = true;
+        else if (md->roulette && least - rs->sum.log_weight >= md->roulette_tau)
+            roulette(rs);
         return;
     }
     double tau_new[3], T_new[3];

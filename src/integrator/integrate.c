@@ -14,6 +14,8 @@ void haze_integrator_init(haze_integrator *in, const haze_volume *vol,
     haze_integrate_options so;
     haze_shadow_setup(vol, opts, &sv, &so);
     haze_medium_init(&in->shadow, &sv, &so, true);
+    in->shadow.roulette = in->shadow.tau_only && in->shadow.opts.estimator == HAZE_ESTIMATOR_MARCH;
+    in->shadow.roulette_tau = -log(HAZE_SHADOW_ROULETTE_T);
 }
 
 void haze_integrator_init_layer(haze_integrator *in, const haze_volume *vol,
@@ -75,6 +77,15 @@ static bool ray_setup(haze_ray_state *rs, const haze_ray *ray, double t0, double
         uint64_t bits;
         memcpy(&bits, &rs->u, sizeof bits);
         rs->sum.rng = bits ^ 0x5851f42d4c957f2dull;
+    }
+    if (md->roulette) {
+        /* Every shadow ray of a primary sample has its jitter: its origin tells them apart, so
+         * their roulettes are independent (and the same for any thread count). */
+        for (int a = 0; a < 3; ++a) {
+            uint64_t bits;
+            memcpy(&bits, &ray->origin[a], sizeof bits);
+            rs->sum.rng = haze_splitmix64_mix(rs->sum.rng ^ bits);
+        }
     }
     rs->ray_ws = *ray;
     for (int c = 0; c < 3; ++c)
@@ -205,8 +216,11 @@ static void integrate_fog(const haze_medium *md, const haze_medium *shadow, cons
     if (md->back_to_front)
         haze_recorder_finish(&rec, &rs);
     if (md->tau_only)
-        for (int c = 0; c < 3; ++c)
+        for (int c = 0; c < 3; ++c) {
+            /* Roulette's survivors carry their weight; the killed see nothing (1000: T = 0). */
+            rs.sum.tau[c] = rs.sum.killed ? 1000.0 : rs.sum.tau[c] - rs.sum.log_weight;
             rs.sum.T[c] = exp(-rs.sum.tau[c]);
+        }
     write_result(&rs, out);
 }
 

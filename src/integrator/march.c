@@ -3,6 +3,7 @@
 #include <math.h>
 
 #include "estimators.h"
+#include "haze/sample_kernels.h"
 
 /* Where march step k starts: t_in + k dt, clipped to t_out. */
 static double step_start(const haze_ray_state *rs, int64_t k)
@@ -114,6 +115,35 @@ static int64_t tile_run(haze_ray_state *rs, double d, int64_t k, int64_t last)
     return n;
 }
 
+/* Steps [k, last) inside a DATA span, their densities a batch at a time through the medium's
+ * sample kernels (the same values as haze_ray_density's, bit for bit); only the samples the ray
+ * uses before it ends are counted. Batches start small and grow, so a ray that ends early
+ * wastes few. Returns the next step. */
+static int64_t data_run_batched(haze_ray_state *rs, int64_t k, int64_t last)
+{
+    double ts[HAZE_SAMPLE_BATCH], tb[HAZE_SAMPLE_BATCH], d[HAZE_SAMPLE_BATCH];
+    double ta = step_start(rs, k);
+    int want = 4;
+    while (k < last && !rs->sum.done) {
+        const int n = last - k < want ? (int)(last - k) : want;
+        for (int i = 0; i < n; ++i) {
+            tb[i] = step_start(rs, k + i + 1);
+            ts[i] = sample_time(rs, k + i, tb[i]);
+        }
+        uint64_t bad = 0;
+        rs->medium->kernels->trilinear(&rs->grid.density.acc, &rs->grid.density.ray, ts, n, d,
+                                       &bad);
+        for (int i = 0; i < n && !rs->sum.done; ++i, ++k) {
+            rs->c->samples++;
+            rs->c->bad_samples += (bad >> i) & 1u;
+            interval(rs, d[i], ta, tb[i], ts[i]);
+            ta = tb[i];
+        }
+        want = want * 2 < HAZE_SAMPLE_BATCH ? want * 2 : HAZE_SAMPLE_BATCH;
+    }
+    return k;
+}
+
 static void march_sparse(haze_ray_state *rs, haze_span_stream *st)
 {
     int64_t k = 0;
@@ -142,11 +172,15 @@ static void march_sparse(haze_ray_state *rs, haze_span_stream *st)
              * they are sampled in a tight loop, exactly as dense traversal does. */
             const int64_t last = step_index(rs, s.t1);
             if (s.kind == HAZE_SPAN_DATA) {
-                double ta = step_start(rs, k);
-                for (; k < last && !rs->sum.done; ++k) {
-                    const double tb = step_start(rs, k + 1), ts = sample_time(rs, k, tb);
-                    interval(rs, haze_ray_density(rs, ts), ta, tb, ts);
-                    ta = tb;
+                if (rs->medium->batch_density) {
+                    k = data_run_batched(rs, k, last);
+                } else {
+                    double ta = step_start(rs, k);
+                    for (; k < last && !rs->sum.done; ++k) {
+                        const double tb = step_start(rs, k + 1), ts = sample_time(rs, k, tb);
+                        interval(rs, haze_ray_density(rs, ts), ta, tb, ts);
+                        ta = tb;
+                    }
                 }
                 if (rs->sum.done)
                     break;

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "haze/blackbody.h"
+#include "haze/sample_kernels.h"
 #include "haze/transfer.h"
 #include "illustrate.h"
 
@@ -234,4 +235,6 @@ void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integr
     md->voxel_length = tree != NULL ? haze_illustrate_voxel_length(tree->world_to_index) : 0.0;
     for (int a = 0; a < 3 && md->in_range; ++a)
         md->in_range = tree->data_bbox.min[a] > -limit && tree->data_bbox.max[a] < limit;
+    md->kernels = haze_sample_kernels_get();
+    md->batch_density = md->in_range && o->filter == HAZE_FILTER_TRILINEAR;
 }

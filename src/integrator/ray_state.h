@@ -47,7 +47,9 @@ typedef struct haze_ray_sums {
     bool done;     /* every channel is opaque (or roulette ended the ray) */
     bool z_found;  /* alpha reached z_alpha, at t_z */
     double t_z;
-    uint64_t rng; /* ratio and its shadow rays: the ray's splitmix64 stream */
+    uint64_t rng; /* ratio and its shadow rays: the ray's splitmix64 stream; shadow roulette's */
+    double log_weight; /* shadow roulette: ln of the survivor's weight (T = weight e^-tau) */
+    bool killed;       /* shadow roulette ended the ray: its transmittance is 0 */
 } haze_ray_sums;
 
 /* The light lattice of exact with a scatter step: points spaced about ds apart along the ray
@@ -121,32 +123,6 @@ typedef struct haze_ray_state {
 static inline double haze_clean(float v)
 {
     return v > 0.0f && v <= FLT_MAX ? (double)v : 0.0;
-}
-
-/* Cleans a cell's 8 corners in place (the policy of haze_clean); true when any needed it. One
- * test covers the common case. */
-static inline bool haze_clean_corners(float c[8])
-{
-    bool ok = true;
-    for (int n = 0; n < 8; ++n)
-        ok &= c[n] >= 0.0f && c[n] <= FLT_MAX;
-    if (ok)
-        return false;
-    for (int n = 0; n < 8; ++n)
-        if (!(c[n] >= 0.0f && c[n] <= FLT_MAX))
-            c[n] = 0.0f;
-    return true;
-}
-
-/* Trilinear interpolation in double of 8 corners ordered c[dx*4 + dy*2 + dz] (sampler.h). */
-static inline double haze_trilerp_d(const float c[8], double u, double v, double w)
-{
-    const double d0 = (double)c[0], d1 = (double)c[1], d2 = (double)c[2], d3 = (double)c[3],
-                 d4 = (double)c[4], d5 = (double)c[5], d6 = (double)c[6], d7 = (double)c[7];
-    const double c00 = d0 + (d1 - d0) * w, c01 = d2 + (d3 - d2) * w;
-    const double c10 = d4 + (d5 - d4) * w, c11 = d6 + (d7 - d6) * w;
-    const double c0 = c00 + (c01 - c00) * v, c1 = c10 + (c11 - c10) * v;
-    return c0 + (c1 - c0) * u;
 }
 
 /* The ray's next uniform double in [0, 1). */

@@ -8,19 +8,7 @@ double haze_sample_clean(haze_accessor *acc, const double p[3], bool in_range, b
     const double lim = HAZE_SAMPLE_INDEX_LIMIT;
     if (!in_range && !(fabs(p[0]) < lim && fabs(p[1]) < lim && fabs(p[2]) < lim))
         return haze_clean(acc->tree->background);
-    /* floor without libm: truncate, then step down where truncation rounded up. */
-    int32_t ijk[3];
-    double f[3];
-    for (int a = 0; a < 3; ++a) {
-        const int32_t t = (int32_t)p[a];
-        ijk[a] = t - (p[a] < (double)t);
-        f[a] = p[a] - (double)ijk[a];
-    }
-    float c[8];
-    haze_sample_cell(acc, ijk[0], ijk[1], ijk[2], c);
-    if (haze_clean_corners(c))
-        *bad = true;
-    return haze_trilerp_d(c, f[0], f[1], f[2]);
+    return haze_sample_trilinear_clean(acc, p, bad);
 }
 
 static double sample_tree(haze_accessor *acc, haze_filter filter, const double p[3], bool in_range,
