@@ -289,6 +289,37 @@ static void exact_cell(haze_ray_state *rs, const int32_t ijk[3], double ta, doub
     haze_ray_attenuate(rs, dtau, ta, tb);
 }
 
+/* A shadow ray's cell (tau_only: an absorption medium without sources): exact_cell's optical
+ * depth and attenuation, the same operations in the same order, without its source branches. */
+static void exact_cell_tau(haze_ray_state *rs, const int32_t ijk[3], double ta, double tb,
+                           carry *cy)
+{
+    cell k;
+    haze_sample_cell(&rs->grid.density.acc, ijk[0], ijk[1], ijk[2], k.c);
+    rs->c->samples++;
+    if (haze_clean_corners(k.c))
+        rs->c->bad_samples++;
+    bool any = false;
+    for (int n = 0; n < 8; ++n)
+        any |= k.c[n] > 0.0f;
+    if (!any) {
+        cy->t_f = tb; /* every corner 0: so is the field on the far face */
+        cy->f = 0.0;
+        return;
+    }
+    for (int a = 0; a < 3; ++a)
+        k.base[a] = rs->grid.density.ray.origin[a] - (double)ijk[a];
+    k.dir = rs->grid.density.ray.dir;
+    const double fa = cy->t_f == ta ? cy->f : cell_value(&k, ta), fb = cell_value(&k, tb);
+    cy->t_f = tb;
+    cy->f = fb;
+    const double fm = cell_value(&k, 0.5 * (ta + tb));
+    const double D = (tb - ta) / 6.0 * (fa + 4.0 * fm + fb);
+    const double *ks = rs->medium->k_sigma;
+    const double dtau[3] = {ks[0] * D, ks[1] * D, ks[2] * D};
+    haze_ray_attenuate(rs, dtau, ta, tb);
+}
+
 /* Walks the voxel cells the ray crosses over [ta, tb] (3D DDA on the integer grid, the cell
  * kept as integer state; crossing times recomputed from it, never accumulated). */
 static void exact_cells(haze_ray_state *rs, double ta, double tb, int sub)
@@ -310,6 +341,7 @@ static void exact_cells(haze_ray_state *rs, double ta, double tb, int sub)
     }
     const double bound = 3.0 * ((tb - ta) * rs->voxels_per_t + 4.0);
     carry cy = {(double)NAN, 0.0, (double)NAN, {0.0, 0.0, 0.0}};
+    const bool tau_cells = rs->medium->tau_only && sub == 1 && rs->deep == NULL;
     double t = ta;
     for (double n = 0.0; t < tb && !rs->sum.done && n < bound; n += 1.0) {
         int axis = 0;
@@ -319,7 +351,10 @@ static void exact_cells(haze_ray_state *rs, double ta, double tb, int sub)
             axis = 2;
         const double te = t_next[axis] < tb ? t_next[axis] : tb;
         if (te > t) {
-            exact_cell(rs, ijk, t, te, sub, &cy);
+            if (tau_cells)
+                exact_cell_tau(rs, ijk, t, te, &cy);
+            else
+                exact_cell(rs, ijk, t, te, sub, &cy);
             t = te;
         }
         if (t_next[axis] >= tb)
