@@ -131,7 +131,8 @@ target_link_libraries(haze_core PUBLIC m PRIVATE OpenEXR::OpenEXRCore PNG::PNG c
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   target_sources(haze_core PRIVATE src/sample_kernels_avx2.c)
   set_source_files_properties(src/sample_kernels_avx2.c PROPERTIES COMPILE_OPTIONS "-mavx2;-mno-fma")
-  target_compile_definitions(haze_core PRIVATE HAZE_HAVE_AVX2_KERNELS)
+  # A source property, so that libhaze.so's copy of the sources gets it too.
+  set_source_files_properties(src/sample_kernels.c PROPERTIES COMPILE_DEFINITIONS HAZE_HAVE_AVX2_KERNELS)
 endif()
 
 # ---- C++ bridge: OpenVDB and TBB behind a C ABI ---------------------------------------------

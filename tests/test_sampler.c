@@ -333,7 +333,7 @@ static double spotted(const void *ctx, int32_t i, int32_t j, int32_t k)
 {
     (void)ctx;
     const uint32_t h =
-        (uint32_t)(i * 73856093) ^ (uint32_t)(j * 19349663) ^ (uint32_t)(k * 83492791);
+        ((uint32_t)i * 73856093u) ^ ((uint32_t)j * 19349663u) ^ ((uint32_t)k * 83492791u);
     if (h % 97u == 0u)
         return (double)NAN;
     if (h % 89u == 0u)

@@ -22,6 +22,7 @@
 #include "haze/parallel.h"
 #include "haze/ranges.h"
 #include "haze/render.h"
+#include "haze/sample_kernels.h"
 #include "haze/sampler.h"
 #include "haze/scene.h"
 #include "haze/shadow_extent.h"
