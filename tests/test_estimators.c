@@ -815,8 +815,9 @@ static void ratio_is_unbiased(void **state)
 /* ---- Shadow roulette ------------------------------------------------------------------------ */
 
 /* A render's marched shadow rays through a box of density 1: 48 voxels of it at sigma 0.1875,
- * so tau = 9 and T = e^-9 = 1.23e-4, below the roulette's threshold (1e-3). Mean of N rays, each from
- * its own origin and jitter (so its own roulette stream), and the standard error of that mean. */
+ * so tau = 9 and T = e^-9 = 1.23e-4, below the roulette's threshold (1e-3). Mean of N rays, each
+ * from its own origin and jitter (so its own roulette stream), and the standard error of that mean.
+ */
 static void shadow_mean(const haze_medium *shadow, int N, stats *T, int *killed, int *weighted)
 {
     *killed = *weighted = 0;
