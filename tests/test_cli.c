@@ -491,11 +491,14 @@ static void render_rotated_far_grid(void **state)
     snprintf(vdb, sizeof vdb, "%s", path_of("rotated_far.vdb"));
     snprintf(o1, sizeof o1, "%s", path_of("cli_far_sparse.exr"));
     snprintf(o2, sizeof o2, "%s", path_of("cli_far_dense.exr"));
-    const char *a[] = {"render", vdb, "-o", o1, "--res", "64x48", "--quiet", NULL};
+    /* --quality fixed: the budget counts a dense walk's extra work and could choose another step.
+     */
+    const char *a[] = {"render", vdb,       "-o",        o1,      "--res",
+                       "64x48",  "--quiet", "--quality", "fixed", NULL};
     run_argv(&r, a);
     assert_int_equal(r.code, 0);
-    const char *b[] = {"render", vdb,       "-o",          o2,      "--res",
-                       "64x48",  "--quiet", "--traversal", "dense", NULL};
+    const char *b[] = {"render",  vdb,           "-o",    o2,          "--res", "64x48",
+                       "--quiet", "--traversal", "dense", "--quality", "fixed", NULL};
     run_argv(&r, b);
     assert_int_equal(r.code, 0);
     haze_image *s1 = read_exr(o1), *s2 = read_exr(o2);
@@ -827,13 +830,15 @@ static void unused_work_is_zero(void **state)
           " \"lights\": [{\"type\": \"directional\", \"direction\": [1, -1, 0]}]}\n",
           f);
     fclose(f);
-    st = render_stats(scene, none);
+    const char *fixed[] = {"--res", "48x48", "--quality", "fixed", NULL}; /* marched shadows */
+    st = render_stats(scene, fixed);
     assert_true(num(st, "shadow_samples") > 0.0);
     assert_true(num(st, "light_cache_lookups") == 0.0);
     cJSON_Delete(st);
     /* exact lights the ray at every quadrature node; with --scatter-step on a lattice: fewer
      * shadow samples, the same alpha, and the step in the header. */
-    const char *exact_nodes[] = {"--res", "48x48", "--estimator", "exact", NULL};
+    const char *exact_nodes[] = {"--res",          "48x48", "--estimator", "exact",
+                                 "--scatter-step", "0",     NULL};
     const char *exact_step[] = {"--res",          "48x48", "--estimator", "exact",
                                 "--scatter-step", "2",     NULL};
     st = render_stats(scene, exact_nodes);

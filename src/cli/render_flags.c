@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "args.h"
+#include "haze/budget.h"
 #include "haze/image.h"
 #include "haze/ranges.h"
 #include "look.h"
@@ -20,10 +21,17 @@ static void usage(FILE *out)
           "  --grid NAME            density grid (default: 'density', else the first scalar grid)\n"
           "                         NAME[N]: the N-th of several grids named NAME, from 0\n"
           "  --res WxH              image size (default 640x360)\n"
-          "  --spp N                rays per pixel (default 1)\n"
-          "  --step VOXELS          march step in voxels (default 0.5)\n"
+          "  --spp N                rays per pixel (default 1)\n",
+          out);
+    /* error budget */
+    fputs("  --quality draft|preview|final|fixed   error budget (default preview): haze picks\n"
+          "                         estimator, steps and shadows itself; fixed: march step 0.5\n"
+          "  --max-error E          error budget: RMSE of RGB and of alpha against `reference`\n"
+          "                         (draft 1e-2, preview 2e-3, final 5e-4); the flags below win\n",
+          out);
+    fputs("  --step VOXELS          march step in voxels (default: from the budget)\n"
           "  --traversal sparse|dense\n"
-          "  --estimator NAME       march (default), exact, ratio or reference\n"
+          "  --estimator NAME       march, exact, ratio or reference (default: the budget's)\n"
           "  --reference-subdivisions N   reference: quadrature pieces per voxel cell (8)\n"
           "  --filter trilinear|nearest|tricubic\n"
           "  --shadows marched|cached   shadow rays per sample, or a per-light cache volume\n"
@@ -434,6 +442,17 @@ static const char *set_sigma(haze_scene *s, const char *v)
     return bad;
 }
 
+/* Error budget: --quality and --max-error (budget.h). */
+static const char *set_quality(haze_scene *s, const char *v)
+{
+    return haze_quality_parse(v, &s->max_error) ? NULL : "draft, preview, final or fixed";
+}
+
+static const char *set_max_error(haze_scene *s, const char *v)
+{
+    return positive(v, &s->max_error, "a positive RMSE");
+}
+
 /* Surfaces. */
 static const char *set_use(haze_scene *s, const char *v)
 {
@@ -509,6 +528,9 @@ static const struct scene_flag {
     {"--region", true, set_region},
     {"--model", true, set_model},
     {"--sigma", true, set_sigma},
+    /* error budget */
+    {"--quality", true, set_quality},
+    {"--max-error", true, set_max_error},
     /* AOV layers and deep output */
     {"--aov", true, set_aov},
     {"--deep", false, set_deep},
@@ -816,4 +838,12 @@ void haze_cli_render_apply(const haze_cli_render_args *args, haze_scene *scene)
         memcpy(scene->lights, args->lights, (size_t)args->light_count * sizeof args->lights[0]);
         scene->light_count = args->light_count;
     }
+}
+
+bool haze_cli_render_flag_given(const haze_cli_render_args *args, const char *name)
+{
+    for (int k = 0; k < SCENE_FLAGS; ++k)
+        if (strcmp(scene_flags[k].name, name) == 0)
+            return args->scene_flags[k] != NULL;
+    return false;
 }

@@ -6,6 +6,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "haze/budget.h"
 #include "haze/camera.h"
 #include "haze/exr.h"
 #include "haze/scene.h"
@@ -18,23 +19,26 @@ typedef struct haze_cli_render_times {
     double load_s, read_s, convert_s, render_s, write_s;
     int aov_channels;      /* the AOV layers' channels written (0: none asked) */
     uint64_t deep_samples; /* the deep image's samples (0: no deep output) */
+    double budget_s;       /* the error budget's probes */
 } haze_cli_render_times;
 
 /* Fills attrs with the camera (worldToCamera, screenWindowCenter/Width, fov, projection) and what
- * was rendered (estimator and its options, sampling, material, the volume as the scene names it,
- * the input as given, Z); returns the count. The scene is the one rendered: flags applied, sigma
- * per world unit. */
+ * was rendered (estimator and its options, the budget's choice unless there was none, sampling,
+ * material, the volume as the scene names it, the input as given, Z); returns the count. The scene
+ * is the one rendered: flags applied, sigma per world unit. */
 int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const char *input,
-                          const char *grid_name, haze_attr attrs[HAZE_CLI_RENDER_ATTRS]);
+                          const char *grid_name, const haze_budget_result *budget,
+                          haze_attr attrs[HAZE_CLI_RENDER_ATTRS]);
 
 /* Adds the surface's attributes (haze:surface: grid, isovalue, shader, color; haze:z's meaning
  * with a surface) to attrs; returns the count (at most 2). */
 int haze_cli_surface_attrs(const haze_surface *sf, haze_attr *attrs);
 
-/* Prints one JSON line of the counters, the estimator, the times, the peak RSS and the work
- * estimate made before the render to out. */
+/* Prints one JSON line of the counters, the estimator, the times, the peak RSS, the work estimate
+ * made before the render and the budget's choice to out. */
 void haze_cli_render_stats(FILE *out, const haze_counters *counters, haze_estimator estimator,
-                           const haze_cli_render_times *times, const haze_work_estimate *estimate);
+                           const haze_cli_render_times *times, const haze_work_estimate *estimate,
+                           const haze_budget_result *budget);
 
 /* Values the EXR cannot hold. A non-finite color or alpha (the emission, lights or density
  * overflowed float) is an error naming the first and the count; with half, finite color values
