@@ -6,6 +6,7 @@
 
 #include "haze/blackbody.h"
 #include "haze/motion.h"
+#include "haze/sample_kernels.h"
 #include "haze/transfer.h"
 #include "illustrate.h"
 
@@ -240,4 +241,6 @@ void haze_medium_init(haze_medium *md, const haze_volume *vol, const haze_integr
         md->motion = vol->motion;
         md->in_range = false;
     }
+    md->kernels = haze_sample_kernels_get();
+    md->batch_density = md->in_range && o->filter == HAZE_FILTER_TRILINEAR;
 }
