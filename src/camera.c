@@ -185,6 +185,17 @@ haze_status haze_camera_init(haze_camera *cam, const haze_camera_desc *desc, haz
     for (int a = 0; a < 3; ++a)
         c.eye[a] = desc->eye[a];
 
+    /* Clipping planes. */
+    const double near = desc->near_depth, far = desc->far_depth;
+    if (!(near >= 0.0 && isfinite(near)))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG, "camera: near depth %g must be >= 0", near);
+    if (!(far >= 0.0) || (far > 0.0 && !(far > near)))
+        return haze_fail(err, HAZE_ERR_INVALID_ARG,
+                         "camera: far depth %g must be beyond the near depth %g (or 0: none)", far,
+                         near);
+    c.near_depth = near;
+    c.far_depth = far > 0.0 ? far : HUGE_VAL;
+
     *cam = c;
     return HAZE_OK;
 }
@@ -210,6 +221,15 @@ void haze_camera_ray(const haze_camera *cam, double px, double py, haze_ray *out
         d[a] = cam->forward[a] + u * cam->right[a] + v * cam->up[a];
     }
     normalize3(d, out->dir);
+}
+
+void haze_camera_ray_range(const haze_camera *cam, const haze_ray *ray, double *t0, double *t1)
+{
+    /* Depth grows along a ray by the cosine of its angle to forward (1 when orthographic). */
+    const double cos_fwd =
+        cam->projection == HAZE_PROJECTION_ORTHOGRAPHIC ? 1.0 : dot3(ray->dir, cam->forward);
+    *t0 = cam->near_depth > 0.0 ? cam->near_depth / cos_fwd : 0.0;
+    *t1 = cam->far_depth < HUGE_VAL ? cam->far_depth / cos_fwd : HUGE_VAL;
 }
 
 bool haze_camera_project(const haze_camera *cam, const double p_world[3], double *px, double *py)

@@ -204,7 +204,9 @@ static void deep_ray(render_job *job, const haze_ray *ray, double u, int x, int 
     haze_deep_samples list = {NULL, 0, 0, 0};
     const double step =
         o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
-    haze_integrator_ray_deep(&job->integrator, ray, 0.0, HUGE_VAL, u, step, &list, res, c);
+    double t0, t1;
+    haze_camera_ray_range(job->cam, ray, &t0, &t1);
+    haze_integrator_ray_deep(&job->integrator, ray, t0, t1, u, step, &list, res, c);
     for (size_t k = 0; k < list.count; ++k) {
         float *zs[2] = {&list.items[k].z, &list.items[k].z_back};
         for (int e = 0; e < 2; ++e) {
@@ -242,8 +244,11 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         haze_ray_result res;
         if (o->deep != NULL)
             deep_ray(job, &ray, u, x, y, &res, c);
-        else
-            haze_integrator_ray(&job->integrator, &ray, 0.0, HUGE_VAL, u, &res, c);
+        else {
+            double t0, t1;
+            haze_camera_ray_range(job->cam, &ray, &t0, &t1);
+            haze_integrator_ray(&job->integrator, &ray, t0, t1, u, &res, c);
+        }
         if (job->aov != NULL)
             haze_aov_job_ray(job->aov, &ray, u, &res, &aov_sums, c);
         for (int ch = 0; ch < 3; ++ch)

@@ -99,8 +99,10 @@ void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u,
                       const haze_ray_result *beauty, haze_aov_sums *s, haze_counters *c)
 {
     haze_ray_result r;
+    double t0, t1;
+    haze_camera_ray_range(job->cam, ray, &t0, &t1);
     for (int l = 0; l < job->rgb_count; ++l) {
-        haze_integrator_ray(&job->rgb[l], ray, 0.0, HUGE_VAL, u, &r, c);
+        haze_integrator_ray(&job->rgb[l], ray, t0, t1, u, &r, c);
         for (int ch = 0; ch < 3; ++ch)
             s->rgb[l][ch] += (double)r.rgb[ch];
     }
@@ -115,7 +117,7 @@ void haze_aov_job_ray(const haze_aov_job *job, const haze_ray *ray, double u,
         for (int e = 0; e < 2; ++e) {
             if (outs[e] == NULL)
                 continue;
-            haze_integrator_ray_z(&job->depth, ray, 0.0, HUGE_VAL, u, fractions[e] * alpha, &r, c);
+            haze_integrator_ray_z(&job->depth, ray, t0, t1, u, fractions[e] * alpha, &r, c);
             const double d = depth_at(job, ray, r.t_z);
             if (e == 0 && d < s->front)
                 s->front = d;

@@ -306,16 +306,71 @@ static void vdb_render_flags_reach_the_render(void **state)
     assert_true(rgb[0] == 0.0);
 }
 
+/* vdb_render's -near, -far and -rotate. Clipping splits each ray's medium at a camera depth, so
+ * with a deterministic estimator and absorption only, T(all) = T(up to D) * T(beyond D) in every
+ * pixel; beyond the data, or before it, nothing is left. */
+static void clipping_and_rotation_reach_the_camera(void **state)
+{
+    (void)state;
+    const char *base = "--model absorption --estimator exact --quality fixed --t-min 0 --eye "
+                       "0,0,100 --lookat 0,0,0 --exposure 0";
+    char flags[512];
+    snprintf(flags, sizeof flags, "%s", base);
+    assert_int_equal(render("all", flags), 0);
+    snprintf(flags, sizeof flags, "%s --far 95", base);
+    assert_int_equal(render("front", flags), 0);
+    snprintf(flags, sizeof flags, "%s --near 95", base);
+    assert_int_equal(render("back", flags), 0);
+    snprintf(flags, sizeof flags, "%s --near 200", base);
+    assert_int_equal(render("beyond", flags), 0);
+    haze_image *all = image_of("all"), *front = image_of("front"), *back = image_of("back"),
+               *beyond = image_of("beyond");
+    const float *a = haze_image_channel(all, "A"), *f = haze_image_channel(front, "A"),
+                *b = haze_image_channel(back, "A"), *n = haze_image_channel(beyond, "A");
+    double worst = 0.0, center_front = f[20 * 64 + 32], center_back = b[20 * 64 + 32];
+    for (int i = 0; i < 64 * 40; ++i) {
+        const double t = (1.0 - (double)f[i]) * (1.0 - (double)b[i]);
+        worst = fmax(worst, fabs((1.0 - (double)a[i]) - t));
+        assert_true(n[i] == 0.0f);
+    }
+    assert_true(worst < 1e-5);
+    assert_true(center_front > 0.05 && center_back > 0.05); /* both halves hold medium */
+    haze_image_destroy(all);
+    haze_image_destroy(front);
+    haze_image_destroy(back);
+    haze_image_destroy(beyond);
+
+    /* -rotate 90,0,90: about x, then z (OpenVDB's BaseCamera order), the view -Z turns to -x and
+     * up +Y to +z, so the camera's right is +y (worldToCamera's columns: right, up, forward). */
+    assert_int_equal(render("rotated", "--eye 100,0,0 --rotate 90,0,90 --quality fixed"), 0);
+    haze_attr m;
+    attr_of("rotated", "worldToCamera", &m);
+    assert_float_equal(m.v.m44[2], -1.0f, 1e-6f); /* forward.x */
+    assert_float_equal(m.v.m44[9], 1.0f, 1e-6f);  /* up.z */
+    assert_float_equal(m.v.m44[4], 1.0f, 1e-6f);  /* right.y */
+    char err[1024], args[512];
+    snprintf(args, sizeof args, "render '%s/fog_sphere.vdb' -o c.exr --near 5 --far 4", g_volumes);
+    assert_int_equal(haze_in_dir(args, err, sizeof err), 2);
+    assert_non_null(strstr(err, "--far 4 must be beyond --near 5"));
+}
+
 /* Flags that set one thing two ways are refused, naming both. */
 static void conflicting_flags_name_both(void **state)
 {
     (void)state;
     const char *const pairs[][2] = {
-        {"--fov 30", "--focal 50"},       {"--ortho 4", "--fov 30"},
-        {"--ortho 4", "--focal 50"},      {"--ortho 4", "--aperture 36"},
-        {"--spp 2", "--samples 2"},       {"--sigma 1", "--sigma-per-voxel 1"},
-        {"--sigma 1", "--absorb 1,1,1"},  {"--sigma-per-voxel 1", "--scatter 1,1,1"},
-        {"--t-min 0.1", "--cutoff 0.01"}, {"--focal 50", "--fov-axis x"},
+        {"--fov 30", "--focal 50"},
+        {"--ortho 4", "--fov 30"},
+        {"--ortho 4", "--focal 50"},
+        {"--ortho 4", "--aperture 36"},
+        {"--spp 2", "--samples 2"},
+        {"--sigma 1", "--sigma-per-voxel 1"},
+        {"--sigma 1", "--absorb 1,1,1"},
+        {"--sigma-per-voxel 1", "--scatter 1,1,1"},
+        {"--t-min 0.1", "--cutoff 0.01"},
+        {"--focal 50", "--fov-axis x"},
+        {"--rotate 0,30,0", "--lookat 0,0,0"},
+        {"--rotate 0,30,0", "--up 0,0,1"},
     };
     char err[1024], args[512];
     for (size_t i = 0; i < sizeof pairs / sizeof pairs[0]; ++i) {
@@ -357,6 +412,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(camera_flags_reach_the_camera),
         cmocka_unit_test(pixel_center_and_half_change_the_pixels),
         cmocka_unit_test(vdb_render_flags_reach_the_render),
+        cmocka_unit_test(clipping_and_rotation_reach_the_camera),
         cmocka_unit_test(conflicting_flags_name_both),
     };
     return cmocka_run_group_tests_name("render_flags", tests, NULL, remove_dir);

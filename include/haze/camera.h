@@ -62,13 +62,16 @@ typedef struct haze_camera_desc {
     double aperture_mm; /* perspective: film width; 0 = HAZE_CAMERA_DEFAULT_APERTURE_MM */
     double ortho_width; /* orthographic: world units across the image width */
     int width, height;  /* image size in pixels */
+    /* Clipping planes, as camera-space depths (vdb_render's -near and -far): a ray's medium is
+     * what lies between them. near_depth 0 clips nothing; far_depth 0 means no far plane. */
+    double near_depth, far_depth;
 } haze_camera_desc;
 
 /* A 40 degree perspective camera at (0,0,5) looking at the origin, 640x360. */
 #define HAZE_CAMERA_DESC_DEFAULT                                                                   \
     {                                                                                              \
         HAZE_PROJECTION_PERSPECTIVE, {0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 40.0, 0.0, 0.0, 1.0, 640,    \
-            360,                                                                                   \
+            360, 0.0, 0.0,                                                                         \
     }
 
 /* The default with eye, lookat and ortho_width left for haze_camera_frame_bbox to fill. */
@@ -76,7 +79,7 @@ typedef struct haze_camera_desc {
     {                                                                                              \
         HAZE_PROJECTION_PERSPECTIVE, {HAZE_CAMERA_AUTO, HAZE_CAMERA_AUTO, HAZE_CAMERA_AUTO},       \
             {HAZE_CAMERA_AUTO, HAZE_CAMERA_AUTO, HAZE_CAMERA_AUTO}, {0, 1, 0}, 40.0, 0.0, 0.0,     \
-            HAZE_CAMERA_AUTO, 640, 360                                                             \
+            HAZE_CAMERA_AUTO, 640, 360, 0.0, 0.0                                                   \
     }
 
 /* Precomputed by haze_camera_init; read-only afterwards. Caller owns it (no heap memory). */
@@ -90,7 +93,8 @@ typedef struct haze_camera {
     double lookat_distance; /* |lookat - eye| */
     double half_x, half_y;  /* half the image extent: perspective, on the plane 1 unit in front of
                              * the eye (tan of the half fov); orthographic, in world units */
-    double fov_x_deg, fov_y_deg; /* perspective; 0 for orthographic */
+    double fov_x_deg, fov_y_deg;  /* perspective; 0 for orthographic */
+    double near_depth, far_depth; /* clipping depths; far_depth HUGE_VAL when there is none */
 } haze_camera;
 
 /* A world-space ray; dir has unit length. */
@@ -105,6 +109,10 @@ haze_status haze_camera_init(haze_camera *cam, const haze_camera_desc *desc, haz
 
 /* The ray through pixel position (px, py) (see the top of this file). Thread-safe; never fails. */
 void haze_camera_ray(const haze_camera *cam, double px, double py, haze_ray *out);
+
+/* The part [*t0, *t1] of ray (one of cam's) between the clipping planes: 0 and HUGE_VAL without
+ * them. Thread-safe. */
+void haze_camera_ray_range(const haze_camera *cam, const haze_ray *ray, double *t0, double *t1);
 
 /* Where p_world lands in the image, as (px, py) in haze_camera_ray's convention (not clipped to
  * the image). Returns false, leaving px and py alone, when p_world is not in front of the eye

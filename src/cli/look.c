@@ -229,7 +229,9 @@ haze_status haze_cli_look_frame(const haze_cli_render_args *args, haze_scene *sc
     if (is_auto(cd->eye)) {
         double d[3], dist = 1.0, width = 1.0;
         view_direction(look->up, lo, hi, d);
-        fit(cd, cd->up, d, lo, hi, &dist, &width);
+        for (int a = 0; a < 3 && args->has_rotate; ++a) /* --rotate aims the camera */
+            d[a] = -args->rotate_forward[a];
+        fit(cd, args->has_rotate ? args->rotate_up : cd->up, d, lo, hi, &dist, &width);
         for (int a = 0; a < 3; ++a)
             cd->eye[a] = cd->lookat[a] + dist * d[a];
         if (isnan(cd->ortho_width))

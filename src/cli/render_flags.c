@@ -91,6 +91,9 @@ static void usage(FILE *out)
           "  --samples N            --spp\n"
           "  --fov-axis x|y         --fov is across the width (x) or the height (y, default)\n"
           "  --cutoff F             stop a ray where vdb_render's cutoff would: T < sqrt(F/3)\n"
+          "  --near D --far D       clip the medium to camera-space depths D (default: none)\n"
+          "  --rotate X,Y,Z         aim the camera by rotating its -Z view (and +Y up) X, Y, Z\n"
+          "                         degrees about world x, y, z (instead of --lookat, --up)\n"
           "  --png FILE             sRGB preview over black\n"
           "  --frames LIST          a sequence: 1-240, 1-240x2 or 1,5,9-12; paths name the frame\n"
           "                         by ####, %04d or $F4 (default: the frames the input has)\n"
@@ -542,6 +545,8 @@ static const struct scene_flag {
     {"--absorb", true, haze_cli_set_absorb},
     {"--scatter", true, haze_cli_set_scatter},
     {"--cutoff", true, haze_cli_set_cutoff},
+    {"--near", true, haze_cli_set_near},
+    {"--far", true, haze_cli_set_far},
     /* surfaces */
     {"--use", true, set_use},
     {"--shader", true, set_shader},
@@ -601,6 +606,7 @@ typedef enum run_flag {
     RUN_LIGHT, /* vdb_render's -light, and point and spot lights */
     RUN_POINT_LIGHT,
     RUN_SPOT_LIGHT,
+    RUN_ROTATE, /* vdb_render's -rotate */
 } run_flag;
 
 static const struct {
@@ -628,6 +634,7 @@ static const struct {
     {{"--light", 0, "a value"}, RUN_LIGHT},
     {{"--point-light", 0, "a value"}, RUN_POINT_LIGHT},
     {{"--spot-light", 0, "a value"}, RUN_SPOT_LIGHT},
+    {{"--rotate", 0, "a value"}, RUN_ROTATE},
 };
 #define RUN_FLAGS ((int)(sizeof run_flags / sizeof run_flags[0]))
 
@@ -704,6 +711,13 @@ static const char *set_run_flag(run_flag kind, const char *v, haze_cli_render_ar
         args->light_count++;
         break;
     }
+    case RUN_ROTATE: {
+        const char *bad = haze_cli_parse_rotate(v, args->rotate_forward, args->rotate_up);
+        if (bad != NULL)
+            return bad;
+        args->has_rotate = true;
+        break;
+    }
     case RUN_DENSITY_SCALE:
         if (!haze_cli_parse_double(v, &args->density_scale) || !(args->density_scale > 0.0))
             return "a positive factor";
@@ -729,6 +743,20 @@ static bool conflict(const haze_cli_render_args *args)
         {"--t-min", "--cutoff"},
         {"--fov-axis", "--focal"},
     };
+    /* --rotate sets the view direction and up, as vdb_render's -rotate does without -lookat. */
+    static const char *const with_rotate[] = {"--lookat", "--up"};
+    for (int i = 0; i < 2 && args->has_rotate; ++i)
+        if (haze_cli_render_given(args, with_rotate[i])) {
+            fprintf(stderr, "haze render: --rotate and %s conflict: give one of them\n",
+                    with_rotate[i]);
+            return true;
+        }
+    const char *near = haze_cli_render_flag(args, "--near"),
+               *far = haze_cli_render_flag(args, "--far");
+    if (near != NULL && far != NULL && !(strtod(far, NULL) > strtod(near, NULL))) {
+        fprintf(stderr, "haze render: --far %s must be beyond --near %s\n", far, near);
+        return true;
+    }
     for (size_t i = 0; i < sizeof pairs / sizeof pairs[0]; ++i)
         if (haze_cli_render_given(args, pairs[i][0]) && haze_cli_render_given(args, pairs[i][1])) {
             fprintf(stderr, "haze render: %s and %s conflict: give one of them\n", pairs[i][0],

@@ -25,6 +25,7 @@ typedef struct haze_cli_render_args {
     bool has_only_frame;
     int frame;
     bool has_frame;
+    bool budget_only; /* a sequence's key frame: the error budget chooses, nothing renders */
     /* The world bounds of every frame's density, to frame the camera once for all of them. */
     bool has_sequence_bounds;
     double sequence_lo[3], sequence_hi[3];
@@ -35,6 +36,8 @@ typedef struct haze_cli_render_args {
     double density_scale;                     /* --density-scale, 1 when not given */
     haze_light lights[HAZE_SCENE_MAX_LIGHTS]; /* --light, --point-light, --spot-light */
     int light_count;
+    bool has_rotate; /* --rotate: the camera's view direction and up */
+    double rotate_forward[3], rotate_up[3];
     /* The value of each scene flag's last use ("" for a flag without a value), NULL when not
      * given; indexed like the flag table in render_flags.c. */
     const char *scene_flags[HAZE_CLI_SCENE_FLAG_COUNT];

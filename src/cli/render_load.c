@@ -129,6 +129,46 @@ haze_status haze_cli_load_density(const haze_cli_render_args *args, const haze_s
     return HAZE_OK;
 }
 
+/* --rotate: the camera looks along args' rotated -Z with its +Y up, from the eye given, else from
+ * where the automatic framing would put it at the same distance from the box's center. */
+static haze_status rotated_camera(const haze_cli_render_args *args, haze_camera_desc *cd,
+                                  const double lo[3], const double hi[3], haze_camera *cam,
+                                  haze_error *err)
+{
+    const double *f = args->rotate_forward;
+    memcpy(cd->up, args->rotate_up, sizeof cd->up);
+    if (isnan(cd->eye[0])) {
+        haze_camera_desc framed = *cd;
+        for (int a = 0; a < 3; ++a)
+            framed.lookat[a] = HAZE_CAMERA_AUTO;
+        const double y_up[3] = {0.0, 1.0, 0.0}, z_up[3] = {0.0, 0.0, 1.0};
+        memcpy(framed.up, fabs(args->rotate_up[1]) > 0.5 ? y_up : z_up, sizeof framed.up);
+        const haze_status s = haze_camera_frame_bbox(&framed, lo, hi, err);
+        if (s != HAZE_OK)
+            return s;
+        double d = 0.0;
+        for (int a = 0; a < 3; ++a)
+            d += (framed.eye[a] - framed.lookat[a]) * (framed.eye[a] - framed.lookat[a]);
+        d = sqrt(d);
+        for (int a = 0; a < 3; ++a)
+            cd->eye[a] = framed.lookat[a] - d * f[a];
+        if (isnan(cd->ortho_width))
+            cd->ortho_width = framed.ortho_width;
+    }
+    if (isnan(cd->ortho_width)) {
+        haze_camera_desc framed = *cd;
+        for (int a = 0; a < 3; ++a)
+            framed.lookat[a] = cd->eye[a] + f[a];
+        const haze_status s = haze_camera_frame_bbox(&framed, lo, hi, err);
+        if (s != HAZE_OK)
+            return s;
+        cd->ortho_width = framed.ortho_width;
+    }
+    for (int a = 0; a < 3; ++a)
+        cd->lookat[a] = cd->eye[a] + f[a];
+    return haze_camera_init(cam, cd, err);
+}
+
 haze_status haze_cli_make_camera(const haze_cli_render_args *args, const haze_scene *scene,
                                  const haze_tree *density, haze_camera *cam, haze_error *err)
 {
@@ -146,6 +186,8 @@ haze_status haze_cli_make_camera(const haze_cli_render_args *args, const haze_sc
         }
     }
     haze_camera_desc cd = scene->camera;
+    if (args->has_rotate) /* the view direction and up from --rotate: lookat follows from them */
+        return rotated_camera(args, &cd, lo, hi, cam, err);
     const haze_status s = haze_camera_frame_bbox(&cd, lo, hi, err);
     return s != HAZE_OK ? s : haze_camera_init(cam, &cd, err);
 }

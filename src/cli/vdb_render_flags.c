@@ -1,6 +1,7 @@
 /* vdb_render's options as haze render flags, with vdb_render's meanings (OpenVDB's
  * tools::VolumeRender and vdb_render's main.cc): per-voxel absorption and scattering
- * coefficients, lights by the direction toward them, a cutoff that ends rays early. */
+ * coefficients, lights by the direction toward them, a cutoff that ends rays early, clipping
+ * planes and a camera rotation. */
 #include "vdb_render_flags.h"
 
 #include <math.h>
@@ -75,6 +76,49 @@ const char *haze_cli_set_cutoff(haze_scene *s, const char *v)
      * media that is T < sqrt(cutoff / 3). Its density threshold is not reproduced: haze
      * integrates thin media. */
     s->render.integrate.t_min = sqrt(x / 3.0);
+    return NULL;
+}
+
+static const char *depth(const char *v, double *out)
+{
+    double x = 0.0;
+    if (!haze_cli_parse_double(v, &x) || !(x > 0.0 && isfinite(x)))
+        return "a positive camera-space depth";
+    *out = x;
+    return NULL;
+}
+
+const char *haze_cli_set_near(haze_scene *s, const char *v)
+{
+    return depth(v, &s->camera.near_depth);
+}
+
+const char *haze_cli_set_far(haze_scene *s, const char *v)
+{
+    return depth(v, &s->camera.far_depth);
+}
+
+/* v rotated by angle (radians) about coordinate axis a, right-handed. */
+static void rotate_about(int a, double angle, double v[3])
+{
+    const int i = (a + 1) % 3, j = (a + 2) % 3;
+    const double c = cos(angle), s = sin(angle), x = v[i], y = v[j];
+    v[i] = c * x - s * y;
+    v[j] = s * x + c * y;
+}
+
+const char *haze_cli_parse_rotate(const char *v, double forward[3], double up[3])
+{
+    double deg[3];
+    if (parse_numbers(v, deg, 3) != 3)
+        return "X,Y,Z: degrees about the world axes, applied in x, y, z order";
+    const double f0[3] = {0.0, 0.0, -1.0}, u0[3] = {0.0, 1.0, 0.0};
+    memcpy(forward, f0, sizeof f0);
+    memcpy(up, u0, sizeof u0);
+    for (int a = 0; a < 3; ++a) {
+        rotate_about(a, deg[a] * PI / 180.0, forward);
+        rotate_about(a, deg[a] * PI / 180.0, up);
+    }
     return NULL;
 }
 

@@ -15,6 +15,14 @@ const char *haze_cli_set_sigma_per_voxel(haze_scene *s, const char *v);
 const char *haze_cli_set_absorb(haze_scene *s, const char *v);
 const char *haze_cli_set_scatter(haze_scene *s, const char *v);
 const char *haze_cli_set_cutoff(haze_scene *s, const char *v);
+/* -near and -far: the clipping planes' camera-space depths. */
+const char *haze_cli_set_near(haze_scene *s, const char *v);
+const char *haze_cli_set_far(haze_scene *s, const char *v);
+
+/* -rotate X,Y,Z: the camera's rotation in degrees, about world X, then Y, then Z (OpenVDB's
+ * BaseCamera), as the view direction and up it gives (the camera looks down its -Z, up is its
+ * +Y). Returns NULL, else what was expected. */
+const char *haze_cli_parse_rotate(const char *v, double forward[3], double up[3]);
 
 /* After every scene flag is written: --fov-axis x turns the --fov just written into the vertical
  * fov of the image's aspect, and --absorb/--scatter (vdb_render's per-voxel coefficients, each
