@@ -111,5 +111,32 @@ PY
 grep -q '"calibrated":false' "$tmp/stats" && grep -q '"chosen":"march step 0.7"' "$tmp/stats" ||
   fail "pinned estimator and step were not kept: $(cat "$tmp/stats")"
 
+# A sequence has one configuration, the budget's choice on its key frame (the middle one present):
+# frames of different data all carry that frame's choice, probe error included, which a frame
+# rendered alone does not; a farm task (--frame) chooses on the same key frame.
+mkdir -p "$tmp/seq"
+cp "$volumes/fog_sphere.vdb" "$tmp/seq/v.0001.vdb"
+cp "$volumes/cloud.vdb" "$tmp/seq/v.0002.vdb"
+cp "$volumes/fog_sphere.vdb" "$tmp/seq/v.0003.vdb"
+"$haze" render "$tmp/seq/v.####.vdb" -o "$tmp/seq/o.####.exr" --res 48x27 --quiet ||
+  fail "a budgeted sequence"
+"$haze" render "$tmp/seq/v.####.vdb" -o "$tmp/seq/t.####.exr" --res 48x27 --quiet --frame 3 ||
+  fail "one frame of a budgeted sequence"
+"$haze" render "$tmp/seq/v.0001.vdb" -o "$tmp/seq/alone.exr" --res 48x27 --quiet ||
+  fail "a frame alone"
+/usr/bin/python3 - "$tmp/seq" <<'PY' || fail "the sequence's frames do not share one configuration"
+import sys
+import OpenImageIO as oiio
+d = sys.argv[1]
+def attrs(name):
+    spec = oiio.ImageInput.open(f"{d}/{name}.exr").spec()
+    return spec.getattribute("haze:budget"), spec.getattribute("haze:estimator")
+frames = [attrs(f"o.000{f}") for f in (1, 2, 3)]
+assert frames[0][0] and frames[0][0].startswith("preview"), frames[0]
+assert frames[0] == frames[1] == frames[2], frames
+assert attrs("t.0003") == frames[0], (attrs("t.0003"), frames[0])
+assert attrs("alone")[0] != frames[0][0], ("a frame alone chose as the sequence", attrs("alone"))
+PY
+
 [ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }
 echo "error_budget: all passed"

@@ -226,8 +226,8 @@ static haze_status check_inputs(const haze_cli_render_args *args, const char *vo
 /* One frame (or the one picture): load, render, write. */
 static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
 {
-    (void)ctx;
-    static haze_scene scene; /* large (paths); one frame at a time */
+    haze_cli_budget_choice *choice = ctx; /* a sequence's, or NULL */
+    static haze_scene scene;              /* large (paths); one frame at a time */
     const haze_cli_render_args args = *frame_args;
     haze_error err = {0};
     haze_cli_grids grids = {0};
@@ -245,12 +245,14 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
         haze_cli_load_scene(&args, &scene, volume_path, sizeof volume_path, &err) != HAZE_OK ||
         check_inputs(&args, volume_path, &err) != HAZE_OK)
         goto fail;
+    if (args.budget_only && (choice == NULL || scene.max_error == 0.0))
+        return 0; /* a sequence's key frame, with no budget to choose */
     const int region_code = check_region(&args, &scene);
     if (region_code >= 0) {
         haze_image_destroy(img);
         return region_code;
     }
-    if (haze_cli_outputs_open(&outputs, &args, &err) != HAZE_OK)
+    if (!args.budget_only && haze_cli_outputs_open(&outputs, &args, &err) != HAZE_OK)
         goto fail;
     if (check_output_flags(&args, &scene, &err) != HAZE_OK) {
         code = err.status == HAZE_ERR_UNSUPPORTED &&
@@ -278,9 +280,19 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     /* The error budget chooses what the flags and the scene left open. */
     const double t_budget = now_s();
     const haze_volume probed = haze_cli_volume(&grids, &scene);
-    if (haze_cli_budget_apply(&args, &scene, &probed, &cam, &ex, &budget, &err) != HAZE_OK)
-        goto fail;
+    if (choice != NULL && choice->chosen && grids.density != NULL) {
+        haze_cli_budget_reuse(choice, &scene, &budget); /* the sequence's choice */
+    } else {
+        if (haze_cli_budget_apply(&args, &scene, &probed, &cam, &ex, &budget, &err) != HAZE_OK)
+            goto fail;
+        if (choice != NULL)
+            haze_cli_budget_keep(choice, &scene, &budget);
+    }
     const double budget_s = now_s() - t_budget;
+    if (args.budget_only) {
+        code = 0;
+        goto fail; /* the key frame chose; its frame renders in its turn */
+    }
     haze_volume vol = haze_cli_volume(&grids, &scene);
     if (budget.light_caches != NULL)
         vol.light_cache = (const haze_tree *const *)budget.light_caches;
@@ -362,6 +374,8 @@ int haze_cmd_render(int argc, char **argv)
         return usage_code;
     if (haze_cli_budget_check_flags(&args) >= 0)
         return 2;
-    const int code = haze_cli_render_sequence(&args, render_frame, NULL, NULL);
+    static haze_cli_budget_choice choice; /* a sequence's one configuration */
+    memset(&choice, 0, sizeof choice);
+    const int code = haze_cli_render_sequence(&args, render_frame, &choice, NULL);
     return code >= 0 ? code : render_frame(&args, NULL);
 }

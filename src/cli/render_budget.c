@@ -50,6 +50,33 @@ haze_status haze_cli_budget_apply(const haze_cli_render_args *args, haze_scene *
     return s;
 }
 
+void haze_cli_budget_keep(haze_cli_budget_choice *choice, const haze_scene *scene,
+                          const haze_budget_result *res)
+{
+    if (res->max_error == 0.0)
+        return;
+    choice->chosen = true;
+    choice->config = (haze_config){scene->render, scene->shadow_step_voxels};
+    choice->result = *res;
+    choice->result.light_caches = NULL;
+    choice->result.light_count = 0;
+}
+
+void haze_cli_budget_reuse(const haze_cli_budget_choice *choice, haze_scene *scene,
+                           haze_budget_result *res)
+{
+    const haze_render_options *c = &choice->config.render;
+    haze_integrate_options *o = &scene->render.integrate;
+    o->estimator = c->integrate.estimator;
+    o->step_voxels = c->integrate.step_voxels;
+    o->shadow_estimator = c->integrate.shadow_estimator;
+    o->scatter_step_voxels = c->integrate.scatter_step_voxels;
+    scene->render.shadows = c->shadows;
+    scene->render.light_cache_factor = c->light_cache_factor;
+    scene->shadow_step_voxels = choice->config.shadow_step_voxels;
+    *res = choice->result;
+}
+
 static const char *level_name(double max_error)
 {
     const char *name = haze_quality_name(max_error);

@@ -19,6 +19,24 @@ haze_status haze_cli_budget_apply(const haze_cli_render_args *args, haze_scene *
                                   const haze_executor *ex, haze_budget_result *res,
                                   haze_error *err);
 
+/* A sequence's one configuration: what the budget chose on its key frame (render_sequence.h),
+ * which every frame then renders with, so that the sequence does not flicker between estimators
+ * and each farm task renders its frames as the others do. */
+typedef struct haze_cli_budget_choice {
+    bool chosen;
+    haze_config config;
+    haze_budget_result result; /* without its light caches (each frame builds its own) */
+} haze_cli_budget_choice;
+
+/* Keeps the options res chose for scene in choice (nothing when no budget chose). */
+void haze_cli_budget_keep(haze_cli_budget_choice *choice, const haze_scene *scene,
+                          const haze_budget_result *res);
+
+/* Writes the kept choice into scene's options that a budget chooses, and a copy of its result
+ * into res. */
+void haze_cli_budget_reuse(const haze_cli_budget_choice *choice, haze_scene *scene,
+                           haze_budget_result *res);
+
 /* The budget as a JSON member of --stats ("budget":{...}), without a leading comma. */
 void haze_cli_budget_json(FILE *out, const haze_budget_result *res);
 

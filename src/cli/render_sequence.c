@@ -342,6 +342,31 @@ static void show_progress(size_t done, size_t total, int frame, double t0)
             total, elapsed, eta);
 }
 
+/* The error budget's key frame: the middle one of the frames present, whichever are to render
+ * (so every farm task and every resumed run chooses on the same one); render chooses there,
+ * rendering nothing, for all the frames. */
+static int choose_on_key_frame(const haze_cli_render_args *args, const sequence *seq,
+                               const haze_cli_frames *frames, const int *missing, size_t n_missing,
+                               frame_paths *fp, haze_cli_frame_fn render, void *ctx)
+{
+    const size_t present = frames->count - n_missing;
+    if (present == 0)
+        return 0;
+    for (size_t i = 0, m = 0, k = 0; i < frames->count; ++i) {
+        if (m < n_missing && missing[m] == frames->frame[i]) {
+            ++m;
+            continue;
+        }
+        if (k++ == present / 2) {
+            if (!make_frame(args, seq, frames->frame[i], fp))
+                return 2;
+            fp->args.budget_only = true;
+            return render(&fp->args, ctx);
+        }
+    }
+    return 0;
+}
+
 static int render_frames(const haze_cli_render_args *args, const sequence *seq, const int *todo,
                          size_t n_todo, frame_paths *fp, haze_cli_frame_fn render, void *ctx)
 {
@@ -399,7 +424,11 @@ int haze_cli_render_sequence(const haze_cli_render_args *args, haze_cli_frame_fn
         frames = (haze_cli_frames){0};
         todo = NULL;
     } else if (code == 0) {
-        code = render_frames(&frame_args, &seq, todo, n_todo, fp, render, ctx);
+        if (n_todo > 0) /* one configuration for the whole sequence (the error budget's) */
+            code = choose_on_key_frame(&frame_args, &seq, &frames, missing, n_missing, fp, render,
+                                       ctx);
+        if (code == 0)
+            code = render_frames(&frame_args, &seq, todo, n_todo, fp, render, ctx);
     }
     if (code == 0 && n_done > 0 && !args->has_only_frame)
         fprintf(stderr, "haze: %zu of %zu frames were already written (--skip-existing)\n", n_done,
