@@ -38,6 +38,9 @@ grep -q "usage: haze error-report" "$tmp/err" || fail "no usage without an input
 expect 0 "" "$haze" error-report --help
 grep -q "usage: haze error-report" "$tmp/out" || fail "--help: no usage on stdout"
 expect 2 "--budget 'tiny'" "$haze" error-report "$volumes/cloud.vdb" --budget tiny
+mkdir "$tmp/folder"
+expect 2 "--plot '$tmp/folder': not a regular file" "$haze" error-report "$volumes/cloud.vdb" \
+  --plot "$tmp/folder"
 expect 2 "--budget '-1'" "$haze" error-report "$volumes/cloud.vdb" --budget -1
 expect 2 "-o: the report writes --csv and --plot" "$haze" error-report "$volumes/cloud.vdb" -o x.exr
 expect 2 "--csv needs a value" "$haze" error-report "$volumes/cloud.vdb" --csv

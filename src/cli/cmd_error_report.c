@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "args.h"
 #include "cli.h"
@@ -111,6 +112,19 @@ static int parse(int argc, char **argv, report_args *a)
             a->argv[a->argc++] = argv[i];
         } else {
             fprintf(stderr, "haze error-report: too many arguments\n");
+            return 2;
+        }
+    }
+    /* The files are written beside their paths and renamed over them: never over a device
+     * (/dev/null), a folder or anything else that is not a regular file. */
+    const char *const outs[2][2] = {{"--csv", a->csv}, {"--plot", a->plot}};
+    for (int k = 0; k < 2; ++k) {
+        struct stat st;
+        if (stat(outs[k][1], &st) == 0 && !S_ISREG(st.st_mode)) {
+            fprintf(stderr,
+                    "haze error-report: %s '%s': not a regular file (the report replaces its "
+                    "file whole)\n",
+                    outs[k][0], outs[k][1]);
             return 2;
         }
     }
