@@ -305,11 +305,13 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
             cam = &moved;
         haze_camera_ray(cam, px, py, &ray);
         haze_ray_result res;
+        double t0, t1; /* --near/--far */
+        haze_camera_ray_range(cam, &ray, &t0, &t1);
         if (o->deep != NULL) { /* spp 1: one ray */
-            haze_render_deep_ray(&job->deep, in, job->aov, o, &ray, u, time_s, &res, &aov_sums,
-                                 &deep_list, &deep_values, c);
+            haze_render_deep_ray(&job->deep, in, job->aov, o, &ray, t0, t1, u, time_s, &res,
+                                 &aov_sums, &deep_list, &deep_values, c);
         } else {
-            haze_integrator_ray(in, &ray, 0.0, HUGE_VAL, u, &res, c);
+            haze_integrator_ray(in, &ray, t0, t1, u, &res, c);
             if (job->aov != NULL)
                 haze_aov_job_ray(job->aov, &ray, u, time_s, &res, &aov_sums, c);
         }

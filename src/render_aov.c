@@ -115,13 +115,15 @@ void haze_aov_job_ray_logged(const haze_aov_job *job, const haze_ray *ray, doubl
 {
     haze_ray_result r;
     haze_integrator at;
+    double t0, t1; /* --near/--far */
+    haze_camera_ray_range(job->cam, ray, &t0, &t1);
     for (int l = 0; l < job->rgb_count; ++l) {
         const haze_integrator *in = at_time(&job->rgb[l], time_s, &at);
         if (logs != NULL) {
-            haze_integrator_ray_log(in, ray, 0.0, HUGE_VAL, u, &logs[l], &r, c);
+            haze_integrator_ray_log(in, ray, t0, t1, u, &logs[l], &r, c);
             surfaces[l] = haze_deep_surface_of(&r);
         } else {
-            haze_integrator_ray(in, ray, 0.0, HUGE_VAL, u, &r, c);
+            haze_integrator_ray(in, ray, t0, t1, u, &r, c);
         }
         for (int ch = 0; ch < 3; ++ch)
             s->rgb[l][ch] += (double)r.rgb[ch];
@@ -144,7 +146,7 @@ void haze_aov_job_ray_logged(const haze_aov_job *job, const haze_ray *ray, doubl
         for (int e = 0; e < 2; ++e) {
             if (outs[e] == NULL)
                 continue;
-            haze_integrator_ray_z(at_time(&job->depth, time_s, &at), ray, 0.0, HUGE_VAL, u,
+            haze_integrator_ray_z(at_time(&job->depth, time_s, &at), ray, t0, t1, u,
                                   fractions[e] * alpha, &r, c);
             const double d = depth_at(job, ray, r.t_z);
             if (e == 0 && d < s->front)

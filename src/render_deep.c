@@ -35,14 +35,14 @@ haze_status haze_render_deep_init(haze_render_deep *d, const haze_deep_image *de
 
 void haze_render_deep_ray(const haze_render_deep *d, const haze_integrator *in,
                           const haze_aov_job *aov, const haze_render_options *o,
-                          const haze_ray *ray, double u, double time_s, haze_ray_result *res,
-                          haze_aov_sums *sums, haze_deep_samples *list, haze_deep_values *values,
-                          haze_counters *c)
+                          const haze_ray *ray, double t0, double t1, double u, double time_s,
+                          haze_ray_result *res, haze_aov_sums *sums, haze_deep_samples *list,
+                          haze_deep_values *values, haze_counters *c)
 {
     const double step =
         o->deep_alpha_step > 0.0 ? o->deep_alpha_step : HAZE_DEEP_ALPHA_STEP_DEFAULT;
     haze_deep_log log = {NULL, 0, 0, 0};
-    haze_integrator_ray_log(in, ray, 0.0, HUGE_VAL, u, &log, res, c);
+    haze_integrator_ray_log(in, ray, t0, t1, u, &log, res, c);
     const haze_deep_surface surface = haze_deep_surface_of(res);
     bool failed = log.failed;
     if (aov == NULL) {
