@@ -72,12 +72,17 @@ mkdir still
 got=$(overlapped still.txt)
 [ "$got" = "false false false" ] || fail "one volume at 3 frames: overlapped loads '$got'"
 
-# Frame 3's density data corrupt (its metadata intact, so the check before frame 1 passes): the
-# overlapped load's error is the frame's own, as without the overlap.
-/usr/bin/python3 - seq/puff.0003.vdb <<'PY'
+# Frame 4's density data corrupt (its metadata intact, so the check before frame 1 passes; not
+# frame 3, the middle one, which the error budget reads first to choose for the whole sequence):
+# the overlapped load's error is the frame's own, as without the overlap.
+/usr/bin/python3 - seq/puff.0004.vdb <<'PY'
 import sys
 d = bytearray(open(sys.argv[1], 'rb').read())
-at = len(d) * 3 // 10
+# Mid-way through the density grid's own data: after its name's second mention (the grid's
+# header; the first is the file's descriptor), before the next grid's name (the velocity).
+start = d.find(b"density", d.find(b"density") + 1)
+end = d.find(b"vel", start)
+at = (start + (end if end > 0 else len(d))) // 2
 for i in range(at, at + 256):
     d[i] ^= 0x5A
 open(sys.argv[1], 'wb').write(d)
@@ -92,9 +97,9 @@ for mode in on off; do
 done
 [ "$(cat bad_on.rc)" = 1 ] || fail "a corrupt frame exited $(cat bad_on.rc), not 1"
 cmp -s bad_on.txt bad_off.txt || fail "a corrupt frame: '$(cat bad_on.txt)' vs '$(cat bad_off.txt)'"
-grep -qF "seq/puff.0003.vdb" bad_on.txt || fail "a corrupt frame's line names no file: $(cat bad_on.txt)"
-same bad_on bad_off 1 2
-[ ! -e bad_on/f.0003.exr ] && [ ! -e bad_on/f.0004.exr ] || fail "frames after the corrupt one written"
-[ -z "$(ls bad_on | grep -v '^f\.000[12]\.exr$')" ] || fail "left behind: $(ls bad_on)"
+grep -qF "seq/puff.0004.vdb" bad_on.txt || fail "a corrupt frame's line names no file: $(cat bad_on.txt)"
+same bad_on bad_off 1 2 3
+[ ! -e bad_on/f.0004.exr ] && [ ! -e bad_on/f.0005.exr ] || fail "frames after the corrupt one written"
+[ -z "$(ls bad_on | grep -v '^f\.000[123]\.exr$')" ] || fail "left behind: $(ls bad_on)"
 
 finish sequence_overlap

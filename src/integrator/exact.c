@@ -306,6 +306,7 @@ static void exact_cell_tau(haze_ray_state *rs, const int32_t ijk[3], double ta, 
                            carry *cy)
 {
     cell k;
+    k.blurred = NULL; /* only unblurred media take this path (tau_cells) */
     haze_sample_cell(&rs->grid.density.acc, ijk[0], ijk[1], ijk[2], k.c);
     rs->c->samples++;
     if (haze_clean_corners(k.c))
@@ -352,7 +353,8 @@ static void exact_cells(haze_ray_state *rs, double ta, double tb, int sub)
     }
     const double bound = 3.0 * ((tb - ta) * rs->voxels_per_t + 4.0);
     carry cy = {(double)NAN, 0.0, (double)NAN, {0.0, 0.0, 0.0}};
-    const bool tau_cells = rs->medium->tau_only && sub == 1 && rs->deep == NULL;
+    const bool tau_cells =
+        rs->medium->tau_only && sub == 1 && rs->deep == NULL && rs->medium->motion == NULL;
     double t = ta;
     for (double n = 0.0; t < tb && !rs->sum.done && n < bound; n += 1.0) {
         int axis = 0;
