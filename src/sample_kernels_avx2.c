@@ -32,7 +32,9 @@ static void trilinear_avx2(haze_accessor *acc, const haze_iray *ray, const doubl
     const haze_tree *tree = acc->tree;
     /* Corner indices are int32 floats from tree->leaves: beyond that, the scalar path. */
     const bool fits = (uint64_t)tree->block_count * (uint64_t)LEAF_FLOATS < (uint64_t)INT32_MAX;
-    const float *base = (const float *)(const void *)tree->leaves + VALUES_AT;
+    /* A tree without leaves has no base (its samples never reach one). */
+    const float *base =
+        tree->leaves != NULL ? (const float *)(const void *)tree->leaves + VALUES_AT : NULL;
     /* Corner n = dx*4 + dy*2 + dz in lane n. */
     const __m256i dx = _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1);
     const __m256i dy = _mm256_setr_epi32(0, 0, 1, 1, 0, 0, 1, 1);
