@@ -279,6 +279,7 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     /* Load: the grids of the scene (or of the defaults around a .vdb), with the flags on top. */
     haze_camera cam;
     haze_cli_look look;
+    memset(&look, 0, sizeof look); /* a surface alone never reaches haze_cli_look_frame */
     bool overlapped = false;
     if (haze_cli_prefetch_load_density(prefetch, &args, &scene, volume_path, &ex, &grids,
                                        &overlapped, &err) != HAZE_OK ||
