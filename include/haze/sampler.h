@@ -172,16 +172,22 @@ static inline double haze_trilerp_d(const float c[8], double u, double v, double
 /* Trilinear reconstruction at double index point p (within +-HAZE_SAMPLE_INDEX_LIMIT, which the
  * caller checks) from cleaned corners, in double; *bad is set when a corner needed cleaning. The
  * marcher's density sample. */
-static inline double haze_sample_trilinear_clean(haze_accessor *acc, const double p[3], bool *bad)
+/* The cell holding double index point p (within +-HAZE_SAMPLE_INDEX_LIMIT) and p's fraction in
+ * it: floor without libm (truncate, then step down where truncation rounded up). */
+static inline void haze_index_cell(const double p[3], int32_t ijk[3], double f[3])
 {
-    /* floor without libm: truncate, then step down where truncation rounded up. */
-    int32_t ijk[3];
-    double f[3];
     for (int a = 0; a < 3; ++a) {
         const int32_t t = (int32_t)p[a];
         ijk[a] = t - (p[a] < (double)t);
         f[a] = p[a] - (double)ijk[a];
     }
+}
+
+static inline double haze_sample_trilinear_clean(haze_accessor *acc, const double p[3], bool *bad)
+{
+    int32_t ijk[3];
+    double f[3];
+    haze_index_cell(p, ijk, f);
     float c[8];
     haze_sample_cell(acc, ijk[0], ijk[1], ijk[2], c);
     if (haze_clean_corners(c))

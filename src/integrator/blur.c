@@ -30,11 +30,7 @@ static double velocity_at(haze_accessor *acc, const double p[3])
         return (double)acc->tree->background;
     int32_t ijk[3];
     double f[3];
-    for (int a = 0; a < 3; ++a) {
-        const int32_t t = (int32_t)p[a];
-        ijk[a] = t - (p[a] < (double)t);
-        f[a] = p[a] - (double)ijk[a];
-    }
+    haze_index_cell(p, ijk, f);
     float c[8];
     haze_sample_cell(acc, ijk[0], ijk[1], ijk[2], c);
     return haze_trilerp_d(c, f[0], f[1], f[2]);
