@@ -232,11 +232,13 @@ static key3 *cache_leaves(const frame *fr, const regions *r, int64_t limit, size
     return keys;
 }
 
-/* The sweep reads the trilinear field of cleaned voxels with nothing outside the field's boxes. */
+/* The sweep reads the trilinear field of cleaned voxels with nothing outside the field's boxes.
+ * A light gain weighs density by its distance from each voxel, so one voxel's depth does not
+ * continue another's: each traces its own ray, and lookups interpolate them (no segment). */
 static bool sweepable(const haze_volume *vol, const haze_integrate_options *opts)
 {
     return opts->filter == HAZE_FILTER_TRILINEAR && vol->surface == NULL &&
-           vol->density->background <= 0.0f;
+           vol->density->background <= 0.0f && !(vol->light_gain > 0.0);
 }
 
 static haze_status fill(haze_cache_fill *f, const haze_light *l, bool sweep, haze_error *err)

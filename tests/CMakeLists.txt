@@ -26,6 +26,7 @@ haze_c_test(region)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
 haze_c_test(light_cache) # light caches against exact integrals
+haze_c_test(light_gain) # vdb_render's light gain in shadow rays and caches: closed form
 # error budget: probes rank configurations, the budget meets its error, pins stay
 haze_c_test(budget)
 haze_c_test(illustration) # illustration effects: definitions and through the integrator

@@ -306,6 +306,52 @@ static void vdb_render_flags_reach_the_render(void **state)
     assert_true(rgb[0] == 0.0);
 }
 
+/* Whether two renders' R, G, B and A are the same floats everywhere. */
+static bool same_pixels(const char *a, const char *b)
+{
+    haze_image *ia = image_of(a), *ib = image_of(b);
+    const char *ch[4] = {"R", "G", "B", "A"};
+    bool same = ia->width == ib->width && ia->height == ib->height;
+    for (int c = 0; c < 4 && same; ++c)
+        same = memcmp(haze_image_channel(ia, ch[c]), haze_image_channel(ib, ch[c]),
+                      sizeof(float) * (size_t)ia->width * (size_t)ia->height) == 0;
+    haze_image_destroy(ia);
+    haze_image_destroy(ib);
+    return same;
+}
+
+/* vdb_render's -gain: 0 is haze's physical model, bit for bit; above 0 every shadow (marched,
+ * exact, cached) thins and the lit sphere brightens; ratio-tracked shadows cannot take it. */
+static void gain_thins_every_shadow(void **state)
+{
+    (void)state;
+    static const char *const shadows[3] = {"", "--shadow-estimator exact", "--shadows cached"};
+    for (int i = 0; i < 3; ++i) {
+        char flags[256];
+        snprintf(flags, sizeof flags, "--quality fixed --exposure 0 %s", shadows[i]);
+        assert_int_equal(render("gain_none", flags), 0);
+        snprintf(flags, sizeof flags, "--quality fixed --exposure 0 --gain 0 %s", shadows[i]);
+        assert_int_equal(render("gain_0", flags), 0);
+        assert_true(same_pixels("gain_none", "gain_0"));
+        snprintf(flags, sizeof flags, "--quality fixed --exposure 0 --gain 0.2 %s", shadows[i]);
+        assert_int_equal(render("gain_02", flags), 0);
+        double none[3], gained[3], a0 = 0.0, a1 = 0.0;
+        sums_of("gain_none", none, &a0);
+        sums_of("gain_02", gained, &a1);
+        print_message("  %s: lit sum %.4g, with --gain 0.2 %.4g\n", shadows[i], none[0], gained[0]);
+        assert_true(gained[0] > 1.1 * none[0]);
+        assert_true(a0 == a1); /* the camera's rays are as before: only shadows change */
+    }
+    char err[512], cmd[256];
+    snprintf(cmd, sizeof cmd, "render '%s/fog_sphere.vdb' -o g.exr --estimator ratio --gain 0.2",
+             g_volumes);
+    assert_int_equal(haze_in_dir(cmd, err, sizeof err), 2);
+    assert_non_null(strstr(err, "--gain needs march or exact shadows"));
+    assert_int_equal(render("gain_ratio", "--estimator ratio --shadow-estimator exact --gain 0.2"),
+                     0);
+    assert_int_equal(render("gain_bad", "--gain -1"), 2);
+}
+
 /* vdb_render's -near, -far and -rotate. Clipping splits each ray's medium at a camera depth, so
  * with a deterministic estimator and absorption only, T(all) = T(up to D) * T(beyond D) in every
  * pixel; beyond the data, or before it, nothing is left. */
@@ -412,6 +458,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(camera_flags_reach_the_camera),
         cmocka_unit_test(pixel_center_and_half_change_the_pixels),
         cmocka_unit_test(vdb_render_flags_reach_the_render),
+        cmocka_unit_test(gain_thins_every_shadow),
         cmocka_unit_test(clipping_and_rotation_reach_the_camera),
         cmocka_unit_test(conflicting_flags_name_both),
     };

@@ -145,6 +145,10 @@ typedef struct haze_volume {
     /* Motion blur (motion.h): each grid the material reads is sampled at x - v(x) t, t the ray's
      * time in the shutter; NULL (or a motion that does not move): no blur. */
     const struct haze_motion *motion;
+    /* vdb_render's light gain (render.light_gain, --gain), non-physical, 0 for none: a shadow ray
+     * weighs the density at s voxels from its start by 1 / (1 + light_gain s), so shadows thin
+     * out with their length (docs/estimators.md). Ratio-tracked shadows do not take it. */
+    double light_gain;
 } haze_volume;
 
 /* Whether the volume is lit: single_scatter with at least one light (then shadows are traced or

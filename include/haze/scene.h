@@ -115,6 +115,7 @@ typedef struct haze_scene {
     char light_group[HAZE_SCENE_MAX_LIGHTS][HAZE_AOV_GROUP_NAME_SIZE];
     bool deep; /* write a deep EXR (haze render --deep, or an output named *.deep.exr) */
     double shadow_step_voxels; /* render.shadow_step_voxels (default 3, vdb_render's) */
+    double light_gain;         /* render.light_gain (default 0): haze_volume.light_gain */
     double max_error;          /* render.quality / render.max_error: the error budget (budget.h),
                                 * 0 for the fixed defaults; HAZE_BUDGET_PREVIEW when absent */
     unsigned pinned;           /* HAZE_PIN_* of the render keys given, which the budget keeps */

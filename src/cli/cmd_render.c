@@ -145,6 +145,26 @@ static int check_region(const haze_cli_render_args *args, const haze_scene *scen
     return 1;
 }
 
+/* A light gain needs shadows that sum optical depth (march, exact, or the cache built from exact
+ * rays); ratio tracking has no depth to weigh. A flag's is a usage error (2), a scene's a bad
+ * scene (1). Returns -1 to go on. */
+static int check_gain(const haze_cli_render_args *args, const haze_scene *scene)
+{
+    const haze_integrate_options *o = &scene->render.integrate;
+    const int shadow = o->shadow_estimator > 0 ? o->shadow_estimator - 1 : (int)o->estimator;
+    if (!(scene->light_gain > 0.0) || scene->render.shadows == HAZE_SHADOWS_CACHED ||
+        shadow != HAZE_ESTIMATOR_RATIO)
+        return -1;
+    if (haze_cli_render_given(args, "--gain")) {
+        fprintf(stderr, "haze render: --gain needs march or exact shadows, not ratio: give "
+                        "--shadow-estimator march|exact\n");
+        return 2;
+    }
+    fprintf(stderr, "haze: %s: render.light_gain needs march or exact shadows, not ratio\n",
+            scene->path);
+    return 1;
+}
+
 /* The PNG of a region: the whole frame, black and transparent outside the region. */
 static haze_status png_frame(const haze_image *img, const haze_camera *cam,
                              const haze_pixel_region *r, haze_image **out, haze_error *err)
@@ -261,7 +281,9 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
         goto fail;
     if (args.budget_only && (choice == NULL || scene.max_error == 0.0))
         return 0; /* a sequence's key frame, with no budget to choose */
-    const int region_code = check_region(&args, &scene);
+    int region_code = check_region(&args, &scene);
+    if (region_code < 0)
+        region_code = check_gain(&args, &scene);
     if (region_code >= 0) {
         haze_image_destroy(img);
         return region_code;

@@ -92,6 +92,8 @@ static void usage(FILE *out)
           "  --fov-axis x|y         --fov is across the width (x) or the height (y, default)\n"
           "  --cutoff F             stop a ray where vdb_render's cutoff would: T < sqrt(F/3)\n"
           "  --near D --far D       clip the medium to camera-space depths D (default: none)\n"
+          "  --gain F               thin shadows with their length, as vdb_render's -gain does\n"
+          "                         (not physical; default 0: none)\n"
           "  --rotate X,Y,Z         aim the camera by rotating its -Z view (and +Y up) X, Y, Z\n"
           "                         degrees about world x, y, z (instead of --lookat, --up)\n"
           "  --png FILE             sRGB preview over black\n"
@@ -591,6 +593,7 @@ static const struct scene_flag {
     {"--cutoff", true, haze_cli_set_cutoff},
     {"--near", true, haze_cli_set_near},
     {"--far", true, haze_cli_set_far},
+    {"--gain", true, haze_cli_set_gain},
     /* surfaces */
     {"--use", true, set_use},
     {"--shader", true, set_shader},

@@ -277,6 +277,7 @@ haze_volume haze_cli_volume(const haze_cli_grids *grids, const haze_scene *scene
                              .lights = scene->lights,
                              .light_count = scene->light_count,
                              .shadow_step_voxels = scene->shadow_step_voxels,
+                             .light_gain = scene->light_gain,
                              .color = {grids->color[0], grids->color[1], grids->color[2]},
                              .surface = grids->surface ? &grids->surface_desc : NULL,
                              .motion = grids->motion};

@@ -79,6 +79,15 @@ const char *haze_cli_set_cutoff(haze_scene *s, const char *v)
     return NULL;
 }
 
+const char *haze_cli_set_gain(haze_scene *s, const char *v)
+{
+    double x = 0.0;
+    if (!haze_cli_parse_double(v, &x) || !(x >= 0.0 && x <= 1e6))
+        return "a light gain from 0 to 1e6 (0: none)";
+    s->light_gain = x;
+    return NULL;
+}
+
 static const char *depth(const char *v, double *out)
 {
     double x = 0.0;

@@ -15,6 +15,8 @@ const char *haze_cli_set_sigma_per_voxel(haze_scene *s, const char *v);
 const char *haze_cli_set_absorb(haze_scene *s, const char *v);
 const char *haze_cli_set_scatter(haze_scene *s, const char *v);
 const char *haze_cli_set_cutoff(haze_scene *s, const char *v);
+/* -gain F: vdb_render's light gain, shadow density weighed by 1 / (1 + F s), s in voxels. */
+const char *haze_cli_set_gain(haze_scene *s, const char *v);
 /* -near and -far: the clipping planes' camera-space depths. */
 const char *haze_cli_set_near(haze_scene *s, const char *v);
 const char *haze_cli_set_far(haze_scene *s, const char *v);

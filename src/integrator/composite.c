@@ -58,15 +58,31 @@ static void roulette(haze_ray_state *rs)
     rs->sum.done = true;
 }
 
-/* Updates tau, T, Z and termination for extinction k over [ta, tb] (constant inside). */
-static void advance(haze_ray_state *rs, const double k[3], double ta, double tb)
+double haze_ray_gain(const haze_ray_state *rs, double t)
+{
+    return 1.0 / (1.0 + rs->medium->vol.light_gain * rs->voxels_per_t * t);
+}
+
+/* vdb_render's light gain over [ta, tb] of a shadow ray (t from its start): the mean of
+ * 1 / (1 + g s) with s = t voxels_per_t, exactly, ln((1 + g sb) / (1 + g sa)) / (g (sb - sa)). */
+static double gain_weight(const haze_ray_state *rs, double ta, double tb)
+{
+    const double g = rs->medium->vol.light_gain * rs->voxels_per_t;
+    const double a = 1.0 + g * ta, x = g * (tb - ta);
+    return x > 0.0 ? log1p(x / a) / x : 1.0 / a;
+}
+
+/* Updates tau, T, Z and termination for extinction k over [ta, tb] (constant inside), weighed
+ * by a shadow ray's light gain when `weigh`. */
+static void advance(haze_ray_state *rs, const double k[3], double ta, double tb, bool weigh)
 {
     const haze_medium *md = rs->medium;
     const double len = tb - ta;
     if (md->tau_only) {
+        const double w = weigh && md->vol.light_gain > 0.0 ? gain_weight(rs, ta, tb) : 1.0;
         double least = HUGE_VAL;
         for (int c = 0; c < 3; ++c) {
-            rs->sum.tau[c] += k[c] * len;
+            rs->sum.tau[c] += k[c] * len * w;
             if (rs->sum.tau[c] < least)
                 least = rs->sum.tau[c];
         }
@@ -115,7 +131,7 @@ void haze_ray_composite(haze_ray_state *rs, const haze_props *p, double ta, doub
     if (!(len > 0.0))
         return;
     if (rs->medium->tau_only) {
-        advance(rs, p->k, ta, tb); /* an absorption medium: no source */
+        advance(rs, p->k, ta, tb, true); /* an absorption medium: no source */
         return;
     }
     double src[3];
@@ -148,7 +164,7 @@ void haze_ray_composite(haze_ray_state *rs, const haze_props *p, double ta, doub
         for (int c = 0; c < 3; ++c)
             rs->sum.rgb[c] += rs->sum.T[c] * src[c];
     }
-    advance(rs, p->k, ta, tb);
+    advance(rs, p->k, ta, tb, false);
     if (rs->deep != NULL)
         haze_deep_record_mark(rs->deep, rs, ta, tb);
 }
@@ -161,7 +177,7 @@ void haze_ray_attenuate(haze_ray_state *rs, const double dtau[3], double ta, dou
     double k[3];
     for (int c = 0; c < 3; ++c)
         k[c] = dtau[c] / len;
-    advance(rs, k, ta, tb);
+    advance(rs, k, ta, tb, false);
     if (rs->deep != NULL)
         haze_deep_record_mark(rs->deep, rs, ta, tb);
 }

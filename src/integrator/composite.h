@@ -6,10 +6,15 @@
 #include "deep_record.h"
 #include "ray_state.h"
 
-/* Composites constant properties over [ta, tb] and updates Z and early termination. */
+/* Composites constant properties over [ta, tb] and updates Z and early termination (a shadow
+ * ray's light gain, haze_volume.light_gain, weighs the stretch by its exact mean). */
 void haze_ray_composite(haze_ray_state *rs, const haze_props *p, double ta, double tb);
 
-/* Attenuates by optical depth dtau[c] over [ta, tb] (Z assumes tau grows linearly inside). */
+/* A shadow ray's light gain at t from its start: 1 / (1 + light_gain s), s in voxels. */
+double haze_ray_gain(const haze_ray_state *rs, double t);
+
+/* Attenuates by optical depth dtau[c] over [ta, tb] (Z assumes tau grows linearly inside); a
+ * light gain is the caller's to weigh into dtau. */
 void haze_ray_attenuate(haze_ray_state *rs, const double dtau[3], double ta, double tb);
 
 /* Adds radiance that the caller integrated itself (already weighted by transmittance). */

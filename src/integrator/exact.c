@@ -231,6 +231,16 @@ static void light_lattice_cell(haze_ray_state *rs, const cell *k, double ta, dou
     }
 }
 
+/* A shadow ray's cell depth with vdb_render's light gain: Simpson's rule on the field times the
+ * gain's weight (smooth across a cell: about 5e-5 of the integral at gain 0.2). */
+static double gained_depth(const haze_ray_state *rs, double ta, double tb, double fa, double fm,
+                           double fb)
+{
+    return (tb - ta) / 6.0 *
+           (fa * haze_ray_gain(rs, ta) + 4.0 * fm * haze_ray_gain(rs, 0.5 * (ta + tb)) +
+            fb * haze_ray_gain(rs, tb));
+}
+
 static void exact_cell(haze_ray_state *rs, const int32_t ijk[3], double ta, double tb, int sub,
                        carry *cy)
 {
@@ -266,9 +276,12 @@ static void exact_cell(haze_ray_state *rs, const int32_t ijk[3], double ta, doub
     cy->f = fb;
     const double fm = any ? cell_value(&k, 0.5 * (ta + tb)) : 0.0;
     const double D = any ? (tb - ta) / 6.0 * (fa + 4.0 * fm + fb) : 0.0;
+    const double Dt = any && md->tau_only && md->vol.light_gain > 0.0
+                          ? gained_depth(rs, ta, tb, fa, fm, fb)
+                          : D; /* a shadow ray's light gain weighs its depth alone */
     double dtau[3], add[3] = {0.0, 0.0, 0.0};
     for (int c = 0; c < 3; ++c)
-        dtau[c] = md->k_sigma[c] * D;
+        dtau[c] = md->k_sigma[c] * Dt;
     if (md->density_emits && !md->tint && D > 0.0)
         for (int c = 0; c < 3; ++c)
             add[c] += md->k_sigma[c] > 0.0
@@ -326,7 +339,8 @@ static void exact_cell_tau(haze_ray_state *rs, const int32_t ijk[3], double ta, 
     cy->t_f = tb;
     cy->f = fb;
     const double fm = cell_value(&k, 0.5 * (ta + tb));
-    const double D = (tb - ta) / 6.0 * (fa + 4.0 * fm + fb);
+    const double D = rs->medium->vol.light_gain > 0.0 ? gained_depth(rs, ta, tb, fa, fm, fb)
+                                                      : (tb - ta) / 6.0 * (fa + 4.0 * fm + fb);
     const double *ks = rs->medium->k_sigma;
     const double dtau[3] = {ks[0] * D, ks[1] * D, ks[2] * D};
     haze_ray_attenuate(rs, dtau, ta, tb);

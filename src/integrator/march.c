@@ -93,8 +93,8 @@ static int64_t tile_run(haze_ray_state *rs, double d, int64_t k, int64_t last)
     haze_props p;
     haze_ray_props(rs, sample_time(rs, k, step_start(rs, k + 1)), d, &p);
     int64_t n = last - k;
-    if (isfinite(md->tau_stop)) {
-        int64_t need = 0;
+    if (isfinite(md->tau_stop) && !(md->tau_only && md->vol.light_gain > 0.0)) {
+        int64_t need = 0; /* (with a light gain the stretch's depth is not k len) */
         for (int c = 0; c < 3; ++c) {
             const double per = p.k[c] * rs->dt;
             if (!(per > 0.0)) {

@@ -86,7 +86,9 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
         /* output keys (output.c) */
         "compression", "tiled", "region",
         /* error budget (budget.c) */
-        "quality", "max_error", NULL};
+        "quality", "max_error",
+        /* vdb_render's light gain */
+        "light_gain", NULL};
     static const scene_enum estimators = {haze_estimator_parse, estimator_name};
     static const scene_enum traversals = {haze_traversal_parse, traversal_name};
     static const scene_enum filters = {haze_filter_parse, filter_name};
@@ -121,6 +123,9 @@ haze_status scene_parse_render(const scene_ctx *c, const cJSON *r, haze_scene *s
         o->integrate.scatter_step_voxels < HAZE_STEP_VOXELS_MIN)
         return scene_bad(c, "render.scatter_step_voxels", "0 or " HAZE_STEP_VOXELS_RANGE,
                          cJSON_GetObjectItemCaseSensitive(r, "scatter_step_voxels"));
+    if (s == HAZE_OK)
+        s = scene_get_number(c, r, "render", "light_gain", 0.0, false, 1e6, false,
+                             "a light gain from 0 to 1e6 (0: none)", &scene->light_gain);
     if (s == HAZE_OK)
         s = scene_get_number(c, r, "render", "t_min", 0.0, false, 1.0, true,
                              "a transmittance in [0, 1)", &o->integrate.t_min);
