@@ -15,6 +15,7 @@ packages=(cmake make g++ pkg-config
           openimageio-tools                                   # oiiotool: an independent EXR reader in tests
           slurmctld slurmd slurm-client munge                 # the farm test's single-node Slurm cluster
           python3-openimageio python3-numpy openexr           # OpenImageIO's Python reader (default look, AOV/deep tests), exrheader
+          libopenvdb-tools                                    # vdb_render: --gain's test brightens as its -gain does
           "$@")
 missing=()
 for p in "${packages[@]}"; do

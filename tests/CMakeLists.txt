@@ -164,6 +164,13 @@ add_subdirectory(fuzz)
 add_test(NAME default_look COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_default_look.py
                                    $<TARGET_FILE:haze> ${HAZE_SHARED_DATA})
 
+# vdb_render's light gain: haze's --gain brightens as vdb_render's -gain does (skipped, 77,
+# without vdb_render).
+add_test(NAME gain_vs_vdb_render COMMAND /usr/bin/python3
+                                 ${CMAKE_CURRENT_SOURCE_DIR}/test_gain_vs_vdb_render.py
+                                 $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+set_tests_properties(gain_vs_vdb_render PROPERTIES SKIP_RETURN_CODE 77)
+
 # The progress bar: drawn on a terminal (a pseudo-terminal), silent otherwise.
 add_test(NAME progress COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_progress.py
                                $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
