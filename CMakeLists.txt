@@ -176,6 +176,13 @@ add_executable(haze
   src/cli/cmd_info.c
   src/cli/cmd_render.c
   src/cli/render_flags.c
+  # render_flags.c's scene flags by concept, their shared readers, the usage text
+  src/cli/camera_flags.c
+  src/cli/sampling_flags.c
+  src/cli/output_flags.c
+  src/cli/material_flags.c
+  src/cli/flag_values.c
+  src/cli/render_usage.c
   src/cli/render_load.c
   src/cli/render_surface.c # level sets as surfaces
   src/cli/render_motion.c # motion blur: velocity, shutter, moving camera

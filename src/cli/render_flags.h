@@ -5,6 +5,7 @@
 #define HAZE_CLI_RENDER_FLAGS_H
 
 #include <stdbool.h>
+#include <stdio.h>
 
 #include "haze/scene.h"
 
@@ -46,6 +47,9 @@ typedef struct haze_cli_render_args {
      * given; indexed like the flag table in render_flags.c. */
     const char *scene_flags[HAZE_CLI_SCENE_FLAG_COUNT];
 } haze_cli_render_args;
+
+/* haze render --help's text (render_usage.c). */
+void haze_cli_render_usage(FILE *out);
 
 /* Reads argv (argv[0] is "render") into *args, checking every scene flag's value by writing it
  * into *scratch. Returns -1 to go on, else the exit code: 0 after --help (usage on stdout), 2 on

@@ -44,7 +44,8 @@ endif()
 set(HAZE_FUZZ_CLI_DIR ${PROJECT_SOURCE_DIR}/src/cli)
 set(HAZE_FUZZ_RENDER_SOURCES fuzz_temp.c tiny_render.c)
 foreach(f args.c options.c frames.c render_flags.c render_load.c look.c look_measure.c
-          vdb_render_flags.c)
+          vdb_render_flags.c camera_flags.c sampling_flags.c output_flags.c material_flags.c
+          flag_values.c render_usage.c)
   list(APPEND HAZE_FUZZ_RENDER_SOURCES ${HAZE_FUZZ_CLI_DIR}/${f})
 endforeach()
 # name: the target (fuzz_X, corpus in corpus/X); the rest: its sources besides replay_main.c or
