@@ -4,66 +4,57 @@
 # tiles (exact's error against the reference, there the closed form, is ~0), and the budget's
 # choice in --stats and in the EXR header (read back with OpenImageIO).
 # usage: test_error_budget.sh HAZE VOLUME_DIR
-set -euo pipefail
+set -uo pipefail
 haze=$1
 volumes=$2
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-failures=0
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
-check_num() {
-  awk "BEGIN { exit !($1) }"
-}
-# expect CODE MESSAGE CMD...: exit CODE and, unless MESSAGE is empty, one stderr line holding it.
-expect() {
+source "$(dirname "$0")/support/lib.sh"
+# expect_line CODE MESSAGE CMD...: lib.sh's expect, and MESSAGE (unless empty) is stderr's one
+# line; with MESSAGE empty, only the exit code is checked.
+expect_line() {
   local code=$1 msg=$2
   shift 2
-  set +e
-  "$@" >"$tmp/out" 2>"$tmp/err"
-  local got=$?
-  set -e
-  [ "$got" -eq "$code" ] || fail "$*: exit $got, expected $code ($(head -c 300 "$tmp/err"))"
   if [ -n "$msg" ]; then
-    grep -qF -- "$msg" "$tmp/err" || fail "$*: stderr lacks '$msg': $(head -c 300 "$tmp/err")"
-    [ "$(wc -l <"$tmp/err")" -eq 1 ] || fail "$*: stderr is not one line"
+    expect "$code" "$msg" "$@"
+    [ "$(wc -l <"$tmp/err.txt")" -eq 1 ] || fail "$*: stderr is not one line"
+    return
   fi
+  "$@" >"$tmp/out.txt" 2>"$tmp/err.txt"
+  local rc=$?
+  [ "$rc" -eq "$code" ] || fail "$*: exit $rc, expected $code ($(head -c 300 "$tmp/err.txt"))"
 }
 
 # 1. Usage and bad input.
-expect 2 "" "$haze" error-report
-grep -q "usage: haze error-report" "$tmp/err" || fail "no usage without an input"
-expect 0 "" "$haze" error-report --help
-grep -q "usage: haze error-report" "$tmp/out" || fail "--help: no usage on stdout"
-expect 2 "--budget 'tiny'" "$haze" error-report "$volumes/cloud.vdb" --budget tiny
+expect_line 2 "" "$haze" error-report
+grep -q "usage: haze error-report" "$tmp/err.txt" || fail "no usage without an input"
+expect_line 0 "" "$haze" error-report --help
+grep -q "usage: haze error-report" "$tmp/out.txt" || fail "--help: no usage on stdout"
+expect_line 2 "--budget 'tiny'" "$haze" error-report "$volumes/cloud.vdb" --budget tiny
 mkdir "$tmp/folder"
-expect 2 "--plot '$tmp/folder': not a regular file" "$haze" error-report "$volumes/cloud.vdb" \
+expect_line 2 "--plot '$tmp/folder': not a regular file" "$haze" error-report "$volumes/cloud.vdb" \
   --plot "$tmp/folder"
-expect 2 "--budget '-1'" "$haze" error-report "$volumes/cloud.vdb" --budget -1
-expect 2 "-o: the report writes --csv and --plot" "$haze" error-report "$volumes/cloud.vdb" -o x.exr
-expect 2 "--csv needs a value" "$haze" error-report "$volumes/cloud.vdb" --csv
-expect 1 "$tmp/missing.vdb" "$haze" error-report "$tmp/missing.vdb" --csv "$tmp/m.csv" \
+expect_line 2 "--budget '-1'" "$haze" error-report "$volumes/cloud.vdb" --budget -1
+expect_line 2 "-o: the report writes --csv and --plot" "$haze" error-report "$volumes/cloud.vdb" -o x.exr
+expect_line 2 "--csv needs a value" "$haze" error-report "$volumes/cloud.vdb" --csv
+expect_line 1 "$tmp/missing.vdb" "$haze" error-report "$tmp/missing.vdb" --csv "$tmp/m.csv" \
   --plot "$tmp/m.png"
 [ ! -e "$tmp/m.csv" ] && [ ! -e "$tmp/m.png" ] || fail "a failed report left files"
 printf 'not a vdb' >"$tmp/bad.vdb"
-expect 1 "$tmp/bad.vdb" "$haze" error-report "$tmp/bad.vdb" --csv "$tmp/m.csv" --plot "$tmp/m.png"
+expect_line 1 "$tmp/bad.vdb" "$haze" error-report "$tmp/bad.vdb" --csv "$tmp/m.csv" --plot "$tmp/m.png"
 [ ! -e "$tmp/m.csv" ] || fail "a failed report left a CSV"
-expect 2 "--quality and --max-error" "$haze" render "$volumes/cloud.vdb" -o "$tmp/x.exr" \
+expect_line 2 "--quality and --max-error" "$haze" render "$volumes/cloud.vdb" -o "$tmp/x.exr" \
   --quality final --max-error 1e-3
-expect 2 "--quality 'best'" "$haze" render "$volumes/cloud.vdb" -o "$tmp/x.exr" --quality best
-expect 2 "--max-error '0'" "$haze" render "$volumes/cloud.vdb" -o "$tmp/x.exr" --max-error 0
+expect_line 2 "--quality 'best'" "$haze" render "$volumes/cloud.vdb" -o "$tmp/x.exr" --quality best
+expect_line 2 "--max-error '0'" "$haze" render "$volumes/cloud.vdb" -o "$tmp/x.exr" --max-error 0
 echo '{"volume": {"file": "'"$volumes"'/cloud.vdb"}, "render": {"quality": "best"}}' >"$tmp/q.json"
-expect 1 "render.quality" "$haze" render "$tmp/q.json" -o "$tmp/x.exr"
+expect_line 1 "render.quality" "$haze" render "$tmp/q.json" -o "$tmp/x.exr"
 echo '{"volume": {"file": "'"$volumes"'/cloud.vdb"}, "render": {"quality": "final",
   "max_error": 1e-3}}' >"$tmp/q.json"
-expect 1 "give one, not both" "$haze" render "$tmp/q.json" -o "$tmp/x.exr"
+expect_line 1 "give one, not both" "$haze" render "$tmp/q.json" -o "$tmp/x.exr"
 [ ! -e "$tmp/x.exr" ] || fail "a refused render wrote its output"
 
 # 2. The report on constant tiles: the CSV's columns, exact's error ~0, march's error falling with
 # its step, every level named, and a PNG.
-expect 0 "" "$haze" error-report "$volumes/tiles.vdb" --res 40x24 --budget 1e-3 \
+expect_line 0 "" "$haze" error-report "$volumes/tiles.vdb" --res 40x24 --budget 1e-3 \
   --csv "$tmp/r.csv" --plot "$tmp/r.png" --threads 2
 header="family,knob,knob_value,estimator,shadow_estimator,shadows,step_voxels,shadow_step_voxels,"
 header+="scatter_step_voxels,spp,rgb_rmse,alpha_rmse,work,time_s,front,budget"
@@ -85,7 +76,7 @@ check_num "$(col march 4 alpha_rmse) > 10 * $(col march 0.25 alpha_rmse)" ||
   fail "march's error does not fall with its step"
 [ "$(grep -c ',1$' "$tmp/r.csv")" -eq 4 ] || fail "expected 4 budget rows (3 levels and 1e-3)"
 for level in draft preview final budget; do
-  grep -qE "^  $level +rmse <=" "$tmp/out" || fail "the report names no best for $level"
+  grep -qE "^  $level +rmse <=" "$tmp/out.txt" || fail "the report names no best for $level"
 done
 [ "$(head -c 8 "$tmp/r.png" | od -An -tx1 | tr -d ' \n')" = "89504e470d0a1a0a" ] ||
   fail "the plot is not a PNG"
@@ -141,5 +132,4 @@ assert attrs("t.0003") == frames[0], (attrs("t.0003"), frames[0])
 assert attrs("alone")[0] != frames[0][0], ("a frame alone chose as the sequence", attrs("alone"))
 PY
 
-[ "$failures" -eq 0 ] || { echo "$failures failure(s)"; exit 1; }
-echo "error_budget: all passed"
+finish error_budget
