@@ -325,7 +325,8 @@ static bool same_pixels(const char *a, const char *b)
 static void gain_thins_every_shadow(void **state)
 {
     (void)state;
-    static const char *const shadows[3] = {"", "--shadow-estimator exact", "--shadows cached"};
+    static const char *const shadows[3] = {
+        "--shadows marched", "--shadows marched --shadow-estimator exact", "--shadows cached"};
     for (int i = 0; i < 3; ++i) {
         char flags[256];
         snprintf(flags, sizeof flags, "--quality fixed --exposure 0 %s", shadows[i]);
@@ -341,6 +342,11 @@ static void gain_thins_every_shadow(void **state)
         print_message("  %s: lit sum %.4g, with --gain 0.2 %.4g\n", shadows[i], none[0], gained[0]);
         assert_true(gained[0] > 1.1 * none[0]);
         assert_true(a0 == a1); /* the camera's rays are as before: only shadows change */
+        haze_attr a;
+        attr_of("gain_02", "haze:estimator", &a);
+        assert_non_null(strstr(a.v.s, " light_gain=0.2"));
+        attr_of("gain_0", "haze:estimator", &a);
+        assert_null(strstr(a.v.s, "light_gain"));
     }
     char err[512], cmd[256];
     snprintf(cmd, sizeof cmd, "render '%s/fog_sphere.vdb' -o g.exr --estimator ratio --gain 0.2",

@@ -53,6 +53,9 @@ int haze_cli_render_attrs(const haze_camera *cam, const haze_scene *scene, const
              ro->light_cache_factor, scene->shadow_step_voxels,
              haze_estimator_name((haze_estimator)(io->shadow_estimator - 1)),
              io->scatter_step_voxels);
+    const size_t used = strlen(buf);
+    if (scene->light_gain > 0.0) /* vdb_render's non-physical gain: said only when on */
+        snprintf(buf + used, sizeof buf - used, " light_gain=%g", scene->light_gain);
     attr_string(&attrs[na++], "haze:estimator", buf);
     snprintf(buf, sizeof buf, "spp=%d seed=%llu", ro->spp, (unsigned long long)ro->seed);
     attr_string(&attrs[na++], "haze:sampling", buf);
