@@ -15,22 +15,7 @@
 /* A box [0, BOX)^3 of density 1 stored as leaves, so its faces are trilinear ramps. */
 static haze_tree *box_tree(void)
 {
-    haze_tree_builder *b = NULL;
-    assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
-    for (int x = 0; x < BOX; x += 8)
-        for (int y = 0; y < BOX; y += 8)
-            for (int z = 0; z < BOX; z += 8) {
-                uint32_t li;
-                assert_int_equal(haze_tree_builder_add_leaf(b, (int32_t[3]){x, y, z}, &li, NULL),
-                                 HAZE_OK);
-                haze_leaf *leaf = haze_tree_builder_leaf(b, li);
-                for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
-                    leaf->values[v] = 1.0f;
-                memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
-            }
-    haze_tree *t = NULL;
-    assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
-    return t;
+    return fields_box_tree((int32_t[3]){0, 0, 0}, (int32_t[3]){BOX, BOX, BOX}, 1.0f, 0, NULL);
 }
 
 /* An orthographic view along -z of the whole box and some space around it. */

@@ -12,25 +12,18 @@ import os
 import re
 import subprocess
 import sys
-import tempfile
 
 import numpy as np
 import OpenImageIO as oiio
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "support"))
+from checks import Checks  # noqa: E402
+
 HAZE, VOLUMES = (os.path.abspath(a) for a in sys.argv[1:3])
 CLOUD = os.path.join(VOLUMES, "cloud.vdb")
-TMP = tempfile.mkdtemp(prefix="haze_compare_windows.")
-failures = []
-
-
-def check(ok, what):
-    if not ok:
-        failures.append(what)
-        print("FAIL:", what)
-
-
-def tmp(name):
-    return os.path.join(TMP, name)
+check = Checks("compare_windows")
+TMP = check.dir
+tmp = check.path
 
 
 def run(*args):
@@ -213,7 +206,4 @@ rc, j, _ = compare(tmp("single.exr"), tmp("nan.exr"), "--fail", "1e30")
 check(rc == 4 and j is not None and j["nonfinite_mismatch"] == 1,
       f"NaN in one file: exit {rc}, mismatch {j and j['nonfinite_mismatch']}")
 
-subprocess.run(["rm", "-rf", TMP])
-print(f"compare_windows: {len(failures)} failure(s)" if failures else
-      "compare_windows: all checks passed")
-sys.exit(min(len(failures), 100))
+check.finish()

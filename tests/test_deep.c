@@ -299,6 +299,32 @@ static void deep_exr_reads_back_sample_for_sample(void **state)
     haze_tree_destroy(t);
 }
 
+/* oiiotool's OP (--deepholdout or --deepmerge) of deep with an opaque black plane at depth D,
+ * both written by our writer, flattened and read back. */
+static haze_image *oiiotool_with_plane(scratch *s, const haze_deep_image *deep, double D,
+                                       const char *op)
+{
+    char box_path[512], plane_path[512], out_path[512], cmd[2048];
+    snprintf(box_path, sizeof box_path, "%s", scratch_at(s, "box.deep.exr"));
+    snprintf(plane_path, sizeof plane_path, "%s", scratch_at(s, "plane.deep.exr"));
+    snprintf(out_path, sizeof out_path, "%s", scratch_at(s, "flattened.exr"));
+    assert_int_equal(haze_exr_write_deep(deep, box_path, NULL, NULL), HAZE_OK);
+    haze_deep_image *plane = NULL;
+    assert_int_equal(haze_deep_image_create(RES, RES, &plane, NULL), HAZE_OK);
+    const haze_deep_sample wall = {(float)D, (float)D, {0.0f, 0.0f, 0.0f, 1.0f}};
+    for (int y = 0; y < RES; ++y)
+        for (int x = 0; x < RES; ++x)
+            assert_true(haze_deep_image_set(plane, x, y, &wall, 1));
+    assert_int_equal(haze_exr_write_deep(plane, plane_path, NULL, NULL), HAZE_OK);
+    haze_deep_image_destroy(plane);
+    snprintf(cmd, sizeof cmd, "oiiotool %s %s %s --flatten -d float -o %s", box_path, plane_path,
+             op, out_path);
+    assert_int_equal(system(cmd), 0);
+    haze_image *flat = NULL;
+    assert_int_equal(haze_exr_read(out_path, &flat, NULL), HAZE_OK);
+    return flat;
+}
+
 /* OpenImageIO's deep holdout of the box by an opaque plane at D (written by our writer),
  * flattened: the closed form in front of D. (OpenImageIO 2.4's --deepmerge splits the box at D
  * too, but sorts the box's piece that starts at D before the plane that also starts there, so
@@ -312,27 +338,10 @@ static void oiiotool_holdout_is_the_closed_form(void **state)
     const haze_volume vol = volume(t);
     haze_deep_image *deep = NULL;
     haze_image *flat = render(&vol, HAZE_ESTIMATOR_EXACT, 0.2, &deep);
-    char box_path[512];
-    snprintf(box_path, sizeof box_path, "%s", scratch_at(s, "box.deep.exr"));
-    assert_int_equal(haze_exr_write_deep(deep, box_path, NULL, NULL), HAZE_OK);
     const double depths[2] = {EYE_Z - N / 2 + 0.71, EYE_Z - 21.37};
     for (int d = 0; d < 2; ++d) {
         const double D = depths[d];
-        haze_deep_image *plane = NULL;
-        assert_int_equal(haze_deep_image_create(RES, RES, &plane, NULL), HAZE_OK);
-        const haze_deep_sample wall = {(float)D, (float)D, {0.0f, 0.0f, 0.0f, 1.0f}};
-        for (int y = 0; y < RES; ++y)
-            for (int x = 0; x < RES; ++x)
-                assert_true(haze_deep_image_set(plane, x, y, &wall, 1));
-        char plane_path[512], out_path[512], cmd[2048];
-        snprintf(plane_path, sizeof plane_path, "%s", scratch_at(s, "plane.deep.exr"));
-        snprintf(out_path, sizeof out_path, "%s", scratch_at(s, "held.exr"));
-        assert_int_equal(haze_exr_write_deep(plane, plane_path, NULL, NULL), HAZE_OK);
-        snprintf(cmd, sizeof cmd, "oiiotool %s %s --deepholdout --flatten -d float -o %s", box_path,
-                 plane_path, out_path);
-        assert_int_equal(system(cmd), 0);
-        haze_image *held = NULL;
-        assert_int_equal(haze_exr_read(out_path, &held, NULL), HAZE_OK);
+        haze_image *held = oiiotool_with_plane(s, deep, D, "--deepholdout");
         const double a = -expm1(-tau_at((double)(float)D));
         const char *ch[] = {"R", "G", "B"};
         for (int i = 0; i < RES * RES; ++i) {
@@ -341,7 +350,6 @@ static void oiiotool_holdout_is_the_closed_form(void **state)
             assert_true(fabs((double)haze_image_channel(held, "A")[i] - a) <= 1e-5);
         }
         haze_image_destroy(held);
-        haze_deep_image_destroy(plane);
     }
     haze_deep_image_destroy(deep);
     haze_image_destroy(flat);
@@ -365,24 +373,8 @@ static void oiiotool_deepmerge_leaks_the_piece_behind_a_tie(void **state)
     const haze_volume vol = volume(t);
     haze_deep_image *deep = NULL;
     haze_image *flat = render(&vol, HAZE_ESTIMATOR_EXACT, 0.2, &deep);
-    char box_path[512], plane_path[512], out_path[512], cmd[2048];
-    snprintf(box_path, sizeof box_path, "%s", scratch_at(s, "box.deep.exr"));
-    snprintf(plane_path, sizeof plane_path, "%s", scratch_at(s, "plane.deep.exr"));
-    snprintf(out_path, sizeof out_path, "%s", scratch_at(s, "merged.exr"));
-    assert_int_equal(haze_exr_write_deep(deep, box_path, NULL, NULL), HAZE_OK);
     const double D = EYE_Z - N / 2 + 0.71;
-    haze_deep_image *plane = NULL;
-    assert_int_equal(haze_deep_image_create(RES, RES, &plane, NULL), HAZE_OK);
-    const haze_deep_sample wall = {(float)D, (float)D, {0.0f, 0.0f, 0.0f, 1.0f}};
-    for (int y = 0; y < RES; ++y)
-        for (int x = 0; x < RES; ++x)
-            assert_true(haze_deep_image_set(plane, x, y, &wall, 1));
-    assert_int_equal(haze_exr_write_deep(plane, plane_path, NULL, NULL), HAZE_OK);
-    snprintf(cmd, sizeof cmd, "oiiotool %s %s --deepmerge --flatten -d float -o %s", box_path,
-             plane_path, out_path);
-    assert_int_equal(system(cmd), 0);
-    haze_image *merged = NULL;
-    assert_int_equal(haze_exr_read(out_path, &merged, NULL), HAZE_OK);
+    haze_image *merged = oiiotool_with_plane(s, deep, D, "--deepmerge");
     const double a = -expm1(-tau_at((double)(float)D));
     const char *ch[] = {"R", "G", "B"};
     double worst_bug = 0.0, least_leak = HUGE_VAL;
@@ -419,7 +411,6 @@ static void oiiotool_deepmerge_leaks_the_piece_behind_a_tie(void **state)
     assert_true(worst_bug <= 1e-5);
     assert_true(least_leak > 1e-4);
     haze_image_destroy(merged);
-    haze_deep_image_destroy(plane);
     haze_deep_image_destroy(deep);
     haze_image_destroy(flat);
     haze_tree_destroy(t);

@@ -11,21 +11,17 @@ has python3-openimageio)
 import os
 import subprocess
 import sys
-import tempfile
 
 import numpy as np
 import OpenImageIO as oiio
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "support"))
+from checks import Checks  # noqa: E402
+
 HAZE, VOLUMES, SCENES = (os.path.abspath(a) for a in sys.argv[1:4])
 CLOUD = os.path.join(VOLUMES, "cloud.vdb")
-TMP = tempfile.mkdtemp(prefix="haze_exr_outputs.")
-failures = []
-
-
-def check(ok, what):
-    if not ok:
-        failures.append(what)
-        print("FAIL:", what)
+check = Checks("exr_outputs")
+TMP = check.dir
 
 
 def haze(*args, cwd=None):
@@ -42,8 +38,7 @@ def render(out, *flags, src=CLOUD, res="48x27"):
     check(rc == 0, f"render {out} {flags}: exit {rc}: {err.strip()}")
 
 
-def tmp(name):
-    return os.path.join(TMP, name)
+tmp = check.path
 
 
 def read(path):
@@ -249,6 +244,4 @@ check(spec.get_string_attribute("haze:input") == want_input,
 check(not spec.get_string_attribute("haze:volume").startswith("/"),
       f"scene haze:volume is absolute: {spec.get_string_attribute('haze:volume')!r}")
 
-subprocess.run(["rm", "-rf", TMP])
-print(f"exr_outputs: {len(failures)} failure(s)" if failures else "exr_outputs: all checks passed")
-sys.exit(min(len(failures), 100))
+check.finish()

@@ -19,17 +19,7 @@ enum { W = 16, H = 12, N = 16 };
 /* Adds an N^3 box of density 1 at index origin o (whole leaves). */
 static void add_box(haze_tree_builder *b, const int32_t o[3])
 {
-    for (int32_t x = 0; x < N; x += 8)
-        for (int32_t y = 0; y < N; y += 8)
-            for (int32_t z = 0; z < N; z += 8) {
-                const int32_t lo[3] = {o[0] + x, o[1] + y, o[2] + z};
-                uint32_t li;
-                assert_int_equal(haze_tree_builder_add_leaf(b, lo, &li, NULL), HAZE_OK);
-                haze_leaf *leaf = haze_tree_builder_leaf(b, li);
-                for (int n = 0; n < HAZE_LEAF_SIZE; ++n)
-                    leaf->values[n] = 1.0f;
-                memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
-            }
+    fields_add_box_leaves(b, o, (int32_t[3]){o[0] + N, o[1] + N, o[2] + N}, 1.0f);
 }
 
 /* The box at index offset `at` (a multiple of 4096 on every axis), placed in the world at the

@@ -56,13 +56,7 @@ static haze_tree *leaf_over(float background)
 {
     haze_tree_builder *b = NULL;
     assert_int_equal(haze_tree_builder_create(background, &b, NULL), HAZE_OK);
-    const int32_t origin[3] = {0, 0, 0};
-    uint32_t li = 0;
-    assert_int_equal(haze_tree_builder_add_leaf(b, origin, &li, NULL), HAZE_OK);
-    haze_leaf *leaf = haze_tree_builder_leaf(b, li);
-    for (int v = 0; v < HAZE_LEAF_SIZE; ++v)
-        leaf->values[v] = 1.0f;
-    memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
+    fields_add_box_leaves(b, (int32_t[3]){0, 0, 0}, (int32_t[3]){8, 8, 8}, 1.0f);
     haze_tree *t = NULL;
     assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
     return t;

@@ -54,29 +54,35 @@ haze_tree *fields_leaf_tree(const int32_t lo[3], const int32_t hi[3], field_fn f
     return finish(b, index_to_world);
 }
 
-haze_tree *fields_box_tree(const int32_t lo[3], const int32_t hi[3], float v, int level,
-                           const double index_to_world[4][4])
+void fields_add_box_leaves(haze_tree_builder *b, const int32_t lo[3], const int32_t hi[3], float v)
 {
-    haze_tree_builder *b = NULL;
-    assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
-    const int32_t step = level == 2 ? 128 : 8;
-    for (int32_t x = lo[0]; x < hi[0]; x += step)
-        for (int32_t y = lo[1]; y < hi[1]; y += step)
-            for (int32_t z = lo[2]; z < hi[2]; z += step) {
-                const int32_t o[3] = {x, y, z};
-                if (level > 0) {
-                    assert_int_equal(
-                        haze_tree_builder_add_tile(b, (haze_level)level, o, v, true, NULL),
-                        HAZE_OK);
-                    continue;
-                }
+    for (int32_t x = lo[0]; x < hi[0]; x += 8)
+        for (int32_t y = lo[1]; y < hi[1]; y += 8)
+            for (int32_t z = lo[2]; z < hi[2]; z += 8) {
                 uint32_t li;
-                assert_int_equal(haze_tree_builder_add_leaf(b, o, &li, NULL), HAZE_OK);
+                assert_int_equal(haze_tree_builder_add_leaf(b, (int32_t[3]){x, y, z}, &li, NULL),
+                                 HAZE_OK);
                 haze_leaf *leaf = haze_tree_builder_leaf(b, li);
                 for (int n = 0; n < HAZE_LEAF_SIZE; ++n)
                     leaf->values[n] = v;
                 memset(haze_tree_builder_leaf_mask(b, leaf), 0xff, HAZE_LEAF_MASK_WORDS * 8);
             }
+}
+
+haze_tree *fields_box_tree(const int32_t lo[3], const int32_t hi[3], float v, int level,
+                           const double index_to_world[4][4])
+{
+    haze_tree_builder *b = NULL;
+    assert_int_equal(haze_tree_builder_create(0.0f, &b, NULL), HAZE_OK);
+    if (level == 0)
+        fields_add_box_leaves(b, lo, hi, v);
+    const int32_t step = level == 2 ? 128 : 8;
+    for (int32_t x = lo[0]; level > 0 && x < hi[0]; x += step)
+        for (int32_t y = lo[1]; y < hi[1]; y += step)
+            for (int32_t z = lo[2]; z < hi[2]; z += step)
+                assert_int_equal(haze_tree_builder_add_tile(b, (haze_level)level,
+                                                            (int32_t[3]){x, y, z}, v, true, NULL),
+                                 HAZE_OK);
     return finish(b, index_to_world);
 }
 

@@ -18,6 +18,9 @@ typedef double (*field_fn)(const void *ctx, int32_t i, int32_t j, int32_t k);
 haze_tree *fields_leaf_tree(const int32_t lo[3], const int32_t hi[3], field_fn fn, const void *ctx,
                             const double index_to_world[4][4], bool skip_zero);
 
+/* Adds to b the all-active leaves of constant value v that cover [lo, hi) (multiples of 8). */
+void fields_add_box_leaves(haze_tree_builder *b, const int32_t lo[3], const int32_t hi[3], float v);
+
 /* A box [lo, hi) of constant value v (multiples of the block size): as leaves (level 0) or tiles
  * of level 1 (8^3) or 2 (128^3). */
 haze_tree *fields_box_tree(const int32_t lo[3], const int32_t hi[3], float v, int level,
