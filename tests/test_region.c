@@ -85,6 +85,8 @@ static void region_pixels_are_the_full_renders(void **state)
             vol.lights = lights;
             vol.light_count = 2;
             ro.shadows = HAZE_SHADOWS_MARCHED;
+            /* Step 4: the root tiles span thousands of voxels, each step a shadow ray per light. */
+            ro.integrate.step_voxels = 4.0;
         }
         const haze_pixel_region whole = {0, 0, 0, 0};
         haze_image *full = render(&vol, &cam, &ro, whole);
