@@ -1,11 +1,16 @@
+# The suites' shared helpers, compiled once (not once per suite: that was a third of the build).
+add_library(haze_test_support STATIC support/trees.c support/fields.c support/scratch.c)
+target_include_directories(haze_test_support PUBLIC ${CMOCKA_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
+# Tests compare float results with double expectations on purpose; the core keeps the check.
+target_compile_options(haze_test_support PRIVATE ${HAZE_C_WARNINGS} -Wno-double-promotion)
+target_link_libraries(haze_test_support PUBLIC haze_core ${CMOCKA_LIBRARY})
+
 # One cmocka group and one CTest per concept: `ctest -R tree` runs the tree suite.
 function(haze_c_test name)
   cmake_parse_arguments(T "" "" "ARGS" ${ARGN})
-  add_executable(test_${name} test_${name}.c support/trees.c support/fields.c support/scratch.c)
-  target_include_directories(test_${name} PRIVATE ${CMOCKA_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
-  # Tests compare float results with double expectations on purpose; the core keeps the check.
+  add_executable(test_${name} test_${name}.c)
   target_compile_options(test_${name} PRIVATE ${HAZE_C_WARNINGS} -Wno-double-promotion)
-  target_link_libraries(test_${name} PRIVATE haze_core ${CMOCKA_LIBRARY})
+  target_link_libraries(test_${name} PRIVATE haze_test_support)
   add_test(NAME ${name} COMMAND test_${name} ${T_ARGS})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 endfunction()

@@ -21,6 +21,8 @@ import OpenImageIO as oiio
 HAZE, SCENES = sys.argv[1], sys.argv[2]
 RES = "24x14"
 STEP = 0.2
+# The identities hold for any knobs: keep the scene's (the budget's choice is suite error_budget's).
+FIXED = ["--quality", "fixed"]
 failures = []
 
 
@@ -51,7 +53,7 @@ def check(cond, what):
 def layers(scene, name, est, tmp):
     out = os.path.join(tmp, f"{name}.{est}.exr")
     stats = run(HAZE, "render", scene, "-o", out, "--res", RES, "--quiet", "--stats",
-                "--estimator", est,
+                "--estimator", est, *FIXED,
                 "--aov", "emission,scatter,light,transmittance,tau,depth_front,depth_back").stderr
     spec, ch = read(out)
     lights = sorted({n.rsplit(".", 1)[0] for n in ch if n.startswith("light.")})
@@ -77,7 +79,7 @@ def deep(scene, name, est, tmp):
     tag = f"{name} {est} deep"
     flat = os.path.join(tmp, f"{name}.flat.exr")
     dpath = os.path.join(tmp, f"{name}.deep.exr")
-    common = ["--res", RES, "--quiet", "--spp", "1", "--estimator", est]
+    common = ["--res", RES, "--quiet", "--spp", "1", "--estimator", est, *FIXED]
     run(HAZE, "render", scene, "-o", flat, *common)
     stats = run(HAZE, "render", scene, "-o", dpath, "--deep-alpha-step", str(STEP), "--stats",
                 *common).stderr
@@ -158,7 +160,8 @@ def deep_aovs(scene, name, tmp):
     tag = f"{name} deep AOVs"
     flat = os.path.join(tmp, f"{name}.aovs.exr")
     dpath = os.path.join(tmp, f"{name}.aovs.deep.exr")
-    common = ["--res", RES, "--quiet", "--spp", "1", "--estimator", "exact", "--aov", ALL_AOVS]
+    common = ["--res", RES, "--quiet", "--spp", "1", "--estimator", "exact", "--aov", ALL_AOVS,
+              *FIXED]
     run(HAZE, "render", scene, "-o", flat, *common)
     run(HAZE, "render", scene, "-o", dpath, "--deep-alpha-step", str(STEP), *common)
     _, ref = read(flat)

@@ -17,13 +17,16 @@
 static const char *g_haze, *g_volumes;
 static char g_dir[64];
 
-/* Renders the generated fog sphere at 64x40 with extra flags into NAME.exr; its exit code. */
+/* Renders the generated fog sphere at 64x40 with extra flags into NAME.exr; its exit code. The
+ * flags' meaning is under test, not the error budget's choice (suite error_budget): the knobs stay
+ * as given (--quality fixed; a later --quality wins). */
 static int render(const char *name, const char *flags)
 {
     char cmd[1024];
-    snprintf(cmd, sizeof cmd,
-             "'%s' render '%s/fog_sphere.vdb' -o '%s/%s.exr' --res 64x40 --quiet %s", g_haze,
-             g_volumes, g_dir, name, flags);
+    snprintf(
+        cmd, sizeof cmd,
+        "'%s' render '%s/fog_sphere.vdb' -o '%s/%s.exr' --res 64x40 --quiet --quality fixed %s",
+        g_haze, g_volumes, g_dir, name, flags);
     const int status = system(cmd);
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
