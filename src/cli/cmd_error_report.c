@@ -340,6 +340,7 @@ static haze_status run(const report_args *ra, const haze_cli_render_args *args, 
     char volume_path[HAZE_SCENE_PATH_SIZE];
     const haze_executor ex = haze_tbb_executor(args->threads);
     haze_camera cam;
+    memset(&cam, 0, sizeof cam); /* read below (its pixel count) even when loading failed */
     haze_status s = haze_cli_load_scene(args, scene, volume_path, sizeof volume_path, err);
     if (s == HAZE_OK)
         s = haze_cli_load_density(args, scene, volume_path, &ex, &grids, err);
@@ -352,6 +353,7 @@ static haze_status run(const report_args *ra, const haze_cli_render_args *args, 
                       args->input);
     /* The same look as haze render: framing, then the default light of a .vdb. */
     haze_cli_look look;
+    memset(&look, 0, sizeof look);
     if (s == HAZE_OK)
         s = haze_cli_look_frame(args, scene, volume_path, grids.density, &look, err);
     if (s == HAZE_OK)
