@@ -10,10 +10,12 @@ haze=$1
 volumes=$2
 source "$(dirname "$0")/support/lib.sh"
 cd "$tmp" || exit 1
+# Storage and bands, not the budget's choice: fixed knobs (the default look below keeps it).
 render() { # out [flags]
   local out=$1
   shift
-  "$haze" render "$volumes/cloud.vdb" -o "$out" --res 50x31 --spp 2 --exposure 0 --quiet "$@" ||
+  "$haze" render "$volumes/cloud.vdb" -o "$out" --res 50x31 --spp 2 --exposure 0 --quality fixed \
+    --quiet "$@" ||
     fail "render $out $*"
 }
 # Three uneven bands, merged in another order than they were cut.
