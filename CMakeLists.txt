@@ -95,6 +95,7 @@ add_library(haze_core STATIC
   src/integrator/spans.c
   src/integrator/march.c
   src/integrator/exact.c
+  src/integrator/exact_tau.c # exact shadow optical depth, one tight cell loop
   src/integrator/reference.c
   src/integrator/ratio.c
   src/integrator/integrate.c

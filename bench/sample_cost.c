@@ -409,6 +409,18 @@ static void measure(const char *name, const haze_tree *t, int ray_count, row *ou
     snprintf(out->name, sizeof out->name, "%s", name);
     rayset rs;
     rays_make(t, ray_count, &rs);
+    const char *only = getenv("HAZE_SAMPLE_COST_ONLY"); /* for perf and callgrind: one loop */
+    if (only != NULL && (strcmp(only, "exact") == 0 || strcmp(only, "march1") == 0)) {
+        /* Shadow rays alone (exact, or march at step 1), 5 times over. */
+        const haze_estimator e =
+            strcmp(only, "exact") == 0 ? HAZE_ESTIMATOR_EXACT : HAZE_ESTIMATOR_MARCH;
+        uint64_t s = 0;
+        double mT = 0.0;
+        for (int i = 0; i < 5; ++i)
+            sink += run_shadow(t, &rs, e, 1.0, &s, &mT);
+        rays_free(&rs);
+        return;
+    }
     dense d;
     const bool have_dense = dense_make(t, &d);
     const haze_sample_kernels *k = haze_sample_kernels_get();
@@ -419,8 +431,7 @@ static void measure(const char *name, const haze_tree *t, int ray_count, row *ou
     out->identical = agree(t, have_dense ? &d : NULL, &rs, k) && agree(t, NULL, &rs, ks);
     const double n = rs.points > 0 ? (double)rs.points : 1.0;
     job j = {t, &d, &rs, k}, js = {t, &d, &rs, ks};
-    const char *only = getenv("HAZE_SAMPLE_COST_ONLY"); /* for perf stat: one loop, 50 times */
-    if (only != NULL) {
+    if (only != NULL) { /* one sampling loop, 50 times */
         if (strcmp(only, "none") == 0)
             exit(0);
         double (*fn)(const void *) = strcmp(only, "dense") == 0  ? job_dense
@@ -469,7 +480,8 @@ int main(int argc, char **argv)
     const int ray_count = quick ? 1024 : 4096;
     row rows[8];
     int nrows = 0;
-    haze_tree *box = dense_box(256);
+    const char *side = getenv("HAZE_SAMPLE_COST_BOX"); /* a smaller box, for callgrind */
+    haze_tree *box = dense_box(side != NULL && atoi(side) >= 16 ? atoi(side) & ~7 : 256);
     if (box == NULL) {
         fprintf(stderr, "bench_sample_cost: cannot build the 256^3 box\n");
         return 1;

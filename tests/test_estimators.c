@@ -344,6 +344,58 @@ static void trilinear_cells_exact(void **state)
     free(tc);
 }
 
+/* A shadow ray's exact cells (one tight loop of their own) against a primary ray's through the
+ * same absorption medium (the general cell): the same optical depth bit for bit, and the same
+ * count of bad samples, on random rays and from inside, through random voxels some of which are
+ * NaN, infinite, negative or -0 (the tight loop's bit test sends those cells to the full clean). */
+static void exact_shadow_cells_match_general(void **state)
+{
+    (void)state;
+    table_ctx *tc = calloc(1, sizeof *tc);
+    trees_seed(107);
+    const float odd[] = {NAN, INFINITY, -INFINITY, -1.0f, -0.0f, 0.0f};
+    for (int i = 0; i < 16; ++i)
+        for (int j = 0; j < 16; ++j)
+            for (int k = 0; k < 16; ++k) {
+                const double u = urand();
+                tc->v[i + 1][j + 1][k + 1] =
+                    u < 0.03 ? odd[(i + j + k) % 6] : (float)(urand() * 2.0);
+            }
+    const int32_t lo[3] = {0, 0, 0}, hi[3] = {15, 15, 15};
+    haze_tree *t = fields_leaf_tree(lo, hi, table_fn, tc, NULL, false);
+    const haze_volume vol = fields_volume(t, HAZE_MODEL_ABSORPTION, 0.05);
+    const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_EXACT);
+    haze_integrate_options so = o;
+    so.t_min = 1e-9; /* as haze_shadow_setup */
+    int bad_rays = 0;
+    for (int r = 0; r < 300; ++r) {
+        haze_ray ray;
+        if (r % 2 == 0) {
+            const double c[3] = {8, 8, 8};
+            random_ray(c, 30.0, 8.0, &ray);
+        } else {
+            for (int a = 0; a < 3; ++a) {
+                ray.origin[a] = 1.0 + 13.0 * urand();
+                ray.dir[a] = 2.0 * urand() - 1.0;
+            }
+            fields_unit(ray.dir);
+        }
+        haze_ray_result pr, sr;
+        haze_counters pc, sc;
+        memset(&pc, 0, sizeof pc);
+        memset(&sc, 0, sizeof sc);
+        haze_integrate_ray(&vol, &o, &ray, 0.0, 100.0, 0.5, &pr, &pc);
+        haze_integrate_shadow_ray(&vol, &so, &ray, 0.0, 100.0, HUGE_VAL, 0.5, &sr, &sc);
+        assert_true(sr.optical_depth[0] == pr.optical_depth[0]);
+        assert_true(sc.samples == pc.samples);
+        assert_true(sc.bad_samples == pc.bad_samples);
+        bad_rays += pc.bad_samples > 0;
+    }
+    assert_true(bad_rays > 30); /* the odd voxels were met */
+    haze_tree_destroy(t);
+    free(tc);
+}
+
 /* ---- Lit and emitting slabs ---------------------------------------------------------------- */
 
 /* Single scattering in a slab of leaves [0, 32)^2 x [0, 256) lit along its normal, the ray up +z
@@ -1189,6 +1241,7 @@ int main(void)
         cmocka_unit_test(box_and_sphere_exact),
         cmocka_unit_test(linear_ramp_exact),
         cmocka_unit_test(trilinear_cells_exact),
+        cmocka_unit_test(exact_shadow_cells_match_general),
         cmocka_unit_test(single_scatter_slab_exact_reference),
         cmocka_unit_test(scatter_step_slab_exact),
         cmocka_unit_test(scatter_step_converges),

@@ -149,7 +149,7 @@ static inline bool haze_clean_corners(float c[8])
 {
     bool ok = true;
     for (int n = 0; n < 8; ++n)
-        ok &= c[n] >= 0.0f && c[n] <= FLT_MAX;
+        ok &= (c[n] >= 0.0f) & (c[n] <= FLT_MAX); /* no branch per corner */
     if (ok)
         return false;
     for (int n = 0; n < 8; ++n)

@@ -24,4 +24,8 @@ void haze_estimate_ratio(haze_ray_state *rs, haze_span_stream *spans);
 void haze_exact_walk(haze_ray_state *rs, haze_span_stream *spans, int sub);
 void haze_exact_span(haze_ray_state *rs, double ta, double tb);
 
+/* exact_tau.c: the cells of a shadow ray through an unblurred absorption medium without
+ * roulette over [ta, tb], their optical depth added to the ray's (exact.c's cells, bit for bit). */
+void haze_exact_tau_cells(haze_ray_state *rs, double ta, double tb);
+
 #endif

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "cell_walk.h"
 #include "estimators.h"
 
 /* Gauss-Legendre on [-1, 1]: 2 points (exact for cubics) for `exact`, 3 (quintics) for
@@ -300,80 +301,32 @@ static void exact_cell(haze_ray_state *rs, const int32_t ijk[3], double ta, doub
     haze_ray_attenuate(rs, dtau, ta, tb);
 }
 
-/* A shadow ray's cell (tau_only: an absorption medium without sources): exact_cell's optical
- * depth and attenuation, the same operations in the same order, without its source branches. */
-static void exact_cell_tau(haze_ray_state *rs, const int32_t ijk[3], double ta, double tb,
-                           carry *cy)
-{
-    cell k;
-    k.blurred = NULL; /* only unblurred media take this path (tau_cells) */
-    haze_sample_cell(&rs->grid.density.acc, ijk[0], ijk[1], ijk[2], k.c);
-    rs->c->samples++;
-    if (haze_clean_corners(k.c))
-        rs->c->bad_samples++;
-    bool any = false;
-    for (int n = 0; n < 8; ++n)
-        any |= k.c[n] > 0.0f;
-    if (!any) {
-        cy->t_f = tb; /* every corner 0: so is the field on the far face */
-        cy->f = 0.0;
-        return;
-    }
-    for (int a = 0; a < 3; ++a)
-        k.base[a] = rs->grid.density.ray.origin[a] - (double)ijk[a];
-    k.dir = rs->grid.density.ray.dir;
-    const double fa = cy->t_f == ta ? cy->f : cell_value(&k, ta), fb = cell_value(&k, tb);
-    cy->t_f = tb;
-    cy->f = fb;
-    const double fm = cell_value(&k, 0.5 * (ta + tb));
-    const double D = (tb - ta) / 6.0 * (fa + 4.0 * fm + fb);
-    const double *ks = rs->medium->k_sigma;
-    const double dtau[3] = {ks[0] * D, ks[1] * D, ks[2] * D};
-    haze_ray_attenuate(rs, dtau, ta, tb);
-}
-
-/* Walks the voxel cells the ray crosses over [ta, tb] (3D DDA on the integer grid, the cell
- * kept as integer state; crossing times recomputed from it, never accumulated). */
+/* Walks the voxel cells the ray crosses over [ta, tb] (cell_walk.h). A shadow ray through an
+ * unblurred absorption medium takes exact_tau.c's loop: the same cells, the same bits. */
 static void exact_cells(haze_ray_state *rs, double ta, double tb, int sub)
 {
-    const double *o = rs->grid.density.ray.origin, *d = rs->grid.density.ray.dir;
-    int32_t ijk[3];
-    int step[3];
-    double t_next[3];
-    for (int a = 0; a < 3; ++a) {
-        const double p = o[a] + ta * d[a];
-        double f = floor(p);
-        if (d[a] < 0.0 && f == p)
-            f -= 1.0; /* on a plane, moving down: the cell below */
-        if (!(fabs(f) < HAZE_SAMPLE_INDEX_LIMIT))
-            return; /* beyond int32's index space (less a margin): the field is 0 there */
-        ijk[a] = (int32_t)f;
-        step[a] = d[a] > 0.0 ? 1 : (d[a] < 0.0 ? -1 : 0);
-        t_next[a] = step[a] == 0 ? HUGE_VAL : ((double)ijk[a] + (step[a] > 0) - o[a]) / d[a];
+    const haze_medium *md = rs->medium;
+    if (md->tau_only && sub == 1 && rs->deep == NULL && md->motion == NULL && !md->roulette) {
+        haze_exact_tau_cells(rs, ta, tb);
+        return;
     }
+    const double *o = rs->grid.density.ray.origin, *d = rs->grid.density.ray.dir;
+    haze_cell_walk w;
+    if (!haze_cell_walk_init(&w, o, d, ta))
+        return; /* beyond int32's index space (less a margin): the field is 0 there */
     const double bound = 3.0 * ((tb - ta) * rs->voxels_per_t + 4.0);
     carry cy = {(double)NAN, 0.0, (double)NAN, {0.0, 0.0, 0.0}};
-    const bool tau_cells =
-        rs->medium->tau_only && sub == 1 && rs->deep == NULL && rs->medium->motion == NULL;
     double t = ta;
     for (double n = 0.0; t < tb && !rs->sum.done && n < bound; n += 1.0) {
-        int axis = 0;
-        if (t_next[1] < t_next[axis])
-            axis = 1;
-        if (t_next[2] < t_next[axis])
-            axis = 2;
-        const double te = t_next[axis] < tb ? t_next[axis] : tb;
+        const int axis = haze_cell_walk_axis(&w);
+        const double te = w.t_next[axis] < tb ? w.t_next[axis] : tb;
         if (te > t) {
-            if (tau_cells)
-                exact_cell_tau(rs, ijk, t, te, &cy);
-            else
-                exact_cell(rs, ijk, t, te, sub, &cy);
+            exact_cell(rs, w.ijk, t, te, sub, &cy);
             t = te;
         }
-        if (t_next[axis] >= tb)
+        if (w.t_next[axis] >= tb)
             break;
-        ijk[axis] += step[axis];
-        t_next[axis] = ((double)ijk[axis] + (step[axis] > 0) - o[axis]) / d[axis];
+        haze_cell_walk_step(&w, o, d, axis);
     }
 }
 
