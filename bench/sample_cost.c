@@ -327,9 +327,11 @@ static double run_march(const haze_tree *t, const rayset *rs, uint64_t *samples)
     return now_s() - t0;
 }
 
-/* Shadow rays from the middle of each ray's clip toward its exit: seconds and samples. */
+/* Shadow rays from the middle of each ray's clip toward its exit: seconds and samples. With
+ * `from`, each starts from the tree position of the point it leaves (an accessor that looked
+ * there, as the primary ray's has when it asks for the light), else from the root. */
 static double run_shadow(const haze_tree *t, const rayset *rs, haze_estimator e, double step,
-                         uint64_t *samples, double *mean_T)
+                         bool from, uint64_t *samples, double *mean_T)
 {
     haze_volume v = volume_of(t);
     haze_integrate_options o = HAZE_INTEGRATE_OPTIONS_DEFAULT;
@@ -341,20 +343,31 @@ static double run_shadow(const haze_tree *t, const rayset *rs, haze_estimator e,
     haze_medium m;
     haze_medium_init(&m, &v, &o, true);
     double sum_T = 0.0;
-    const double t0 = now_s();
+    haze_ray *ws = malloc((size_t)rs->count * sizeof *ws);
+    haze_accessor *at = malloc((size_t)rs->count * sizeof *at);
     for (int r = 0; r < rs->count; ++r) {
-        haze_iray from = rs->rays[r];
+        haze_iray start = rs->rays[r];
         const double mid = 0.5 * (rs->t_in[r] + rs->t_out[r]);
         for (int a = 0; a < 3; ++a)
-            from.origin[a] += mid * from.dir[a];
-        const haze_ray w = world_ray(t, &from);
+            start.origin[a] += mid * start.dir[a];
+        ws[r] = world_ray(t, &start);
+        haze_accessor_init(&at[r], t);
+        haze_accessor_leaf(&at[r], (int32_t)floor(start.origin[0]), (int32_t)floor(start.origin[1]),
+                           (int32_t)floor(start.origin[2]));
+    }
+    const double t0 = now_s();
+    for (int r = 0; r < rs->count; ++r) {
         haze_ray_result res;
-        haze_medium_shadow_ray(&m, &w, 0.0, HUGE_VAL, HUGE_VAL, 0.5, &res, &c);
+        haze_medium_shadow_ray_from(&m, &ws[r], 0.0, HUGE_VAL, HUGE_VAL, 0.5, from ? &at[r] : NULL,
+                                    &res, &c);
         sum_T += exp(-res.optical_depth[0]);
     }
+    const double s = now_s() - t0;
+    free(ws);
+    free(at);
     *samples = c.samples;
     *mean_T = sum_T / rs->count;
-    return now_s() - t0;
+    return s;
 }
 
 typedef struct row {
@@ -363,6 +376,7 @@ typedef struct row {
     int points;
     double dense_ns, haze_ns, batch_ns, scalar_ns, march_ns;
     double shadow3_rps, shadow1_rps, exact_rps;
+    double shadow3_from_rps; /* step 3, each ray from its start's tree position */
     double shadow3_spr, shadow1_spr, exact_cpr; /* samples (cells) per shadow ray */
     bool identical;
     const char *kernel;
@@ -417,7 +431,7 @@ static void measure(const char *name, const haze_tree *t, int ray_count, row *ou
         uint64_t s = 0;
         double mT = 0.0;
         for (int i = 0; i < 5; ++i)
-            sink += run_shadow(t, &rs, e, 1.0, &s, &mT);
+            sink += run_shadow(t, &rs, e, 1.0, true, &s, &mT);
         rays_free(&rs);
         return;
     }
@@ -448,16 +462,18 @@ static void measure(const char *name, const haze_tree *t, int ray_count, row *ou
     out->batch_ns = 1e9 * best(job_batch, &j, &keep) / n;
     out->scalar_ns = 1e9 * best(job_batch, &js, &keep) / n;
     sink += keep;
-    double bm = HUGE_VAL, b3 = HUGE_VAL, b1 = HUGE_VAL, be = HUGE_VAL, mT;
+    double bm = HUGE_VAL, b3 = HUGE_VAL, b3f = HUGE_VAL, b1 = HUGE_VAL, be = HUGE_VAL, mT;
     uint64_t sm = 0, s3 = 0, s1 = 0, se = 0;
     for (int i = 0; i < 3; ++i) {
         bm = fmin(bm, run_march(t, &rs, &sm));
-        b3 = fmin(b3, run_shadow(t, &rs, HAZE_ESTIMATOR_MARCH, 3.0, &s3, &mT));
-        b1 = fmin(b1, run_shadow(t, &rs, HAZE_ESTIMATOR_MARCH, 1.0, &s1, &mT));
-        be = fmin(be, run_shadow(t, &rs, HAZE_ESTIMATOR_EXACT, 1.0, &se, &mT));
+        b3 = fmin(b3, run_shadow(t, &rs, HAZE_ESTIMATOR_MARCH, 3.0, false, &s3, &mT));
+        b3f = fmin(b3f, run_shadow(t, &rs, HAZE_ESTIMATOR_MARCH, 3.0, true, &s3, &mT));
+        b1 = fmin(b1, run_shadow(t, &rs, HAZE_ESTIMATOR_MARCH, 1.0, true, &s1, &mT));
+        be = fmin(be, run_shadow(t, &rs, HAZE_ESTIMATOR_EXACT, 1.0, true, &se, &mT));
     }
     out->march_ns = 1e9 * bm / (sm > 0 ? (double)sm : 1.0);
     out->shadow3_rps = rs.count / b3;
+    out->shadow3_from_rps = rs.count / b3f;
     out->shadow1_rps = rs.count / b1;
     out->exact_rps = rs.count / be;
     out->shadow3_spr = (double)s3 / rs.count;
@@ -507,30 +523,33 @@ int main(int argc, char **argv)
         return 1;
     }
     fprintf(csv, "volume,rays,points,dense_ns,haze_ns,batch_ns,scalar_ns,kernel,march_ns,"
-                 "haze_over_dense,shadow3_rays_per_s,shadow1_rays_per_s,exact_rays_per_s,"
+                 "haze_over_dense,shadow3_rays_per_s,shadow3_from_rays_per_s,shadow1_rays_per_s,"
+                 "exact_rays_per_s,"
                  "shadow3_samples_per_ray,shadow1_samples_per_ray,exact_cells_per_ray,"
                  "exact_over_march1_cost,identical\n");
     printf("| volume | points | dense ns | haze ns | batch ns (%s) | scalar batch ns | march ns | "
-           "batch/dense | shadow rays/s step 3 | step 1 | exact | exact/step-1 cost | "
-           "bit-identical |\n",
+           "batch/dense | shadow rays/s step 3 from root | from tree position | step 1 | exact | "
+           "exact/step-1 cost | bit-identical |\n",
            rows[0].kernel);
-    printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     double worst = 0.0;
     for (int i = 0; i < nrows; ++i) {
         const row *r = &rows[i];
         const double ratio = r->dense_ns > 0.0 ? r->batch_ns / r->dense_ns : -1.0;
         const double cost = r->shadow1_rps / r->exact_rps;
         worst = ratio > worst ? ratio : worst;
-        printf("| %s | %d | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f | %.0f | %.0f | %.0f | %.2f | "
-               "%s |\n",
+        printf("| %s | %d | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f | %.0f | %.0f | %.0f | %.0f | "
+               "%.2f | %s |\n",
                r->name, r->points, r->dense_ns, r->haze_ns, r->batch_ns, r->scalar_ns, r->march_ns,
-               ratio, r->shadow3_rps, r->shadow1_rps, r->exact_rps, cost,
+               ratio, r->shadow3_rps, r->shadow3_from_rps, r->shadow1_rps, r->exact_rps, cost,
                r->identical ? "yes" : "NO");
         fprintf(csv,
-                "%s,%d,%d,%.2f,%.2f,%.2f,%.2f,%s,%.2f,%.3f,%.0f,%.0f,%.0f,%.1f,%.1f,%.1f,%.3f,%d\n",
+                "%s,%d,%d,%.2f,%.2f,%.2f,%.2f,%s,%.2f,%.3f,%.0f,%.0f,%.0f,%.0f,%.1f,%.1f,%.1f,%.3f,"
+                "%d\n",
                 r->name, r->rays, r->points, r->dense_ns, r->haze_ns, r->batch_ns, r->scalar_ns,
-                r->kernel, r->march_ns, ratio, r->shadow3_rps, r->shadow1_rps, r->exact_rps,
-                r->shadow3_spr, r->shadow1_spr, r->exact_cpr, cost, r->identical ? 1 : 0);
+                r->kernel, r->march_ns, ratio, r->shadow3_rps, r->shadow3_from_rps, r->shadow1_rps,
+                r->exact_rps, r->shadow3_spr, r->shadow1_spr, r->exact_cpr, cost,
+                r->identical ? 1 : 0);
     }
     fclose(csv);
     if (sink == 1.2345)

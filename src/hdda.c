@@ -301,6 +301,12 @@ bool haze_hdda_init(haze_hdda *it, const haze_tree *tree, const haze_iray *ray, 
     return true;
 }
 
+void haze_hdda_seed(haze_hdda *it, const haze_accessor *acc)
+{
+    if (acc != NULL && acc->tree == it->tree)
+        it->acc = *acc;
+}
+
 /* Probe at a block origin that may lie beyond int32 (then it is background). */
 static haze_probe probe_at(haze_hdda *it, int64_t x, int64_t y, int64_t z)
 {

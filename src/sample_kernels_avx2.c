@@ -62,8 +62,8 @@ static void trilinear_avx2(haze_accessor *acc, const haze_iray *ray, const doubl
             leaf = acc->leaf;
         else
             leaf = haze_accessor_leaf_in_lower(acc, ijk[0], ijk[1], ijk[2]);
-        if (leaf == NULL)
-            leaf = haze_accessor_leaf(acc, ijk[0], ijk[1], ijk[2]);
+        if (leaf == NULL && !haze_accessor_lower_hit(acc, ijk[0], ijk[1], ijk[2]))
+            leaf = haze_accessor_leaf(acc, ijk[0], ijk[1], ijk[2]); /* another lower node */
         if (leaf == NULL || !fits) {
             /* A tile or nothing holds the corner: the scalar path. */
             bool b = false;

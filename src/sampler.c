@@ -15,23 +15,40 @@ const char *haze_filter_name(haze_filter v)
     return haze_enum_name(filter_names, HAZE_ENUM_COUNT(filter_names), (int)v);
 }
 
+/* The value at (i,j,k), read from the cached lower node's slot when it holds it (a leaf's voxel
+ * or a tile), else through the accessor: haze_accessor_value's answer without its probe. */
+static float value_near(haze_accessor *acc, int32_t i, int32_t j, int32_t k)
+{
+    if (!haze_accessor_lower_hit(acc, i, j, k))
+        return haze_accessor_value(acc, i, j, k);
+    const haze_lower *l = acc->lower;
+    const uint32_t n = haze_lower_offset(i, j, k);
+    if (haze_mask_on(l->child_mask, n))
+        return acc->tree->leaves[l->slots[n].child].values[haze_leaf_offset(i, j, k)];
+    return l->slots[n].value;
+}
+
 void haze_sample_cell_slow(haze_accessor *acc, int32_t i, int32_t j, int32_t k, float c[8])
 {
-    const haze_leaf *leaf = haze_accessor_leaf(acc, i, j, k);
+    /* The cached lower node answers for its own slots (a tile beside data, inside a DATA span, is
+     * the common case here); only a corner outside it needs a probe. */
+    const haze_leaf *leaf = haze_accessor_leaf_in_lower(acc, i, j, k);
+    if (leaf == NULL && !haze_accessor_lower_hit(acc, i, j, k))
+        leaf = haze_accessor_leaf(acc, i, j, k);
     if (leaf != NULL) {
         haze_leaf_cell(acc->tree, leaf, i, j, k, c);
         return;
     }
     /* A tile or unstored region holds the corner; neighbors across the block may be leaves. */
     if ((i & 7) != 7 && (j & 7) != 7 && (k & 7) != 7) {
-        const float t = haze_accessor_value(acc, i, j, k);
+        const float t = value_near(acc, i, j, k);
         for (int n = 0; n < 8; ++n)
             c[n] = t;
         return;
     }
     for (int n = 0; n < 8; ++n) {
         /* i + 1 must not overflow: callers keep |i| < HAZE_SAMPLE_INDEX_LIMIT. */
-        c[n] = haze_accessor_value(acc, i + (n >> 2), j + ((n >> 1) & 1), k + (n & 1));
+        c[n] = value_near(acc, i + (n >> 2), j + ((n >> 1) & 1), k + (n & 1));
     }
 }
 

@@ -1757,6 +1757,81 @@ static void tiny_directions_are_rays_too(void **state)
 /* 13. The documented contract for a non-zero background (hdda.h): the walk covers the data box
  * only, so the background outside it carries no density; inside the box, background blocks are
  * TILE spans of its value and sound. (Fog volumes have background 0, where the two agree.) */
+/* A walk whose node cache starts from an accessor (haze_hdda_seed: a shadow ray from the primary
+ * ray's tree position) hands out the very spans of one that starts from the root, whether the
+ * accessor last looked where the ray starts, somewhere else, or at another tree (then it is
+ * ignored); the seeded cache is the accessor's. */
+static int walk_spans(const haze_tree *t, const haze_iray *r, double t0, double t1,
+                      const haze_accessor *seed, haze_span *out, int cap)
+{
+    haze_hdda it;
+    double a, b;
+    if (!haze_hdda_init(&it, t, r, t0, t1, &a, &b))
+        return 0;
+    haze_hdda_seed(&it, seed);
+    if (seed != NULL && seed->tree == t)
+        assert_ptr_equal(it.acc.leaf, seed->leaf);
+    int n = 0;
+    haze_span s;
+    while (haze_hdda_step(&it, &s) && n < cap)
+        out[n++] = s;
+    return n;
+}
+
+static void seeded_walks_give_the_same_spans(void **state)
+{
+    (void)state;
+    trees_seed(211);
+    ref_model m, m2;
+    haze_tree *t = random_tree(&m, NULL, 300, 80), *other = random_tree(&m2, NULL, 50, 10);
+    enum { CAP = 4096 };
+    haze_span *ref = malloc(CAP * sizeof *ref), *got = malloc(CAP * sizeof *got);
+    int seeded_in_leaf = 0;
+    for (int n = 0; n < 2000; ++n) {
+        haze_iray r;
+        double t0, t1;
+        if (n % 2)
+            aimed_ray(&m, &r, &t0, &t1);
+        else
+            random_ray(&r, &t0, &t1, 400);
+        const int nr = walk_spans(t, &r, t0, t1, NULL, ref, CAP);
+        if (nr == 0)
+            continue;
+        int first = 0; /* the first DATA span: where a shadow ray's primary sample would be */
+        while (first + 1 < nr && ref[first].kind != HAZE_SPAN_DATA)
+            ++first;
+        haze_accessor acc;
+        const haze_tree *trees[3] = {t, t, other};
+        for (int k = 0; k < 3; ++k) {
+            haze_accessor_init(&acc, trees[k]);
+            const double ts = k == 0 ? 0.5 * (ref[first].t0 + ref[first].t1)
+                                     : 0.5 * (ref[0].t0 + ref[nr - 1].t1) + 37.0;
+            int32_t ijk[3];
+            for (int a = 0; a < 3; ++a)
+                ijk[a] = (int32_t)floor(r.origin[a] + ts * r.dir[a]);
+            seeded_in_leaf += k == 0 && haze_accessor_leaf(&acc, ijk[0], ijk[1], ijk[2]) != NULL;
+            if (k > 0)
+                (void)haze_accessor_probe(&acc, ijk[0], ijk[1], ijk[2]);
+            const int ng = walk_spans(t, &r, t0, t1, &acc, got, CAP);
+            assert_int_equal(ng, nr);
+            for (int i = 0; i < nr; ++i) {
+                assert_true(got[i].t0 == ref[i].t0 && got[i].t1 == ref[i].t1);
+                assert_int_equal(got[i].kind, ref[i].kind);
+                assert_true(got[i].value == ref[i].value && got[i].max == ref[i].max);
+                assert_ptr_equal(got[i].leaf, ref[i].leaf);
+                assert_ptr_equal(got[i].lower, ref[i].lower);
+            }
+        }
+    }
+    assert_true(seeded_in_leaf > 100); /* many walks began inside the seed's leaf */
+    free(ref);
+    free(got);
+    haze_tree_destroy(t);
+    haze_tree_destroy(other);
+    free(m.items);
+    free(m2.items);
+}
+
 static void nonzero_background_is_clipped_to_the_data_box(void **state)
 {
     (void)state;
@@ -1799,6 +1874,7 @@ int main(void)
         cmocka_unit_test(ray_box_slabs),
         cmocka_unit_test(scaled_directions_walk_the_same_spans),
         cmocka_unit_test(tiny_directions_are_rays_too),
+        cmocka_unit_test(seeded_walks_give_the_same_spans),
         cmocka_unit_test(nonzero_background_is_clipped_to_the_data_box),
     };
     return cmocka_run_group_tests_name("hdda", tests, NULL, NULL);

@@ -106,6 +106,11 @@ typedef struct haze_hdda {
 bool haze_hdda_init(haze_hdda *it, const haze_tree *tree, const haze_iray *ray, double t0,
                     double t1, double *t_in, double *t_out);
 
+/* Starts the iterator's node cache from acc's (an accessor of the same tree; otherwise nothing
+ * happens): a ray that begins where acc last looked finds its first nodes without a descent from
+ * the root. Call after haze_hdda_init, before the first step; the spans are the same. */
+void haze_hdda_seed(haze_hdda *it, const haze_accessor *acc);
+
 /* The next span, in order of increasing t; false when the clipped ray is done. */
 bool haze_hdda_step(haze_hdda *it, haze_span *span);
 

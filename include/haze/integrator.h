@@ -313,6 +313,15 @@ void haze_medium_shadow_ray(const haze_medium *shadow, const haze_ray *ray, doub
                             double t_field_end, double u, haze_ray_result *out,
                             haze_counters *counters);
 
+/* haze_medium_shadow_ray starting from a tree position: start (NULL: none) is an accessor of the
+ * shadow medium's density tree that last looked near the ray's origin (the primary ray's, at the
+ * sample the light is evaluated for); the shadow ray's lookups begin from its cached leaf, lower
+ * and upper nodes instead of descending from the root. The same result, bit for bit. */
+void haze_medium_shadow_ray_from(const haze_medium *shadow, const haze_ray *ray, double t0,
+                                 double t1, double t_field_end, double u,
+                                 const haze_accessor *start, haze_ray_result *out,
+                                 haze_counters *counters);
+
 /* haze_medium_shadow_ray for a single ray, from a volume and options from haze_shadow_setup. */
 void haze_integrate_shadow_ray(const haze_volume *shadow, const haze_integrate_options *so,
                                const haze_ray *ray, double t0, double t1, double t_field_end,

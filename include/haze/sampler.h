@@ -95,14 +95,22 @@ static inline void haze_leaf_cell(const haze_tree *tree, const haze_leaf *leaf, 
     }
 }
 
+/* Whether the accessor's cached lower node holds (i,j,k) (then its slot there is a leaf or a
+ * tile, and no probe is needed to tell which). */
+static inline bool haze_accessor_lower_hit(const haze_accessor *acc, int32_t i, int32_t j,
+                                           int32_t k)
+{
+    return ((i & ~127) == acc->lower_key[0]) & ((j & ~127) == acc->lower_key[1]) &
+           ((k & ~127) == acc->lower_key[2]);
+}
+
 /* The leaf holding (i,j,k) when it is a child of the accessor's cached lower node (a ray
  * leaving one leaf for the next one usually stays in the node), now cached; else NULL and the
  * accessor untouched. The probe's answer for that case, without its descent. */
 static inline const haze_leaf *haze_accessor_leaf_in_lower(haze_accessor *acc, int32_t i, int32_t j,
                                                            int32_t k)
 {
-    if (!(((i & ~127) == acc->lower_key[0]) & ((j & ~127) == acc->lower_key[1]) &
-          ((k & ~127) == acc->lower_key[2])))
+    if (!haze_accessor_lower_hit(acc, i, j, k))
         return NULL;
     const uint32_t n = haze_lower_offset(i, j, k);
     if (!haze_mask_on(acc->lower->child_mask, n))

@@ -62,7 +62,8 @@ static void grid_ray_init(haze_grid_ray *g, const haze_tree *tree, const haze_ra
 /* The ray's range and march step over [t0, t1], and its span stream (the density tree, and the
  * temperature and emission trees when the medium reads them). False when the ray misses them. */
 static bool ray_setup(haze_ray_state *rs, const haze_ray *ray, double t0, double t1,
-                      double t_field_end, double u, haze_span_stream *st)
+                      double t_field_end, double u, const haze_accessor *start,
+                      haze_span_stream *st)
 {
     const haze_medium *md = rs->medium;
     const haze_volume *vol = &md->vol;
@@ -72,6 +73,8 @@ static bool ray_setup(haze_ray_state *rs, const haze_ray *ray, double t0, double
     const haze_tree *const *reach =
         md->motion != NULL ? (const haze_tree *const *)md->motion->reach : NULL;
     grid_ray_init(&rs->grid.density, tree, ray);
+    if (start != NULL && start->tree == tree)
+        rs->grid.density.acc = *start; /* a shadow ray: from the primary's tree position */
     const double *d = rs->grid.density.ray.dir;
     rs->voxels_per_t = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
     if (!(rs->voxels_per_t > 0.0) || !isfinite(rs->voxels_per_t) || !(md->opts.step_voxels > 0.0))
@@ -145,6 +148,8 @@ static bool ray_setup(haze_ray_state *rs, const haze_ray *ray, double t0, double
                            : haze_hdda_init(&st->it[st->n], trees[i], rays[i], t0, t1, &a, &b);
         if (!h)
             continue;
+        if (i == 0 && md->opts.traversal != HAZE_TRAVERSAL_DENSE)
+            haze_hdda_seed(&st->it[st->n], start); /* only when it walks the density tree */
         hit = true;
         if (i == 0)
             st->density = st->n;
@@ -211,7 +216,8 @@ static void write_result(const haze_ray_state *rs, haze_ray_result *out)
  * says. */
 static void integrate_fog(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
                           double t0, double t1, double t_field_end, double u, double z_alpha,
-                          haze_deep_record *deep, haze_ray_result *out, haze_counters *counters)
+                          const haze_accessor *start, haze_deep_record *deep, haze_ray_result *out,
+                          haze_counters *counters)
 {
     memset(out, 0, sizeof *out);
     out->t_z = -1.0;
@@ -232,11 +238,11 @@ static void integrate_fog(const haze_medium *md, const haze_medium *shadow, cons
     rs.z_alpha = z_alpha;
     rs.deep = deep;
     rs.shadow = shadow;
-    rs.trace_shadow = shadow != NULL ? haze_medium_shadow_ray : NULL;
+    rs.trace_shadow = shadow != NULL ? haze_medium_shadow_ray_from : NULL;
     rs.c = counters ? counters : &scratch;
     rs.c->rays++;
     haze_span_stream st; /* each iterator is set up by haze_hdda_init; the rest by ray_setup */
-    if (!ray_setup(&rs, ray, t0, t1, t_field_end, u, &st))
+    if (!ray_setup(&rs, ray, t0, t1, t_field_end, u, start, &st))
         return;
     haze_recorder rec; /* 3 KB: only initialized for back-to-front */
     if (md->back_to_front) {
@@ -261,10 +267,11 @@ static void integrate_fog(const haze_medium *md, const haze_medium *shadow, cons
  * the surface's shading seen through it (a shadow ray that meets the surface is opaque). */
 static void integrate(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
                       double t0, double t1, double t_field_end, double u, double z_alpha,
-                      haze_deep_record *deep, haze_ray_result *out, haze_counters *counters)
+                      const haze_accessor *start, haze_deep_record *deep, haze_ray_result *out,
+                      haze_counters *counters)
 {
     if (md->vol.surface == NULL) {
-        integrate_fog(md, shadow, ray, t0, t1, t_field_end, u, z_alpha, deep, out, counters);
+        integrate_fog(md, shadow, ray, t0, t1, t_field_end, u, z_alpha, start, deep, out, counters);
         return;
     }
     haze_counters scratch;
@@ -283,7 +290,8 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
         c->rays++;
         return;
     }
-    integrate_fog(md, shadow, ray, t0, found ? hit.t : t1, t_field_end, u, z_alpha, deep, out, c);
+    integrate_fog(md, shadow, ray, t0, found ? hit.t : t1, t_field_end, u, z_alpha, start, deep,
+                  out, c);
     if (!found)
         return;
     double rgb[3];
@@ -306,13 +314,14 @@ void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double 
                          double u, haze_ray_result *out, haze_counters *counters)
 {
     integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, NULL,
-              out, counters);
+              NULL, out, counters);
 }
 
 void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                            double u, double z_alpha, haze_ray_result *out, haze_counters *counters)
 {
-    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, z_alpha, NULL, out, counters);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, z_alpha, NULL, NULL, out,
+              counters);
 }
 
 void haze_integrator_ray_log(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
@@ -321,8 +330,8 @@ void haze_integrator_ray_log(const haze_integrator *in, const haze_ray *ray, dou
 {
     haze_deep_record rec;
     haze_deep_record_init(&rec, log);
-    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, &rec,
-              out, counters);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, NULL,
+              &rec, out, counters);
 }
 
 haze_deep_surface haze_deep_surface_of(const haze_ray_result *r)
@@ -346,11 +355,20 @@ void haze_integrator_ray_deep(const haze_integrator *in, const haze_ray *ray, do
     free(log.items);
 }
 
+void haze_medium_shadow_ray_from(const haze_medium *shadow, const haze_ray *ray, double t0,
+                                 double t1, double t_field_end, double u,
+                                 const haze_accessor *start, haze_ray_result *out,
+                                 haze_counters *counters)
+{
+    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, shadow->opts.z_alpha, start, NULL, out,
+              counters);
+}
+
 void haze_medium_shadow_ray(const haze_medium *shadow, const haze_ray *ray, double t0, double t1,
                             double t_field_end, double u, haze_ray_result *out,
                             haze_counters *counters)
 {
-    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, shadow->opts.z_alpha, NULL, out, counters);
+    haze_medium_shadow_ray_from(shadow, ray, t0, t1, t_field_end, u, NULL, out, counters);
 }
 
 void haze_integrate_ray(const haze_volume *vol, const haze_integrate_options *opts,

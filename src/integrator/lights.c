@@ -19,7 +19,8 @@ static void trace_shadow_ray(haze_ray_state *rs, const double p[3], const double
     const haze_ray ray = {{p[0], p[1], p[2]}, {dir[0], dir[1], dir[2]}};
     haze_counters sc;
     memset(&sc, 0, sizeof sc);
-    rs->trace_shadow(rs->shadow, &ray, 0.0, dist, reach, u, r, &sc);
+    /* From the primary ray's tree position: its density accessor last looked near p. */
+    rs->trace_shadow(rs->shadow, &ray, 0.0, dist, reach, u, &rs->grid.density.acc, r, &sc);
     rs->c->shadow_samples += sc.samples;
     rs->c->shadow_rays += sc.rays;
     rs->c->nodes_visited += sc.nodes_visited;

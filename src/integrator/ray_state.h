@@ -107,13 +107,20 @@ typedef void (*haze_shadow_ray_fn)(const haze_medium *shadow, const haze_ray *ra
                                    double t1, double t_field_end, double u, haze_ray_result *out,
                                    haze_counters *counters);
 
+/* The same from a tree position (haze_medium_shadow_ray_from): the primary ray's density
+ * accessor, whose cached nodes are where the shadow ray starts. */
+typedef void (*haze_shadow_ray_from_fn)(const haze_medium *shadow, const haze_ray *ray, double t0,
+                                        double t1, double t_field_end, double u,
+                                        const haze_accessor *start, haze_ray_result *out,
+                                        haze_counters *counters);
+
 /* One ray being integrated: made on integrate.c's stack for each ray (a shadow ray gets its own)
  * and gone when the ray's result is written. The medium is the render's, shared read-only by
  * every ray; the rest is the ray's own. */
 typedef struct haze_ray_state {
     const haze_medium *medium; /* per render: volume, options and their constants */
     const haze_medium *shadow; /* per render: the medium of shadow rays; NULL in a shadow ray */
-    haze_shadow_ray_fn trace_shadow; /* how to integrate one of them; NULL in a shadow ray */
+    haze_shadow_ray_from_fn trace_shadow; /* how to integrate one of them; NULL in a shadow ray */
     haze_counters *c;
     /* The ray's geometry. */
     haze_ray ray_ws;     /* the world ray */
