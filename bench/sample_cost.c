@@ -10,7 +10,12 @@
  *                AVX2 when the CPU has it), and through its scalar twin
  *   march ns     a whole absorption march at step 1 along the same rays, per sample
  *   shadow       shadow rays (tau only) from points inside the data to the data's far side:
- *                rays per second for march at step 3 (the default) and step 1 and for exact
+ *                rays per second for march at step 3 (the default) from the root and from the
+ *                tree position of the point each leaves (as a render's start), march at step 1
+ *                and exact (both from the tree position)
+ * HAZE_SAMPLE_COST_ONLY=dense|haze|avx2|scalar runs one sampling loop 50 times, =exact|march1
+ * the step-1 shadow rays alone 5 times (for perf and callgrind); HAZE_SAMPLE_COST_BOX=N makes the
+ * box N^3 (callgrind runs a small one).
  * Rays: a pinhole camera's, in scanline order, through the data box, step 1 voxel, samples at the
  * cell centers of the step lattice, kept where the cell's corner lies in a leaf (leaf-interior
  * sampling: the only place the marcher samples). One thread, best of REPS. Prints a markdown table
