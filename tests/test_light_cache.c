@@ -2,7 +2,8 @@
  * (T = exp(-sigma d) at every point, d the distance to the box's face along the light), a dense
  * smooth field under directional, point and spot lights, outside and inside the volume, where the
  * cache at factor 1 must be no less accurate than shadow rays marched at step 1; and the build's
- * work: a bounded number of samples per cache voxel, whatever the length of the rays. */
+ * work: a bounded number of samples per cache voxel, whatever the length of the rays, and none
+ * where the field is a tile's constant. */
 #include "support/unit.h"
 
 #include <math.h>
@@ -216,11 +217,82 @@ static void dense_field_no_worse_than_march(void **state)
     haze_tree_destroy(t);
 }
 
+/* A box of 128^3 tiles (density 1 over [0, 256)^3, sigma 0.01 per voxel) under a directional
+ * light (cache factor 16) and a distant point light (factor 32: its shells' segments cross the
+ * tiles in one step): the depths are the exact integral's, and neither the build nor a lookup
+ * reconstructs the field where it is the tiles' constant (only in their last cell layer). */
+static void tiled_box_is_exact_without_samples(void **state)
+{
+    (void)state;
+    const int32_t lo[3] = {0, 0, 0}, hi[3] = {256, 256, 256};
+    haze_tree *t = fields_box_tree(lo, hi, 1.0f, 2, NULL);
+    const box_ctx box = {{0, 0, 0}, {256, 256, 256}, 1.0};
+    const double sigma = 0.01;
+    const haze_light lights[2] = {directional(-0.3, -0.8, 0.5), point(128.3, 700.0, 90.0)};
+    const int factors[2] = {16, 32};
+    for (int i = 0; i < 2; ++i) {
+        haze_volume vol = fields_volume(t, HAZE_MODEL_SINGLE_SCATTER, sigma);
+        vol.lights = &lights[i];
+        vol.light_count = 1;
+        const haze_integrate_options o = fields_options(HAZE_ESTIMATOR_MARCH);
+        haze_light_cache *c = NULL;
+        haze_light_cache_info info;
+        haze_counters counters;
+        memset(&counters, 0, sizeof counters);
+        assert_int_equal(
+            haze_light_cache_build(&vol, 0, &o, factors[i], 0, NULL, &c, &counters, &info, NULL),
+            HAZE_OK);
+        assert_true(info.swept);
+        assert_int_equal(info.factor, factors[i]);
+        haze_accessor ca, da;
+        haze_accessor_init(&ca, c->tree);
+        haze_accessor_init(&da, t);
+        uint64_t lookups = 0;
+        double worst = 0.0;
+        int kept = 0;
+        const int points = 500;
+        for (int n = 0; n < points; ++n) {
+            const double p[3] = {8.0 + 480.0 * urand(), 8.0 + 480.0 * urand(),
+                                 8.0 + 480.0 * urand()}; /* urand is in [0, 1/2) */
+            haze_ray ray = {{p[0], p[1], p[2]}, {0, 0, 0}};
+            double dist;
+            assert_true(haze_light_toward(&lights[i], p, ray.dir, &dist));
+            /* Where the ray leaves through the top face's interior, two cache voxels from its
+             * edges and from p: the depth is smooth across the cache cells there (at the edges
+             * and the lit face it has kinks a coarse cache rounds off, as any interpolation). */
+            const double s = (256.0 - p[1]) / ray.dir[1], m = 2.0 * factors[i];
+            const double ex = p[0] + s * ray.dir[0], ez = p[2] + s * ray.dir[2];
+            if (!(ray.dir[1] > 0.0 && p[1] < 256.0 - m && ex > m && ex < 256.0 - m && ez > m &&
+                  ez < 256.0 - m))
+                continue;
+            ++kept;
+            const double want =
+                fields_sigma_tau(t, box_fn, &box, &ray, sigma, 0.0, dist < 1e3 ? dist : 1e3);
+            const double got = haze_light_cache_depth(c, &ca, &da, p, &lookups);
+            const double err = fabs(exp(-got) - exp(-want));
+            worst = err > worst ? err : worst;
+        }
+        print_message("tiled box, light %d (factor %d): %.3f samples per cache voxel to build, "
+                      "%.3f per lookup, largest |T - T_exact| %.2e (%d points)\n",
+                      i, factors[i], (double)counters.shadow_samples / (double)info.voxels,
+                      (double)lookups / points, worst, kept);
+        /* Sampling every cell costs 2 per cell face crossed: 50 and more per voxel, 5 per lookup.
+         */
+        assert_true((double)counters.shadow_samples < 2.0 * (double)info.voxels);
+        assert_true((double)lookups < 0.5 * points);
+        assert_true(kept > 50);
+        assert_true(worst < 5e-3); /* the cache at these factors, sampled or not */
+        haze_light_cache_destroy(c);
+    }
+    haze_tree_destroy(t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(box_depth_is_exact),
         cmocka_unit_test(dense_field_no_worse_than_march),
+        cmocka_unit_test(tiled_box_is_exact_without_samples),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

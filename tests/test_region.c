@@ -58,8 +58,8 @@ static void assert_same_pixels(const haze_image *full, const haze_image *sub, in
 }
 
 /* Regions of every shape (a corner pixel, a strip, across tile edges, the whole frame given
- * explicitly) against the full render: emission with jitter, and single scattering with marched
- * shadows from a point and a directional light (their roulette draws per ray). */
+ * explicitly) against the full render: emission with jitter, and single scattering with cached
+ * shadows from a point and a directional light (the caches hang on the whole image). */
 static void region_pixels_are_the_full_renders(void **state)
 {
     (void)state;
@@ -80,11 +80,9 @@ static void region_pixels_are_the_full_renders(void **state)
         ro.seed = 7;
         ro.tile_size = 8;
         if (model >= 1) {
-            /* Marched: the light cache's sweep over this random field takes minutes since it
-             * was rebuilt (a defect left for the cache), too slow for this test. */
             vol.lights = lights;
             vol.light_count = 2;
-            ro.shadows = HAZE_SHADOWS_MARCHED;
+            ro.shadows = HAZE_SHADOWS_CACHED;
         }
         const haze_pixel_region whole = {0, 0, 0, 0};
         haze_image *full = render(&vol, &cam, &ro, whole);
@@ -92,7 +90,7 @@ static void region_pixels_are_the_full_renders(void **state)
         for (int i = 0; i < 61 * 37; ++i)
             alpha += full->channels[3][i];
         assert_true(alpha > 1.0f); /* something to compare */
-        /* Lit renders are slower: one region is enough. */
+        /* Lit renders build two light caches each: one region is enough. */
         const size_t count = model == 0 ? sizeof regions / sizeof regions[0] : 1;
         for (size_t k = 0; k < count; ++k) {
             haze_image *sub = render(&vol, &cam, &ro, regions[k]);
