@@ -4,6 +4,7 @@
 #include "haze/surface.h"
 
 #include "surface_cubic.h"
+#include "surface_grid.h"
 #include "surface_range.h"
 
 #include <math.h>
@@ -393,6 +394,76 @@ static bool walk_cells(walker *w, const int64_t lo[3], const int64_t hi[3], doub
     return walk_at(w, 0, lo, hi, ta, tb);
 }
 
+/* The walk over the index's block grid from ta to tb: a DDA whose step is the cube of blocks
+ * around the current one that the grid's distance proves off the surface (one block where it is
+ * near), down the leaf's levels in each straddling block. The faces it stops at are those a walk
+ * down the tree's levels would cross, with the same times. */
+static bool walk_grid(walker *w, double ta, double tb)
+{
+    const haze_surface_index *ix = w->index;
+    const int64_t *lo = ix->grid_lo, *hi = ix->grid_hi;
+    const int lg = ix->grid_lg;
+    const double size = (double)((int64_t)1 << lg);
+    int64_t b[3];
+    for (int a = 0; a < 3; ++a)
+        b[a] = first_block(w->o[a] + w->d[a] * ta, w->d[a], lg, lo[a], hi[a]);
+    double t = ta;
+    for (;;) {
+        const uint8_t v = haze_surface_grid_at(ix, b);
+        const int dist = v & HAZE_SURFACE_GRID_DIST;
+        const int64_t r = dist > 1 ? dist - 1 : 0; /* the cube [b - r, b + r] is off it */
+        double t_face[3];
+        for (int a = 0; a < 3; ++a)
+            t_face[a] =
+                w->step[a] == 0
+                    ? HUGE_VAL
+                    : ((double)(w->up[a] ? b[a] + r + 1 : b[a] - r) * size - w->o[a]) * w->inv[a];
+        int ax = t_face[1] < t_face[0] ? 1 : 0;
+        ax = t_face[2] < t_face[ax] ? 2 : ax;
+        const double t_exit = t_face[ax] < tb ? t_face[ax] : tb;
+        if (t_exit >= t) {
+            if (dist == 0) {
+                const haze_leaf *leaf;
+                if (ix->leaf_of != NULL) {
+                    const uint32_t li = haze_surface_grid_leaf(ix, b);
+                    leaf = li != HAZE_SURFACE_NO_LEAF ? &w->tree->leaves[li] : NULL;
+                } else {
+                    leaf = haze_accessor_leaf(&w->acc, (int32_t)b[0] * (1 << lg),
+                                              (int32_t)b[1] * (1 << lg), (int32_t)b[2] * (1 << lg));
+                }
+                w->leaf = leaf;
+                w->leaf_index = leaf != NULL ? (uint32_t)(leaf - w->tree->leaves) : 0;
+                w->in_tile = false;
+                if (descend(w, lg, b, t, t_exit))
+                    return true;
+            } else {
+                const int side = v & HAZE_SURFACE_GRID_ABOVE ? 1 : -1;
+                w->st.blocks++;
+                if (w->sign != 0 && side != w->sign) {
+                    /* Only rounding at a face can flip the sign between straddling blocks. */
+                    w->found = true;
+                    w->t_hit = t;
+                    return true;
+                }
+                w->sign = side;
+            }
+        }
+        if (t_exit >= tb)
+            return false;
+        const int64_t next = w->up[ax] ? b[ax] + r + 1 : b[ax] - r - 1;
+        if (next < lo[ax] || next > hi[ax])
+            return false;
+        if (r > 0)
+            for (int a = 0; a < 3; ++a) /* where on the cube's face the ray leaves it */
+                if (a != ax)
+                    b[a] = first_block(w->o[a] + w->d[a] * t_exit, w->d[a], lg,
+                                       b[a] - r > lo[a] ? b[a] - r : lo[a],
+                                       b[a] + r < hi[a] ? b[a] + r : hi[a]);
+        b[ax] = next;
+        t = t_exit;
+    }
+}
+
 /* The part [ta, tb] of [t0, t1] where the index-space ray is inside the closed box [lo, hi]. The
  * face times are (face - o) * inv, as the walk computes its block faces (the same face always
  * gets the same time), so the first cell starts exactly where a walk from further out would have
@@ -472,7 +543,15 @@ static bool walk_ray(walker *w, const haze_surface_index *index, bool any, const
     /* Entering the box from outside: that is the sign before it. */
     if (ta > t0)
         w->sign = index->outside_side;
-    const bool found = walk_roots(w, rlo, rhi, ta, tb);
+    bool found;
+    double ga, gb;
+    if (index->grid == NULL ||
+        !clip_to_box(w, index->grid_box_min, index->grid_box_max, ta, tb, &ga, &gb)) {
+        found = walk_roots(w, rlo, rhi, ta, tb);
+    } else { /* down the levels before and after the grid's box */
+        found = (ga > ta && walk_roots(w, rlo, rhi, ta, ga)) || walk_grid(w, ga, gb) ||
+                (gb < tb && walk_roots(w, rlo, rhi, gb, tb));
+    }
     if (stats != NULL) {
         stats->blocks += w->st.blocks;
         stats->cells += w->st.cells;

@@ -1,6 +1,7 @@
 /* The blocks an isosurface can cross, classified once per (tree, isovalue). surface_index.h. */
 #include "haze/surface_index.h"
 
+#include "surface_grid.h"
 #include "surface_range.h"
 
 #include <stdlib.h>
@@ -299,6 +300,7 @@ haze_status haze_surface_index_build(const haze_tree *tree, double isovalue,
     haze_executor_run(ex, tree->upper_count, 1, build_uppers, &bc);
     build_roots(tree, idx);
     surface_box(tree, idx);
+    haze_surface_grid_build(idx, ex);
     *out = idx;
     return HAZE_OK;
 }
@@ -311,6 +313,8 @@ void haze_surface_index_destroy(haze_surface_index *index)
     free(index->lowers);
     free(index->uppers);
     free(index->roots);
+    free(index->grid);
+    free(index->leaf_of);
     free(index);
 }
 
@@ -321,7 +325,9 @@ size_t haze_surface_index_memory_bytes(const haze_surface_index *index)
     return sizeof *index + (size_t)index->tree->leaf_count * sizeof *index->leaves +
            (size_t)index->tree->lower_count * sizeof *index->lowers +
            (size_t)index->tree->upper_count * sizeof *index->uppers +
-           (size_t)index->root_count * sizeof *index->roots;
+           (size_t)index->root_count * sizeof *index->roots +
+           (index->grid != NULL ? (size_t)(index->grid_n[0] * index->grid_n[1] * index->grid_n[2])
+                                : 0);
 }
 
 const haze_surface_root_block *haze_surface_index_root(const haze_surface_index *index,

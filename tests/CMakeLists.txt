@@ -33,6 +33,7 @@ haze_c_test(illustration) # illustration effects: definitions and through the in
 haze_c_test(deep)
 haze_c_test(aovs)
 haze_c_test(surface) # isosurface hits against the trilinear field
+haze_c_test(surface_grid) # level sets: the surface index's block grid and its walk
 # Grids near index +-2e9 render as at the origin, in milliseconds (a walk over empty root space
 # block by block took minutes: the timeout is the test; 1 s in Release, 6 s of CPU under ASan).
 haze_c_test(far)

@@ -19,66 +19,6 @@
 
 /* ---- Level sets ------------------------------------------------------------------------------ */
 
-typedef struct sphere {
-    double center[3]; /* world */
-    double radius;    /* world */
-} sphere;
-
-/* A narrow-band level set of the world-space sphere over index voxels [lo, hi]: the voxel value
- * is the world distance to the sphere clamped to +-band; leaves wholly outside are left to the
- * background (+band), wholly inside become inactive 8^3 tiles of -band. */
-static haze_tree *sphere_level_set(const sphere *s, const int32_t lo[3], const int32_t hi[3],
-                                   double band, const double index_to_world[4][4])
-{
-    haze_tree_builder *b = NULL;
-    assert_int_equal(haze_tree_builder_create((float)band, &b, NULL), HAZE_OK);
-    if (index_to_world != NULL)
-        assert_int_equal(haze_tree_builder_set_transform(b, index_to_world, NULL), HAZE_OK);
-    haze_tree_builder_set_meta(b, "surface", "float", HAZE_GRID_LEVEL_SET);
-    double m[4][4];
-    for (int r = 0; r < 4; ++r)
-        for (int c = 0; c < 4; ++c)
-            m[r][c] = index_to_world ? index_to_world[r][c] : (r == c);
-    for (int32_t x = lo[0] & ~7; x <= hi[0]; x += 8)
-        for (int32_t y = lo[1] & ~7; y <= hi[1]; y += 8)
-            for (int32_t z = lo[2] & ~7; z <= hi[2]; z += 8) {
-                float v[512];
-                int inside = 0, outside = 0;
-                for (int n = 0; n < 512; ++n) {
-                    const double p[3] = {x + (n >> 6), y + ((n >> 3) & 7), z + (n & 7)};
-                    double w[3];
-                    haze_affine_point((const double(*)[4])m, p, w);
-                    const double dx = w[0] - s->center[0], dy = w[1] - s->center[1],
-                                 dz = w[2] - s->center[2];
-                    double d = sqrt(dx * dx + dy * dy + dz * dz) - s->radius;
-                    d = d > band ? band : (d < -band ? -band : d);
-                    v[n] = (float)d;
-                    inside += v[n] == (float)-band;
-                    outside += v[n] == (float)band;
-                }
-                const int32_t o[3] = {x, y, z};
-                if (outside == 512)
-                    continue;
-                if (inside == 512) {
-                    assert_int_equal(haze_tree_builder_add_tile(b, HAZE_LEVEL_LOWER, o,
-                                                                (float)-band, false, NULL),
-                                     HAZE_OK);
-                    continue;
-                }
-                uint32_t li;
-                assert_int_equal(haze_tree_builder_add_leaf(b, o, &li, NULL), HAZE_OK);
-                haze_leaf *leaf = haze_tree_builder_leaf(b, li);
-                for (int n = 0; n < 512; ++n) {
-                    leaf->values[n] = v[n];
-                    if (fabsf(v[n]) < (float)band)
-                        haze_tree_builder_leaf_mask(b, leaf)[n >> 6] |= 1ull << (n & 63);
-                }
-            }
-    haze_tree *t = NULL;
-    assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
-    return t;
-}
-
 /* ---- The reference field --------------------------------------------------------------------- */
 
 static long double ref_field(const haze_tree *t, const double p[3])

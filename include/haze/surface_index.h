@@ -69,7 +69,30 @@ typedef struct haze_surface_index {
      * outside is connected and the field crosses the isovalue nowhere in it). */
     int64_t box_min[3], box_max[3];
     int outside_side;
+    /* The blocks of edge 2^grid_lg over the box of the straddling 8^3 slots of lower nodes (2^3
+     * cells when there are at most HAZE_SURFACE_GRID_MAX_PAIRS of them, else 8^3 ones when at most
+     * HAZE_SURFACE_GRID_MAX_BLOCKS), [grid_lo, grid_hi] in block coordinates, grid_n per axis,
+     * x-major, a byte each: the chessboard distance in blocks to the nearest straddling block (0:
+     * it straddles; HAZE_SURFACE_GRID_FAR: that far or farther), with HAZE_SURFACE_GRID_ABOVE set
+     * when its cells are above the isovalue. NULL when the box is larger or the background is on
+     * the surface: the walk then goes down the levels above. */
+    uint8_t *grid;
+    int grid_lg;
+    int64_t grid_lo[3], grid_hi[3], grid_n[3];
+    int64_t grid_box_min[3], grid_box_max[3]; /* the grid's closed voxel box */
+    /* With 2^3-cell blocks: the leaf of each 8^3 block over the grid (leaf_lo = grid_lo / 4,
+     * leaf_n per axis, x-major; HAZE_SURFACE_NO_LEAF where it is a tile), so a straddling block
+     * finds its leaf without a descent. NULL otherwise. */
+    uint32_t *leaf_of;
+    int64_t leaf_lo[3], leaf_n[3];
 } haze_surface_index;
+
+#define HAZE_SURFACE_GRID_DIST 0x7f
+#define HAZE_SURFACE_GRID_FAR 0x7f
+#define HAZE_SURFACE_GRID_ABOVE 0x80
+#define HAZE_SURFACE_NO_LEAF UINT32_MAX
+#define HAZE_SURFACE_GRID_MAX_PAIRS ((int64_t)1 << 22)
+#define HAZE_SURFACE_GRID_MAX_BLOCKS ((int64_t)1 << 24)
 
 /* Classifies tree's blocks against a finite isovalue, in parallel through ex (NULL: serially).
  * *out is the caller's to haze_surface_index_destroy. */

@@ -1,6 +1,7 @@
-/* Test support: synthetic haze trees with a brute-force reference model. */
+/* Test support: synthetic haze trees with a brute-force reference model, and sphere level sets. */
 #include "support/unit.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -138,4 +139,69 @@ haze_tree *random_tree(ref_model *m, const haze_executor *ex, int leaves, int ti
     haze_tree *tree = NULL;
     assert_int_equal(haze_tree_builder_finish(b, ex, &tree, NULL), HAZE_OK);
     return tree;
+}
+
+/* spheres_level_set, sphere_level_set: trees.h. */
+haze_tree *spheres_level_set(const sphere *s, int count, const int32_t (*lo)[3],
+                             const int32_t (*hi)[3], double band, const double index_to_world[4][4])
+{
+    haze_tree_builder *b = NULL;
+    assert_int_equal(haze_tree_builder_create((float)band, &b, NULL), HAZE_OK);
+    if (index_to_world != NULL)
+        assert_int_equal(haze_tree_builder_set_transform(b, index_to_world, NULL), HAZE_OK);
+    haze_tree_builder_set_meta(b, "surface", "float", HAZE_GRID_LEVEL_SET);
+    double m[4][4];
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c)
+            m[r][c] = index_to_world ? index_to_world[r][c] : (r == c);
+    for (int box = 0; box < count; ++box)
+        for (int32_t x = lo[box][0] & ~7; x <= hi[box][0]; x += 8)
+            for (int32_t y = lo[box][1] & ~7; y <= hi[box][1]; y += 8)
+                for (int32_t z = lo[box][2] & ~7; z <= hi[box][2]; z += 8) {
+                    float v[512];
+                    int inside = 0, outside = 0;
+                    for (int n = 0; n < 512; ++n) {
+                        const double p[3] = {x + (n >> 6), y + ((n >> 3) & 7), z + (n & 7)};
+                        double w[3];
+                        haze_affine_point((const double(*)[4])m, p, w);
+                        double d = INFINITY;
+                        for (int i = 0; i < count; ++i) {
+                            const double dx = w[0] - s[i].center[0], dy = w[1] - s[i].center[1],
+                                         dz = w[2] - s[i].center[2];
+                            const double di = sqrt(dx * dx + dy * dy + dz * dz) - s[i].radius;
+                            d = di < d ? di : d;
+                        }
+                        d = d > band ? band : (d < -band ? -band : d);
+                        v[n] = (float)d;
+                        inside += v[n] == (float)-band;
+                        outside += v[n] == (float)band;
+                    }
+                    const int32_t o[3] = {x, y, z};
+                    if (outside == 512)
+                        continue;
+                    if (inside == 512) {
+                        assert_int_equal(haze_tree_builder_add_tile(b, HAZE_LEVEL_LOWER, o,
+                                                                    (float)-band, false, NULL),
+                                         HAZE_OK);
+                        continue;
+                    }
+                    uint32_t li;
+                    assert_int_equal(haze_tree_builder_add_leaf(b, o, &li, NULL), HAZE_OK);
+                    haze_leaf *leaf = haze_tree_builder_leaf(b, li);
+                    for (int n = 0; n < 512; ++n) {
+                        leaf->values[n] = v[n];
+                        if (fabsf(v[n]) < (float)band)
+                            haze_tree_builder_leaf_mask(b, leaf)[n >> 6] |= 1ull << (n & 63);
+                    }
+                }
+    haze_tree *t = NULL;
+    assert_int_equal(haze_tree_builder_finish(b, NULL, &t, NULL), HAZE_OK);
+    return t;
+}
+
+haze_tree *sphere_level_set(const sphere *s, const int32_t lo[3], const int32_t hi[3], double band,
+                            const double index_to_world[4][4])
+{
+    return spheres_level_set(s, 1, (const int32_t(*)[3])lo, (const int32_t(*)[3])hi, band,
+                             index_to_world);
 }

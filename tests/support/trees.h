@@ -39,4 +39,22 @@ int32_t rnd_range(int32_t lo, int32_t hi); /* inclusive */
  * negative and positive coordinates; m gets the model (free m->items). */
 haze_tree *random_tree(ref_model *m, const haze_executor *ex, int leaves, int tiles);
 
+/* A world-space sphere, for level sets. */
+typedef struct sphere {
+    double center[3]; /* world */
+    double radius;    /* world */
+} sphere;
+
+/* A narrow-band level set of the world-space sphere over index voxels [lo, hi]: the voxel value
+ * is the world distance to the sphere clamped to +-band; leaves wholly outside are left to the
+ * background (+band), wholly inside become inactive 8^3 tiles of -band. index_to_world may be
+ * NULL (the identity). */
+haze_tree *sphere_level_set(const sphere *s, const int32_t lo[3], const int32_t hi[3], double band,
+                            const double index_to_world[4][4]);
+
+/* The union of count spheres, sphere i's voxels over [lo[i], hi[i]] (boxes apart by a leaf). */
+haze_tree *spheres_level_set(const sphere *s, int count, const int32_t (*lo)[3],
+                             const int32_t (*hi)[3], double band,
+                             const double index_to_world[4][4]);
+
 #endif
