@@ -1,5 +1,6 @@
 /* The hierarchical DDA over the haze tree. See hdda.h for what a span promises. */
 #include "haze/hdda.h"
+#include "haze/slabs.h"
 
 #include <math.h>
 #include <string.h>
@@ -42,31 +43,12 @@ static double block_size(int level)
 static const double inv_block_size[HAZE_HDDA_LEVELS] = {1.0 / 8.0, 1.0 / 32.0, 1.0 / 128.0,
                                                         1.0 / 4096.0};
 
-/* The slab test both box clips share: [t0, t1] of the ray o + t d against the box [lo, hi], given
- * inv = 1 / d per axis, or 0 where the ray is parallel to that slab and `at` says where it is on
- * that axis (inside, boundary included, or a miss). */
+/* The slab test both box clips share (haze/slabs.h), with an empty interval a miss. */
 static bool slabs(const double o[3], const double inv[3], const double at[3], const double lo[3],
                   const double hi[3], double t0, double t1, double *t_in, double *t_out)
 {
     double tin = t0, tout = t1;
-    for (int a = 0; a < 3; ++a) {
-        if (inv[a] == 0.0) {
-            if (!(at[a] >= lo[a] && at[a] <= hi[a]))
-                return false;
-            continue;
-        }
-        double ta = (lo[a] - o[a]) * inv[a], tb = (hi[a] - o[a]) * inv[a];
-        if (ta > tb) {
-            const double s = ta;
-            ta = tb;
-            tb = s;
-        }
-        if (ta > tin)
-            tin = ta;
-        if (tb < tout)
-            tout = tb;
-    }
-    if (!(tout > tin))
+    if (!haze_slabs(o, inv, at, lo, hi, &tin, &tout) || !(tout > tin))
         return false;
     *t_in = tin;
     *t_out = tout;

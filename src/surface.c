@@ -3,48 +3,14 @@
  * in each cell. surface.h, docs/surfaces.md. */
 #include "haze/surface.h"
 
-#include "surface_cubic.h"
+#include "haze/slabs.h"
+
 #include "surface_grid.h"
 #include "surface_range.h"
+#include "surface_walker.h"
 
 #include <math.h>
 #include <string.h>
-
-typedef struct walker {
-    const haze_surface_index *index;
-    const haze_tree *tree;
-    haze_accessor acc;
-    double o[3], d[3]; /* the ray in index space; t stays the world distance */
-    double inv[3];     /* 1 / d (0 where d is 0): a face at x is crossed at (x - o) * inv */
-    int step[3];       /* the sign of d: the DDA's step per axis */
-    int up[3];         /* 1 where d > 0: a block's exit face is its upper one */
-    double iso;
-    bool any; /* an occlusion query: whether there is a crossing, not where */
-    int sign; /* sign of field - iso where the walk is (0: not known yet) */
-    /* The nodes around the block being walked: the upper node of the 4096^3 block, the lower node
-     * of the 128^3 block, the leaf of the 8^3 block; NULL where that block is a tile. */
-    const haze_upper *upper;
-    uint32_t upper_index;
-    const haze_lower *lower;
-    uint32_t lower_index;
-    const haze_leaf *leaf;
-    uint32_t leaf_index;
-    /* The constant tile the block being walked lies in (when in_tile): [tile_lo, tile_end). */
-    bool in_tile;
-    int64_t tile_lo[3], tile_end[3];
-    float tile_value;
-    bool found;
-    bool hit_in_cell; /* the hit came from a cell's cubic (hit_cell, hit_corner) */
-    double t_hit;
-    int32_t hit_cell[3];
-    float hit_corner[8];
-    haze_surface_stats st;
-} walker;
-
-static int sign_of(double v)
-{
-    return (v > 0.0) - (v < 0.0);
-}
 
 static void enter_tile(walker *w, const int64_t origin[3], int lg, float value)
 {
@@ -164,100 +130,6 @@ static inline __attribute__((always_inline)) int block_side(walker *w, int lg,
     return 0;
 }
 
-/* The 8 corner values of the cell at integer corner c (ordered dx*4 + dy*2 + dz): from the leaf
- * and its neighbor blocks, from the tile when the cell is inside it, else through the accessor.
- * True when they are all the tile's value. */
-static bool cell_corners(walker *w, const int64_t c[3], float f[8])
-{
-    const haze_leaf *leaf = w->leaf;
-    if (leaf != NULL) {
-        const int x = (int)(c[0] - leaf->origin[0]), y = (int)(c[1] - leaf->origin[1]),
-                  z = (int)(c[2] - leaf->origin[2]);
-        if (x < 7 && y < 7 && z < 7) {
-            const float *v = leaf->values + (x << 6 | y << 3 | z);
-            f[0] = v[0];
-            f[1] = v[1];
-            f[2] = v[8];
-            f[3] = v[9];
-            f[4] = v[64];
-            f[5] = v[65];
-            f[6] = v[72];
-            f[7] = v[73];
-            return false;
-        }
-        for (int n = 0; n < 8; ++n) {
-            const int X = x + (n >> 2), Y = y + ((n >> 1) & 1), Z = z + (n & 1);
-            const int b = (X >> 3) | (Y >> 3) << 1 | (Z >> 3) << 2;
-            const haze_leaf *blk = b == 0 ? leaf : &w->tree->leaves[leaf->neighbors[b - 1]];
-            f[n] = blk->values[(X & 7) << 6 | (Y & 7) << 3 | (Z & 7)];
-        }
-        return false;
-    }
-    if (w->in_tile && c[0] + 1 < w->tile_end[0] && c[1] + 1 < w->tile_end[1] &&
-        c[2] + 1 < w->tile_end[2]) {
-        for (int n = 0; n < 8; ++n)
-            f[n] = w->tile_value;
-        return true;
-    }
-    for (int n = 0; n < 8; ++n)
-        f[n] = haze_accessor_value(&w->acc, (int32_t)(c[0] + ((n >> 2) & 1)),
-                                   (int32_t)(c[1] + ((n >> 1) & 1)), (int32_t)(c[2] + (n & 1)));
-    return false;
-}
-
-/* The cell at integer corner (i, j, k) over t in [ta, tb]. */
-static inline bool visit_cell(walker *w, const int64_t cell[3], double ta, double tb)
-{
-    float f[8];
-    float lo, hi;
-    if (cell_corners(w, cell, f)) {
-        lo = haze_surface_lesser(INFINITY, f[0]);
-        hi = haze_surface_greater(-INFINITY, f[0]);
-    } else {
-        lo = INFINITY;
-        hi = -INFINITY;
-        for (int n = 0; n < 8; ++n) {
-            lo = haze_surface_lesser(lo, f[n]);
-            hi = haze_surface_greater(hi, f[n]);
-        }
-    }
-    /* The field is a convex combination of the corners: all on one side, no crossing. */
-    if ((double)lo > w->iso || (double)hi < w->iso) {
-        w->sign = (double)lo > w->iso ? 1 : -1;
-        return false;
-    }
-    w->st.cells++;
-    double a[3];
-    for (int ax = 0; ax < 3; ++ax)
-        a[ax] = (w->o[ax] - (double)cell[ax]) + w->d[ax] * ta;
-    double c[4];
-    haze_cell_cubic(f, w->iso, a, w->d, c);
-    const int s0 = sign_of(c[0]);
-    double s = -1.0;
-    if (w->sign != 0 && s0 != 0 && s0 != w->sign) {
-        s = 0.0; /* the sign flipped on the face between the last cell and this one */
-    } else if (w->any) {
-        const int s1 = sign_of(haze_cubic_at(c, tb - ta));
-        if ((s0 != 0 && s1 != 0 && s0 != s1) || haze_cubic_has_root(c, tb - ta))
-            s = 0.0; /* somewhere in the cell: enough for an occlusion query */
-    } else {
-        s = haze_cubic_first_root(c, tb - ta);
-    }
-    if (s < 0.0) {
-        const int s1 = sign_of(haze_cubic_at(c, tb - ta));
-        if (s1 != 0)
-            w->sign = s1;
-        return false;
-    }
-    w->found = true;
-    w->hit_in_cell = true;
-    w->t_hit = ta + s;
-    memcpy(w->hit_cell, (int32_t[3]){(int32_t)cell[0], (int32_t)cell[1], (int32_t)cell[2]},
-           sizeof w->hit_cell);
-    memcpy(w->hit_corner, f, sizeof f);
-    return true;
-}
-
 /* The first block index along the ray at ta, at a level, kept inside [lo, hi]. */
 static int64_t first_block(double p, double d, int lg, int64_t lo, int64_t hi)
 {
@@ -334,7 +206,7 @@ static inline __attribute__((always_inline)) bool walk_at(walker *w, int lg, con
         const double t_exit = t_next[ax] < tb ? t_next[ax] : tb;
         if (t_exit >= t) {
             if (lg == 0) {
-                if (visit_cell(w, cell, t, t_exit))
+                if (haze_walker_visit_cell(w, cell, t, t_exit))
                     return true;
             } else {
                 /* Multiplied, not shifted: cells have negative coordinates. */
@@ -471,28 +343,13 @@ static bool walk_grid(walker *w, double ta, double tb)
 static bool clip_to_box(const walker *w, const int64_t lo[3], const int64_t hi[3], double t0,
                         double t1, double *ta, double *tb)
 {
-    double a = t0, b = t1;
-    for (int ax = 0; ax < 3; ++ax) {
-        const double o = w->o[ax], d = w->d[ax], l = (double)lo[ax], h = (double)hi[ax];
-        if (!isfinite(o) || !isfinite(d))
+    for (int ax = 0; ax < 3; ++ax)
+        if (!isfinite(w->o[ax]) || !isfinite(w->d[ax]))
             return false;
-        if (d == 0.0) {
-            if (o < l || o > h)
-                return false;
-            continue;
-        }
-        double tn = (l - o) * w->inv[ax], tf = (h - o) * w->inv[ax];
-        if (d < 0.0) {
-            const double x = tn;
-            tn = tf;
-            tf = x;
-        }
-        if (tn > a)
-            a = tn;
-        if (tf < b)
-            b = tf;
-    }
-    if (!isfinite(a) || !isfinite(b) || !(b >= a))
+    const double l[3] = {(double)lo[0], (double)lo[1], (double)lo[2]};
+    const double h[3] = {(double)hi[0], (double)hi[1], (double)hi[2]};
+    double a = t0, b = t1;
+    if (!haze_slabs(w->o, w->inv, w->o, l, h, &a, &b) || !isfinite(a) || !isfinite(b) || !(b >= a))
         return false;
     *ta = a;
     *tb = b;

@@ -102,33 +102,6 @@ static void chamfer_pass(haze_surface_index *ix, int dir)
             }
 }
 
-/* The closed box of the straddling 8^3 slots of lower nodes, where the surface's cells are (a
- * straddling tile of 128^3 or 4096^3 can widen the index's box far past them): false when there
- * are none. */
-static bool slot_box(const haze_surface_index *ix, int64_t lo[3], int64_t hi[3])
-{
-    const haze_tree *t = ix->tree;
-    for (int a = 0; a < 3; ++a) {
-        lo[a] = INT64_MAX;
-        hi[a] = INT64_MIN;
-    }
-    for (uint32_t li = 0; li < t->lower_count; ++li) {
-        const haze_lower *l = &t->lowers[li];
-        for (uint32_t w = 0; w < HAZE_LOWER_SIZE / 64; ++w)
-            for (uint64_t m = ix->lowers[li].straddle[w]; m != 0; m &= m - 1) {
-                const uint32_t n = w * 64 + (uint32_t)__builtin_ctzll(m);
-                const int64_t o[3] = {l->origin[0] + (int64_t)(n >> 8) * 8,
-                                      l->origin[1] + (int64_t)((n >> 4) & 15) * 8,
-                                      l->origin[2] + (int64_t)(n & 15) * 8};
-                for (int a = 0; a < 3; ++a) {
-                    lo[a] = o[a] < lo[a] ? o[a] : lo[a];
-                    hi[a] = o[a] + 8 > hi[a] ? o[a] + 8 : hi[a];
-                }
-            }
-    }
-    return lo[0] <= hi[0];
-}
-
 /* The grid's extent at blocks of edge 2^lg over the voxel box [lo, hi]: false when it is larger
  * than max blocks. */
 static bool grid_extent(haze_surface_index *ix, const int64_t lo[3], const int64_t hi[3], int lg,
@@ -185,8 +158,8 @@ static bool leaf_table(haze_surface_index *ix)
 void haze_surface_grid_build(haze_surface_index *ix, const haze_executor *ex)
 {
     ix->grid = NULL;
-    int64_t lo[3], hi[3];
-    if (ix->box_min[0] > ix->box_max[0] || ix->outside_side == 0 || !slot_box(ix, lo, hi))
+    const int64_t *lo = ix->slot_box_min, *hi = ix->slot_box_max;
+    if (lo[0] > hi[0] || ix->outside_side == 0)
         return;
     if (!grid_extent(ix, lo, hi, 1, HAZE_SURFACE_GRID_MAX_PAIRS) &&
         !grid_extent(ix, lo, hi, HAZE_LEAF_LOG2, HAZE_SURFACE_GRID_MAX_BLOCKS))

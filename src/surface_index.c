@@ -247,6 +247,8 @@ static void surface_box(const haze_tree *t, haze_surface_index *idx)
                 grow_box(idx, o, 8);
             }
     }
+    memcpy(idx->slot_box_min, idx->box_min, sizeof idx->slot_box_min);
+    memcpy(idx->slot_box_max, idx->box_max, sizeof idx->slot_box_max);
     for (uint32_t ui = 0; ui < t->upper_count; ++ui) {
         const haze_upper *u = &t->uppers[ui];
         for (uint32_t w = 0; w < HAZE_UPPER_SIZE / 64; ++w)

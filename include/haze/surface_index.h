@@ -69,6 +69,9 @@ typedef struct haze_surface_index {
      * outside is connected and the field crosses the isovalue nowhere in it). */
     int64_t box_min[3], box_max[3];
     int outside_side;
+    /* The closed box of the straddling 8^3 slots of lower nodes alone, where the cells the
+     * surface crosses are (straddling tiles of 128^3 or 4096^3 can widen the box far past it). */
+    int64_t slot_box_min[3], slot_box_max[3];
     /* The blocks of edge 2^grid_lg over the box of the straddling 8^3 slots of lower nodes (2^3
      * cells when there are at most HAZE_SURFACE_GRID_MAX_PAIRS of them, else 8^3 ones when at most
      * HAZE_SURFACE_GRID_MAX_BLOCKS), [grid_lo, grid_hi] in block coordinates, grid_n per axis,
