@@ -29,6 +29,7 @@
 #include "haze/sampler.h"
 #include "haze/scene.h"
 #include "haze/shadow_extent.h"
+#include "haze/slabs.h"
 #include "haze/status.h"
 #include "haze/surface.h"
 #include "haze/surface_index.h"
