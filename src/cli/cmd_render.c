@@ -319,9 +319,19 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
         goto fail;
     haze_cli_camera_motion_init(&args, &scene, &cam, &camera_motion);
     haze_cli_surface_finish(&scene, &cam, &grids);
+    /* What no choice of the budget changes (the image and the grids) is checked before it
+     * calibrates: a frame too large to hold is refused at once, not after the probe renders. */
+    const haze_volume probed = haze_cli_volume(&grids, &scene);
+    const double max_memory =
+        args.max_memory > 0.0 ? args.max_memory : haze_work_default_max_memory();
+    haze_work_estimate held;
+    haze_work_estimate_compute(&probed, &cam, &scene.render, &held);
+    held.memory_bytes -= held.cache_bytes;
+    held.cache_bytes = 0.0;
+    if (haze_work_estimate_check(&held, 0.0, max_memory, &err) != HAZE_OK)
+        goto fail;
     /* The error budget chooses what the flags and the scene left open. */
     const double t_budget = now_s();
-    const haze_volume probed = haze_cli_volume(&grids, &scene);
     if (choice != NULL && choice->chosen && grids.density != NULL) {
         haze_cli_budget_reuse(choice, &scene, &budget); /* the sequence's choice */
     } else {
@@ -342,10 +352,9 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     /* Refuse what would not finish or fit, before any pixel is allocated. */
     haze_work_estimate estimate;
     haze_work_estimate_compute(&vol, &cam, &scene.render, &estimate);
-    if (haze_work_estimate_check(
-            &estimate, args.max_work > 0.0 ? args.max_work : haze_work_default_max_work(),
-            args.max_memory > 0.0 ? args.max_memory : haze_work_default_max_memory(),
-            &err) != HAZE_OK)
+    if (haze_work_estimate_check(&estimate,
+                                 args.max_work > 0.0 ? args.max_work : haze_work_default_max_work(),
+                                 max_memory, &err) != HAZE_OK)
         goto fail;
 
     /* Render. */
