@@ -75,6 +75,19 @@ def layers(scene, name, est, tmp):
     return worst, len(lights)
 
 
+def read_deep(dpath, flattened):
+    """oiiotool's flattening of the deep file (written to `flattened` and read back), and
+    OpenImageIO's own deep samples: (flat channels, spec, deep data, channel names, their index)."""
+    run("oiiotool", dpath, "--flatten", "-d", "float", "-o", flattened)
+    _, flat = read(flattened)
+    inp = oiio.ImageInput.open(dpath)
+    spec = inp.spec()
+    dd = inp.read_native_deep_image()
+    inp.close()
+    names = list(spec.channelnames)
+    return flat, spec, dd, names, {n: names.index(n) for n in names}
+
+
 def deep(scene, name, est, tmp):
     tag = f"{name} {est} deep"
     flat = os.path.join(tmp, f"{name}.flat.exr")
@@ -86,21 +99,13 @@ def deep(scene, name, est, tmp):
     count = json.loads(stats.strip().splitlines()[-1])["deep_samples"]
     run("exrheader", dpath)
     _, ref = read(flat)
+    fl, spec, dd, names, idx = read_deep(dpath, os.path.join(tmp, f"{name}.flattened.exr"))
     # oiiotool's own flattening.
-    flattened = os.path.join(tmp, f"{name}.flattened.exr")
-    run("oiiotool", dpath, "--flatten", "-d", "float", "-o", flattened)
-    _, fl = read(flattened)
     for c in "RGBA":
         d = float(abs(fl[c] - ref[c]).max())
         check(d <= 1e-5, f"{tag}: oiiotool --flatten {c} differs by {d:g}")
     # OpenImageIO's deep samples, composited here.
-    inp = oiio.ImageInput.open(dpath)
-    spec = inp.spec()
-    dd = inp.read_native_deep_image()
-    inp.close()
-    names = list(spec.channelnames)
     check(names == ["R", "G", "B", "A", "Z", "ZBack"], f"{tag}: channels {names}")
-    idx = {n: names.index(n) for n in names}
     total, worst = 0, 0.0
     for y in range(spec.height):
         for x in range(spec.width):
@@ -166,18 +171,10 @@ def deep_aovs(scene, name, tmp):
     run(HAZE, "render", scene, "-o", dpath, "--deep-alpha-step", str(STEP), *common)
     _, ref = read(flat)
     radiance = [n for n in ref if n.split(".")[0] in ("emission", "scatter", "light")]
-    flattened = os.path.join(tmp, f"{name}.aovs.flattened.exr")
-    run("oiiotool", dpath, "--flatten", "-d", "float", "-o", flattened)
-    _, fl = read(flattened)
+    fl, spec, dd, names, idx = read_deep(dpath, os.path.join(tmp, f"{name}.aovs.flattened.exr"))
     for c in radiance:
         d = float(abs(fl[c] - ref[c]).max())
         check(d <= 1e-5, f"{tag}: oiiotool --flatten {c} differs by {d:g}")
-    inp = oiio.ImageInput.open(dpath)
-    spec = inp.spec()
-    dd = inp.read_native_deep_image()
-    inp.close()
-    names = list(spec.channelnames)
-    idx = {n: names.index(n) for n in names}
     aovs = [n for n in ref if n not in ("R", "G", "B", "A", "Z")]
     check(sorted(aovs) == sorted(n for n in names if n not in ("R", "G", "B", "A", "Z", "ZBack")),
           f"{tag}: deep channels {names}")
