@@ -74,6 +74,7 @@ add_library(haze_core STATIC
   src/surface_cubic.c # level sets as surfaces: the cubic in a cell
   src/surface_index.c # level sets as surfaces: blocks classified per isovalue
   src/surface_grid.c # level sets as surfaces: the block grid's distances
+  src/surface_bound.c # level sets as surfaces: per pixel, where the walks start
   src/shadow_extent.c
   src/light_cache.c
   src/light_cache_lookup.c # light cache: lookups and exact segments

@@ -5,6 +5,7 @@
 #include "haze/light_cache.h"
 #include "haze/motion.h"
 #include "haze/shadow_extent.h"
+#include "haze/surface_bound.h"
 #include "haze/surface_index.h"
 #include "haze/work_estimate.h"
 
@@ -217,9 +218,11 @@ static void cover_surface(coverage *cv, const haze_surface_index *ix, double rea
         cv->all = true;
 }
 
-/* The pixels to trace, or NULL for all of them (coverage off, or out of memory). */
+/* The pixels to trace, or NULL for all of them (coverage off, or out of memory). bound is the
+ * surface's depth bound over the region rg when it holds the whole surface, or NULL. */
 static uint8_t *coverage_mask(const haze_volume *vol, const haze_camera *cam,
-                              const haze_render_options *opts)
+                              const haze_render_options *opts, const float *bound,
+                              const haze_pixel_region *rg)
 {
     const bool surface = vol->surface != NULL && vol->surface->index != NULL;
     if (vol->density == NULL && !surface)
@@ -239,8 +242,15 @@ static uint8_t *coverage_mask(const haze_volume *vol, const haze_camera *cam,
     cover_tree(&cv, m != NULL ? m->reach[0] : vol->density, reach);
     cover_tree(&cv, m != NULL && m->reach[1] != NULL ? m->reach[1] : vol->temperature, reach);
     cover_tree(&cv, m != NULL && m->reach[2] != NULL ? m->reach[2] : vol->emission, reach);
-    if (surface) /* rays that meet no straddling block see no surface */
+    if (surface && bound != NULL) { /* the surface's pixels: those its bound reaches */
+        const int w = rg->x1 - rg->x0;
+        for (int y = rg->y0; y < rg->y1; ++y)
+            for (int x = rg->x0; x < rg->x1; ++x)
+                if (isfinite(bound[(size_t)(y - rg->y0) * (size_t)w + (size_t)(x - rg->x0)]))
+                    cv.mask[(size_t)y * (size_t)cam->width + (size_t)x] = 1;
+    } else if (surface) { /* rays that meet no straddling block see no surface */
         cover_surface(&cv, vol->surface->index, reach);
+    }
     if (cv.all) {
         free(cv.mask);
         return NULL;
@@ -260,11 +270,12 @@ typedef struct render_job {
     int64_t pixels_total;
     haze_progress_fn progress;
     void *progress_ctx;
-    const uint8_t *trace;    /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
-    const haze_aov_job *aov; /* NULL: no AOV layers */
-    bool timed;              /* motion blur: each ray at its own shutter time */
-    atomic_bool deep_failed; /* a pixel's deep samples did not fit in memory */
-    haze_render_deep deep;   /* deep output's AOV channels */
+    const uint8_t *trace;       /* coverage: per pixel, 0 = nothing to see; NULL: trace all */
+    const float *surface_bound; /* per region pixel, where its rays' surface walks start, or NULL */
+    const haze_aov_job *aov;    /* NULL: no AOV layers */
+    bool timed;                 /* motion blur: each ray at its own shutter time */
+    atomic_bool deep_failed;    /* a pixel's deep samples did not fit in memory */
+    haze_render_deep deep;      /* deep output's AOV channels */
 } render_job;
 
 static void render_pixel(render_job *job, int x, int y, haze_counters *c)
@@ -280,6 +291,9 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         haze_aov_sums_clear(&aov_sums);
     haze_deep_samples deep_list = {NULL, 0, 0, 0};
     haze_deep_values deep_values = {NULL, 0, 0, 0};
+    const haze_pixel_region *rg = &job->region;
+    const size_t i = (size_t)(y - rg->y0) * (size_t)(rg->x1 - rg->x0) + (size_t)(x - rg->x0);
+    const double t_skip = job->surface_bound != NULL ? (double)job->surface_bound[i] : -HUGE_VAL;
     haze_ray ray;
     for (int s = 0; s < spp; ++s) {
         double px = x + 0.5, py = y + 0.5;
@@ -311,7 +325,7 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
             haze_render_deep_ray(&job->deep, in, job->aov, o, &ray, t0, t1, u, time_s, &res,
                                  &aov_sums, &deep_list, &deep_values, c);
         } else {
-            haze_integrator_ray(in, &ray, t0, t1, u, &res, c);
+            haze_integrator_ray_from(in, &ray, t0, t1, t_skip, u, &res, c);
             if (job->aov != NULL)
                 haze_aov_job_ray(job->aov, &ray, u, time_s, &res, &aov_sums, c);
         }
@@ -328,8 +342,6 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
         }
     }
     const double inv = 1.0 / o->spp;
-    const haze_pixel_region *rg = &job->region;
-    const size_t i = (size_t)(y - rg->y0) * (size_t)(rg->x1 - rg->x0) + (size_t)(x - rg->x0);
     job->r[i] = (float)(rgb[0] * inv);
     job->g[i] = (float)(rgb[1] * inv);
     job->b[i] = (float)(rgb[2] * inv);
@@ -550,7 +562,14 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         free(job.tile_counters);
         return ds;
     }
-    uint8_t *trace = coverage_mask(&aids.vol, cam, opts);
+    /* Where each pixel's surface walks can start; not for a moving eye or a blurred volume. */
+    float *bound = NULL;
+    bool whole = false; /* and where it is infinite, no surface */
+    if (aids.vol.surface != NULL && aids.vol.surface->index != NULL && !timed)
+        bound = haze_surface_depth_bound(aids.vol.surface->index, cam, rg.x0, rg.y0, rg.x1, rg.y1,
+                                         ex, &whole);
+    job.surface_bound = bound;
+    uint8_t *trace = coverage_mask(&aids.vol, cam, opts, whole ? bound : NULL, &rg);
     job.trace = trace;
     /* Progress counts work, not pixels: culled pixels cost next to nothing, so counting them
      * would make the first tiles (often culled borders) promise too early an end. */
@@ -559,6 +578,7 @@ haze_status haze_render(const haze_volume *vol, const haze_camera *cam,
         job.pixels_total += trace == NULL || trace[i];
     haze_executor_run(ex, tiles, 1, render_tiles, &job);
     free(trace);
+    free(bound);
     free(aov);
     if (counters) {
         *counters = aids.counters;

@@ -356,9 +356,11 @@ static bool clip_to_box(const walker *w, const int64_t lo[3], const int64_t hi[3
     return true;
 }
 
-/* Sets the walker up for the world ray and walks [t0, t1]: whether it met the surface. */
+/* Sets the walker up for the world ray and walks [t0, t1]: whether it met the surface. Inside the
+ * block grid the walk starts at t_skip when that is later (the ray meets no straddling block of
+ * the grid before it). */
 static bool walk_ray(walker *w, const haze_surface_index *index, bool any, const haze_ray *ray,
-                     double t0, double t1, haze_surface_stats *stats)
+                     double t0, double t1, double t_skip, haze_surface_stats *stats)
 {
     const haze_tree *tree = index->tree;
     w->st.blocks = w->st.cells = 0;
@@ -406,8 +408,11 @@ static bool walk_ray(walker *w, const haze_surface_index *index, bool any, const
         !clip_to_box(w, index->grid_box_min, index->grid_box_max, ta, tb, &ga, &gb)) {
         found = walk_roots(w, rlo, rhi, ta, tb);
     } else { /* down the levels before and after the grid's box */
-        found = (ga > ta && walk_roots(w, rlo, rhi, ta, ga)) || walk_grid(w, ga, gb) ||
-                (gb < tb && walk_roots(w, rlo, rhi, gb, tb));
+        /* The grid's blocks before t_skip are off the surface: skipped, the walk keeps its sign
+         * and enters the first straddling block through the face, at the time, it always does. */
+        const double gs = t_skip > ga ? t_skip : ga;
+        found = (ga > ta && walk_roots(w, rlo, rhi, ta, ga)) ||
+                (gs <= gb && walk_grid(w, gs, gb)) || (gb < tb && walk_roots(w, rlo, rhi, gb, tb));
     }
     if (stats != NULL) {
         stats->blocks += w->st.blocks;
@@ -420,14 +425,21 @@ bool haze_surface_occluded(const haze_surface_index *index, const haze_ray *ray,
                            double t1, haze_surface_stats *stats)
 {
     walker w;
-    return index != NULL && walk_ray(&w, index, true, ray, t0, t1, stats);
+    return index != NULL && walk_ray(&w, index, true, ray, t0, t1, -HUGE_VAL, stats);
 }
 
 bool haze_surface_index_intersect(const haze_surface_index *index, const haze_ray *ray, double t0,
                                   double t1, haze_surface_hit *hit, haze_surface_stats *stats)
 {
+    return haze_surface_index_intersect_from(index, ray, t0, t1, -HUGE_VAL, hit, stats);
+}
+
+bool haze_surface_index_intersect_from(const haze_surface_index *index, const haze_ray *ray,
+                                       double t0, double t1, double t_skip, haze_surface_hit *hit,
+                                       haze_surface_stats *stats)
+{
     walker w;
-    if (index == NULL || !walk_ray(&w, index, false, ray, t0, t1, stats))
+    if (index == NULL || !walk_ray(&w, index, false, ray, t0, t1, t_skip, stats))
         return false;
     const haze_tree *tree = index->tree;
     hit->t = w.t_hit;

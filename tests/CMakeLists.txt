@@ -40,6 +40,7 @@ haze_c_test(deep)
 haze_c_test(aovs)
 haze_c_test(surface) # isosurface hits against the trilinear field
 haze_c_test(surface_grid) # level sets: the surface index's block grid and its walk
+haze_c_test(surface_bound) # level sets: per pixel, where the surface walks start
 # Grids near index +-2e9 render as at the origin, in milliseconds (a walk over empty root space
 # block by block took minutes: the timeout is the test; 1 s in Release, 6 s of CPU under ASan).
 haze_c_test(far)

@@ -280,6 +280,13 @@ void haze_integrator_at(const haze_integrator *in, double time_s, haze_integrato
 void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                          double u, haze_ray_result *out, haze_counters *counters);
 
+/* haze_integrator_ray for a primary ray that meets no straddling block of the surface's block grid
+ * before t_skip (haze_surface_depth_bound): its walk over the grid starts there. The same result,
+ * bit for bit. */
+void haze_integrator_ray_from(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                              double t_skip, double u, haze_ray_result *out,
+                              haze_counters *counters);
+
 /* haze_integrator_ray with its own Z threshold: t_z is where alpha first reaches z_alpha
  * instead of the options' z_alpha (the AOV depths). */
 void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, double t0, double t1,

@@ -46,6 +46,13 @@ typedef struct haze_surface_stats {
 bool haze_surface_index_intersect(const haze_surface_index *index, const haze_ray *ray, double t0,
                                   double t1, haze_surface_hit *hit, haze_surface_stats *stats);
 
+/* haze_surface_index_intersect for a ray that meets no straddling block of the index's block grid
+ * before t_skip (haze_surface_depth_bound's bound for its pixel): the walk over the grid starts
+ * there, and the hit is the one the whole walk finds, bit for bit. */
+bool haze_surface_index_intersect_from(const haze_surface_index *index, const haze_ray *ray,
+                                       double t0, double t1, double t_skip, haze_surface_hit *hit,
+                                       haze_surface_stats *stats);
+
 /* Whether the ray meets the surface anywhere in [t0, t1]: the same walk, stopped at the first
  * cell the surface crosses without refining the root (a shadow ray's question). */
 bool haze_surface_occluded(const haze_surface_index *index, const haze_ray *ray, double t0,

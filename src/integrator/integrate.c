@@ -266,9 +266,9 @@ static void integrate_fog(const haze_medium *md, const haze_medium *shadow, cons
 /* One ray through md: its fog alone, or with a surface the fog up to the surface's first hit and
  * the surface's shading seen through it (a shadow ray that meets the surface is opaque). */
 static void integrate(const haze_medium *md, const haze_medium *shadow, const haze_ray *ray,
-                      double t0, double t1, double t_field_end, double u, double z_alpha,
-                      const haze_accessor *start, haze_deep_record *deep, haze_ray_result *out,
-                      haze_counters *counters)
+                      double t0, double t1, double t_skip, double t_field_end, double u,
+                      double z_alpha, const haze_accessor *start, haze_deep_record *deep,
+                      haze_ray_result *out, haze_counters *counters)
 {
     if (md->vol.surface == NULL) {
         integrate_fog(md, shadow, ray, t0, t1, t_field_end, u, z_alpha, start, deep, out, counters);
@@ -280,7 +280,7 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
     /* A shadow ray asks only whether the surface is in the way (no root refined, no normal). */
     haze_surface_hit hit;
     const bool found = shadow == NULL ? haze_ray_surface_occluded(md, ray, t0, t1, c)
-                                      : haze_ray_surface_hit(md, ray, t0, t1, &hit, c);
+                                      : haze_ray_surface_hit(md, ray, t0, t1, t_skip, &hit, c);
     if (shadow == NULL && found) {
         memset(out, 0, sizeof *out);
         out->t_z = -1.0;
@@ -313,15 +313,23 @@ static void integrate(const haze_medium *md, const haze_medium *shadow, const ha
 void haze_integrator_ray(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                          double u, haze_ray_result *out, haze_counters *counters)
 {
-    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, NULL,
-              NULL, out, counters);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, -HUGE_VAL, HUGE_VAL, u,
+              in->primary.opts.z_alpha, NULL, NULL, out, counters);
+}
+
+void haze_integrator_ray_from(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
+                              double t_skip, double u, haze_ray_result *out,
+                              haze_counters *counters)
+{
+    integrate(&in->primary, &in->shadow, ray, t0, t1, t_skip, HUGE_VAL, u, in->primary.opts.z_alpha,
+              NULL, NULL, out, counters);
 }
 
 void haze_integrator_ray_z(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
                            double u, double z_alpha, haze_ray_result *out, haze_counters *counters)
 {
-    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, z_alpha, NULL, NULL, out,
-              counters);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, -HUGE_VAL, HUGE_VAL, u, z_alpha, NULL, NULL,
+              out, counters);
 }
 
 void haze_integrator_ray_log(const haze_integrator *in, const haze_ray *ray, double t0, double t1,
@@ -330,8 +338,8 @@ void haze_integrator_ray_log(const haze_integrator *in, const haze_ray *ray, dou
 {
     haze_deep_record rec;
     haze_deep_record_init(&rec, log);
-    integrate(&in->primary, &in->shadow, ray, t0, t1, HUGE_VAL, u, in->primary.opts.z_alpha, NULL,
-              &rec, out, counters);
+    integrate(&in->primary, &in->shadow, ray, t0, t1, -HUGE_VAL, HUGE_VAL, u,
+              in->primary.opts.z_alpha, NULL, &rec, out, counters);
 }
 
 haze_deep_surface haze_deep_surface_of(const haze_ray_result *r)
@@ -360,8 +368,8 @@ void haze_medium_shadow_ray_from(const haze_medium *shadow, const haze_ray *ray,
                                  const haze_accessor *start, haze_ray_result *out,
                                  haze_counters *counters)
 {
-    integrate(shadow, NULL, ray, t0, t1, t_field_end, u, shadow->opts.z_alpha, start, NULL, out,
-              counters);
+    integrate(shadow, NULL, ray, t0, t1, -HUGE_VAL, t_field_end, u, shadow->opts.z_alpha, start,
+              NULL, out, counters);
 }
 
 void haze_medium_shadow_ray(const haze_medium *shadow, const haze_ray *ray, double t0, double t1,

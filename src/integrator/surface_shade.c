@@ -5,13 +5,13 @@
 #include <string.h>
 
 bool haze_ray_surface_hit(const haze_medium *md, const haze_ray *ray, double t0, double t1,
-                          haze_surface_hit *hit, haze_counters *c)
+                          double t_skip, haze_surface_hit *hit, haze_counters *c)
 {
     const haze_surface *sf = md->vol.surface;
     if (sf == NULL || sf->index == NULL)
         return false;
     haze_surface_stats st = {0, 0};
-    const bool found = haze_surface_index_intersect(sf->index, ray, t0, t1, hit, &st);
+    const bool found = haze_surface_index_intersect_from(sf->index, ray, t0, t1, t_skip, hit, &st);
     c->nodes_visited += st.blocks;
     c->surface_cells += st.cells;
     return found;

@@ -5,10 +5,11 @@
 
 #include "ray_state.h"
 
-/* The first hit of the world ray on md's surface over [t0, t1]; false without one. Counts its
- * blocks and cells into c. */
+/* The first hit of the world ray on md's surface over [t0, t1], its walk over the block grid
+ * from t_skip when later (no straddling block of the grid is before it); false without one.
+ * Counts its blocks and cells into c. */
 bool haze_ray_surface_hit(const haze_medium *md, const haze_ray *ray, double t0, double t1,
-                          haze_surface_hit *hit, haze_counters *c);
+                          double t_skip, haze_surface_hit *hit, haze_counters *c);
 
 /* Whether the world ray meets md's surface anywhere over [t0, t1] (a shadow ray: no root is
  * refined, no normal computed). Counts into c. */
