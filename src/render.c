@@ -19,13 +19,27 @@
 #include "render_deep.h"
 #include "splitmix64.h"
 
+/* haze_hash_uniform in steps: the state after (seed, a), after b, and the value for c. A pixel's
+ * rays share the first, a ray's draws the second. */
+static inline uint64_t hash_ab(uint64_t seed, uint64_t a)
+{
+    const uint64_t h = haze_splitmix64_next(&seed);
+    return haze_splitmix64_mix(h ^ (a + 0x632be59bd9b4e019ull));
+}
+
+static inline uint64_t hash_b(uint64_t h, uint64_t b)
+{
+    return haze_splitmix64_mix(h ^ (b + 0x85ebca77c2b2ae63ull));
+}
+
+static inline double hash_c(uint64_t h, uint64_t c)
+{
+    return haze_unit_double(haze_splitmix64_mix(h ^ (c + 0x27d4eb2f165667c5ull)));
+}
+
 double haze_hash_uniform(uint64_t seed, uint64_t a, uint64_t b, uint64_t c)
 {
-    uint64_t h = haze_splitmix64_next(&seed);
-    h = haze_splitmix64_mix(h ^ (a + 0x632be59bd9b4e019ull));
-    h = haze_splitmix64_mix(h ^ (b + 0x85ebca77c2b2ae63ull));
-    h = haze_splitmix64_mix(h ^ (c + 0x27d4eb2f165667c5ull));
-    return haze_unit_double(h);
+    return hash_c(hash_b(hash_ab(seed, a), b), c);
 }
 
 bool haze_pixel_region_is_whole(const haze_pixel_region *r)
@@ -295,20 +309,21 @@ static void render_pixel(render_job *job, int x, int y, haze_counters *c)
     const size_t i = (size_t)(y - rg->y0) * (size_t)(rg->x1 - rg->x0) + (size_t)(x - rg->x0);
     const double t_skip = job->surface_bound != NULL ? (double)job->surface_bound[i] : -HUGE_VAL;
     haze_ray ray;
+    const uint64_t h_pixel = hash_ab(o->seed, pixel);
     for (int s = 0; s < spp; ++s) {
+        const uint64_t h_ray = hash_b(h_pixel, (uint64_t)s); /* haze_hash_uniform's, in steps */
         double px = x + 0.5, py = y + 0.5;
         if (o->spp > 1 && !o->pixel_center) {
-            px = x + haze_hash_uniform(o->seed, pixel, (uint64_t)s, 1);
-            py = y + haze_hash_uniform(o->seed, pixel, (uint64_t)s, 2);
+            px = x + hash_c(h_ray, 1);
+            py = y + hash_c(h_ray, 2);
         }
-        const double u = haze_hash_uniform(o->seed, pixel, (uint64_t)s, 0);
+        const double u = hash_c(h_ray, 0);
         const haze_integrator *in = &job->integrator;
         haze_integrator at; /* motion blur: the integrator at this ray's time */
         double time_s = 0.0;
         if (job->timed) {
             /* Stratified over the pixel's rays; its own hash, so nothing else changes. */
-            const double xi =
-                ((double)s + haze_hash_uniform(o->seed, pixel, (uint64_t)s, 3)) / (double)o->spp;
+            const double xi = ((double)s + hash_c(h_ray, 3)) / (double)o->spp;
             time_s = o->shutter_open_s + (o->shutter_close_s - o->shutter_open_s) * xi;
             haze_integrator_at(in, time_s, &at);
             in = &at;

@@ -24,9 +24,18 @@ typedef struct block_rect {
     float t;                /* no ray meets the block before it */
 } block_rect;
 
+/* A block's corners relative to the eye, in world space and in the camera's frame: those of its
+ * lowest corner plus, per index axis a, the block's edge along a (set up once per grid). */
+typedef struct block_frame {
+    double edge[3][3];               /* world edge along index axis a */
+    double edge_c[3][3];             /* the same in the camera's (right, up, forward) */
+    double reach_lo[3], reach_hi[3]; /* world box of the block's corners about its lowest one */
+} block_frame;
+
 typedef struct bound_ctx {
     const haze_surface_index *index;
     const haze_camera *cam;
+    const block_frame *frame;
     int x0, y0, x1, y1;        /* the region */
     const int32_t *blocks;     /* grid coordinates (x, y, z) of the straddling blocks */
     block_rect *rects;         /* per block */
@@ -45,16 +54,47 @@ static float float_below(double t)
     return f;
 }
 
-/* Block n's closed index box, its corners in world space, their hull on the screen and the least
- * distance of the box's world bounding box from the eye (perspective) or of its corners' depths
- * (orthographic). A relative 1e-6 off the distance and a pixel around the hull absorb rounding. */
+static double dot3(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void frame_init(const haze_surface_index *ix, const haze_camera *cam, block_frame *fr)
+{
+    const double size = (double)((int64_t)1 << ix->grid_lg);
+    for (int a = 0; a < 3; ++a) {
+        for (int r = 0; r < 3; ++r)
+            fr->edge[a][r] = ix->tree->index_to_world[r][a] * size;
+        fr->edge_c[a][0] = dot3(fr->edge[a], cam->right);
+        fr->edge_c[a][1] = dot3(fr->edge[a], cam->up);
+        fr->edge_c[a][2] = dot3(fr->edge[a], cam->forward);
+    }
+    for (int r = 0; r < 3; ++r) {
+        fr->reach_lo[r] = fr->reach_hi[r] = 0.0;
+        for (int a = 0; a < 3; ++a) {
+            fr->reach_lo[r] += fr->edge[a][r] < 0.0 ? fr->edge[a][r] : 0.0;
+            fr->reach_hi[r] += fr->edge[a][r] > 0.0 ? fr->edge[a][r] : 0.0;
+        }
+    }
+}
+
+/* The block's closed index box, its corners in the camera's frame, their hull on the screen and
+ * the least distance of the box's world bounding box from the eye (perspective) or of its
+ * corners' depths (orthographic). A relative 1e-6 off the distance and a pixel around the hull
+ * absorb rounding. */
 static void block_rect_of(bound_ctx *bc, const int32_t *blk, block_rect *r)
 {
     const haze_surface_index *ix = bc->index;
     const haze_camera *cam = bc->cam;
+    const block_frame *fr = bc->frame;
     const double(*m)[4] = (const double(*)[4])ix->tree->index_to_world;
     const double size = (double)((int64_t)1 << ix->grid_lg);
-    double wlo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, whi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+    const double q[3] = {(double)blk[0] * size, (double)blk[1] * size, (double)blk[2] * size};
+    double rel[3];
+    for (int a = 0; a < 3; ++a)
+        rel[a] = m[a][0] * q[0] + m[a][1] * q[1] + m[a][2] * q[2] + m[a][3] - cam->eye[a];
+    const double c0[3] = {dot3(rel, cam->right), dot3(rel, cam->up), dot3(rel, cam->forward)};
+    const bool perspective = cam->projection == HAZE_PROJECTION_PERSPECTIVE;
     double px0 = HUGE_VAL, px1 = -HUGE_VAL, py0 = HUGE_VAL, py1 = -HUGE_VAL;
     double depth_min = HUGE_VAL, depth_max = -HUGE_VAL;
     int behind = 0;
@@ -63,41 +103,40 @@ static void block_rect_of(bound_ctx *bc, const int32_t *blk, block_rect *r)
     r->y0 = r->y1 = 0;
     r->t = INFINITY;
     for (int c = 0; c < 8; ++c) {
-        const double q[3] = {((double)blk[0] + (c & 1)) * size,
-                             ((double)blk[1] + (c >> 1 & 1)) * size,
-                             ((double)blk[2] + (c >> 2 & 1)) * size};
-        double w[3];
-        for (int a = 0; a < 3; ++a) {
-            w[a] = m[a][0] * q[0] + m[a][1] * q[1] + m[a][2] * q[2] + m[a][3];
-            wlo[a] = fmin(wlo[a], w[a]);
-            whi[a] = fmax(whi[a], w[a]);
+        double p[3];
+        for (int k = 0; k < 3; ++k)
+            p[k] = c0[k] + ((c & 1) ? fr->edge_c[0][k] : 0.0) + ((c & 2) ? fr->edge_c[1][k] : 0.0) +
+                   ((c & 4) ? fr->edge_c[2][k] : 0.0);
+        depth_min = p[2] < depth_min ? p[2] : depth_min;
+        depth_max = p[2] > depth_max ? p[2] : depth_max;
+        double u = p[0] / cam->half_x, v = p[1] / cam->half_y; /* screen, [-1, 1] */
+        if (perspective) {
+            if (!(p[2] > 0.0)) {
+                behind++;
+                continue;
+            }
+            u /= p[2];
+            v /= p[2];
         }
-        const double depth = haze_camera_depth(cam, w);
-        depth_min = fmin(depth_min, depth);
-        depth_max = fmax(depth_max, depth);
-        double px, py;
-        if (!haze_camera_project(cam, w, &px, &py) || !isfinite(px) || !isfinite(py)) {
-            behind++;
-            continue;
-        }
-        px0 = fmin(px0, px);
-        px1 = fmax(px1, px);
-        py0 = fmin(py0, py);
-        py1 = fmax(py1, py);
+        const double px = 0.5 * (u + 1.0) * (double)cam->width;
+        const double py = 0.5 * (1.0 - v) * (double)cam->height;
+        px0 = px < px0 ? px : px0;
+        px1 = px > px1 ? px : px1;
+        py0 = py < py0 ? py : py0;
+        py1 = py > py1 ? py : py1;
     }
-    const bool perspective = cam->projection == HAZE_PROJECTION_PERSPECTIVE;
-    if (behind == 8 && perspective && depth_max < 0.0)
+    if (behind == 8 && depth_max < 0.0)
         return; /* wholly behind the eye: no ray reaches it */
-    if (behind > 0) {
+    if (behind > 0 || !(px0 > -HUGE_VAL && px1 < HUGE_VAL && py0 > -HUGE_VAL && py1 < HUGE_VAL)) {
         atomic_store(&bc->behind, true);
         return;
     }
     double t;
     if (perspective) {
-        double d2 = 0.0;
+        double d2 = 0.0; /* from the eye to the corners' world box */
         for (int a = 0; a < 3; ++a) {
-            const double e = cam->eye[a];
-            const double gap = e < wlo[a] ? wlo[a] - e : (e > whi[a] ? e - whi[a] : 0.0);
+            const double lo = rel[a] + fr->reach_lo[a], hi = rel[a] + fr->reach_hi[a];
+            const double gap = lo > 0.0 ? lo : (hi < 0.0 ? -hi : 0.0);
             d2 += gap * gap;
         }
         t = sqrt(d2);
@@ -196,7 +235,9 @@ float *haze_surface_depth_bound(const haze_surface_index *index, const haze_came
     uint32_t *band_list = NULL;
     bool ok = blocks != NULL && rects != NULL && band_start != NULL && bound != NULL &&
               count <= UINT32_MAX;
-    bound_ctx bc = {index, cam, x0, y0, x1, y1, blocks, rects, false, NULL, NULL, bound};
+    block_frame frame;
+    frame_init(index, cam, &frame);
+    bound_ctx bc = {index, cam, &frame, x0, y0, x1, y1, blocks, rects, false, NULL, NULL, bound};
     if (ok) {
         haze_executor_run(ex, (int64_t)count, 256, rect_range, &bc);
         ok = !atomic_load(&bc.behind);

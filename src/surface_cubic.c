@@ -108,27 +108,46 @@ bool haze_cubic_has_root(const double c[4], double len)
     return first_root(c, len, false) >= 0.0;
 }
 
+/* Corner n's term of the cubic below: each weight is linear in s, w = p + q s (1 - x for the low
+ * corner, x for the high). Inlined with n a constant, so the corner's choices fold away. */
+static inline __attribute__((always_inline)) void
+corner_term(int n, const float f[8], double iso, const double a[3], const double d[3], double c[4])
+{
+    double p[3], q[3];
+    for (int ax = 0; ax < 3; ++ax) {
+        const int bit = (n >> (2 - ax)) & 1;
+        p[ax] = bit ? a[ax] : 1.0 - a[ax];
+        q[ax] = bit ? d[ax] : -d[ax];
+    }
+    const double v = (double)f[n] - iso;
+    const double pp = p[0] * p[1], pq = p[0] * q[1] + q[0] * p[1], qq = q[0] * q[1];
+    c[0] += v * pp * p[2];
+    c[1] += v * (pp * q[2] + pq * p[2]);
+    c[2] += v * (pq * q[2] + qq * p[2]);
+    c[3] += v * qq * q[2];
+}
+
 /* The cubic in s = t - ta of the trilinear field minus iso along the ray in the cell whose corners
- * are f (ordered dx*4 + dy*2 + dz), where the ray at ta is at local position a in [0, 1]^3. */
+ * are f (ordered dx*4 + dy*2 + dz), where the ray at ta is at local position a in [0, 1]^3. The
+ * corners are summed in order 0..7 (the sums' rounding is part of every hit). */
 void haze_cell_cubic(const float f[8], double iso, const double a[3], const double d[3],
                      double c[4])
 {
-    c[0] = c[1] = c[2] = c[3] = 0.0;
-    for (int n = 0; n < 8; ++n) {
-        /* Each weight is linear in s: w = p + q s (1 - x for the low corner, x for the high). */
-        double p[3], q[3];
-        for (int ax = 0; ax < 3; ++ax) {
-            const int bit = (n >> (2 - ax)) & 1;
-            p[ax] = bit ? a[ax] : 1.0 - a[ax];
-            q[ax] = bit ? d[ax] : -d[ax];
-        }
-        const double v = (double)f[n] - iso;
-        const double pp = p[0] * p[1], pq = p[0] * q[1] + q[0] * p[1], qq = q[0] * q[1];
-        c[0] += v * pp * p[2];
-        c[1] += v * (pp * q[2] + pq * p[2]);
-        c[2] += v * (pq * q[2] + qq * p[2]);
-        c[3] += v * qq * q[2];
-    }
+    /* On the stack (c might alias the inputs), copied out once. */
+    const double aa[3] = {a[0], a[1], a[2]}, dd[3] = {d[0], d[1], d[2]};
+    double cc[4] = {0.0, 0.0, 0.0, 0.0};
+    corner_term(0, f, iso, aa, dd, cc);
+    corner_term(1, f, iso, aa, dd, cc);
+    corner_term(2, f, iso, aa, dd, cc);
+    corner_term(3, f, iso, aa, dd, cc);
+    corner_term(4, f, iso, aa, dd, cc);
+    corner_term(5, f, iso, aa, dd, cc);
+    corner_term(6, f, iso, aa, dd, cc);
+    corner_term(7, f, iso, aa, dd, cc);
+    c[0] = cc[0];
+    c[1] = cc[1];
+    c[2] = cc[2];
+    c[3] = cc[3];
 }
 
 /* The trilinear field's gradient in index space at local position a of the cell with corners f. */

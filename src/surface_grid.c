@@ -5,6 +5,7 @@
 #include "surface_range.h"
 
 #include <stdlib.h>
+#include <string.h>
 
 typedef struct grid_ctx {
     haze_surface_index *index;
@@ -70,36 +71,71 @@ static void classify_slabs(void *ctx, int64_t begin, int64_t end)
             }
 }
 
-/* One pass of the two-pass chamfer transform with unit weights over the 26 neighbours, which is
- * exact for the chessboard distance: forward (dir 1) reads the 13 neighbours before a block in
- * x, y, z order, backward (dir -1) the 13 after it. */
-static void chamfer_pass(haze_surface_index *ix, int dir)
+/* The two-pass chamfer transform with unit weights over the 26 neighbours, which is exact for the
+ * chessboard distance: forward, each block takes the least of its 13 neighbours before it in x,
+ * y, z order plus one; backward, of the 13 after it. It runs on a copy of the distances padded by
+ * one block of HAZE_SURFACE_GRID_FAR all round (a neighbour outside the grid never lowers a
+ * distance), so a row's 12 neighbours in the rows before it are a branch-free minimum and only
+ * the one before it in the row is sequential. */
+static bool chamfer(haze_surface_index *ix)
 {
     const int64_t *n = ix->grid_n;
+    const int64_t p2 = n[2] + 2, p1 = (n[1] + 2) * p2; /* padded strides of y and x */
+    uint8_t *d = malloc((size_t)((n[0] + 2) * p1) + (size_t)p2);
+    uint8_t *near = malloc((size_t)p2);
+    if (d == NULL || near == NULL) {
+        free(d);
+        free(near);
+        return false;
+    }
+    memset(d, HAZE_SURFACE_GRID_FAR, (size_t)((n[0] + 2) * p1));
     uint8_t *g = ix->grid;
-    for (int64_t xi = 0; xi < n[0]; ++xi)
-        for (int64_t yi = 0; yi < n[1]; ++yi)
-            for (int64_t zi = 0; zi < n[2]; ++zi) {
-                const int64_t x = dir > 0 ? xi : n[0] - 1 - xi;
-                const int64_t y = dir > 0 ? yi : n[1] - 1 - yi;
-                const int64_t z = dir > 0 ? zi : n[2] - 1 - zi;
-                uint8_t *v = &g[(x * n[1] + y) * n[2] + z];
-                int d = *v & HAZE_SURFACE_GRID_DIST;
-                if (d == 0)
-                    continue;
-                for (int dx = -1; dx <= 0; ++dx)
-                    for (int dy = -1; dy <= (dx < 0 ? 1 : 0); ++dy)
-                        for (int dz = -1; dz <= (dx < 0 || dy < 0 ? 1 : -1); ++dz) {
-                            const int64_t X = x + dir * dx, Y = y + dir * dy, Z = z + dir * dz;
-                            if (X < 0 || Y < 0 || Z < 0 || X >= n[0] || Y >= n[1] || Z >= n[2])
-                                continue;
-                            const int e =
-                                (g[(X * n[1] + Y) * n[2] + Z] & HAZE_SURFACE_GRID_DIST) + 1;
-                            if (e < d)
-                                d = e;
-                        }
-                *v = (uint8_t)((*v & HAZE_SURFACE_GRID_ABOVE) | d);
+    for (int64_t x = 0; x < n[0]; ++x)
+        for (int64_t y = 0; y < n[1]; ++y)
+            for (int64_t z = 0; z < n[2]; ++z)
+                d[(x + 1) * p1 + (y + 1) * p2 + z + 1] =
+                    g[(x * n[1] + y) * n[2] + z] & HAZE_SURFACE_GRID_DIST;
+    for (int dir = 1; dir >= -1; dir -= 2) {
+        /* The 12 neighbours in earlier rows (in the pass's order): the 9 of the slab before and
+         * the 3 of the row before, as offsets from a block. */
+        int64_t off[12];
+        int k = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dz = -1; dz <= 1; ++dz)
+                off[k++] = dir * (-p1 + dy * p2 + dz);
+        for (int dz = -1; dz <= 1; ++dz)
+            off[k++] = dir * (-p2 + dz);
+        for (int64_t xi = 0; xi < n[0]; ++xi)
+            for (int64_t yi = 0; yi < n[1]; ++yi) {
+                const int64_t x = dir > 0 ? xi + 1 : n[0] - xi, y = dir > 0 ? yi + 1 : n[1] - yi;
+                uint8_t *row = d + x * p1 + y * p2;
+                for (int64_t z = 1; z <= n[2]; ++z) {
+                    uint8_t m = row[z + off[0]];
+                    for (int e = 1; e < 12; ++e)
+                        m = row[z + off[e]] < m ? row[z + off[e]] : m;
+                    near[z] = m;
+                }
+                for (int64_t zi = 0; zi < n[2]; ++zi) {
+                    const int64_t z = dir > 0 ? zi + 1 : n[2] - zi;
+                    const int v = row[z];
+                    if (v == 0)
+                        continue;
+                    int e = near[z] < row[z - dir] ? near[z] : row[z - dir];
+                    e += 1;
+                    row[z] = (uint8_t)(e < v ? e : v);
+                }
             }
+    }
+    for (int64_t x = 0; x < n[0]; ++x)
+        for (int64_t y = 0; y < n[1]; ++y)
+            for (int64_t z = 0; z < n[2]; ++z) {
+                uint8_t *v = &g[(x * n[1] + y) * n[2] + z];
+                *v = (uint8_t)((*v & HAZE_SURFACE_GRID_ABOVE) |
+                               d[(x + 1) * p1 + (y + 1) * p2 + z + 1]);
+            }
+    free(d);
+    free(near);
+    return true;
 }
 
 /* The grid's extent at blocks of edge 2^lg over the voxel box [lo, hi]: false when it is larger
@@ -174,6 +210,10 @@ void haze_surface_grid_build(haze_surface_index *ix, const haze_executor *ex)
     }
     grid_ctx gc = {ix};
     haze_executor_run(ex, ix->grid_n[0], 1, classify_slabs, &gc);
-    chamfer_pass(ix, 1);
-    chamfer_pass(ix, -1);
+    if (!chamfer(ix)) {
+        free(ix->grid);
+        free(ix->leaf_of);
+        ix->grid = NULL;
+        ix->leaf_of = NULL;
+    }
 }

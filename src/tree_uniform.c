@@ -51,12 +51,14 @@ static void uniform_mask(haze_accessor *acc, const int32_t origin[3], const uint
     neighbor_node nbs[8];
     bool found[8] = {false};
     nbs[0] = (neighbor_node){child_mask, slots, 0.0f};
-    /* Zero tiles as bits (most slots of a sparse volume): inside the node, a zero tile is uniform
-     * when the 7 slots above it are zero tiles too, seven bit tests. */
+    /* Background tiles as bits (most slots of a sparse volume; 0 for fog, the outside distance
+     * for a level set): inside the node, such a tile is uniform when the 7 slots above it are
+     * background tiles too, seven bit tests. */
+    const float bg = acc->tree->background;
     uint64_t zero[HAZE_UPPER_SIZE / 64];
     memset(zero, 0, (count + 63) / 64 * sizeof zero[0]);
     for (uint32_t n = 0; n < count; ++n)
-        if (!haze_mask_on(child_mask, n) && slots[n].value == 0.0f)
+        if (!haze_mask_on(child_mask, n) && slots[n].value == bg)
             zero[n >> 6] |= UINT64_C(1) << (n & 63);
     const uint32_t dy = (uint32_t)dim, dx = (uint32_t)dim * (uint32_t)dim;
     const uint32_t above[7] = {1, dy, dy + 1, dx, dx + 1, dx + dy, dx + dy + 1};
