@@ -130,11 +130,21 @@ static inline __attribute__((always_inline)) int block_side(walker *w, int lg,
     return 0;
 }
 
+/* floor(x), through an integer conversion where that is exact (libm's floor is a call without
+ * SSE4.1, and the walks take one per axis and level). */
+static inline double floor_fast(double x)
+{
+    if (!(x > -4.0e15 && x < 4.0e15))
+        return floor(x); /* and NaN */
+    const double t = (double)(int64_t)x;
+    return t > x ? t - 1.0 : t;
+}
+
 /* The first block index along the ray at ta, at a level, kept inside [lo, hi]. */
 static int64_t first_block(double p, double d, int lg, int64_t lo, int64_t hi)
 {
     const double size = (double)((int64_t)1 << lg);
-    double c = floor(p * (1.0 / size)); /* exact: size is a power of two */
+    double c = floor_fast(p * (1.0 / size)); /* exact: size is a power of two */
     if (d < 0.0 && c * size == p)
         c -= 1.0; /* on a face going down: the block below */
     if (!(c >= (double)lo))

@@ -374,6 +374,70 @@ static void exr_parallel_encoding_writes_the_same_bytes(void **state)
     assert_int_equal(scratch_entries_without_temporaries(s->dir), 2);
 }
 
+/* Scanline and tiled parts of several sizes under every compression the writer offers: the chunks
+ * encoded on a thread each (and in batches of one) give the serial writer's file byte for byte.
+ * PXR24 and the B44s write half channels. */
+static void exr_parallel_encoding_any_layout_same_bytes(void **state)
+{
+    scratch *s = *state;
+    const char *names[] = {"R", "G", "B", "A", "Z"};
+    const int sizes[][2] = {{1, 1}, {37, 29}, {300, 70}};
+    const int tiles[][2] = {{0, 0}, {16, 16}, {64, 7}};
+    /* All the 3.1 core writes (DWAA and DWAB it cannot). */
+    const haze_exr_compression comps[] = {HAZE_EXR_COMPRESSION_NONE, HAZE_EXR_COMPRESSION_RLE,
+                                          HAZE_EXR_COMPRESSION_ZIPS, HAZE_EXR_COMPRESSION_ZIP,
+                                          HAZE_EXR_COMPRESSION_PIZ,  HAZE_EXR_COMPRESSION_PXR24,
+                                          HAZE_EXR_COMPRESSION_B44,  HAZE_EXR_COMPRESSION_B44A};
+    int files = 0;
+    for (int z = 0; z < 3; ++z) {
+        const int w = sizes[z][0], h = sizes[z][1];
+        haze_image *img = make_image(w, h, 5, names);
+        for (int c = 0; c < 5; ++c)
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x)
+                    img->channels[c][y * w + x] = (x * 3 + y) % 5 == 0 ? 0.0f : awkward(c, x, y);
+        for (size_t k = 0; k < sizeof comps / sizeof comps[0]; ++k)
+            for (int t = 0; t < 3; ++t) {
+                haze_error err = {0};
+                haze_exr_options serial = HAZE_EXR_OPTIONS_DEFAULT;
+                serial.compression = comps[k];
+                serial.half =
+                    comps[k] >= HAZE_EXR_COMPRESSION_PXR24 ? HAZE_EXR_HALF_ALL : HAZE_EXR_HALF_NONE;
+                serial.tile_width = tiles[t][0];
+                serial.tile_height = tiles[t][1];
+                char serial_path[256];
+                snprintf(serial_path, sizeof serial_path, "%s", scratch_at(s, "serial.exr"));
+                if (haze_exr_write(img, serial_path, &serial, &err) != HAZE_OK)
+                    fail_msg("%dx%d compression %d tiles %dx%d: %s", w, h, (int)comps[k],
+                             tiles[t][0], tiles[t][1], err.message);
+                size_t serial_size;
+                unsigned char *want = read_file_bytes(serial_path, &serial_size);
+                for (int b = 0; b < 2; ++b) {
+                    int batches = 0;
+                    const haze_executor ex = {thread_per_index, &batches};
+                    haze_exr_options opts = serial;
+                    opts.executor = &ex;
+                    opts.batch_bytes = b == 0 ? 0 : 1;
+                    const char *path = scratch_at(s, "parallel.exr");
+                    assert_int_equal(haze_exr_write(img, path, &opts, &err), HAZE_OK);
+                    assert_true(batches >= 1);
+                    size_t size;
+                    unsigned char *got = read_file_bytes(path, &size);
+                    if (size != serial_size || memcmp(got, want, size) != 0)
+                        fail_msg("%dx%d compression %d tiles %dx%d batch %d: %zu bytes, serial %zu",
+                                 w, h, (int)comps[k], tiles[t][0], tiles[t][1], b, size,
+                                 serial_size);
+                    free(got);
+                    files++;
+                }
+                free(want);
+            }
+        haze_image_destroy(img);
+    }
+    assert_int_equal(files, 3 * 8 * 3 * 2);
+    assert_int_equal(scratch_entries_without_temporaries(s->dir), 2);
+}
+
 static void exr_half_round_trip_keeps_depth_float(void **state)
 {
     scratch *s = *state;
@@ -1087,6 +1151,7 @@ int main(void)
         cmocka_unit_test(sanitize_counts_and_zeroes_non_finite),
         SCRATCH(exr_float_round_trip_is_exact),
         SCRATCH(exr_parallel_encoding_writes_the_same_bytes),
+        SCRATCH(exr_parallel_encoding_any_layout_same_bytes),
         SCRATCH(exr_half_round_trip_keeps_depth_float),
         SCRATCH(exr_row_zero_is_the_top),
         SCRATCH(exr_attributes_round_trip_by_type),
