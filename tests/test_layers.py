@@ -3,12 +3,13 @@
 and as a deep EXR, then read by OpenImageIO (an independent reader):
   - emission + the light layers = R, G, B to 1e-6 relative; scatter = the light layers;
   - the layers' channels are named layer.channel and the header says what each holds;
-  - the deep file flattens (oiiotool --flatten, and OpenImageIO's deep samples composited here)
-    to the flat render within 1e-5 per channel; its samples are sorted, disjoint, each adds
-    at most the opacity step to the pixel, and as many as haze's --stats deep_samples; exrheader reads it;
-  - with every AOV layer in the deep samples, oiiotool --flatten gives the flat radiance layers, and
-    OpenImageIO's deep samples flattened here by each layer's rule (docs/deep.md) every flat layer,
-    within 1e-5.
+  - the deep file flattens (OpenImageIO's flatten, what oiiotool --flatten runs, and OpenImageIO's
+    deep samples composited here) to the flat render within 1e-5 per channel; its samples are
+    sorted, disjoint, each adds at most the opacity step to the pixel, and as many as haze's
+    --stats deep_samples; exrheader reads it;
+  - with every AOV layer in the deep samples, OpenImageIO's flatten gives the flat radiance layers,
+    and OpenImageIO's deep samples flattened here by each layer's rule (docs/deep.md) every flat
+    layer, within 1e-5.
 usage: test_layers.py HAZE SCENE_DIR"""
 import json
 import os
@@ -23,6 +24,9 @@ RES = "24x14"
 STEP = 0.2
 # The identities hold for any knobs: keep the scene's (the budget's choice is suite error_budget's).
 FIXED = ["--quality", "fixed"]
+# The reference's 8 quadrature pieces per cell, each with a shadow ray when lit, made it the
+# suite's longest render (10 s at 24x14); 1 piece holds the same identities.
+CHEAP = {"reference": ["--reference-subdivisions", "1"]}
 failures = []
 
 
@@ -53,7 +57,7 @@ def check(cond, what):
 def layers(scene, name, est, tmp):
     out = os.path.join(tmp, f"{name}.{est}.exr")
     stats = run(HAZE, "render", scene, "-o", out, "--res", RES, "--quiet", "--stats",
-                "--estimator", est, *FIXED,
+                "--estimator", est, *FIXED, *CHEAP.get(est, []),
                 "--aov", "emission,scatter,light,transmittance,tau,depth_front,depth_back").stderr
     spec, ch = read(out)
     lights = sorted({n.rsplit(".", 1)[0] for n in ch if n.startswith("light.")})
@@ -75,11 +79,16 @@ def layers(scene, name, est, tmp):
     return worst, len(lights)
 
 
-def read_deep(dpath, flattened):
-    """oiiotool's flattening of the deep file (written to `flattened` and read back), and
-    OpenImageIO's own deep samples: (flat channels, spec, deep data, channel names, their index)."""
-    run("oiiotool", dpath, "--flatten", "-d", "float", "-o", flattened)
-    _, flat = read(flattened)
+def read_deep(dpath):
+    """OpenImageIO's flattening of the deep file (ImageBufAlgo.flatten, what oiiotool --flatten
+    runs, in this process: an oiiotool start costs more than these tiny files), and OpenImageIO's
+    own deep samples: (flat channels, spec, deep data, channel names, their index)."""
+    flat_buf = oiio.ImageBufAlgo.flatten(oiio.ImageBuf(dpath))
+    if flat_buf.has_error:
+        raise RuntimeError(f"{dpath}: flatten: {flat_buf.geterror()}")
+    fspec = flat_buf.spec()
+    px = flat_buf.get_pixels(oiio.FLOAT)
+    flat = {n: px[:, :, i].astype("float64") for i, n in enumerate(fspec.channelnames)}
     inp = oiio.ImageInput.open(dpath)
     spec = inp.spec()
     dd = inp.read_native_deep_image()
@@ -99,11 +108,11 @@ def deep(scene, name, est, tmp):
     count = json.loads(stats.strip().splitlines()[-1])["deep_samples"]
     run("exrheader", dpath)
     _, ref = read(flat)
-    fl, spec, dd, names, idx = read_deep(dpath, os.path.join(tmp, f"{name}.flattened.exr"))
-    # oiiotool's own flattening.
+    fl, spec, dd, names, idx = read_deep(dpath)
+    # OpenImageIO's own flattening.
     for c in "RGBA":
         d = float(abs(fl[c] - ref[c]).max())
-        check(d <= 1e-5, f"{tag}: oiiotool --flatten {c} differs by {d:g}")
+        check(d <= 1e-5, f"{tag}: OpenImageIO's flatten {c} differs by {d:g}")
     # OpenImageIO's deep samples, composited here.
     check(names == ["R", "G", "B", "A", "Z", "ZBack"], f"{tag}: channels {names}")
     total, worst = 0, 0.0
@@ -171,10 +180,10 @@ def deep_aovs(scene, name, tmp):
     run(HAZE, "render", scene, "-o", dpath, "--deep-alpha-step", str(STEP), *common)
     _, ref = read(flat)
     radiance = [n for n in ref if n.split(".")[0] in ("emission", "scatter", "light")]
-    fl, spec, dd, names, idx = read_deep(dpath, os.path.join(tmp, f"{name}.aovs.flattened.exr"))
+    fl, spec, dd, names, idx = read_deep(dpath)
     for c in radiance:
         d = float(abs(fl[c] - ref[c]).max())
-        check(d <= 1e-5, f"{tag}: oiiotool --flatten {c} differs by {d:g}")
+        check(d <= 1e-5, f"{tag}: OpenImageIO's flatten {c} differs by {d:g}")
     aovs = [n for n in ref if n not in ("R", "G", "B", "A", "Z")]
     check(sorted(aovs) == sorted(n for n in names if n not in ("R", "G", "B", "A", "Z", "ZBack")),
           f"{tag}: deep channels {names}")
