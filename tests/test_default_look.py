@@ -121,6 +121,20 @@ def main():
               "--exposure 1 is not twice --exposure 0")
         check(c0["A"] == c1["A"], "--exposure changed alpha")
         check("exposure +1.000 EV (--exposure)" in l1, f"--exposure 1: haze:look {l1!r}")
+        # The preview's shadows come from a light cache, unless a shadow estimator or step asks
+        # for shadow rays (the cache would ignore them).
+        for flags, want in ((["--quality", "fixed"], "shadows=cached"),
+                            (["--quality", "fixed", "--shadow-estimator", "exact"],
+                             "shadows=marched"),
+                            (["--quality", "fixed", "--shadow-step", "1"], "shadows=marched"),
+                            (["--quality", "fixed", "--shadow-estimator", "exact", "--shadows",
+                              "cached"], "shadows=cached")):
+            sh = os.path.join(tmp, "sh.exr")
+            check(render(haze, vdb, sh, *flags).returncode == 0, f"{flags} failed")
+            inp = oiio.ImageInput.open(sh)
+            est = inp.spec().getattribute("haze:estimator") or ""
+            inp.close()
+            check(want in est.split(), f"{flags}: haze:estimator {est!r} does not say {want}")
         # The old look: emission-absorption, 0.05 per voxel, no exposure, no haze:look.
         old = os.path.join(tmp, "old.exr")
         check(render(haze, vdb, old, "--model", "emission_absorption").returncode == 0,

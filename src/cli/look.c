@@ -208,8 +208,11 @@ haze_status haze_cli_look_frame(const haze_cli_render_args *args, haze_scene *sc
                          "preview needs a fog volume (--model emission_absorption renders the "
                          "values as density)",
                          args->input, density->name);
-    /* Shadows from a light cache: the preview's shadows at a sixth of the cost of marched ones. */
-    if (look->lit && !haze_cli_render_given(args, "--shadows"))
+    /* Shadows from a light cache: the preview's shadows at a sixth of the cost of marched ones.
+     * A shadow estimator or step given alone asks for shadow rays, which the cache would ignore. */
+    if (look->lit && !haze_cli_render_given(args, "--shadows") &&
+        !haze_cli_render_given(args, "--shadow-estimator") &&
+        !haze_cli_render_given(args, "--shadow-step"))
         scene->render.shadows = HAZE_SHADOWS_CACHED;
     if (!look->framed)
         return HAZE_OK;
