@@ -32,6 +32,7 @@
 #include "haze/slabs.h"
 #include "haze/status.h"
 #include "haze/surface.h"
+#include "haze/surface_bound.h"
 #include "haze/surface_index.h"
 #include "haze/transfer.h"
 #include "haze/tree.h"
