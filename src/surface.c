@@ -144,6 +144,10 @@ static inline double floor_fast(double x)
 static int64_t first_block(double p, double d, int lg, int64_t lo, int64_t hi)
 {
     const double size = (double)((int64_t)1 << lg);
+    if (hi - lo == 1) { /* two blocks (a 2^3 block's cells): the same answer by one comparison */
+        const double mid = (double)hi * size;
+        return p > mid || (p == mid && !(d < 0.0)) ? hi : lo;
+    }
     double c = floor_fast(p * (1.0 / size)); /* exact: size is a power of two */
     if (d < 0.0 && c * size == p)
         c -= 1.0; /* on a face going down: the block below */
