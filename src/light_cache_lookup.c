@@ -7,6 +7,7 @@
 #include <float.h>
 #include <math.h>
 
+#include "haze/sample_kernels.h"
 #include "haze/sampler.h"
 
 #include "integrator/sample.h"
@@ -166,14 +167,43 @@ double haze_segment_density(haze_accessor *density, const double a[3], const dou
 double haze_segment_density_gauss(haze_accessor *density, const double a[3], const double b[3],
                                   uint64_t *samples)
 {
-    double span = 0.0;
-    for (int k = 0; k < 3; ++k)
+    double span = 0.0, reach = 0.0;
+    for (int k = 0; k < 3; ++k) {
         span = fabs(b[k] - a[k]) > span ? fabs(b[k] - a[k]) : span;
+        reach = fabs(a[k]) > reach ? fabs(a[k]) : reach;
+        reach = fabs(b[k]) > reach ? fabs(b[k]) : reach;
+    }
     const int n = span < 1.0 ? 1 : (span < 64.0 ? (int)ceil(span) : 64);
     const double g = 0.5 / sqrt(3.0); /* 2-point Gauss-Legendre nodes at 1/2 -+ g */
+    double sum = 0.0;
+    int32_t cell[3];
+    double frac[3];
+    const bool near_leaf =
+        reach < HAZE_SAMPLE_INDEX_LIMIT - 16.0 &&
+        (haze_index_cell(a, cell, frac), haze_accessor_leaf(density, cell[0], cell[1], cell[2]));
+    if (near_leaf) {
+        /* From a leaf (inside data): the nodes as points a + t (b - a) of one ray, through the
+         * batched sample kernel, the same values as field_at's bit for bit, summed in the same
+         * order. Elsewhere field_at's uniform blocks read tiles without reconstructions. */
+        const haze_iray ray = {{a[0], a[1], a[2]}, {b[0] - a[0], b[1] - a[1], b[2] - a[2]}};
+        const haze_sample_kernels *kernels = haze_sample_kernels_get();
+        double ts[HAZE_SAMPLE_BATCH], v[HAZE_SAMPLE_BATCH];
+        for (int first = 0; first < 2 * n; first += HAZE_SAMPLE_BATCH) {
+            const int count = 2 * n - first < HAZE_SAMPLE_BATCH ? 2 * n - first : HAZE_SAMPLE_BATCH;
+            for (int j = 0; j < count; ++j) {
+                const int i = (first + j) >> 1, s = (first + j) & 1 ? 1 : -1;
+                ts[j] = ((double)i + 0.5 + s * g) / n;
+            }
+            uint64_t bad = 0;
+            kernels->trilinear(density, &ray, ts, count, v, &bad);
+            for (int j = 0; j < count; ++j)
+                sum += v[j];
+        }
+        *samples += (uint64_t)(2 * n);
+        return sum / (2.0 * n);
+    }
     field_block bk = {{0, 0, 0}, {0, 0, 0}, false, 0.0};
     uint64_t reads = 0;
-    double sum = 0.0;
     for (int i = 0; i < n; ++i)
         for (int s = -1; s <= 1; s += 2) {
             const double t = ((double)i + 0.5 + s * g) / n;

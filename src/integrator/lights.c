@@ -36,10 +36,18 @@ static void shadow_transmittance(haze_ray_state *rs, int light, const double p[3
     if (vol->light_cache != NULL && vol->light_cache[light] != NULL) {
         /* The cached optical depth per unit absorption at p. */
         const haze_light_cache *cache = vol->light_cache[light];
-        haze_accessor acc;
-        haze_accessor_init(&acc, cache->tree);
+        haze_accessor own, *acc = &own;
+        if (light < HAZE_RAY_CACHE_ACCESSORS) {
+            acc = &rs->cache_acc[light];
+            if (!((rs->cache_ready >> light) & 1u)) {
+                haze_accessor_init(acc, cache->tree);
+                rs->cache_ready |= 1u << light;
+            }
+        } else {
+            haze_accessor_init(acc, cache->tree);
+        }
         const double depth =
-            haze_light_cache_depth(cache, &acc, &rs->grid.density.acc, p, &rs->c->samples);
+            haze_light_cache_depth(cache, acc, &rs->grid.density.acc, p, &rs->c->samples);
         rs->c->light_cache_lookups++;
         for (int c = 0; c < 3; ++c) {
             const double a =

@@ -114,6 +114,8 @@ typedef void (*haze_shadow_ray_from_fn)(const haze_medium *shadow, const haze_ra
                                         const haze_accessor *start, haze_ray_result *out,
                                         haze_counters *counters);
 
+enum { HAZE_RAY_CACHE_ACCESSORS = 8 };
+
 /* One ray being integrated: made on integrate.c's stack for each ray (a shadow ray gets its own)
  * and gone when the ray's result is written. The medium is the render's, shared read-only by
  * every ray; the rest is the ray's own. */
@@ -133,7 +135,11 @@ typedef struct haze_ray_state {
     haze_recorder *recorder;          /* back-to-front: the ray's record; NULL front to back */
     haze_deep_record *deep;           /* deep output: the ray's samples; NULL without */
     haze_ray_blur blur;               /* motion blur: the grids' blur points here */
-    haze_light_lattice light_lattice; /* last: its points are not cleared */
+    uint32_t cache_ready;             /* bit l: cache_acc[l] is initialized */
+    haze_light_lattice light_lattice; /* not cleared: its points */
+    /* Light cache lookups of the first lights: one accessor each, made on the ray's first lookup,
+     * so that later lookups start where the last one looked (not cleared). */
+    haze_accessor cache_acc[HAZE_RAY_CACHE_ACCESSORS];
 } haze_ray_state;
 
 /* NaN, infinite and negative voxel values count as 0 (material.h). */
