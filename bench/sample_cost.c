@@ -14,8 +14,8 @@
  *                tree position of the point each leaves (as a render's start), march at step 1
  *                and exact (both from the tree position)
  * HAZE_SAMPLE_COST_ONLY=dense|haze|avx2|scalar runs one sampling loop 50 times, =exact|march1
- * the step-1 shadow rays alone 5 times (for perf and callgrind); HAZE_SAMPLE_COST_BOX=N makes the
- * box N^3 (callgrind runs a small one).
+ * the step-1 shadow rays alone 5 times (HAZE_SAMPLE_COST_REPS=N: N times), for perf and
+ * callgrind; HAZE_SAMPLE_COST_BOX=N makes the box N^3 (callgrind runs a small one).
  * Rays: a pinhole camera's, in scanline order, through the data box, step 1 voxel, samples at the
  * cell centers of the step lattice, kept where the cell's corner lies in a leaf (leaf-interior
  * sampling: the only place the marcher samples). One thread, best of REPS. Prints a markdown table
@@ -435,7 +435,9 @@ static void measure(const char *name, const haze_tree *t, int ray_count, row *ou
             strcmp(only, "exact") == 0 ? HAZE_ESTIMATOR_EXACT : HAZE_ESTIMATOR_MARCH;
         uint64_t s = 0;
         double mT = 0.0;
-        for (int i = 0; i < 5; ++i)
+        const char *reps = getenv("HAZE_SAMPLE_COST_REPS"); /* longer runs, for timing them */
+        const int times = reps != NULL && atoi(reps) > 0 ? atoi(reps) : 5;
+        for (int i = 0; i < times; ++i)
             sink += run_shadow(t, &rs, e, 1.0, true, &s, &mT);
         rays_free(&rs);
         return;
