@@ -31,6 +31,7 @@ haze_c_test(region)
 haze_c_test(scene)
 haze_c_test(shadow_extent)
 haze_c_test(light_cache) # light caches against exact integrals
+target_include_directories(test_light_cache PRIVATE ${PROJECT_SOURCE_DIR}/src) # segment rules
 haze_c_test(light_gain) # vdb_render's light gain in shadow rays and caches: closed form
 # error budget: probes rank configurations, the budget meets its error, pins stay
 haze_c_test(budget)

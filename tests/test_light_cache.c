@@ -12,7 +12,9 @@
 
 #include "haze/integrator.h"
 #include "haze/light_cache.h"
+#include "haze/sampler.h"
 #include "haze/tree.h"
+#include "light_cache_segment.h"
 #include "support/fields.h"
 #include "support/trees.h"
 
@@ -287,12 +289,53 @@ static void tiled_box_is_exact_without_samples(void **state)
     haze_tree_destroy(t);
 }
 
+/* A lookup's segment depth by 2-point Gauss nodes, from points in the data, in the dense field
+ * and across its edge (nodes in tiles and background): the sum of haze_sample_trilinear_clean at
+ * the rule's nodes, in order, bit for bit, and every node counted (the batched kernel's path). */
+static void segment_gauss_is_the_rule_bit_for_bit(void **state)
+{
+    (void)state;
+    const int32_t lo[3] = {0, 0, 0}, hi[3] = {39, 39, 39};
+    haze_tree *t = fields_leaf_tree(lo, hi, wavy, NULL, NULL, false);
+    haze_accessor acc, ref;
+    haze_accessor_init(&acc, t);
+    haze_accessor_init(&ref, t);
+    const double g = 0.5 / sqrt(3.0);
+    for (int r = 0; r < 2000; ++r) {
+        double a[3], b[3], span = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            a[k] = 1.0 + 76.0 * urand(); /* in [1, 39): in a leaf */
+            b[k] = a[k] + (r % 3 == 0 ? 30.0 : 9.0) * (2.0 * urand() - 0.5);
+            span = fabs(b[k] - a[k]) > span ? fabs(b[k] - a[k]) : span;
+        }
+        const int n = span < 1.0 ? 1 : (int)ceil(span);
+        double want = 0.0;
+        for (int i = 0; i < n; ++i)
+            for (int s = -1; s <= 1; s += 2) {
+                const double u = ((double)i + 0.5 + s * g) / n;
+                const double p[3] = {a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]),
+                                     a[2] + u * (b[2] - a[2])};
+                bool bad = false;
+                want += haze_sample_trilinear_clean(&ref, p, &bad);
+            }
+        want /= 2.0 * n;
+        uint64_t samples = 0;
+        const double got = haze_segment_density_gauss(&acc, a, b, &samples);
+        if (got != want)
+            fail_msg("segment (%.17g %.17g %.17g)-(%.17g %.17g %.17g): %.17g, want %.17g", a[0],
+                     a[1], a[2], b[0], b[1], b[2], got, want);
+        assert_int_equal(samples, (uint64_t)(2 * n));
+    }
+    haze_tree_destroy(t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(box_depth_is_exact),
         cmocka_unit_test(dense_field_no_worse_than_march),
         cmocka_unit_test(tiled_box_is_exact_without_samples),
+        cmocka_unit_test(segment_gauss_is_the_rule_bit_for_bit),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
