@@ -14,7 +14,18 @@ typedef struct haze_cell_walk {
     int32_t ijk[3];   /* the current cell's lower corner */
     int step[3];      /* -1, 0 or +1 per axis */
     double t_next[3]; /* where the ray leaves the cell along each axis */
+    /* Where it leaves the next cell along each axis: computed a step ahead, so that the division
+     * is off the chain from one cell to the next (the same value it would be on arrival). */
+    double t_after[3];
 } haze_cell_walk;
+
+/* Where the ray leaves cell `cell` along axis a (its face at cell + 1 going up, cell going down).
+ */
+static inline double haze_cell_walk_exit(const haze_cell_walk *w, const double o[3],
+                                         const double d[3], int a, int32_t cell)
+{
+    return ((double)cell + (w->step[a] > 0) - o[a]) / d[a];
+}
 
 /* The walk from t on index ray (o, d); false when the cell lies beyond int32's index space (less
  * a margin), where the field is 0. */
@@ -30,8 +41,9 @@ static inline bool haze_cell_walk_init(haze_cell_walk *w, const double o[3], con
             return false;
         w->ijk[a] = (int32_t)f;
         w->step[a] = d[a] > 0.0 ? 1 : (d[a] < 0.0 ? -1 : 0);
-        w->t_next[a] =
-            w->step[a] == 0 ? HUGE_VAL : ((double)w->ijk[a] + (w->step[a] > 0) - o[a]) / d[a];
+        w->t_next[a] = w->step[a] == 0 ? HUGE_VAL : haze_cell_walk_exit(w, o, d, a, w->ijk[a]);
+        w->t_after[a] =
+            w->step[a] == 0 ? HUGE_VAL : haze_cell_walk_exit(w, o, d, a, w->ijk[a] + w->step[a]);
     }
     return true;
 }
@@ -51,7 +63,8 @@ static inline void haze_cell_walk_step(haze_cell_walk *w, const double o[3], con
                                        int axis)
 {
     w->ijk[axis] += w->step[axis];
-    w->t_next[axis] = ((double)w->ijk[axis] + (w->step[axis] > 0) - o[axis]) / d[axis];
+    w->t_next[axis] = w->t_after[axis];
+    w->t_after[axis] = haze_cell_walk_exit(w, o, d, axis, w->ijk[axis] + w->step[axis]);
 }
 
 #endif
