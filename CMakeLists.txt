@@ -128,6 +128,7 @@ add_library(haze_core STATIC
   # AOV layers and deep output
   src/aov.c
   src/render_aov.c
+  src/render_coverage.c # the pixels a render traces
   src/render_deep.c # deep output of a render, with its AOV layers
   src/deep.c
   src/deep_build.c # deep samples from a ray's stretches, with AOV values

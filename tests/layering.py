@@ -24,7 +24,7 @@ LAYERS = [
                   "src/motion.c", "src/motion_blocks.c",  # motion blur: speeds, reach trees
                   "src/sample_kernels"]),  # batched density samples
     ("integrator", ["src/integrator/", "src/light_cache"]),
-    ("render", ["src/render.c", "src/render_aov.c", "src/work_estimate.c",
+    ("render", ["src/render.c", "src/render_aov.c", "src/render_coverage.c", "src/work_estimate.c",
                 "src/render_deep.c",  # deep output of a render
                 "src/probe.c", "src/budget.c"]),  # error budget
     ("scene", ["src/scene/"]),
