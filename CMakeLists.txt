@@ -156,6 +156,7 @@ endif()
 add_library(haze_bridge STATIC
   bridge/parallel.cpp
   bridge/vdb_load.cpp
+  bridge/vdb_grid_stream.cpp # a grid read from its file a window at a time
   bridge/vdb_names.cpp
   bridge/vdb_validate.cpp
   bridge/vdb_validate_voxels.cpp

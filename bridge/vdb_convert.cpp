@@ -1,11 +1,15 @@
 // OpenVDB tree to haze tree. The layout itself is the C builder's; this file only walks OpenVDB.
 #include "vdb_convert.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cfloat>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <memory>
 #include <string>
 #include <vector>
@@ -52,20 +56,23 @@ template <typename T> bool acceptable(const T &v, int c, bool finite)
 }
 
 template <typename LeafT> struct FillJob {
-    std::vector<const LeafT *> source;
+    std::vector<LeafT *> source;
     std::vector<uint32_t> target;
     haze_tree_builder *builder;
     int component;                           // vec3 grids: which one
     bool finite = false;                     // refuse non-finite values too (velocity)
+    bool release = false;                    // free each OpenVDB leaf's values once copied
     std::atomic<uint64_t> overflows{0};      // values beyond float's range
-    std::atomic<int64_t> first_overflow{-1}; // a leaf holding one
+    std::atomic<int64_t> first_overflow{-1}; // a leaf holding one, whose first such voxel is:
+    openvdb::Coord overflow_at;              // (written by the one job that set first_overflow)
+    double overflow_value = 0.0;
 };
 
 template <typename LeafT> void fill_leaves(void *ctx, int64_t begin, int64_t end)
 {
     auto *job = static_cast<FillJob<LeafT> *>(ctx);
     for (int64_t n = begin; n < end; ++n) {
-        const LeafT &src = *job->source[static_cast<size_t>(n)];
+        LeafT &src = *job->source[static_cast<size_t>(n)];
         haze_leaf *dst = haze_tree_builder_leaf(job->builder, job->target[static_cast<size_t>(n)]);
         const auto *values = src.buffer().data();
         uint64_t overflows = 0;
@@ -73,22 +80,58 @@ template <typename LeafT> void fill_leaves(void *ctx, int64_t begin, int64_t end
             dst->values[v] = component(values[v], job->component);
             overflows += !acceptable(values[v], job->component, job->finite);
         }
+        int64_t none = -1;
         if (overflows > 0) {
             job->overflows += overflows;
-            int64_t none = -1;
-            job->first_overflow.compare_exchange_strong(none, n);
+            if (job->first_overflow.compare_exchange_strong(none, n))
+                for (auto it = src.cbeginValueAll(); it; ++it)
+                    if (!acceptable(*it, job->component, job->finite)) {
+                        job->overflow_at = it.getCoord();
+                        job->overflow_value = value_of(*it, job->component);
+                        break;
+                    }
         }
         const auto &mask = src.getValueMask();
         uint64_t *dst_mask = haze_tree_builder_leaf_mask(job->builder, dst);
         for (int w = 0; w < HAZE_LEAF_SIZE / 64; ++w)
             dst_mask[w] = mask.template getWord<uint64_t>(static_cast<openvdb::Index>(w));
+        if (job->release) { // the leaf keeps its mask; its values go with `gone`
+            typename LeafT::Buffer gone{openvdb::PartialCreate(), typename LeafT::ValueType()};
+            src.swap(gone);
+        }
+    }
+}
+
+// Fills every leaf of job. With release, in batches, each followed by a malloc_trim: OpenVDB
+// allocated the leaves' values one by one from the heap, and the pages they free go back to the
+// system only when asked, so the load peaks at about one grid, not OpenVDB's and haze's together.
+template <typename LeafT> void fill_all(FillJob<LeafT> &job, const haze_executor *ex)
+{
+    const int64_t count = static_cast<int64_t>(job.source.size());
+    const int64_t batch = job.release ? 1024 : count; // 2 MB of float leaves
+    struct Range {
+        FillJob<LeafT> *job;
+        int64_t first;
+    };
+    for (int64_t first = 0; first < count; first += batch) {
+        Range r{&job, first};
+        const int64_t n = std::min(batch, count - first);
+        haze_executor_run(
+            ex, n, 64,
+            [](void *ctx, int64_t b, int64_t e) {
+                const auto *range = static_cast<const Range *>(ctx);
+                fill_leaves<LeafT>(range->job, range->first + b, range->first + e);
+            },
+            &r);
+        if (job.release)
+            release_free_memory();
     }
 }
 
 // Converts the grid (component c of a vec3 grid) into a haze tree.
 template <typename GridT>
-haze_status convert_typed(const GridT &grid, const char *path, const haze_executor *ex, int comp,
-                          bool finite, haze_tree **out, haze_error *err)
+haze_status convert_typed(GridT &grid, const char *path, const haze_executor *ex, int comp,
+                          bool finite, bool release, haze_tree **out, haze_error *err)
 {
     using TreeT = typename GridT::TreeType;
     using RootT = typename TreeT::RootNodeType;
@@ -99,7 +142,7 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
                       LeafT::LOG2DIM == HAZE_LEAF_LOG2,
                   "haze reads 5-4-3 trees only");
 
-    const TreeT &tree = grid.tree();
+    TreeT &tree = grid.tree();
     const float bg = component(tree.background(), comp);
     haze_tree_builder *b = nullptr;
     haze_status s = haze_tree_builder_create(bg, &b, err);
@@ -118,6 +161,7 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
     job.builder = b;
     job.component = comp;
     job.finite = finite;
+    job.release = release;
     job.source.reserve(counts[0]);
     job.target.reserve(counts[0]);
     uint64_t tile_overflows = 0;
@@ -139,25 +183,25 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
         const int32_t o[3] = {c.x(), c.y(), c.z()};
         s = haze_tree_builder_add_tile(b, level, o, v, on, err);
     };
-    const RootT &root = tree.root();
+    RootT &root = tree.root();
     note_overflow(openvdb::Coord(), tree.background());
     for (auto it = root.cbeginValueAll(); it && s == HAZE_OK; ++it) {
         note_overflow(it.getCoord(), *it);
         add_tile(HAZE_LEVEL_ROOT, it.getCoord(), component(*it, comp), it.isValueOn());
     }
-    for (auto ui = root.cbeginChildOn(); ui && s == HAZE_OK; ++ui) {
-        const UpperT &upper = *ui;
+    for (auto ui = root.beginChildOn(); ui && s == HAZE_OK; ++ui) {
+        UpperT &upper = *ui;
         for (auto it = upper.cbeginValueAll(); it && s == HAZE_OK; ++it) {
             note_overflow(it.getCoord(), *it);
             add_tile(HAZE_LEVEL_UPPER, it.getCoord(), component(*it, comp), it.isValueOn());
         }
-        for (auto li = upper.cbeginChildOn(); li && s == HAZE_OK; ++li) {
-            const LowerT &lower = *li;
+        for (auto li = upper.beginChildOn(); li && s == HAZE_OK; ++li) {
+            LowerT &lower = *li;
             for (auto it = lower.cbeginValueAll(); it && s == HAZE_OK; ++it) {
                 note_overflow(it.getCoord(), *it);
                 add_tile(HAZE_LEVEL_LOWER, it.getCoord(), component(*it, comp), it.isValueOn());
             }
-            for (auto fi = lower.cbeginChildOn(); fi && s == HAZE_OK; ++fi) {
+            for (auto fi = lower.beginChildOn(); fi && s == HAZE_OK; ++fi) {
                 const openvdb::Coord &c = fi->origin();
                 const int32_t o[3] = {c.x(), c.y(), c.z()};
                 uint32_t index = 0;
@@ -178,17 +222,12 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
     }
 
     // Voxel data, in parallel: each job writes only its own leaf.
-    haze_executor_run(ex, static_cast<int64_t>(job.source.size()), 64, fill_leaves<LeafT>, &job);
+    fill_all(job, ex);
     const uint64_t overflows = tile_overflows + job.overflows.load();
     if (overflows > 0) {
         if (tile_overflows == 0) { // the first leaf that holds one: which voxel
-            const LeafT &leaf = *job.source[static_cast<size_t>(job.first_overflow.load())];
-            for (auto it = leaf.cbeginValueAll(); it; ++it)
-                if (!acceptable(*it, comp, finite)) {
-                    overflow_at = it.getCoord();
-                    overflow_value = value_of(*it, comp);
-                    break;
-                }
+            overflow_at = job.overflow_at;
+            overflow_value = job.overflow_value;
         }
         if (finite)
             return haze_fail(err, HAZE_ERR_UNSUPPORTED,
@@ -228,6 +267,13 @@ haze_status convert_typed(const GridT &grid, const char *path, const haze_execut
 
 } // namespace
 
+void release_free_memory()
+{
+#ifdef __GLIBC__
+    malloc_trim(0);
+#endif
+}
+
 haze_grid_class grid_class_of(const openvdb::GridBase &grid)
 {
     switch (grid.getGridClass()) {
@@ -255,31 +301,31 @@ bool affine_matrix(const openvdb::math::Transform &xform, double m[4][4])
     return true;
 }
 
-haze_status convert_grid(const openvdb::GridBase &grid, const char *path, const haze_executor *ex,
+haze_status convert_grid(openvdb::GridBase &grid, const char *path, const haze_executor *ex,
                          haze_tree **out, haze_error *err)
 {
-    if (const auto *g = dynamic_cast<const openvdb::FloatGrid *>(&grid))
-        return convert_typed(*g, path, ex, 0, false, out, err);
-    if (const auto *g = dynamic_cast<const openvdb::DoubleGrid *>(&grid))
-        return convert_typed(*g, path, ex, 0, false, out, err);
+    if (auto *g = dynamic_cast<openvdb::FloatGrid *>(&grid))
+        return convert_typed(*g, path, ex, 0, false, true, out, err);
+    if (auto *g = dynamic_cast<openvdb::DoubleGrid *>(&grid))
+        return convert_typed(*g, path, ex, 0, false, true, out, err);
     return haze_fail(err, HAZE_ERR_UNSUPPORTED,
                      "%s: grid '%s' has type %s; haze needs a scalar float or double grid", path,
                      grid.getName().c_str(), grid.valueType().c_str());
 }
 
-haze_status convert_vec3_grid(const openvdb::GridBase &grid, const char *path,
-                              const haze_executor *ex, bool finite, haze_tree *out[3],
-                              haze_error *err)
+haze_status convert_vec3_grid(openvdb::GridBase &grid, const char *path, const haze_executor *ex,
+                              bool finite, haze_tree *out[3], haze_error *err)
 {
     out[0] = out[1] = out[2] = nullptr;
     haze_status s = HAZE_OK;
-    const auto *gs = dynamic_cast<const openvdb::Vec3SGrid *>(&grid);
-    const auto *gd = dynamic_cast<const openvdb::Vec3DGrid *>(&grid);
+    auto *gs = dynamic_cast<openvdb::Vec3SGrid *>(&grid);
+    auto *gd = dynamic_cast<openvdb::Vec3DGrid *>(&grid);
     for (int c = 0; c < 3 && s == HAZE_OK; ++c) {
+        const bool last = c == 2; // the values go with the last component
         if (gs != nullptr)
-            s = convert_typed(*gs, path, ex, c, finite, &out[c], err);
+            s = convert_typed(*gs, path, ex, c, finite, last, &out[c], err);
         else if (gd != nullptr)
-            s = convert_typed(*gd, path, ex, c, finite, &out[c], err);
+            s = convert_typed(*gd, path, ex, c, finite, last, &out[c], err);
         else
             s = haze_fail(err, HAZE_ERR_UNSUPPORTED,
                           "%s: grid '%s' has type %s; a %s grid must be vec3s or vec3d", path,

@@ -2,6 +2,7 @@
 // checks that run before OpenVDB reads a file are in vdb_validate.h.
 #include "haze_bridge.h"
 #include "vdb_convert.h"
+#include "vdb_grid_stream.h"
 #include "vdb_names.h"
 #include "vdb_validate.h"
 
@@ -43,64 +44,50 @@ double seconds_since(Clock::time_point t0)
     return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// A read-only stream over bytes in memory, with the seeks and tells OpenVDB uses.
-class MemoryBuffer : public std::streambuf
+// Whether the voxel data of grid g (of the open file fd) is consistent (check_voxel_data): its
+// bytes are read for the check and dropped again before OpenVDB parses them. False as well, with
+// *readable false, when they cannot be read.
+bool voxels_consistent(int fd, const FileLayout &layout, const GridEnd &g, bool half,
+                       bool *readable)
 {
-  public:
-    MemoryBuffer(char *data, size_t size)
-    {
-        setg(data, data, data + size);
-    }
+    const size_t n = static_cast<size_t>(g.end - g.grid);
+    std::unique_ptr<unsigned char[]> bytes(new unsigned char[n ? n : 1]); // pread fills it
+    *readable = pread_all(fd, bytes.get(), n, g.grid);
+    return *readable && check_voxel_data(bytes.get(), n, layout.version, g, half);
+}
 
-  protected:
-    pos_type seekoff(off_type off, std::ios_base::seekdir dir, std::ios_base::openmode) override
-    {
-        char *base =
-            dir == std::ios_base::beg ? eback() : (dir == std::ios_base::cur ? gptr() : egptr());
-        const off_type at = (base - eback()) + off;
-        if (at < 0 || at > egptr() - eback())
-            return pos_type(off_type(-1));
-        setg(eback(), eback() + at, egptr());
-        return pos_type(at);
-    }
-    pos_type seekpos(pos_type pos, std::ios_base::openmode which) override
-    {
-        return seekoff(off_type(pos), std::ios_base::beg, which);
-    }
-};
-
-// Reads grid g through io::Stream from memory: the file's header and metadata, a grid count of 1,
-// then that grid's table entry and data, read with two pread calls (io::File reads through
-// std::ifstream, which makes two lseek calls per leaf). The bytes OpenVDB parses are the same;
-// nullptr (io::File then) when the layout does not allow it: an instance grid (check_complete has
-// refused files without grid offsets).
-openvdb::GridBase::Ptr read_from_memory(const char *path, const FileLayout &layout,
-                                        const GridEnd *g, bool half, bool *corrupt)
+// Reads grid g through io::Stream: the file's header and metadata, a grid count of 1, then that
+// grid's table entry and data, read from the file a window at a time (io::File reads through
+// std::ifstream, which makes two lseek calls per leaf; holding the grid's bytes while OpenVDB
+// builds the grid would add their size to the load's peak). The bytes OpenVDB parses are the
+// same; nullptr (io::File then) when the layout does not allow it: an instance grid
+// (check_complete has refused files without grid offsets).
+openvdb::GridBase::Ptr read_streamed(const char *path, const FileLayout &layout, const GridEnd *g,
+                                     bool half, bool *corrupt)
 {
     *corrupt = false;
-    if (!g->parent.empty() || g->end < g->descriptor)
+    if (!g->parent.empty() || g->end < g->descriptor || g->grid < g->descriptor)
         return nullptr;
-    const size_t head = static_cast<size_t>(layout.count_pos);
-    const size_t body = static_cast<size_t>(g->end - g->descriptor);
-    std::unique_ptr<char[]> owned(new char[head + 4 + body]); // not cleared: pread fills it
-    char *const bytes = owned.get();
-    const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
+    struct File {
+        int fd;
+        ~File()
+        {
+            if (fd >= 0)
+                ::close(fd);
+        }
+    } file{::open(path, O_RDONLY | O_CLOEXEC)};
+    const int fd = file.fd;
     if (fd < 0)
         return nullptr;
-    const bool ok =
-        pread_all(fd, bytes, head, 0) && pread_all(fd, bytes + head + 4, body, g->descriptor);
-    ::close(fd);
-    if (!ok)
-        return nullptr;
-    const size_t grid_at = head + 4 + static_cast<size_t>(g->grid - g->descriptor);
-    if (!check_voxel_data(reinterpret_cast<const unsigned char *>(bytes) + grid_at,
-                          head + 4 + body - grid_at, layout.version, *g, half)) {
-        *corrupt = true;
+    bool readable = false;
+    if (!voxels_consistent(fd, layout, *g, half, &readable)) {
+        *corrupt = readable;
         return nullptr;
     }
-    const int32_t one = 1;
-    std::memcpy(bytes + head, &one, sizeof one);
-    MemoryBuffer buffer(bytes, head + 4 + body);
+    haze_bridge::GridStreamBuffer buffer(fd, static_cast<size_t>(layout.count_pos), g->descriptor,
+                                         static_cast<size_t>(g->end - g->descriptor));
+    if (!buffer.ok())
+        return nullptr;
     std::istream is(&buffer);
     openvdb::io::Stream stream(is, false);
     openvdb::GridPtrVecPtr grids = stream.getGrids();
@@ -285,7 +272,7 @@ haze_status read_grid(const char *path, const FileLayout &layout, openvdb::io::F
     if (s != HAZE_OK)
         return s;
     bool corrupt = false;
-    *out = read_from_memory(path, layout, entry, meta[at]->saveFloatAsHalf(), &corrupt);
+    *out = read_streamed(path, layout, entry, meta[at]->saveFloatAsHalf(), &corrupt);
     if (corrupt)
         return haze_bridge::corrupt_voxels(path, name, err);
     if (!*out) {
@@ -327,6 +314,8 @@ haze_status load_grid(const char *path, const char *grid, Kind kind, const haze_
     file.close();
     const double read_s = seconds_since(t0);
     const auto t1 = Clock::now();
+    // Before the conversion, which frees the grid's values as it goes.
+    const uint64_t openvdb_bytes = loaded->memUsage();
     if (kind == Kind::fog &&
         (s = haze_bridge::sdf_to_fog(*loaded, path, haze_bridge::display_name(*meta, at).c_str(),
                                      err)) != HAZE_OK)
@@ -336,11 +325,16 @@ haze_status load_grid(const char *path, const char *grid, Kind kind, const haze_
             : haze_bridge::convert_grid(*loaded, path, ex, out, err);
     if (s != HAZE_OK)
         return s;
+    if (stats != nullptr)
+        copy_str(stats->transform, sizeof stats->transform, loaded->transform().mapType());
+    // What is left of OpenVDB's grid (its nodes) goes back to the system before the render.
+    loaded.reset();
+    meta.reset();
+    haze_bridge::release_free_memory();
     if (stats != nullptr) {
         stats->read_s = read_s;
         stats->convert_s = seconds_since(t1);
-        stats->openvdb_memory_bytes = loaded->memUsage();
-        copy_str(stats->transform, sizeof stats->transform, loaded->transform().mapType());
+        stats->openvdb_memory_bytes = openvdb_bytes;
     }
     return HAZE_OK;
 }

@@ -5,6 +5,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 
+/* Room kept after the leaves for the constant blocks tree_neighbors.c appends (one per distinct
+ * tile value next to a leaf: usually one or two), so that appending them does not move the array:
+ * a moved array holds every leaf twice for a moment. */
+enum { CONSTANT_BLOCK_ROOM = 8 };
+
 static void identity(double m[4][4])
 {
     for (int r = 0; r < 4; ++r)
@@ -66,7 +71,9 @@ haze_status haze_tree_builder_reserve(haze_tree_builder *b, uint32_t uppers, uin
 {
     if (!grow((void **)&b->uppers, &b->upper_cap, uppers, sizeof(haze_upper)) ||
         !grow((void **)&b->lowers, &b->lower_cap, lowers, sizeof(haze_lower)) ||
-        !grow((void **)&b->leaves, &b->leaf_cap, leaves, sizeof(haze_leaf)) ||
+        !grow((void **)&b->leaves, &b->leaf_cap,
+              leaves > UINT32_MAX - CONSTANT_BLOCK_ROOM ? leaves : leaves + CONSTANT_BLOCK_ROOM,
+              sizeof(haze_leaf)) ||
         !grow((void **)&b->leaf_ready, &b->ready_cap, leaves, 1) ||
         !grow((void **)&b->leaf_origin, &b->origin_cap, leaves, sizeof *b->leaf_origin) ||
         !grow((void **)&b->leaf_masks, &b->masks_cap, leaves, sizeof *b->leaf_masks))
@@ -346,7 +353,10 @@ bool tree_builder_hand_over(tree_finish *f)
     tree->roots = shrink(b->roots, b->root_count, sizeof(haze_root_entry));
     tree->uppers = shrink(b->uppers, b->upper_count, sizeof(haze_upper));
     tree->lowers = shrink(b->lowers, b->lower_count, sizeof(haze_lower));
-    tree->leaves = shrink(b->leaves, b->leaf_count, sizeof(haze_leaf));
+    const uint32_t room = b->leaf_cap - b->leaf_count;
+    tree->leaves =
+        shrink(b->leaves, b->leaf_count + (room < CONSTANT_BLOCK_ROOM ? room : CONSTANT_BLOCK_ROOM),
+               sizeof(haze_leaf));
     b->roots = NULL;
     b->uppers = NULL;
     b->lowers = NULL;

@@ -180,6 +180,13 @@ set_tests_properties(gain_vs_vdb_render PROPERTIES SKIP_RETURN_CODE 77)
 # The progress bar: drawn on a terminal (a pseudo-terminal), silent otherwise.
 add_test(NAME progress COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_progress.py
                                $<TARGET_FILE:haze> ${HAZE_VOLUME_DIR})
+# Load memory: a dense box loads at about one grid's memory, not OpenVDB's and haze's together
+# (peak RSS, so not under the sanitizers, whose allocator keeps what is freed).
+if(NOT HAZE_SANITIZE)
+  add_test(NAME load_memory COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_load_memory.py
+                                    $<TARGET_FILE:haze> $<TARGET_FILE:bench_upsample>
+                                    ${HAZE_VOLUME_DIR})
+endif()
 # Packaging: cmake --install into a temporary prefix, then a C program built against it with
 # pkg-config and with find_package(haze), the installed haze --version and man page.
 add_test(NAME install
