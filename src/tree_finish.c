@@ -58,6 +58,14 @@ typedef struct finish_ctx {
     active_stats *lower_stats;
 } finish_ctx;
 
+static bool leaf_all_on(const uint64_t *mask)
+{
+    uint64_t all = ~(uint64_t)0;
+    for (int w = 0; w < HAZE_LEAF_SIZE / 64; ++w)
+        all &= mask[w];
+    return all == ~(uint64_t)0;
+}
+
 static void finish_leaves(void *ctx, int64_t begin, int64_t end)
 {
     finish_ctx *f = ctx;
@@ -74,6 +82,17 @@ static void finish_leaves(void *ctx, int64_t begin, int64_t end)
         leaf->max = lo <= hi ? hi : f->b->background;
         active_stats *s = &f->leaf_stats[li];
         stats_init(s);
+        if (leaf_all_on(f->b->leaf_masks[li])) {
+            /* Dense data: the voxel loop below in one step (the same comparisons, in order). */
+            s->min = lo;
+            s->max = hi;
+            for (int a = 0; a < 3; ++a) {
+                s->bbox.min[a] = leaf->origin[a];
+                s->bbox.max[a] = leaf->origin[a] + HAZE_LEAF_DIM - 1;
+            }
+            s->voxels = HAZE_LEAF_SIZE;
+            continue;
+        }
         for (int w = 0; w < HAZE_LEAF_SIZE / 64; ++w) {
             uint64_t bits = f->b->leaf_masks[li][w];
             while (bits) {
