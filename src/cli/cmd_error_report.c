@@ -11,6 +11,7 @@
 #include "args.h"
 #include "cli.h"
 #include "haze/budget.h"
+#include "haze/exr.h"
 #include "look.h"
 #include "plot.h"
 #include "render_flags.h"
@@ -29,6 +30,7 @@ static void usage(FILE *out)
           "  --csv FILE             the table as CSV (default error_report.csv)\n"
           "  --plot FILE            log-log plot of error against time, PNG\n"
           "                         (default error_report.png)\n"
+          "  --reference FILE       also the report's reference image, EXR (R, G, B, A, Z)\n"
           "  --res WxH              size of the report's images (default 160x90)\n"
           "  render flags (haze render --help) set the scene: --model, --sigma, --grid, ...\n",
           out);
@@ -53,7 +55,8 @@ typedef struct report {
 
 typedef struct report_args {
     const char *csv, *plot;
-    double budget; /* 0: none beyond the three levels */
+    const char *reference; /* NULL: the reference image is not written */
+    double budget;         /* 0: none beyond the three levels */
     int argc;
     char *argv[MAX_RENDER_ARGS];
 } report_args;
@@ -81,7 +84,8 @@ static int parse(int argc, char **argv, report_args *a)
     }
     for (int i = 1; i < argc; ++i) {
         const char *f = argv[i];
-        const bool own = is(f, "--budget") || is(f, "--csv") || is(f, "--plot");
+        const bool own =
+            is(f, "--budget") || is(f, "--csv") || is(f, "--plot") || is(f, "--reference");
         if (is(f, "--help") || is(f, "-h")) {
             usage(stdout);
             return 0;
@@ -108,6 +112,8 @@ static int parse(int argc, char **argv, report_args *a)
             a->csv = argv[++i];
         } else if (is(f, "--plot")) {
             a->plot = argv[++i];
+        } else if (is(f, "--reference")) {
+            a->reference = argv[++i];
         } else if (a->argc < MAX_RENDER_ARGS - 1) {
             a->argv[a->argc++] = argv[i];
         } else {
@@ -117,10 +123,11 @@ static int parse(int argc, char **argv, report_args *a)
     }
     /* The files are written beside their paths and renamed over them: never over a device
      * (/dev/null), a folder or anything else that is not a regular file. */
-    const char *const outs[2][2] = {{"--csv", a->csv}, {"--plot", a->plot}};
-    for (int k = 0; k < 2; ++k) {
+    const char *const outs[3][2] = {
+        {"--csv", a->csv}, {"--plot", a->plot}, {"--reference", a->reference}};
+    for (int k = 0; k < 3; ++k) {
         struct stat st;
-        if (stat(outs[k][1], &st) == 0 && !S_ISREG(st.st_mode)) {
+        if (outs[k][1] != NULL && stat(outs[k][1], &st) == 0 && !S_ISREG(st.st_mode)) {
             fprintf(stderr,
                     "haze error-report: %s '%s': not a regular file (the report replaces its "
                     "file whole)\n",
@@ -402,8 +409,13 @@ static haze_status run(const report_args *ra, const haze_cli_render_args *args, 
     }
     if (s == HAZE_OK)
         s = write_plot(&rep, ra->plot, err);
+    /* The reference every row was measured against, for a caller that measures renders of its
+     * own at the same size against it (bench/budget) instead of rendering it again. */
+    if (s == HAZE_OK && ra->reference != NULL)
+        s = haze_exr_write(probe.reference, ra->reference, NULL, err);
     if (s == HAZE_OK)
-        printf("\nwrote %s and %s\n", ra->csv, ra->plot);
+        printf("\nwrote %s and %s%s%s\n", ra->csv, ra->plot, ra->reference != NULL ? " and " : "",
+               ra->reference != NULL ? ra->reference : "");
     haze_probe_image_destroy(&probe);
     haze_cli_grids_destroy(&grids);
     return s;
