@@ -144,6 +144,7 @@ typedef struct search {
     haze_probe_image *probe;
     int spp; /* the render's: work scales with it */
     int trials;
+    double probe_work; /* the work of the probe renders done, as done */
     double error[RUNGS_MAX], work[RUNGS_MAX];
     bool measured[RUNGS_MAX];
 } search;
@@ -161,6 +162,7 @@ static haze_status measure(search *s, const haze_config *k, int rung, haze_error
     s->error[rung] = r.error;
     s->work[rung] = r.work * (double)s->spp;
     s->measured[rung] = true;
+    s->probe_work += haze_work_units(&r.counters);
     ++s->trials;
     return HAZE_OK;
 }
@@ -241,7 +243,8 @@ static haze_status search_family(search *s, const family *f, const haze_config *
                 if (s->error[i] <= target)
                     break;
             }
-            if (i >= n)
+            /* Past the ladder, or past the tries: rung i was never measured. */
+            if (i >= n || !s->measured[i])
                 return HAZE_OK;
             /* Far within: the rung above, if never measured, may be within too. */
             if (s->error[i] <= target && i > 0 && !s->measured[i - 1] &&
@@ -253,7 +256,7 @@ static haze_status search_family(search *s, const family *f, const haze_config *
             }
         }
     }
-    if (s->error[i] > target)
+    if (!s->measured[i] || s->error[i] > target)
         return HAZE_OK;
     *best = i;
     *chosen = candidate(f, c, pinned, lit, knobs[i]);
@@ -288,12 +291,36 @@ const char *haze_config_describe(const haze_config *c, bool lit, char *buf, size
     return buf;
 }
 
+/* The reference in c where c's options are not pinned: error 0 by definition. Lit, one quadrature
+ * piece per cell unless c asks for more (the probe's reference, within about 1e-5 of finer). */
+static void take_reference(haze_config *c, unsigned pinned, bool lit)
+{
+    c->render.integrate.estimator = HAZE_ESTIMATOR_REFERENCE;
+    if (!(pinned & HAZE_PIN_SHADOWS))
+        c->render.shadows = HAZE_SHADOWS_MARCHED;
+    if (!(pinned & HAZE_PIN_SHADOW_ESTIMATOR))
+        c->render.integrate.shadow_estimator = 0;
+    if (!(pinned & HAZE_PIN_SCATTER_STEP))
+        c->render.integrate.scatter_step_voxels = 0.0;
+    if (lit && c->render.integrate.reference_subdivisions == 0)
+        c->render.integrate.reference_subdivisions = 1;
+}
+
 haze_status haze_budget_choose(const haze_volume *vol, const haze_camera *cam, double max_error,
                                unsigned pinned, const haze_executor *ex, haze_config *c,
                                haze_budget_result *res, haze_error *err)
 {
+    return haze_budget_choose_exposed(vol, cam, max_error, pinned, NULL, NULL, ex, c, res, err);
+}
+
+haze_status haze_budget_choose_exposed(const haze_volume *vol, const haze_camera *cam,
+                                       double max_error, unsigned pinned, haze_budget_gain_fn gain,
+                                       void *gain_ctx, const haze_executor *ex, haze_config *c,
+                                       haze_budget_result *res, haze_error *err)
+{
     memset(res, 0, sizeof *res);
     res->max_error = max_error;
+    res->rgb_gain = 1.0;
     if (!(max_error > 0.0) || !isfinite(max_error))
         return haze_fail(err, HAZE_ERR_INVALID_ARG, "budget: the error must be positive");
     const bool lit = haze_volume_scatters(vol);
@@ -313,10 +340,27 @@ haze_status haze_budget_choose(const haze_volume *vol, const haze_camera *cam, d
         return HAZE_OK;
     }
 
+    /* A frame that would be its own probe: calibrating would render this very frame's reference
+     * first, then trials and the frame, so the reference alone is the least work that meets the
+     * budget (error 0), and the frame is rendered as it without calibrating. */
+    const int64_t frame = (int64_t)cam->width * cam->height;
+    if (!(pinned & HAZE_PIN_ESTIMATOR) && haze_probe_pixels(cam->width, cam->height) >= frame) {
+        take_reference(c, pinned, lit);
+        res->met = true;
+        res->small_frame = true;
+        haze_config_describe(c, lit, res->chosen, sizeof res->chosen);
+        return HAZE_OK;
+    }
+
     const double t0 = now_s();
     haze_probe_image probe;
     haze_status st = haze_probe_image_init(&probe, vol, cam,
                                            haze_probe_pixels(cam->width, cam->height), c, ex, err);
+    if (st == HAZE_OK && gain != NULL) {
+        const double g = gain(probe.reference, gain_ctx);
+        probe.rgb_gain = isfinite(g) && g > 0.0 ? g : 1.0;
+        res->rgb_gain = probe.rgb_gain;
+    }
     const double target = HAZE_BUDGET_MARGIN * max_error;
     haze_config best = *c, closest = *c;
     double best_work = HUGE_VAL, best_error = 0.0, closest_error = HUGE_VAL;
@@ -331,6 +375,7 @@ haze_status haze_budget_choose(const haze_volume *vol, const haze_camera *cam, d
         haze_config k;
         st = search_family(&s, &families[f], c, pinned, lit, target, best_work, &rung, &k, err);
         res->trials += s.trials;
+        res->calibrate_work += s.probe_work;
         for (int i = 0; i < RUNGS_MAX; ++i)
             if (s.measured[i] && s.error[i] < closest_error) {
                 const double *knobs;
@@ -349,6 +394,7 @@ haze_status haze_budget_choose(const haze_volume *vol, const haze_camera *cam, d
         res->light_count = res->light_caches != NULL ? vol->light_count : 0;
     }
     res->calibrated = true;
+    res->calibrate_work += probe.reference_work;
     res->probe_width = probe.cam.width;
     res->probe_height = probe.cam.height;
     haze_probe_image_destroy(&probe);
@@ -363,13 +409,7 @@ haze_status haze_budget_choose(const haze_volume *vol, const haze_camera *cam, d
     } else if (!(pinned & HAZE_PIN_ESTIMATOR)) {
         /* Nothing faster is within the budget: the reference itself (error 0 by definition). */
         res->met = true;
-        c->render.integrate.estimator = HAZE_ESTIMATOR_REFERENCE;
-        if (!(pinned & HAZE_PIN_SHADOWS))
-            c->render.shadows = HAZE_SHADOWS_MARCHED;
-        if (!(pinned & HAZE_PIN_SHADOW_ESTIMATOR))
-            c->render.integrate.shadow_estimator = 0;
-        if (!(pinned & HAZE_PIN_SCATTER_STEP))
-            c->render.integrate.scatter_step_voxels = 0.0;
+        take_reference(c, pinned, lit);
     } else {
         res->predicted_error = closest_error;
         *c = closest;

@@ -23,7 +23,7 @@ int64_t haze_probe_pixels(int width, int height)
 {
     const int64_t full = (int64_t)width * height;
     int64_t n = full / 64;
-    n = n < 4096 ? 4096 : n > 16384 ? 16384 : n;
+    n = n < HAZE_PROBE_MIN_PIXELS ? HAZE_PROBE_MIN_PIXELS : n > 16384 ? 16384 : n;
     return n < full ? n : full;
 }
 
@@ -66,6 +66,7 @@ haze_status haze_probe_image_init(haze_probe_image *p, const haze_volume *vol,
     p->cam = *cam;
     p->full_spp = base->render.spp;
     p->ex = ex;
+    p->rgb_gain = 1.0;
     /* The same view at fewer pixels: the camera maps pixels through width and height, so only
      * they change (within max_pixels, the aspect kept to within a pixel). */
     const double full = (double)cam->width * (double)cam->height;
@@ -87,8 +88,11 @@ haze_status haze_probe_image_init(haze_probe_image *p, const haze_volume *vol,
     p->vol.shadow_step_voxels = base->shadow_step_voxels;
     p->vol.light_cache = NULL;
     const double t0 = now_s();
-    const haze_status s = render_probe(p, &p->vol, &ro, &p->reference, NULL, err);
+    haze_counters counters;
+    memset(&counters, 0, sizeof counters);
+    const haze_status s = render_probe(p, &p->vol, &ro, &p->reference, &counters, err);
     p->reference_s = now_s() - t0;
+    p->reference_work = haze_work_units(&counters);
     return s;
 }
 
@@ -179,7 +183,7 @@ haze_status haze_probe_image_measure(haze_probe_image *p, const haze_config *c,
     out->probe_s = now_s() - t0;
     if (s == HAZE_OK) {
         static const char *const rgb[3] = {"R", "G", "B"}, *const alpha[1] = {"A"};
-        out->rgb_rmse = rmse(p->reference, img, rgb, 3);
+        out->rgb_rmse = p->rgb_gain * rmse(p->reference, img, rgb, 3);
         out->alpha_rmse = rmse(p->reference, img, alpha, 1);
         out->error = fmax(out->rgb_rmse, out->alpha_rmse);
         const double scale = (double)p->full.width * (double)p->full.height /

@@ -82,8 +82,9 @@ done
   fail "the plot is not a PNG"
 
 # 3. The budget in --stats and the header; fixed is the old default; pinned flags stay (self-lit:
-# the default look's light would leave shadows to choose).
-"$haze" render "$volumes/cloud.vdb" -o "$tmp/b.exr" --res 64x36 --model emission_absorption --quiet --stats \
+# the default look's light would leave shadows to choose). 96x54: over 4096 pixels, so the budget
+# calibrates (a smaller frame is its own probe and renders as the reference, part 4).
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/b.exr" --res 96x54 --model emission_absorption --quiet --stats \
   --quality final 2>"$tmp/stats"
 grep -q '"budget":{"quality":"final","max_error":0.0005,"calibrated":true,"met":true' \
   "$tmp/stats" || fail "--stats lacks the budget: $(cat "$tmp/stats")"
@@ -105,18 +106,19 @@ PY
 grep -q '"calibrated":false' "$tmp/stats" && grep -q '"chosen":"march step 0.7"' "$tmp/stats" ||
   fail "pinned estimator and step were not kept: $(cat "$tmp/stats")"
 
-# A sequence has one configuration, the budget's choice on its key frame (the middle one present):
+# A sequence has one configuration, the budget's choice on its key frame (the middle one present,
+# its frames over 4096 pixels so that it is calibrated):
 # frames of different data all carry that frame's choice, probe error included, which a frame
 # rendered alone does not; a farm task (--frame) chooses on the same key frame.
 mkdir -p "$tmp/seq"
 cp "$volumes/fog_sphere.vdb" "$tmp/seq/v.0001.vdb"
 cp "$volumes/cloud.vdb" "$tmp/seq/v.0002.vdb"
 cp "$volumes/fog_sphere.vdb" "$tmp/seq/v.0003.vdb"
-"$haze" render "$tmp/seq/v.####.vdb" -o "$tmp/seq/o.####.exr" --res 48x27 --quiet ||
+"$haze" render "$tmp/seq/v.####.vdb" -o "$tmp/seq/o.####.exr" --res 96x54 --quiet ||
   fail "a budgeted sequence"
-"$haze" render "$tmp/seq/v.####.vdb" -o "$tmp/seq/t.####.exr" --res 48x27 --quiet --frame 3 ||
+"$haze" render "$tmp/seq/v.####.vdb" -o "$tmp/seq/t.####.exr" --res 96x54 --quiet --frame 3 ||
   fail "one frame of a budgeted sequence"
-"$haze" render "$tmp/seq/v.0001.vdb" -o "$tmp/seq/alone.exr" --res 48x27 --quiet ||
+"$haze" render "$tmp/seq/v.0001.vdb" -o "$tmp/seq/alone.exr" --res 96x54 --quiet ||
   fail "a frame alone"
 /usr/bin/python3 - "$tmp/seq" <<'PY' || fail "the sequence's frames do not share one configuration"
 import sys
@@ -131,5 +133,44 @@ assert frames[0] == frames[1] == frames[2], frames
 assert attrs("t.0003") == frames[0], (attrs("t.0003"), frames[0])
 assert attrs("alone")[0] != frames[0][0], ("a frame alone chose as the sequence", attrs("alone"))
 PY
+
+# 4. The calibration's cost on a tiny frame, in work units from --stats: a frame of at most 4096
+# pixels would be its own probe, whose calibration renders this frame's reference, a dozen trials
+# and then the frame (8 to 40 times the frame's work on the bundled scenes and real files); so it
+# renders as the reference without calibrating: no calibration work, all the frame's work that of
+# the reference alone, and its image the reference's (error 0, within every level).
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/tiny.exr" --res 64x40 --quiet --stats 2>"$tmp/tiny.json" ||
+  fail "a tiny budgeted frame"
+"$haze" render "$volumes/cloud.vdb" -o "$tmp/tiny_ref.exr" --res 64x40 --quiet --stats \
+  --estimator reference --shadows marched --reference-subdivisions 1 2>"$tmp/tiny_ref.json" ||
+  fail "a tiny reference frame"
+/usr/bin/python3 - "$tmp/tiny.json" "$tmp/tiny_ref.json" <<'PY' || fail "a tiny frame's calibration"
+import json, sys
+tiny, ref = (json.loads(open(p).read().strip().splitlines()[-1]) for p in sys.argv[1:3])
+b = tiny["budget"]
+assert b["small_frame"] and b["chosen"] == "reference", b
+assert b["calibrate_work"] <= 0.25 * tiny["work"], (b["calibrate_work"], tiny["work"])
+assert b["calibrate_work"] + tiny["work"] <= 1.0001 * ref["work"], (b, tiny["work"], ref["work"])
+PY
+"$haze" compare "$tmp/tiny.exr" "$tmp/tiny_ref.exr" | grep -q "rgb rmse 0$" ||
+  fail "a tiny frame is not its reference"
+
+# 5. The budget bounds the error as the image is seen, after its exposure: at +3 EV (8 times
+# brighter) the RGB RMSE against the reference at the same exposure is still within the level,
+# and --stats says the gain it measured with (self-lit: the same holds for the default look's
+# auto-exposure, which bench/budget checks on the real files).
+for ev in 0 3; do
+  "$haze" render "$volumes/cloud.vdb" -o "$tmp/e$ev.exr" --res 96x54 --quiet --stats \
+    --model emission_absorption --exposure "$ev" --quality preview 2>"$tmp/e$ev.json" ||
+    fail "--exposure $ev"
+  "$haze" render "$volumes/cloud.vdb" -o "$tmp/e${ev}_ref.exr" --res 96x54 --quiet \
+    --model emission_absorption --exposure "$ev" --estimator reference ||
+    fail "reference at --exposure $ev"
+  rmse=$("$haze" compare "$tmp/e$ev.exr" "$tmp/e${ev}_ref.exr" --json |
+    /usr/bin/python3 -c 'import json, sys; print(json.load(sys.stdin)["rgb_rmse"])')
+  check_num "$rmse <= 2e-3" || fail "--exposure $ev: rgb rmse $rmse over the preview budget 2e-3"
+done
+grep -q '"rgb_gain":1,' "$tmp/e0.json" && grep -q '"rgb_gain":8,' "$tmp/e3.json" ||
+  fail "--stats: the budget's gain is not the exposure's: $(grep -o '"rgb_gain":[^,]*' "$tmp"/e?.json)"
 
 finish error_budget

@@ -50,6 +50,7 @@ enum {
 
 typedef struct haze_budget_result {
     bool calibrated;        /* false: there was one candidate, taken without measuring */
+    bool small_frame;       /* the frame was too small to calibrate on: it renders as reference */
     bool met;               /* a candidate measured within the budget (else the reference) */
     double max_error;       /* the budget */
     double predicted_error; /* the chosen configuration's error (haze_probe_result) on the probe */
@@ -57,7 +58,11 @@ typedef struct haze_budget_result {
     int probe_width, probe_height;
     int trials;         /* configurations measured */
     double calibrate_s; /* wall time of the probe renders, reference included */
-    char chosen[96];    /* e.g. "march step 1, exact shadows" */
+    /* Work units (haze_work_units) of those renders as done, at the probe's size, light caches
+     * built for them included: what calibrating cost, comparable with the render's own work. */
+    double calibrate_work;
+    double rgb_gain; /* what the RGB error was scaled by (haze_budget_choose_exposed), else 1 */
+    char chosen[96]; /* e.g. "march step 1, exact shadows" */
     /* With cached shadows chosen, the light caches the probe built, which are the ones the render
      * would build (one per light, NULL for ambient ones; light_count entries): set them as the
      * volume's light_cache to skip building them again. Owned: haze_budget_result_free. */
@@ -74,6 +79,18 @@ void haze_budget_result_free(haze_budget_result *res);
 haze_status haze_budget_choose(const haze_volume *vol, const haze_camera *cam, double max_error,
                                unsigned pinned, const haze_executor *ex, haze_config *c,
                                haze_budget_result *res, haze_error *err);
+
+/* The factor a render's R, G and B will be multiplied by after it (e.g. an auto-exposure), from
+ * the probe's reference image (R, G, B, A, Z; borrowed for the call). */
+typedef double (*haze_budget_gain_fn)(const haze_image *reference, void *ctx);
+
+/* haze_budget_choose for an image whose R, G and B are scaled after the render by what gain
+ * returns for the probe's reference (gain NULL: 1): the budget bounds the error of the image as
+ * it is seen, so a brightening exposure tightens it. */
+haze_status haze_budget_choose_exposed(const haze_volume *vol, const haze_camera *cam,
+                                       double max_error, unsigned pinned, haze_budget_gain_fn gain,
+                                       void *gain_ctx, const haze_executor *ex, haze_config *c,
+                                       haze_budget_result *res, haze_error *err);
 
 /* Describes a configuration in a few words ("march step 1, exact shadows"); returns buf. */
 const char *haze_config_describe(const haze_config *c, bool lit, char *buf, size_t size);

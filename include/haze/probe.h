@@ -37,6 +37,10 @@ typedef struct haze_probe_image {
     const haze_executor *ex;
     haze_image *reference; /* owned: the reference render of the probe */
     double reference_s;    /* its wall time */
+    double reference_work; /* its work units (haze_work_units), at the probe's size */
+    /* What the image's R, G and B are multiplied by after the render (an exposure; 1 in init):
+     * the RGB error is measured as it will be seen, after it. */
+    double rgb_gain;
     /* The light caches of the last cached configuration measured (owned), kept for the next one
      * with the same shadow settings, and the work of building them. */
     struct haze_light_cache **caches;
@@ -45,7 +49,7 @@ typedef struct haze_probe_image {
 } haze_probe_image;
 
 typedef struct haze_probe_result {
-    double rgb_rmse;        /* against the probe's reference, R, G and B pooled */
+    double rgb_rmse;        /* against the probe's reference, R, G and B pooled, times rgb_gain */
     double alpha_rmse;      /* of A */
     double error;           /* the larger of the two: what a budget bounds */
     double work;            /* predicted work units of the full image at c's spp */
@@ -53,8 +57,11 @@ typedef struct haze_probe_result {
     haze_counters counters; /* the probe's render, light caches included */
 } haze_probe_result;
 
-/* The probe's pixel count for a render of width x height: a 64th of the image, within 4096 and
- * 16384 pixels, never more than the image. */
+/* The probe's pixel count for a render of width x height: a 64th of the image, within
+ * HAZE_PROBE_MIN_PIXELS and 16384 pixels, never more than the image. Fewer than 4096 pixels (an
+ * eighth of a 64x40 frame, 22x14) missed the thin features of a scene and chose march at 4 voxels
+ * at 8 times the budget. */
+#define HAZE_PROBE_MIN_PIXELS 4096
 int64_t haze_probe_pixels(int width, int height);
 
 /* Makes the probe of vol seen through cam with at most max_pixels pixels (same aspect), and

@@ -14,6 +14,7 @@
 #include "haze/exr.h"
 #include "look.h"
 #include "plot.h"
+#include "render_budget.h"
 #include "render_flags.h"
 #include "render_load.h"
 
@@ -376,6 +377,10 @@ static haze_status run(const report_args *ra, const haze_cli_render_args *args, 
     const int64_t pixels = (int64_t)cam.width * cam.height;
     if (s == HAZE_OK)
         s = haze_probe_image_init(&probe, &vol, &cam, pixels, &base, &ex, err);
+    /* Errors as haze render's image shows them, after its exposure, as the budget measures. */
+    haze_cli_budget_exposure exposure = {args, &look};
+    if (s == HAZE_OK)
+        probe.rgb_gain = haze_cli_budget_gain(probe.reference, &exposure);
     if (s == HAZE_OK) {
         const bool lit = haze_volume_scatters(&vol);
         sweep_points(&rep, &base, lit);
@@ -389,7 +394,8 @@ static haze_status run(const report_args *ra, const haze_cli_render_args *args, 
             haze_config c = base;
             c.render.spp = 1; /* as the sweep: one ray through each pixel center */
             haze_budget_result br;
-            s = haze_budget_choose(&vol, &cam, rep.levels[l], 0, &ex, &c, &br, err);
+            s = haze_budget_choose_exposed(&vol, &cam, rep.levels[l], 0, haze_cli_budget_gain,
+                                           &exposure, &ex, &c, &br, err);
             haze_budget_result_free(&br);
             char family[16];
             level_name(rep.levels[l], family, sizeof family);
@@ -409,10 +415,17 @@ static haze_status run(const report_args *ra, const haze_cli_render_args *args, 
     }
     if (s == HAZE_OK)
         s = write_plot(&rep, ra->plot, err);
-    /* The reference every row was measured against, for a caller that measures renders of its
-     * own at the same size against it (bench/budget) instead of rendering it again. */
-    if (s == HAZE_OK && ra->reference != NULL)
+    /* The reference every row was measured against, exposed as the error was measured, for a
+     * caller that measures renders of its own at the same size against it (bench/budget). */
+    if (s == HAZE_OK && ra->reference != NULL) {
+        const size_t n = (size_t)probe.cam.width * (size_t)probe.cam.height;
+        for (int ch = 0; ch < 3; ++ch) {
+            float *v = probe.reference->channels[ch];
+            for (size_t i = 0; i < n; ++i)
+                v[i] = (float)((double)v[i] * probe.rgb_gain);
+        }
         s = haze_exr_write(probe.reference, ra->reference, NULL, err);
+    }
     if (s == HAZE_OK)
         printf("\nwrote %s and %s%s%s\n", ra->csv, ra->plot, ra->reference != NULL ? " and " : "",
                ra->reference != NULL ? ra->reference : "");

@@ -335,7 +335,8 @@ static int render_frame(const haze_cli_render_args *frame_args, void *ctx)
     if (choice != NULL && choice->chosen && grids.density != NULL) {
         haze_cli_budget_reuse(choice, &scene, &budget); /* the sequence's choice */
     } else {
-        if (haze_cli_budget_apply(&args, &scene, &probed, &cam, &ex, &budget, &err) != HAZE_OK)
+        if (haze_cli_budget_apply(&args, &scene, &probed, &cam, &look, &ex, &budget, &err) !=
+            HAZE_OK)
             goto fail;
         if (choice != NULL)
             haze_cli_budget_keep(choice, &scene, &budget);

@@ -2,6 +2,7 @@
  */
 #include "render_budget.h"
 
+#include <math.h>
 #include <string.h>
 
 /* The flags that fix what the budget would otherwise choose. */
@@ -26,9 +27,20 @@ int haze_cli_budget_check_flags(const haze_cli_render_args *args)
     return -1;
 }
 
+double haze_cli_budget_gain(const haze_image *reference, void *ctx)
+{
+    const haze_cli_budget_exposure *e = ctx;
+    if (e->args->has_exposure)
+        return exp2(e->args->exposure_ev);
+    if (e->look == NULL || !e->look->lit)
+        return 1.0;
+    return exp2(haze_cli_look_auto_ev(reference, HAZE_CLI_LOOK_PERCENTILE, HAZE_CLI_LOOK_WHITE));
+}
+
 haze_status haze_cli_budget_apply(const haze_cli_render_args *args, haze_scene *scene,
                                   const haze_volume *vol, const haze_camera *cam,
-                                  const haze_executor *ex, haze_budget_result *res, haze_error *err)
+                                  const haze_cli_look *look, const haze_executor *ex,
+                                  haze_budget_result *res, haze_error *err)
 {
     unsigned pinned = scene->pinned;
     for (size_t i = 0; i < sizeof flag_pins / sizeof flag_pins[0]; ++i)
@@ -42,7 +54,9 @@ haze_status haze_cli_budget_apply(const haze_cli_render_args *args, haze_scene *
         haze_config_describe(&c, haze_volume_scatters(vol), res->chosen, sizeof res->chosen);
         return HAZE_OK;
     }
-    const haze_status s = haze_budget_choose(vol, cam, scene->max_error, pinned, ex, &c, res, err);
+    haze_cli_budget_exposure exposure = {args, look};
+    const haze_status s = haze_budget_choose_exposed(
+        vol, cam, scene->max_error, pinned, haze_cli_budget_gain, &exposure, ex, &c, res, err);
     if (s == HAZE_OK) {
         scene->render = c.render;
         scene->shadow_step_voxels = c.shadow_step_voxels;
@@ -87,17 +101,23 @@ void haze_cli_budget_json(FILE *out, const haze_budget_result *r)
 {
     fprintf(out,
             "\"budget\":{\"quality\":\"%s\",\"max_error\":%g,\"calibrated\":%s,\"met\":%s,"
+            "\"small_frame\":%s,"
             "\"predicted_error\":%g,\"predicted_work\":%.6g,\"probe\":\"%dx%d\","
-            "\"trials\":%d,\"calibrate_s\":%.6f,\"chosen\":\"%s\"}",
+            "\"trials\":%d,\"calibrate_s\":%.6f,\"calibrate_work\":%.6g,\"rgb_gain\":%g,"
+            "\"chosen\":\"%s\"}",
             level_name(r->max_error), r->max_error, r->calibrated ? "true" : "false",
-            r->met ? "true" : "false", r->predicted_error, r->predicted_work, r->probe_width,
-            r->probe_height, r->trials, r->calibrate_s, r->chosen);
+            r->met ? "true" : "false", r->small_frame ? "true" : "false", r->predicted_error,
+            r->predicted_work, r->probe_width, r->probe_height, r->trials, r->calibrate_s,
+            r->calibrate_work, r->rgb_gain, r->chosen);
 }
 
 void haze_cli_budget_text(const haze_budget_result *r, char *buf, size_t size)
 {
     if (r->max_error == 0.0)
         snprintf(buf, size, "fixed (no budget): %s", r->chosen);
+    else if (r->small_frame)
+        snprintf(buf, size, "%s rgb_rmse<=%g: %s (a frame of at most %d pixels: its own probe)",
+                 level_name(r->max_error), r->max_error, r->chosen, HAZE_PROBE_MIN_PIXELS);
     else if (!r->calibrated)
         snprintf(buf, size, "%s rgb_rmse<=%g: %s (the only candidate)", level_name(r->max_error),
                  r->max_error, r->chosen);

@@ -7,17 +7,30 @@
 
 #include "haze/budget.h"
 #include "haze/scene.h"
+#include "look.h"
 #include "render_flags.h"
 
 /* Refuses --quality with --max-error: returns 2 after one line on stderr, else -1. */
 int haze_cli_budget_check_flags(const haze_cli_render_args *args);
 
-/* Chooses the scene's unpinned render options within its budget for vol seen through cam, and
- * writes them into scene (scene->max_error 0: leaves it, res says "fixed"). */
+/* The exposure haze render applies after the render (--exposure, else the default look's
+ * auto-exposure), which the budget's RGB error is measured after. */
+typedef struct haze_cli_budget_exposure {
+    const haze_cli_render_args *args;
+    const haze_cli_look *look; /* NULL: no look (a scene's own light) */
+} haze_cli_budget_exposure;
+
+/* A haze_budget_gain_fn (ctx: a haze_cli_budget_exposure): the factor the image's radiance will
+ * be multiplied by, its auto-exposure taken from reference as haze_cli_look_expose takes it. */
+double haze_cli_budget_gain(const haze_image *reference, void *ctx);
+
+/* Chooses the scene's unpinned render options within its budget for vol seen through cam, as
+ * exposed after the render by look (NULL: none) or --exposure, and writes them into scene
+ * (scene->max_error 0: leaves it, res says "fixed"). */
 haze_status haze_cli_budget_apply(const haze_cli_render_args *args, haze_scene *scene,
                                   const haze_volume *vol, const haze_camera *cam,
-                                  const haze_executor *ex, haze_budget_result *res,
-                                  haze_error *err);
+                                  const haze_cli_look *look, const haze_executor *ex,
+                                  haze_budget_result *res, haze_error *err);
 
 /* A sequence's one configuration: what the budget chose on its key frame (render_sequence.h),
  * which every frame then renders with, so that the sequence does not flicker between estimators

@@ -143,7 +143,8 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             "\"image_bytes\":%.0f,\"cache_bytes\":%.0f,\"grid_bytes\":%.0f,"
             "\"memory_bytes\":%.0f},"
             "\"light_cache_voxels\":%llu,\"light_cache_build_s\":%.6f,"
-            "\"light_cache_build_s_per_mvoxel\":%.6f,\"light_cache_lookups_per_s\":%.0f,",
+            "\"light_cache_build_s_per_mvoxel\":%.6f,\"light_cache_lookups_per_s\":%.0f,"
+            "\"work\":%.6g,",
             (unsigned long long)c->rays, (unsigned long long)c->samples,
             (unsigned long long)c->shadow_samples, (unsigned long long)c->shadow_rays,
             (unsigned long long)c->nodes_visited, (unsigned long long)c->tile_intervals,
@@ -161,7 +162,7 @@ void haze_cli_render_stats(FILE *out, const haze_counters *c, haze_estimator est
             e->cache_bytes, e->grid_bytes, e->memory_bytes,
             (unsigned long long)c->light_cache_voxels, cache_s,
             c->light_cache_voxels ? cache_s / ((double)c->light_cache_voxels * 1e-6) : 0.0,
-            lookup_s > 0.0 ? (double)c->light_cache_lookups / lookup_s : 0.0);
+            lookup_s > 0.0 ? (double)c->light_cache_lookups / lookup_s : 0.0, haze_work_units(c));
     haze_cli_budget_json(out, budget);
     fputs("}\n", out);
 }
