@@ -85,6 +85,7 @@ void haze_cli_budget_reuse(const haze_cli_budget_choice *choice, haze_scene *sce
     o->step_voxels = c->integrate.step_voxels;
     o->shadow_estimator = c->integrate.shadow_estimator;
     o->scatter_step_voxels = c->integrate.scatter_step_voxels;
+    o->reference_subdivisions = c->integrate.reference_subdivisions; /* the reference's, lit */
     scene->render.shadows = c->shadows;
     scene->render.light_cache_factor = c->light_cache_factor;
     scene->shadow_step_voxels = choice->config.shadow_step_voxels;
