@@ -381,16 +381,8 @@ static void test_sphere_transformed_far(void **state)
     }
     const int32_t ic[3] = {250000, -180000, 90000}; /* the sphere's center in index space */
     const double world_center[3] = {1.0e4, -2.0e4, 3.0e3};
-    double m[4][4] = {{0}};
-    for (int i = 0; i < 3; ++i) {
-        double off = 0.0;
-        for (int j = 0; j < 3; ++j) {
-            m[i][j] = R[i][j] * sc[j];
-            off += m[i][j] * ic[j];
-        }
-        m[i][3] = world_center[i] - off;
-    }
-    m[3][3] = 1.0;
+    double m[4][4];
+    affine_placed((const double(*)[3])R, sc, ic, world_center, m);
     const sphere s = {{world_center[0], world_center[1], world_center[2]}, 12.0};
     /* In index units the sphere spans radius / 0.5 = 24 voxels along x. */
     const int32_t lo[3] = {ic[0] - 32, ic[1] - 16, ic[2] - 20};

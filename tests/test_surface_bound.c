@@ -149,16 +149,8 @@ static void test_transformed_grid(void **state)
                             {sin(a) * 0.8, cos(a) * 0.8, 0.6}};
     const int32_t ic[3] = {5000, -3000, 700};
     const double wc[3] = {1.0e3, -2.0e3, 3.0e2};
-    double m[4][4] = {{0}};
-    for (int i = 0; i < 3; ++i) {
-        double off = 0.0;
-        for (int j = 0; j < 3; ++j) {
-            m[i][j] = R[i][j] * sc[j];
-            off += m[i][j] * ic[j];
-        }
-        m[i][3] = wc[i] - off;
-    }
-    m[3][3] = 1.0;
+    double m[4][4];
+    affine_placed(R, sc, ic, wc, m);
     const sphere s = {{wc[0], wc[1], wc[2]}, 10.0};
     const int32_t lo[3] = {ic[0] - 26, ic[1] - 12, ic[2] - 17};
     const int32_t hi[3] = {ic[0] + 26, ic[1] + 12, ic[2] + 17};
@@ -180,6 +172,16 @@ static void test_transformed_grid(void **state)
     haze_tree_destroy(t);
 }
 
+/* Two spheres about f voxels apart on each axis, in bands of 3 voxels. */
+static haze_tree *two_spheres(double f, sphere s[2])
+{
+    s[0] = (sphere){{-3.7, 2.2, 5.1}, 12.0};
+    s[1] = (sphere){{f + 2.5, f - 1.9, f + 5.9}, 14.0};
+    const int32_t lo[2][3] = {{-20, -20, -20}, {(int32_t)f - 20, (int32_t)f - 24, (int32_t)f - 16}};
+    const int32_t hi[2][3] = {{20, 20, 25}, {(int32_t)f + 24, (int32_t)f + 20, (int32_t)f + 28}};
+    return spheres_level_set(s, 2, lo, hi, 3.0, NULL);
+}
+
 /* Two spheres 400 voxels apart: a grid of 8^3 blocks, the bound from them (tiles around it
  * straddle by their coarse footprint: not the whole surface). */
 static void test_block_grid(void **state)
@@ -187,10 +189,8 @@ static void test_block_grid(void **state)
     (void)state;
     trees_seed(33);
     const double f = 400.0;
-    const sphere s[2] = {{{-3.7, 2.2, 5.1}, 12.0}, {{f + 2.5, f - 1.9, f + 5.9}, 14.0}};
-    const int32_t lo[2][3] = {{-20, -20, -20}, {(int32_t)f - 20, (int32_t)f - 24, (int32_t)f - 16}};
-    const int32_t hi[2][3] = {{20, 20, 25}, {(int32_t)f + 24, (int32_t)f + 20, (int32_t)f + 28}};
-    haze_tree *t = spheres_level_set(s, 2, lo, hi, 3.0, NULL);
+    sphere s[2];
+    haze_tree *t = two_spheres(f, s);
     haze_surface_index *ix = NULL;
     assert_int_equal(haze_surface_index_build(t, 0.0, NULL, &ix, NULL), HAZE_OK);
     assert_int_equal(ix->grid_lg, 3);
@@ -212,10 +212,8 @@ static void test_no_bound(void **state)
     (void)state;
     trees_seed(34);
     const double f = 3000.0;
-    const sphere s[2] = {{{-3.7, 2.2, 5.1}, 12.0}, {{f + 2.5, f - 1.9, f + 5.9}, 14.0}};
-    const int32_t lo[2][3] = {{-20, -20, -20}, {(int32_t)f - 20, (int32_t)f - 24, (int32_t)f - 16}};
-    const int32_t hi[2][3] = {{20, 20, 25}, {(int32_t)f + 24, (int32_t)f + 20, (int32_t)f + 28}};
-    haze_tree *t = spheres_level_set(s, 2, lo, hi, 3.0, NULL);
+    sphere s[2];
+    haze_tree *t = two_spheres(f, s);
     haze_surface_index *ix = NULL;
     assert_int_equal(haze_surface_index_build(t, 0.0, NULL, &ix, NULL), HAZE_OK);
     assert_null(ix->grid);

@@ -199,6 +199,21 @@ haze_tree *spheres_level_set(const sphere *s, int count, const int32_t (*lo)[3],
     return t;
 }
 
+void affine_placed(const double R[3][3], const double scale[3], const int32_t index_at[3],
+                   const double world_at[3], double m[4][4])
+{
+    memset(m, 0, 16 * sizeof m[0][0]);
+    for (int i = 0; i < 3; ++i) {
+        double off = 0.0;
+        for (int j = 0; j < 3; ++j) {
+            m[i][j] = R[i][j] * scale[j];
+            off += m[i][j] * index_at[j];
+        }
+        m[i][3] = world_at[i] - off;
+    }
+    m[3][3] = 1.0;
+}
+
 haze_tree *sphere_level_set(const sphere *s, const int32_t lo[3], const int32_t hi[3], double band,
                             const double index_to_world[4][4])
 {

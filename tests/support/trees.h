@@ -52,6 +52,11 @@ typedef struct sphere {
 haze_tree *sphere_level_set(const sphere *s, const int32_t lo[3], const int32_t hi[3], double band,
                             const double index_to_world[4][4]);
 
+/* The index-to-world matrix m = R * diag(scale) that puts index voxel index_at at world point
+ * world_at: a rotated, non-uniformly scaled grid far from the origin. */
+void affine_placed(const double R[3][3], const double scale[3], const int32_t index_at[3],
+                   const double world_at[3], double m[4][4]);
+
 /* The union of count spheres, sphere i's voxels over [lo[i], hi[i]] (boxes apart by a leaf). */
 haze_tree *spheres_level_set(const sphere *s, int count, const int32_t (*lo)[3],
                              const int32_t (*hi)[3], double band,
