@@ -108,10 +108,18 @@ bool haze_cubic_has_root(const double c[4], double len)
     return first_root(c, len, false) >= 0.0;
 }
 
+/* Two doubles in one SSE2 register (GCC and Clang vector extension): the cubic's coefficients
+ * are summed as (c0, c1) and (c2, c3), each lane with the scalar operations in the scalar order,
+ * so the sums round exactly as one coefficient at a time. */
+typedef double double2 __attribute__((vector_size(16)));
+
 /* Corner n's term of the cubic below: each weight is linear in s, w = p + q s (1 - x for the low
- * corner, x for the high). Inlined with n a constant, so the corner's choices fold away. */
-static inline __attribute__((always_inline)) void
-corner_term(int n, const float f[8], double iso, const double a[3], const double d[3], double c[4])
+ * corner, x for the high). Inlined with n a constant, so the corner's choices fold away. Lane by
+ * lane: c0 += v pp p2, c1 += v (pp q2 + pq p2), c2 += v (pq q2 + qq p2), c3 += v qq q2, the
+ * missing products of c0 and c3 padded by -0 * 0 = -0 (x + -0 is x for every x). */
+static inline __attribute__((always_inline)) void corner_term(int n, const float f[8], double iso,
+                                                              const double a[3], const double d[3],
+                                                              double2 *c01, double2 *c23)
 {
     double p[3], q[3];
     for (int ax = 0; ax < 3; ++ax) {
@@ -121,10 +129,13 @@ corner_term(int n, const float f[8], double iso, const double a[3], const double
     }
     const double v = (double)f[n] - iso;
     const double pp = p[0] * p[1], pq = p[0] * q[1] + q[0] * p[1], qq = q[0] * q[1];
-    c[0] += v * pp * p[2];
-    c[1] += v * (pp * q[2] + pq * p[2]);
-    c[2] += v * (pq * q[2] + qq * p[2]);
-    c[3] += v * qq * q[2];
+    const double2 vv = {v, v};
+    const double2 x01 =
+        (double2){pp, pp} * (double2){p[2], q[2]} + (double2){-0.0, pq} * (double2){0.0, p[2]};
+    const double2 x23 =
+        (double2){pq, qq} * (double2){q[2], q[2]} + (double2){qq, -0.0} * (double2){p[2], 0.0};
+    *c01 += vv * x01;
+    *c23 += vv * x23;
 }
 
 /* The cubic in s = t - ta of the trilinear field minus iso along the ray in the cell whose corners
@@ -135,19 +146,19 @@ void haze_cell_cubic(const float f[8], double iso, const double a[3], const doub
 {
     /* On the stack (c might alias the inputs), copied out once. */
     const double aa[3] = {a[0], a[1], a[2]}, dd[3] = {d[0], d[1], d[2]};
-    double cc[4] = {0.0, 0.0, 0.0, 0.0};
-    corner_term(0, f, iso, aa, dd, cc);
-    corner_term(1, f, iso, aa, dd, cc);
-    corner_term(2, f, iso, aa, dd, cc);
-    corner_term(3, f, iso, aa, dd, cc);
-    corner_term(4, f, iso, aa, dd, cc);
-    corner_term(5, f, iso, aa, dd, cc);
-    corner_term(6, f, iso, aa, dd, cc);
-    corner_term(7, f, iso, aa, dd, cc);
-    c[0] = cc[0];
-    c[1] = cc[1];
-    c[2] = cc[2];
-    c[3] = cc[3];
+    double2 c01 = {0.0, 0.0}, c23 = {0.0, 0.0};
+    corner_term(0, f, iso, aa, dd, &c01, &c23);
+    corner_term(1, f, iso, aa, dd, &c01, &c23);
+    corner_term(2, f, iso, aa, dd, &c01, &c23);
+    corner_term(3, f, iso, aa, dd, &c01, &c23);
+    corner_term(4, f, iso, aa, dd, &c01, &c23);
+    corner_term(5, f, iso, aa, dd, &c01, &c23);
+    corner_term(6, f, iso, aa, dd, &c01, &c23);
+    corner_term(7, f, iso, aa, dd, &c01, &c23);
+    c[0] = c01[0];
+    c[1] = c01[1];
+    c[2] = c23[0];
+    c[3] = c23[1];
 }
 
 /* The trilinear field's gradient in index space at local position a of the cell with corners f. */
