@@ -59,7 +59,13 @@ static double first_root(const double c[4], double len, bool exact)
     const double qa = 3.0 * c[3], qb = 2.0 * c[2], qc = c[1];
     double r[2];
     int nr = 0;
-    if (qa != 0.0) {
+    /* |qa s^2 + qb s| < |qc| on [0, len] with a margin: the derivative keeps its sign there and
+     * its roots are further than len (by 5e-4 of it, far above their rounding), so the scalar
+     * roots would add no cut: skip the square root and divisions. */
+    const double bend = (fabs(qa) * len + fabs(qb)) * len;
+    if (fabs(qc) > 1.001 * bend && isfinite(qc)) {
+        /* no extremum inside */
+    } else if (qa != 0.0) {
         const double disc = qb * qb - 4.0 * qa * qc;
         if (disc >= 0.0) {
             /* The cancellation-free pair of roots. */
