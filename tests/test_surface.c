@@ -228,9 +228,8 @@ static void test_sphere_random_rays(void **state)
     (void)state;
     trees_seed(11);
     /* Centered on a lower-node corner so rays cross leaf and node borders and negative indices. */
-    const sphere s = {{128.3, -0.6, 0.35}, 20.0};
-    const int32_t lo[3] = {100, -30, -30}, hi[3] = {160, 30, 30};
-    haze_tree *t = sphere_level_set(&s, lo, hi, 3.0, NULL);
+    sphere s;
+    haze_tree *t = sphere_at_node_corner(&s);
     check_stats cs = {0};
     random_rays(t, &s, 1.0, 1500, &cs, "sphere");
     assert_true(cs.hits > 500 && cs.misses > 100);
@@ -316,9 +315,8 @@ static void test_occluded_matches_hit(void **state)
 {
     (void)state;
     trees_seed(5);
-    const sphere s = {{128.3, -0.6, 0.35}, 20.0};
-    const int32_t lo[3] = {100, -30, -30}, hi[3] = {160, 30, 30};
-    haze_tree *t = sphere_level_set(&s, lo, hi, 3.0, NULL);
+    sphere s;
+    haze_tree *t = sphere_at_node_corner(&s);
     haze_surface_index *ix = NULL;
     assert_int_equal(haze_surface_index_build(t, 0.0, NULL, &ix, NULL), HAZE_OK);
     int hits = 0, misses = 0;

@@ -108,9 +108,8 @@ static void test_sphere_both_projections(void **state)
 {
     (void)state;
     trees_seed(31);
-    const sphere s = {{128.3, -0.6, 0.35}, 20.0};
-    const int32_t lo[3] = {100, -30, -30}, hi[3] = {160, 30, 30};
-    haze_tree *t = sphere_level_set(&s, lo, hi, 3.0, NULL);
+    sphere s;
+    haze_tree *t = sphere_at_node_corner(&s);
     haze_surface_index *ix = NULL;
     assert_int_equal(haze_surface_index_build(t, 0.0, NULL, &ix, NULL), HAZE_OK);
     assert_int_equal(ix->grid_lg, 1);
@@ -224,9 +223,8 @@ static void test_no_bound(void **state)
     haze_surface_index_destroy(ix);
     haze_tree_destroy(t);
 
-    const sphere one = {{128.3, -0.6, 0.35}, 20.0};
-    const int32_t l1[3] = {100, -30, -30}, h1[3] = {160, 30, 30};
-    t = sphere_level_set(&one, l1, h1, 3.0, NULL);
+    sphere one;
+    t = sphere_at_node_corner(&one);
     assert_int_equal(haze_surface_index_build(t, 0.0, NULL, &ix, NULL), HAZE_OK);
     const double on_surface[3] = {148.3, -0.6, 0.35}, away[3] = {300.0, 0.0, 0.0};
     cam = camera(HAZE_PROJECTION_PERSPECTIVE, on_surface, away, 16, 12, 30.0);

@@ -155,9 +155,8 @@ static void test_pair_grid(void **state)
 {
     (void)state;
     trees_seed(5);
-    const sphere s = {{128.3, -0.6, 0.35}, 20.0};
-    const int32_t lo[3] = {100, -30, -30}, hi[3] = {160, 30, 30};
-    haze_tree *t = sphere_level_set(&s, lo, hi, 3.0, NULL);
+    sphere s;
+    haze_tree *t = sphere_at_node_corner(&s);
     haze_surface_index *ix = NULL;
     assert_int_equal(haze_surface_index_build(t, 0.0, NULL, &ix, NULL), HAZE_OK);
     assert_non_null(ix->grid);

@@ -199,6 +199,13 @@ haze_tree *spheres_level_set(const sphere *s, int count, const int32_t (*lo)[3],
     return t;
 }
 
+haze_tree *sphere_at_node_corner(sphere *s)
+{
+    *s = (sphere){{128.3, -0.6, 0.35}, 20.0};
+    const int32_t lo[3] = {100, -30, -30}, hi[3] = {160, 30, 30};
+    return sphere_level_set(s, lo, hi, 3.0, NULL);
+}
+
 void affine_placed(const double R[3][3], const double scale[3], const int32_t index_at[3],
                    const double world_at[3], double m[4][4])
 {

@@ -52,6 +52,11 @@ typedef struct sphere {
 haze_tree *sphere_level_set(const sphere *s, const int32_t lo[3], const int32_t hi[3], double band,
                             const double index_to_world[4][4]);
 
+/* A sphere of radius 20 voxels centered on a lower-node corner (x = 128) in a band of 3 voxels over
+ * [100, 160] x [-30, 30]^2, so that rays cross leaf and node borders and negative indices; its
+ * sphere in *s. */
+haze_tree *sphere_at_node_corner(sphere *s);
+
 /* The index-to-world matrix m = R * diag(scale) that puts index voxel index_at at world point
  * world_at: a rotated, non-uniformly scaled grid far from the origin. */
 void affine_placed(const double R[3][3], const double scale[3], const int32_t index_at[3],
